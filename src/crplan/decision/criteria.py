@@ -1,0 +1,147 @@
+"""The paper's four criteria (§4.2, SPEC §5) and the plug-in contract for more.
+
+A criterion contributes an additive cost per edge of the section's environment and/or
+a terminal cost of the path's end point. That split is what lets exact planners
+optimise the multi-fitness function: ``f_dist``, ``f_mot`` and ``f_mech`` are sums over
+edges, ``f_acc`` depends on the end point only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+
+from crplan.errors import ParameterError
+from crplan.geometry.environments import Environment
+
+
+@dataclass(frozen=True)
+class SectionWear:
+    """Wear factors of one section, from the wear store's history.
+
+    ``motor_factor[k]`` is ``(H_k + 1) / (H_mean + 1)`` for the section's motor ``k+1``
+    (``H_mean`` over all the robot's motors); ``segment_factor[e]`` is
+    ``(T_e + 1) / (T_mean + 1)`` over the section's edges.
+    """
+
+    motor_factor: np.ndarray
+    segment_factor: np.ndarray
+
+    @classmethod
+    def none(cls, env: Environment) -> "SectionWear":
+        """No history: every step and every segment costs 1."""
+        return cls(np.ones(2), np.ones(env.n_edges))
+
+    @classmethod
+    def from_counts(
+        cls,
+        motor_steps: np.ndarray,
+        robot_mean_motor_steps: float,
+        segment_traversals: np.ndarray,
+    ) -> "SectionWear":
+        h = np.asarray(motor_steps, dtype=float)
+        t = np.asarray(segment_traversals, dtype=float)
+        return cls((h + 1.0) / (robot_mean_motor_steps + 1.0), (t + 1.0) / (t.mean() + 1.0))
+
+
+class Criterion(Protocol):
+    """What a criterion provides; either method may return ``None`` (no such cost)."""
+
+    name: str
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray | None:
+        """Additive cost of traversing each edge, shape (E,)."""
+
+    def terminal_costs(
+        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray
+    ) -> np.ndarray | None:
+        """Cost of ending the path at each of ``nodes``."""
+
+
+class Distance:
+    """``f_dist``: sum of Euclidean distances between consecutive points (mm)."""
+
+    name = "distance"
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
+        return env.edge_lengths()
+
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray) -> None:
+        return None
+
+
+class MotorDamage:
+    """``f_mot``: motor steps, each weighted by its motor's wear factor."""
+
+    name = "motor"
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
+        return env.edge_steps * wear.motor_factor[env.edge_motor.astype(np.int64) - 1]
+
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray) -> None:
+        return None
+
+
+class MechanicalDamage:
+    """``f_mech``: traversed tendon segments, each weighted by its wear factor."""
+
+    name = "mechanical"
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
+        return np.asarray(wear.segment_factor, dtype=float)
+
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray) -> None:
+        return None
+
+
+class Accuracy:
+    """``f_acc``: distance (mm) from the path's last point to the goal point."""
+
+    name = "accuracy"
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> None:
+        return None
+
+    def terminal_costs(
+        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray
+    ) -> np.ndarray:
+        d = env.points[nodes] - goal_point
+        return np.sqrt(np.einsum("...i,...i->...", d, d))
+
+
+@dataclass(frozen=True)
+class CustomCriterion:
+    """A user-defined criterion from callables.
+
+    Examples
+    --------
+    >>> height = CustomCriterion("height", terminal=lambda env, g, n: env.points[n, 2])
+    """
+
+    name: str
+    edge: Callable[[Environment, SectionWear], np.ndarray] | None = None
+    terminal: Callable[[Environment, np.ndarray, np.ndarray], np.ndarray] | None = None
+    _: None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.edge is None and self.terminal is None:
+            raise ParameterError(
+                f"criterion {self.name!r}: expected an edge cost, a terminal cost, or both"
+            )
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray | None:
+        return None if self.edge is None else np.asarray(self.edge(env, wear), dtype=float)
+
+    def terminal_costs(
+        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray
+    ) -> np.ndarray | None:
+        if self.terminal is None:
+            return None
+        return np.asarray(self.terminal(env, goal_point, nodes), dtype=float)
+
+
+def paper_criteria() -> tuple[Criterion, ...]:
+    """The paper's four criteria in Table 3's order."""
+    return (Distance(), MotorDamage(), MechanicalDamage(), Accuracy())

@@ -1,0 +1,211 @@
+"""The multi-fitness function ``F = sum_i w_i f_i`` (paper Eq. 2-3, SPEC §5).
+
+This module is the one place that evaluates F. GA scores chromosomes with
+:meth:`MultiFitness.evaluate_batch`; A* and the exact planners use the same
+:attr:`MultiFitness.edge_weight` and :meth:`MultiFitness.terminal` that those
+evaluations sum, so all planners agree on every path's F.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from crplan.decision.criteria import Criterion, SectionWear, paper_criteria
+from crplan.errors import ParameterError
+from crplan.geometry.environments import Environment
+
+#: Added to F for each step of a chromosome that joins non-neighbours (SPEC §7).
+DEFAULT_INVALID_STEP_PENALTY = 10_000.0
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """F of one path and each criterion's raw value."""
+
+    criteria: dict[str, float]
+    fitness: float
+    invalid_steps: int
+    last: int
+
+    @property
+    def valid(self) -> bool:
+        return self.invalid_steps == 0
+
+
+@dataclass(frozen=True)
+class BatchEvaluation:
+    criteria: np.ndarray  # (P, n_criteria) raw values
+    fitness: np.ndarray  # (P,)
+    invalid_steps: np.ndarray  # (P,)
+
+
+@dataclass(eq=False)
+class MultiFitness:
+    """F for paths of one section toward one goal point.
+
+    Parameters
+    ----------
+    env : Environment
+    weights : sequence of float
+        One weight per criterion (Table 3 order for the paper's criteria).
+    goal_point : array (3,)
+        The spatial goal of the section (its goal index's point, or a free point).
+    wear : SectionWear, optional
+        Wear factors; ``None`` means no history.
+    criteria : sequence of Criterion, optional
+        Defaults to the paper's four.
+    reference : mapping name -> float, optional
+        Divide each named criterion by its reference value before weighting
+        (normalisation; off by default, as in the paper).
+    invalid_step_penalty : float
+        Added to F per step between non-neighbours.
+
+    Examples
+    --------
+    >>> from crplan.geometry.environments import build_environment
+    >>> env = build_environment(2)
+    >>> f = MultiFitness(env, [1, 1, 1, 1], env.points[31])
+    >>> e = f.evaluate([30, 31])
+    >>> e.criteria["motor"], e.criteria["mechanical"], e.criteria["accuracy"]
+    (70.0, 1.0, 0.0)
+    """
+
+    env: Environment
+    weights: Sequence[float]
+    goal_point: np.ndarray
+    wear: SectionWear | None = None
+    criteria: Sequence[Criterion] = field(default_factory=paper_criteria)
+    reference: Mapping[str, float] | None = None
+    invalid_step_penalty: float = DEFAULT_INVALID_STEP_PENALTY
+
+    def __post_init__(self) -> None:
+        w = np.asarray(self.weights, dtype=float)
+        names = [c.name for c in self.criteria]
+        if w.shape != (len(names),) or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ParameterError(
+                f"weights {list(np.atleast_1d(w))}: expected {len(names)} finite numbers >= 0 "
+                f"for {', '.join(names)}"
+            )
+        self._w = w
+        self.goal_point = np.asarray(self.goal_point, dtype=float)
+        if self.goal_point.shape != (3,):
+            raise ParameterError(f"goal point {self.goal_point!r}: expected x, y, z")
+        scale = np.ones(len(names))
+        for name, ref in (self.reference or {}).items():
+            if name not in names:
+                raise ParameterError(f"reference for {name!r}: expected one of {names}")
+            if not ref > 0:
+                raise ParameterError(f"reference {name}={ref!r}: expected a number > 0")
+            scale[names.index(name)] = 1.0 / ref
+        self._effective = w * scale
+        wear = self.wear or SectionWear.none(self.env)
+        if wear.segment_factor.shape != (self.env.n_edges,):
+            raise ParameterError(
+                f"segment wear of shape {wear.segment_factor.shape}: expected "
+                f"({self.env.n_edges},)"
+            )
+        rows, self._edge_index = [], []
+        for k, c in enumerate(self.criteria):
+            costs = c.edge_costs(self.env, wear)
+            if costs is not None:
+                rows.append(np.asarray(costs, dtype=float))
+                self._edge_index.append(k)
+        self._terminal_index = [
+            k for k, c in enumerate(self.criteria)
+            if c.terminal_costs(self.env, self.goal_point, np.zeros(1, dtype=np.int64)) is not None
+        ]
+        self.edge_criteria = np.array(rows).reshape(len(rows), self.env.n_edges)
+        #: Weighted additive cost of each edge: the g-part of F.
+        self.edge_weight = self._effective[self._edge_index] @ self.edge_criteria
+        if np.any(self.edge_weight < 0):
+            raise ParameterError("edge costs must be >= 0 for planning; a criterion gave less")
+
+    @property
+    def criterion_names(self) -> list[str]:
+        return [c.name for c in self.criteria]
+
+    @property
+    def effective_weights(self) -> np.ndarray:
+        """Weights after normalisation by the reference values."""
+        return self._effective.copy()
+
+    def weight_of(self, name: str) -> float:
+        return float(self._effective[self.criterion_names.index(name)])
+
+    # ------------------------------------------------------------------ terms
+    def terminal_criteria(self, nodes: np.ndarray) -> np.ndarray:
+        """Raw terminal cost of each criterion at ``nodes``, shape (n_criteria, len)."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        out = np.zeros((len(self.criteria), nodes.size))
+        for k in self._terminal_index:
+            out[k] = self.criteria[k].terminal_costs(self.env, self.goal_point, nodes.ravel())
+        return out
+
+    def terminal(self, nodes: np.ndarray | int) -> np.ndarray:
+        """Weighted terminal cost (the end-point part of F) at ``nodes``."""
+        arr = np.atleast_1d(np.asarray(nodes, dtype=np.int64))
+        return self._effective @ self.terminal_criteria(arr)
+
+    # ------------------------------------------------------------------ evaluation
+    def evaluate_batch(
+        self, paths: Sequence[Sequence[int]], invalid_step_penalty: float | None = None
+    ) -> BatchEvaluation:
+        """Evaluate many paths at once (vectorised over all their steps).
+
+        ``invalid_step_penalty`` overrides the objective's own for this call (the GA's
+        penalty is one of its parameters).
+        """
+        n_paths = len(paths)
+        n_crit = len(self.criteria)
+        lengths = np.fromiter((len(p) for p in paths), dtype=np.int64, count=n_paths)
+        if n_paths and lengths.min() < 1:
+            raise ParameterError("a path is empty: expected at least one point")
+        flat = np.fromiter((x for p in paths for x in p), dtype=np.int64, count=int(lengths.sum()))
+        if flat.size and (flat.min() < 0 or flat.max() >= self.env.n_points):
+            bad = flat[(flat < 0) | (flat >= self.env.n_points)][0]
+            raise ParameterError(
+                f"path index {bad}: expected 0..{self.env.n_points - 1} in Environment "
+                f"{self.env.kind}"
+            )
+        ends = np.cumsum(lengths)
+        starts = ends - lengths
+        is_step = np.ones(flat.size, dtype=bool)
+        is_step[starts] = False  # a step ends at every point but a path's first
+        step_to = np.flatnonzero(is_step)
+        eid = self.env.edge_ids(flat[step_to - 1], flat[step_to])
+        owner = np.repeat(np.arange(n_paths), lengths - 1)
+        valid = eid >= 0
+        crit = np.zeros((n_paths, n_crit))
+        for row, k in enumerate(self._edge_index):
+            np.add.at(crit[:, k], owner[valid], self.edge_criteria[row, eid[valid]])
+        invalid = np.bincount(owner[~valid], minlength=n_paths)
+        crit += self.terminal_criteria(flat[ends - 1]).T
+        penalty = self.invalid_step_penalty if invalid_step_penalty is None else invalid_step_penalty
+        fitness = crit @ self._effective + penalty * invalid
+        return BatchEvaluation(crit, fitness, invalid)
+
+    def evaluate(self, path: Sequence[int]) -> Evaluation:
+        """Evaluate one path."""
+        b = self.evaluate_batch([list(path)])
+        return Evaluation(
+            criteria={n: float(v) for n, v in zip(self.criterion_names, b.criteria[0])},
+            fitness=float(b.fitness[0]),
+            invalid_steps=int(b.invalid_steps[0]),
+            last=int(path[-1]),
+        )
+
+
+def auto_reference(env: Environment, wear: SectionWear | None = None) -> dict[str, float]:
+    """Reference values for normalisation: each paper criterion's mean cost of one edge
+    (accuracy: the mean edge length), so that equal weights mean equal per-move worth."""
+    wear = wear or SectionWear.none(env)
+    crit = paper_criteria()
+    lengths = env.edge_lengths()
+    out = {}
+    for c in crit:
+        costs = c.edge_costs(env, wear)
+        out[c.name] = float(np.mean(costs)) if costs is not None else float(np.mean(lengths))
+    return out

@@ -1,0 +1,407 @@
+"""Local environments of one section (paper §3.2, SPEC §2), built as numpy arrays.
+
+Environment 1 ("two-stage") and Environment 2 ("diamond") are graphs whose points are
+the section tip's stop positions and whose edges join stops one activation apart. A
+point's index is its rank in the ``(y, x, z)`` order of all distinct points, so the
+paper's published index coordinates mean the same points here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+from crplan.errors import IndexOutOfRange, InvalidPath, ParameterError
+from crplan.geometry.section import SectionParameters
+
+if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
+    import scipy.sparse as sp
+
+#: Point classes (SPEC §2).
+MULTI_PATH = 0
+MOTOR1_FIRST = 1
+MOTOR2_FIRST = 2
+CLASS_NAMES = {MULTI_PATH: "multi_path", MOTOR1_FIRST: "motor1_first", MOTOR2_FIRST: "motor2_first"}
+
+ENVIRONMENT_NAMES = {1: "two-stage", 2: "diamond"}
+
+_ROUND_DECIMALS = 9  # merge points that coincide to 1e-9 mm
+_NO_COORDINATE = np.iinfo(np.int32).min
+
+
+@dataclass(eq=False)
+class Environment:
+    """A section's local environment as arrays.
+
+    Attributes
+    ----------
+    kind : int
+        1 (two-stage) or 2 (diamond).
+    section : SectionParameters
+    points : ndarray, shape (N, 3)
+        Spatial tip positions in mm, base at the origin, sorted by (y, x, z).
+    edges : ndarray, shape (E, 2)
+        Undirected edges ``u < v``, sorted.
+    edge_motor : ndarray, shape (E,)
+        Which motor (1 or 2) moves along each edge.
+    edge_steps : ndarray, shape (E,)
+        Motor steps of each edge.
+    point_class : ndarray, shape (N,)
+        ``MULTI_PATH``, ``MOTOR1_FIRST`` or ``MOTOR2_FIRST``.
+    motor1_first_coordinates, motor2_first_coordinates : ndarray, shape (N, 2)
+        Motor coordinates ``(i, j)`` (activations of motor 1 and motor 2) of each point
+        in each family; ``_NO_COORDINATE`` where the point is not in the family.
+    """
+
+    kind: int
+    section: SectionParameters
+    points: np.ndarray
+    edges: np.ndarray
+    edge_motor: np.ndarray
+    edge_steps: np.ndarray
+    point_class: np.ndarray
+    motor1_first_coordinates: np.ndarray
+    motor2_first_coordinates: np.ndarray
+    _csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+
+    # ----------------------------------------------------------------- sizes
+    @property
+    def n_points(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_edges(self) -> int:
+        return int(self.edges.shape[0])
+
+    @property
+    def straight_up(self) -> int:
+        """Index of the straight-up position (the paper's initial position, ``N // 2``)."""
+        return self.n_points // 2
+
+    @property
+    def name(self) -> str:
+        return ENVIRONMENT_NAMES[self.kind]
+
+    # --------------------------------------------------------- adjacency
+    @property
+    def adjacency(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CSR adjacency ``(indptr, neighbours, edge_ids)``, neighbours sorted per row."""
+        if self._csr is None:
+            n = self.n_points
+            u = np.concatenate([self.edges[:, 0], self.edges[:, 1]])
+            v = np.concatenate([self.edges[:, 1], self.edges[:, 0]])
+            eid = np.concatenate([np.arange(self.n_edges)] * 2)
+            order = np.lexsort((v, u))
+            u, v, eid = u[order], v[order], eid[order]
+            indptr = np.zeros(n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
+            self._csr = (indptr, v.astype(np.int32), eid.astype(np.int64))
+        return self._csr
+
+    @property
+    def _directed_keys(self) -> np.ndarray:
+        indptr, nbr, _ = self.adjacency
+        rows = np.repeat(np.arange(self.n_points, dtype=np.int64), np.diff(indptr))
+        return rows * self.n_points + nbr
+
+    def neighbours(self, index: int) -> np.ndarray:
+        """Indices one activation away from ``index``."""
+        self.check_index(index)
+        indptr, nbr, _ = self.adjacency
+        return nbr[indptr[index] : indptr[index + 1]]
+
+    def edge_ids(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Edge id of each step ``u[k] -> v[k]``; ``-1`` where they are not neighbours."""
+        u = np.asarray(u, dtype=np.int64)
+        v = np.asarray(v, dtype=np.int64)
+        keys = self._directed_keys
+        q = u * self.n_points + v
+        pos = np.searchsorted(keys, q)
+        pos_c = np.minimum(pos, keys.size - 1)
+        found = keys[pos_c] == q
+        _, _, eid = self.adjacency
+        return np.where(found, eid[pos_c], -1)
+
+    # --------------------------------------------------------- checking
+    def check_index(self, index: Any, what: str = "index") -> int:
+        """Return ``index`` as an int, or raise naming it and the accepted range."""
+        try:
+            i = int(index)
+        except (TypeError, ValueError):
+            raise IndexOutOfRange(
+                f"{what} {index!r}: expected an integer in 0..{self.n_points - 1}"
+            ) from None
+        if i != index or not 0 <= i < self.n_points:
+            raise IndexOutOfRange(
+                f"{what} {index!r} is not a point of Environment {self.kind} "
+                f"(accepted: 0..{self.n_points - 1})"
+            )
+        return i
+
+    def first_invalid_step(self, path: Sequence[int]) -> tuple[int, int] | None:
+        """The first step of ``path`` that joins non-neighbours, or ``None``.
+
+        Raises :class:`InvalidPath` for an empty path and :class:`IndexOutOfRange` for an
+        unknown index.
+        """
+        if len(path) == 0:
+            raise InvalidPath("path is empty: expected at least one point index")
+        p = np.asarray([self.check_index(x, "path index") for x in path], dtype=np.int64)
+        if p.size == 1:
+            return None
+        bad = np.flatnonzero(self.edge_ids(p[:-1], p[1:]) < 0)
+        if bad.size == 0:
+            return None
+        k = int(bad[0])
+        return int(p[k]), int(p[k + 1])
+
+    def is_valid_path(self, path: Sequence[int]) -> bool:
+        """Whether each step of ``path`` joins neighbours."""
+        return self.first_invalid_step(path) is None
+
+    # --------------------------------------------------------- description
+    def motor_coordinates(self, index: int) -> dict[str, list[int] | None]:
+        """Motor coordinates ``(i, j)`` of a point in each family it belongs to."""
+        i = self.check_index(index)
+        out: dict[str, list[int] | None] = {}
+        for name, arr in (
+            ("motor1_first", self.motor1_first_coordinates),
+            ("motor2_first", self.motor2_first_coordinates),
+        ):
+            c = arr[i]
+            out[name] = None if c[0] == _NO_COORDINATE else [int(c[0]), int(c[1])]
+        return out
+
+    def class_counts(self) -> dict[str, int]:
+        counts = np.bincount(self.point_class, minlength=3)
+        return {CLASS_NAMES[k]: int(counts[k]) for k in CLASS_NAMES}
+
+    def edge_lengths(self) -> np.ndarray:
+        """Euclidean length (mm) of each edge."""
+        d = self.points[self.edges[:, 1]] - self.points[self.edges[:, 0]]
+        return np.sqrt(np.einsum("ij,ij->i", d, d))
+
+    # --------------------------------------------------------- export
+    def to_scipy(self, weights: np.ndarray | None = None) -> "sp.csr_matrix":
+        """Symmetric sparse adjacency with ``weights`` per edge (default: edge lengths)."""
+        import scipy.sparse as sp
+
+        w = self.edge_lengths() if weights is None else np.asarray(weights, dtype=float)
+        if w.shape != (self.n_edges,):
+            raise ParameterError(f"weights of shape {w.shape}: expected ({self.n_edges},)")
+        u, v = self.edges[:, 0], self.edges[:, 1]
+        n = self.n_points
+        return sp.csr_matrix(
+            (np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))),
+            shape=(n, n),
+        )
+
+    def to_networkx(self, weights: np.ndarray | None = None) -> "nx.Graph":
+        """A networkx graph; nodes carry ``pos`` and ``point_class``, edges ``weight``,
+        ``motor`` and ``steps``."""
+        import networkx as nx
+
+        w = self.edge_lengths() if weights is None else np.asarray(weights, dtype=float)
+        g = nx.Graph()
+        g.add_nodes_from(
+            (i, {"pos": tuple(map(float, self.points[i])), "point_class": int(self.point_class[i])})
+            for i in range(self.n_points)
+        )
+        g.add_edges_from(
+            (int(a), int(b), {"weight": float(wt), "motor": int(mo), "steps": int(st)})
+            for (a, b), wt, mo, st in zip(self.edges, w, self.edge_motor, self.edge_steps)
+        )
+        return g
+
+    def info(self) -> dict[str, Any]:
+        counts = self.class_counts()
+        return {
+            "environment": self.kind,
+            "steps_per_move": self.section.steps_per_move,
+            "motor_range": self.section.motor_range,
+            "radius": self.section.radius,
+            "points": self.n_points,
+            "edges": self.n_edges,
+            "multi_path": counts["multi_path"],
+            "single_path": {
+                "motor1_first": counts["motor1_first"],
+                "motor2_first": counts["motor2_first"],
+            },
+            "straight_up": self.straight_up,
+        }
+
+
+# ====================================================================== building
+def _trig(section: SectionParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``k``, ``sin(k phi)``, ``cos(k phi)`` for ``k = -K..K`` with exact special angles."""
+    big_k = section.activations_to_quarter
+    k = np.arange(-big_k, big_k + 1)
+    ang = k * section.angle_per_move
+    s, c = np.sin(ang), np.cos(ang)
+    s[big_k] = 0.0
+    c[big_k] = 1.0
+    s[0], s[-1] = -1.0, 1.0
+    c[0] = c[-1] = 0.0
+    return k, s, c
+
+
+def _merge_points(raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct points in ``(y, x, z)`` order and the id of each raw point."""
+    r = np.round(raw, _ROUND_DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
+    order = np.lexsort((r[:, 2], r[:, 0], r[:, 1]))
+    rs = r[order]
+    new = np.empty(len(rs), dtype=bool)
+    new[0] = True
+    np.any(rs[1:] != rs[:-1], axis=1, out=new[1:])
+    ids_sorted = np.cumsum(new) - 1
+    ids = np.empty(len(raw), dtype=np.int64)
+    ids[order] = ids_sorted
+    # report the unrounded coordinates of each group's first member
+    points = raw[order[new]]
+    return points, ids
+
+
+def _merge_edges(
+    n: int, u: np.ndarray, v: np.ndarray, motor: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    keep = u != v  # collapsed arcs at +-90 degrees give self-loops
+    u, v, motor = u[keep], v[keep], motor[keep]
+    a, b = np.minimum(u, v), np.maximum(u, v)
+    key = a.astype(np.int64) * n + b
+    _, first = np.unique(key, return_index=True)
+    edges = np.stack([a[first], b[first]], axis=1).astype(np.int32)
+    return edges, motor[first].astype(np.int8)
+
+
+def _family_coordinates(
+    n: int, ids: np.ndarray, i: np.ndarray, j: np.ndarray
+) -> np.ndarray:
+    """Per point, the family's motor coordinates with the fewest activations."""
+    out = np.full((n, 2), _NO_COORDINATE, dtype=np.int32)
+    order = np.lexsort((np.abs(i) + np.abs(j), ids))
+    ids_o = ids[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = ids_o[1:] != ids_o[:-1]
+    sel = order[first]
+    out[ids[sel], 0] = i[sel]
+    out[ids[sel], 1] = j[sel]
+    return out
+
+
+def build_environment_1(section: SectionParameters) -> Environment:
+    """Environment 1, "two-stage" (SPEC §2): a main arc, then one additional arc.
+
+    Examples
+    --------
+    >>> env = build_environment_1(SectionParameters())
+    >>> env.n_points, env.n_edges, env.straight_up
+    (165, 180, 82)
+    """
+    k, s, c = _trig(section)
+    big_k = section.activations_to_quarter
+    r = section.radius
+    side = k.size
+    ii, jj = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
+    ii, jj = ii.ravel(), jj.ravel()
+    fam1 = np.stack([r * s[ii], -r * c[ii] * s[jj], r * c[ii] * c[jj]], axis=1)
+    fam2 = np.stack([r * c[jj] * s[ii], -r * s[jj], r * c[jj] * c[ii]], axis=1)
+    points, ids = _merge_points(np.concatenate([fam1, fam2]))
+    n = len(points)
+    g = side * side
+    id1, id2 = ids[:g].reshape(side, side), ids[g:].reshape(side, side)
+
+    us, vs, ms = [], [], []
+    # motor-1-first: main arc (j = 0) moves motor 1, additional arcs (fixed i) motor 2
+    us.append(id1[:-1, big_k]), vs.append(id1[1:, big_k]), ms.append(np.full(side - 1, 1))
+    us.append(id1[:, :-1].ravel()), vs.append(id1[:, 1:].ravel())
+    ms.append(np.full(side * (side - 1), 2))
+    # motor-2-first: main arc (i = 0) moves motor 2, additional arcs (fixed j) motor 1
+    us.append(id2[big_k, :-1]), vs.append(id2[big_k, 1:]), ms.append(np.full(side - 1, 2))
+    us.append(id2[:-1, :].ravel()), vs.append(id2[1:, :].ravel())
+    ms.append(np.full(side * (side - 1), 1))
+    edges, motor = _merge_edges(n, np.concatenate(us), np.concatenate(vs), np.concatenate(ms))
+
+    in1 = np.zeros(n, dtype=bool)
+    in1[ids[:g]] = True
+    in2 = np.zeros(n, dtype=bool)
+    in2[ids[g:]] = True
+    point_class = np.where(in1 & in2, MULTI_PATH, np.where(in1, MOTOR1_FIRST, MOTOR2_FIRST))
+    ki, kj = k[ii], k[jj]
+    return Environment(
+        kind=1,
+        section=section,
+        points=points,
+        edges=edges,
+        edge_motor=motor,
+        edge_steps=np.full(len(edges), section.steps_per_move, dtype=np.int32),
+        point_class=point_class.astype(np.int8),
+        motor1_first_coordinates=_family_coordinates(n, ids[:g], ki, kj),
+        motor2_first_coordinates=_family_coordinates(n, ids[g:], ki, kj),
+    )
+
+
+def build_environment_2(section: SectionParameters) -> Environment:
+    """Environment 2, "diamond" (SPEC §2): motor coordinates with ``|i| + |j| <= K``.
+
+    Examples
+    --------
+    >>> env = build_environment_2(SectionParameters())
+    >>> env.n_points, env.straight_up
+    (61, 30)
+    """
+    k, s, _ = _trig(section)
+    big_k = section.activations_to_quarter
+    r = section.radius
+    side = k.size
+    ii, jj = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
+    inside = np.abs(k[ii]) + np.abs(k[jj]) <= big_k
+    gi, gj = ii[inside], jj[inside]
+    x, y = r * s[gi], r * s[gj]
+    z = np.sqrt(np.maximum(r * r - x * x - y * y, 0.0))
+    raw = np.stack([x, y, z], axis=1)
+    points, ids = _merge_points(raw)
+    n = len(points)
+    grid = np.full((side, side), -1, dtype=np.int64)
+    grid[gi, gj] = ids
+    a1, b1 = grid[:-1, :].ravel(), grid[1:, :].ravel()
+    ok1 = (a1 >= 0) & (b1 >= 0)
+    a2, b2 = grid[:, :-1].ravel(), grid[:, 1:].ravel()
+    ok2 = (a2 >= 0) & (b2 >= 0)
+    u = np.concatenate([a1[ok1], a2[ok2]])
+    v = np.concatenate([b1[ok1], b2[ok2]])
+    mo = np.concatenate([np.full(ok1.sum(), 1), np.full(ok2.sum(), 2)])
+    edges, motor = _merge_edges(n, u, v, mo)
+    coords = _family_coordinates(n, ids, k[gi], k[gj])
+    return Environment(
+        kind=2,
+        section=section,
+        points=points,
+        edges=edges,
+        edge_motor=motor,
+        edge_steps=np.full(len(edges), section.steps_per_move, dtype=np.int32),
+        point_class=np.full(n, MULTI_PATH, dtype=np.int8),
+        motor1_first_coordinates=coords,
+        motor2_first_coordinates=coords.copy(),
+    )
+
+
+def build_environment(
+    kind: int,
+    section: SectionParameters | None = None,
+) -> Environment:
+    """Build Environment ``kind`` (1 or 2) of a section; the one entry point.
+
+    Examples
+    --------
+    >>> build_environment(2).n_points
+    61
+    """
+    section = section or SectionParameters()
+    if kind == 1:
+        return build_environment_1(section)
+    if kind == 2:
+        return build_environment_2(section)
+    raise ParameterError(f"environment {kind!r}: expected 1 (two-stage) or 2 (diamond)")

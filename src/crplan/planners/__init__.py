@@ -1,0 +1,38 @@
+"""Planners: the paper's GA-AHP and A*-AHP, and exact planners beyond the paper."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from crplan.errors import ParameterError
+from crplan.planners.astar import PaperAStarPlanner
+from crplan.planners.base import Planner, PlanResult, SectionResult, SectionSearch
+from crplan.planners.ga import GeneticPlanner
+from crplan.planners.optimal import OptimalPlanner, RelaxedOptimalPlanner
+from crplan.planners.pareto import ParetoPlanner
+
+PLANNERS: dict[str, type[Planner]] = {
+    p.name: p
+    for p in (GeneticPlanner, PaperAStarPlanner, OptimalPlanner, RelaxedOptimalPlanner,
+              ParetoPlanner)
+}
+
+
+def register(cls: type[Planner]) -> type[Planner]:
+    """Add a planner class to the registry under its ``name``."""
+    PLANNERS[cls.name] = cls
+    return cls
+
+
+def make_planner(name: str, **params: Any) -> Planner:
+    """A planner by its registry name, configured with keyword parameters."""
+    if name not in PLANNERS:
+        raise ParameterError(f"planner {name!r}: expected one of {', '.join(sorted(PLANNERS))}")
+    try:
+        return PLANNERS[name](**params)
+    except TypeError as exc:
+        raise ParameterError(f"planner {name!r}: {exc}") from None
+
+
+__all__ = ["PLANNERS", "Planner", "PlanResult", "SectionResult", "SectionSearch",
+           "make_planner", "register"]

@@ -1,0 +1,128 @@
+"""The planners' shared contract: one interface, one result type (SPEC §7).
+
+A planner searches one section's local environment for a path from a start index to a
+goal index under a :class:`~crplan.decision.objective.MultiFitness`. It never prints,
+plots or touches the wear store. All randomness comes from the ``numpy.random.Generator``
+it is given.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from crplan.decision.objective import MultiFitness
+
+
+@dataclass
+class SectionSearch:
+    """What a planner found in one section."""
+
+    path: list[int]
+    evaluations: int = 0
+    expansions: int = 0
+    alternatives: list[list[int]] = field(default_factory=list)
+
+
+@dataclass
+class SectionResult:
+    """One section's planned path with each criterion's value and F."""
+
+    start: int
+    goal: int
+    path: list[int]
+    reached: bool
+    valid: bool
+    criteria: dict[str, float]
+    fitness: float
+    evaluations: int = 0
+    expansions: int = 0
+    alternatives: list[dict[str, Any]] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "start": self.start,
+            "goal": self.goal,
+            "path": list(self.path),
+            "reached": self.reached,
+            "valid": self.valid,
+            "criteria": dict(self.criteria),
+            "fitness": self.fitness,
+            "evaluations": self.evaluations,
+            "expansions": self.expansions,
+        }
+        if self.alternatives:
+            d["alternatives"] = self.alternatives
+        return d
+
+
+@dataclass
+class PlanResult:
+    """A robot's plan: one :class:`SectionResult` per section, F summed."""
+
+    planner: str
+    params: dict[str, Any]
+    environment: int
+    weights: list[float]
+    seed: int | None
+    seconds: float
+    fitness: float
+    sections: list[SectionResult]
+    goal_point: list[float] | None = None
+    tip_error: float | None = None
+
+    @property
+    def reached(self) -> bool:
+        return all(s.reached for s in self.sections)
+
+    @property
+    def valid(self) -> bool:
+        return all(s.valid for s in self.sections)
+
+    @property
+    def evaluations(self) -> int:
+        return sum(s.evaluations for s in self.sections)
+
+    def criteria_totals(self) -> dict[str, float]:
+        out: dict[str, float] = {}
+        for s in self.sections:
+            for k, v in s.criteria.items():
+                out[k] = out.get(k, 0.0) + v
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "planner": self.planner,
+            "params": self.params,
+            "environment": self.environment,
+            "weights": list(self.weights),
+            "seed": self.seed,
+            "seconds": self.seconds,
+            "fitness": self.fitness,
+            "reached": self.reached,
+            "valid": self.valid,
+            "sections": [s.as_dict() for s in self.sections],
+        }
+        if self.goal_point is not None:
+            d["goal_point"] = self.goal_point
+            d["tip_error"] = self.tip_error
+        return d
+
+
+class Planner(ABC):
+    """Base class: constructors take configuration only (keyword arguments)."""
+
+    name: ClassVar[str]
+
+    def get_params(self) -> dict[str, Any]:
+        """The configuration, to store next to every result so a run can be repeated."""
+        return {k: v for k, v in vars(self).items() if not k.startswith("_")}
+
+    @abstractmethod
+    def plan_section(
+        self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
+    ) -> SectionSearch:
+        """Search ``objective.env`` from ``start`` to ``goal``."""

@@ -1,0 +1,169 @@
+"""GA-AHP: the paper's improved Genetic Algorithm (§4.3-4.4, SPEC §7), faithfully.
+
+Population 50, 3 generations, chromosomes of at most 13 genes grown by random walks over
+neighbours, unique chromosomes evaluated once, roulette-wheel selection with
+probability proportional to 1/F, single-point crossover, random mutation of one gene.
+Crossover and mutation can make chromosomes that jump between non-neighbours; those
+are penalised, never returned. Like the paper's, it may stop short of the goal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from crplan.decision.objective import DEFAULT_INVALID_STEP_PENALTY, MultiFitness
+from crplan.errors import ParameterError
+from crplan.planners.base import Planner, SectionSearch
+from crplan.planners.graph_search import dijkstra_path
+
+Chromosome = tuple[int, ...]
+
+
+class GeneticPlanner(Planner):
+    """The paper's GA-AHP.
+
+    Parameters
+    ----------
+    population : int
+    generations : int
+        Rounds of selection, crossover and mutation after the initial population.
+    max_genes : int
+        Longest chromosome (points, start included).
+    mutation_rate : float
+        Probability that a chromosome has one gene replaced by a random index.
+    crossover_rate : float
+        Probability that a pair of parents is crossed (the paper: always).
+    invalid_step_penalty : float
+        Added to F per step between non-neighbours.
+    repair_to_goal : bool
+        Beyond the paper: complete a path that stops short with the cheapest
+        connection to the goal.
+
+    Examples
+    --------
+    >>> from crplan.geometry.environments import build_environment
+    >>> env = build_environment(2)
+    >>> obj = MultiFitness(env, [1, 1, 1, 1], env.points[40])
+    >>> s = GeneticPlanner().plan_section(obj, 30, 40, np.random.default_rng(1))
+    >>> env.is_valid_path(s.path)
+    True
+    """
+
+    name = "ga"
+
+    def __init__(
+        self,
+        *,
+        population: int = 50,
+        generations: int = 3,
+        max_genes: int = 13,
+        mutation_rate: float = 0.1,
+        crossover_rate: float = 1.0,
+        invalid_step_penalty: float = DEFAULT_INVALID_STEP_PENALTY,
+        repair_to_goal: bool = False,
+    ) -> None:
+        for label, v, lo in (("population", population, 2), ("generations", generations, 0),
+                             ("max_genes", max_genes, 1)):
+            if not isinstance(v, int) or v < lo:
+                raise ParameterError(f"{label} {v!r}: expected a whole number >= {lo}")
+        for label, p in (("mutation_rate", mutation_rate), ("crossover_rate", crossover_rate)):
+            if not 0.0 <= p <= 1.0:
+                raise ParameterError(f"{label} {p!r}: expected a probability in 0..1")
+        if not invalid_step_penalty >= 0:
+            raise ParameterError(f"invalid_step_penalty {invalid_step_penalty!r}: expected >= 0")
+        self.population = population
+        self.generations = generations
+        self.max_genes = max_genes
+        self.mutation_rate = mutation_rate
+        self.crossover_rate = crossover_rate
+        self.invalid_step_penalty = invalid_step_penalty
+        self.repair_to_goal = repair_to_goal
+
+    # ------------------------------------------------------------------ operators
+    def _random_walk(
+        self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
+    ) -> Chromosome:
+        """Neighbour random walk from the start; stops at the goal or the length limit.
+        Avoids immediate returns, dead ends and, where it can, points already visited."""
+        env = objective.env
+        indptr, nbr, _ = env.adjacency
+        degree = np.diff(indptr)
+        genes = [start]
+        seen = {start}
+        while genes[-1] != goal and len(genes) < self.max_genes:
+            here = genes[-1]
+            options = nbr[indptr[here] : indptr[here + 1]]
+            prev = genes[-2] if len(genes) > 1 else -1
+            good = [int(o) for o in options
+                    if o != prev and o not in seen and (degree[o] > 1 or o == goal)]
+            if not good:
+                good = [int(o) for o in options if o != prev] or [int(o) for o in options]
+            nxt = good[int(rng.integers(len(good)))]
+            genes.append(nxt)
+            seen.add(nxt)
+        return tuple(genes)
+
+    def _roulette(self, fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Parents' indices, probability proportional to 1/F (minimisation-safe)."""
+        inv = 1.0 / np.maximum(fitness, 1e-12)
+        return rng.choice(len(fitness), size=len(fitness), p=inv / inv.sum())
+
+    def _crossover(
+        self, a: Chromosome, b: Chromosome, rng: np.random.Generator
+    ) -> tuple[Chromosome, Chromosome]:
+        shorter = min(len(a), len(b))
+        if shorter < 2 or rng.random() >= self.crossover_rate:
+            return a, b
+        cut = int(rng.integers(1, shorter))  # after gene `cut`, within the shorter parent
+        return a[:cut] + b[cut:], b[:cut] + a[cut:]
+
+    def _mutate(self, c: Chromosome, n_points: int, rng: np.random.Generator) -> Chromosome:
+        if len(c) < 2 or rng.random() >= self.mutation_rate:
+            return c
+        pos = int(rng.integers(1, len(c)))  # the start gene never changes
+        genes = list(c)
+        genes[pos] = int(rng.integers(n_points))
+        return tuple(genes)
+
+    # ------------------------------------------------------------------ search
+    def plan_section(
+        self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
+    ) -> SectionSearch:
+        if start == goal:
+            return SectionSearch([start], evaluations=1)
+        cache: dict[Chromosome, tuple[float, int]] = {}
+
+        def evaluate(pop: list[Chromosome]) -> np.ndarray:
+            new = list(dict.fromkeys(c for c in pop if c not in cache))
+            if new:
+                b = objective.evaluate_batch(new, self.invalid_step_penalty)
+                for c, f, inv in zip(new, b.fitness, b.invalid_steps):
+                    cache[c] = (float(f), int(inv))
+            return np.array([cache[c][0] for c in pop])
+
+        pop = [self._random_walk(objective, start, goal, rng) for _ in range(self.population)]
+        fit = evaluate(pop)
+        for _ in range(self.generations):
+            parents = [pop[i] for i in self._roulette(fit, rng)]
+            children: list[Chromosome] = []
+            for k in range(0, len(parents) - 1, 2):
+                children.extend(self._crossover(parents[k], parents[k + 1], rng))
+            if len(parents) % 2:
+                children.append(parents[-1])
+            pop = [self._mutate(c, objective.env.n_points, rng) for c in children]
+            fit = evaluate(pop)
+        best = _best_valid(pop, cache) or _best_valid(list(cache), cache)
+        assert best is not None  # the initial random walks are valid
+        path = list(best)
+        if self.repair_to_goal and path[-1] != goal:
+            path = path + dijkstra_path(objective.edge_weight, objective.env, path[-1], goal)[1:]
+        return SectionSearch(path, evaluations=len(cache))
+
+
+def _best_valid(
+    pop: list[Chromosome], cache: dict[Chromosome, tuple[float, int]]
+) -> Chromosome | None:
+    valid = [c for c in pop if cache[c][1] == 0]
+    if not valid:
+        return None
+    return min(valid, key=lambda c: cache[c][0])  # first of equals: deterministic

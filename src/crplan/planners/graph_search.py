@@ -1,0 +1,125 @@
+"""Search kernels on an environment's CSR adjacency with per-edge weights.
+
+Private workhorses of the planners (as networkx's ``_dijkstra_multisource`` serves its
+thin public functions). Weights are the objective's ``edge_weight`` array.
+"""
+
+from __future__ import annotations
+
+import heapq
+from typing import Callable
+
+import numpy as np
+
+from crplan.errors import NoPath
+from crplan.geometry.environments import Environment
+
+
+def _reconstruct(parent: dict[int, int] | np.ndarray, start: int, goal: int) -> list[int]:
+    path = [goal]
+    while path[-1] != start:
+        path.append(int(parent[path[-1]]))
+    path.reverse()
+    return path
+
+
+def best_first(
+    edge_weight: np.ndarray,
+    env: Environment,
+    start: int,
+    goal: int,
+    heuristic: Callable[[int], float] | np.ndarray | None = None,
+    reopen: bool = True,
+) -> tuple[list[int], float, int]:
+    """A* / Dijkstra from ``start`` to ``goal``; returns ``(path, g(goal), expansions)``.
+
+    With ``heuristic=None`` this is Dijkstra. With an admissible, consistent heuristic it
+    is exact. Ties in priority are broken first-in, first-out. ``reopen=False`` gives
+    the classic closed list that never reopens a node.
+    """
+    indptr, nbr, eid = env.adjacency
+    if heuristic is None:
+        h: Callable[[int], float] = lambda n: 0.0  # noqa: E731
+    elif isinstance(heuristic, np.ndarray):
+        harr = heuristic
+        h = lambda n: float(harr[n])  # noqa: E731
+    else:
+        h = heuristic
+    g: dict[int, float] = {start: 0.0}
+    parent: dict[int, int] = {}
+    closed: set[int] = set()
+    counter = 0
+    heap: list[tuple[float, int, int]] = [(h(start), counter, start)]
+    expansions = 0
+    while heap:
+        _, _, n = heapq.heappop(heap)
+        if n in closed:
+            continue
+        if n == goal:
+            return _reconstruct(parent, start, goal), g[n], expansions
+        closed.add(n)
+        expansions += 1
+        gn = g[n]
+        lo, hi = indptr[n], indptr[n + 1]
+        for m, e in zip(nbr[lo:hi].tolist(), eid[lo:hi].tolist()):
+            if m in closed and not reopen:
+                continue
+            cand = gn + edge_weight[e]
+            if cand < g.get(m, np.inf):
+                g[m] = cand
+                parent[m] = n
+                closed.discard(m)
+                counter += 1
+                heapq.heappush(heap, (cand + h(m), counter, m))
+    raise NoPath(f"goal {goal} is not reachable from start {start} in Environment {env.kind}")
+
+
+def dijkstra_path(
+    edge_weight: np.ndarray, env: Environment, start: int, goal: int
+) -> list[int]:
+    """Cheapest path by ``edge_weight`` (Dijkstra)."""
+    return best_first(edge_weight, env, start, goal)[0]
+
+
+def bounded_length_minimum(
+    edge_weight: np.ndarray,
+    terminal: np.ndarray,
+    env: Environment,
+    start: int,
+    max_genes: int,
+) -> tuple[list[int], float]:
+    """Exact minimum of ``g(path) + terminal(end)`` over paths from ``start`` with at most
+    ``max_genes`` points, ending anywhere (Bellman-Ford layers, vectorised over edges).
+
+    Walks may revisit points; with non-negative weights that never helps, so the minimum
+    is over simple paths too.
+    """
+    n = env.n_points
+    u = np.concatenate([env.edges[:, 0], env.edges[:, 1]]).astype(np.int64)
+    v = np.concatenate([env.edges[:, 1], env.edges[:, 0]]).astype(np.int64)
+    w = np.concatenate([edge_weight, edge_weight])
+    dist = np.full(n, np.inf)
+    dist[start] = 0.0
+    # layer k: parent of each point improved with k steps, -1 where not improved
+    parents: list[np.ndarray] = []
+    for _ in range(max_genes - 1):
+        cand = dist[u] + w
+        new = dist.copy()
+        np.minimum.at(new, v, cand)
+        improved = new < dist
+        if not improved.any():
+            break
+        par = np.full(n, -1, dtype=np.int32)
+        hit = improved[v] & (cand == new[v])
+        par[v[hit]] = u[hit]
+        parents.append(par)
+        dist = new
+    total = dist + terminal
+    end = int(np.argmin(total))
+    path = [end]
+    for par in reversed(parents):
+        p = int(par[path[-1]])
+        if p >= 0:
+            path.append(p)
+    path.reverse()
+    return path, float(total[end])

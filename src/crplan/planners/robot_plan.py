@@ -1,0 +1,143 @@
+"""Plans for a whole robot: the paper's Algorithm 1 and goals given as spatial points.
+
+Each section is planned in its own local environment from its start index to its goal
+index, and the sections' F values are added (SPEC §3). A spatial goal point becomes the
+``k`` nearest index coordinates ("alternative goal points"); each is planned and the
+weighted criteria, accuracy included, pick one.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+import numpy as np
+
+from crplan.decision.criteria import Criterion, SectionWear
+from crplan.decision.objective import MultiFitness
+from crplan.errors import ParameterError
+from crplan.geometry.global_environment import GlobalEnvironment
+from crplan.planners.base import Planner, PlanResult, SectionResult
+
+
+def section_objectives(
+    genv: GlobalEnvironment,
+    goal: Sequence[int],
+    weights: Sequence[float],
+    wear: Sequence[SectionWear] | None = None,
+    criteria: Sequence[Criterion] | None = None,
+    reference: dict[str, float] | None = None,
+) -> list[MultiFitness]:
+    """One objective per section, aimed at that section's goal point."""
+    out = []
+    for k, env in enumerate(genv.sections):
+        kw = {} if criteria is None else {"criteria": tuple(criteria)}
+        out.append(MultiFitness(env, weights, env.points[goal[k]],
+                                wear=None if wear is None else wear[k],
+                                reference=reference, **kw))
+    return out
+
+
+def plan_robot(
+    genv: GlobalEnvironment,
+    planner: Planner,
+    start: Sequence[int],
+    goal: Sequence[int] | None,
+    weights: Sequence[float],
+    *,
+    goal_point: Sequence[float] | None = None,
+    wear: Sequence[SectionWear] | None = None,
+    seed: int | None = None,
+    rng: np.random.Generator | None = None,
+    candidates: int = 5,
+    criteria: Sequence[Criterion] | None = None,
+    reference: dict[str, float] | None = None,
+) -> PlanResult:
+    """Plan every section of a robot (Algorithm 1) and add the sections' F.
+
+    Give either ``goal`` (index coordinates) or ``goal_point`` (x, y, z in mm).
+
+    Examples
+    --------
+    >>> from crplan.geometry.environments import build_environment
+    >>> from crplan.planners import make_planner
+    >>> g = GlobalEnvironment.uniform(build_environment(1), 2)
+    >>> r = plan_robot(g, make_planner("optimal"), [50, 47], [3, 14], [1, 1, 1, 1])
+    >>> r.reached, [s.path[-1] for s in r.sections]
+    (True, [3, 14])
+    """
+    t0 = time.perf_counter()
+    start_t = genv.check_index_coordinates(start)
+    if rng is None:
+        rng = np.random.default_rng(seed)
+    if (goal is None) == (goal_point is None):
+        raise ParameterError("give exactly one of a goal (index coordinates) or a goal point")
+    w = [float(x) for x in weights]
+    if goal is not None:
+        goal_t = genv.check_index_coordinates(goal)
+        sections = _plan_sections(genv, planner, start_t, goal_t, w, wear, rng, criteria,
+                                  reference)
+        return PlanResult(
+            planner=planner.name, params=planner.get_params(), environment=genv.sections[0].kind,
+            weights=w, seed=seed, seconds=time.perf_counter() - t0,
+            fitness=float(sum(s.fitness for s in sections)), sections=sections,
+        )
+    point = np.asarray(goal_point, dtype=float)
+    best: tuple[float, list[SectionResult], float] | None = None
+    acc_weight = _accuracy_weight(w, criteria, reference)
+    for index, _tip, error in genv.nearest(point, k=candidates):
+        secs = _plan_sections(genv, planner, start_t, index, w, wear, rng, criteria, reference)
+        total = sum(s.fitness for s in secs) + acc_weight * error
+        if best is None or total < best[0]:
+            best = (total, secs, error)
+    assert best is not None
+    return PlanResult(
+        planner=planner.name, params=planner.get_params(), environment=genv.sections[0].kind,
+        weights=w, seed=seed, seconds=time.perf_counter() - t0, fitness=float(best[0]),
+        sections=best[1], goal_point=[float(x) for x in point], tip_error=float(best[2]),
+    )
+
+
+def _accuracy_weight(
+    w: list[float], criteria: Sequence[Criterion] | None, reference: dict[str, float] | None
+) -> float:
+    names = ["distance", "motor", "mechanical", "accuracy"] if criteria is None else [
+        c.name for c in criteria]
+    if "accuracy" not in names:
+        return 0.0
+    ref = (reference or {}).get("accuracy", 1.0)
+    return w[names.index("accuracy")] / ref
+
+
+def _plan_sections(
+    genv: GlobalEnvironment,
+    planner: Planner,
+    start: Sequence[int],
+    goal: Sequence[int],
+    weights: list[float],
+    wear: Sequence[SectionWear] | None,
+    rng: np.random.Generator,
+    criteria: Sequence[Criterion] | None,
+    reference: dict[str, float] | None,
+) -> list[SectionResult]:
+    out = []
+    objectives = section_objectives(genv, goal, weights, wear, criteria, reference)
+    for k, obj in enumerate(objectives):
+        s, g = int(start[k]), int(goal[k])
+        search = planner.plan_section(obj, s, g, rng)
+        ev = obj.evaluate(search.path)
+        alternatives = []
+        if search.alternatives:
+            batch = obj.evaluate_batch(search.alternatives)
+            alternatives = [
+                {"path": p, "criteria": dict(zip(obj.criterion_names, map(float, c))),
+                 "fitness": float(f)}
+                for p, c, f in zip(search.alternatives, batch.criteria, batch.fitness)
+            ]
+        out.append(SectionResult(
+            start=s, goal=g, path=[int(x) for x in search.path], reached=search.path[-1] == g,
+            valid=ev.valid and search.path[0] == s, criteria=ev.criteria, fitness=ev.fitness,
+            evaluations=search.evaluations, expansions=search.expansions,
+            alternatives=alternatives,
+        ))
+    return out

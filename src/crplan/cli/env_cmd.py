@@ -1,0 +1,134 @@
+"""``crplan env``: inspect local and global environments."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from crplan.cli.common import (add_environment_args, emit, environment_from,
+                               global_environment_from, int_list, point3)
+from crplan.geometry.environments import CLASS_NAMES
+from crplan.errors import ParameterError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("env", help="inspect environments (info, show, check-path, tip, "
+                       "nearest, plot)", description="Inspect local and global environments.")
+    s = p.add_subparsers(dest="env_command", required=True, metavar="COMMAND")
+
+    q = s.add_parser("info", help="points, edges and classes of a local environment")
+    add_environment_args(q)
+    q.add_argument("--json", action="store_true", help="print JSON")
+    q.set_defaults(func=cmd_info)
+
+    q = s.add_parser("show", help="one point: position, motor coordinates, class, neighbours")
+    add_environment_args(q)
+    q.add_argument("--index", type=int, required=True, help="point index")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_show)
+
+    q = s.add_parser("check-path", help="is a path valid (each step joins neighbours)? "
+                     "exit 0 valid, 1 invalid, 2 bad input")
+    add_environment_args(q)
+    q.add_argument("--path", type=int_list, required=True, help="indices, e.g. 50,72,79")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_check_path)
+
+    q = s.add_parser("tip", help="tip position of a multi-section robot")
+    add_environment_args(q, sections=True)
+    q.add_argument("--index", type=int_list, required=True,
+                   help="index coordinates, one per section, e.g. 50,47,30,30")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_tip)
+
+    q = s.add_parser("nearest", help="index coordinates whose tips are nearest to a point")
+    add_environment_args(q, sections=True)
+    q.add_argument("--point", type=point3, required=True, help="X,Y,Z in mm")
+    q.add_argument("--k", type=int, default=5, help="how many candidates (default 5)")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_nearest)
+
+    q = s.add_parser("plot", help="3D figure of an environment (Fig. 7/8) or, with "
+                     "--sections 2 --index N, of a 2-section global environment (Fig. 9)")
+    add_environment_args(q, sections=True)
+    q.set_defaults(sections=1)
+    q.add_argument("--index", type=int, help="lower section's index for the global figure")
+    q.add_argument("--out", required=True, help="PNG file to write")
+    q.set_defaults(func=cmd_plot)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    env = environment_from(args)
+    info = env.info()
+    text = (f"Environment {env.kind} ({env.name}), steps per move {env.section.steps_per_move}: "
+            f"{info['points']} points, {info['edges']} edges; multi-path {info['multi_path']}, "
+            f"single-path motor 1 first {info['single_path']['motor1_first']}, motor 2 first "
+            f"{info['single_path']['motor2_first']}; straight up = {info['straight_up']}")
+    emit(info, args.json, text)
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    env = environment_from(args)
+    i = env.check_index(args.index)
+    indptr, nbr, eid = env.adjacency
+    data = {
+        "environment": env.kind,
+        "index": i,
+        "point": [float(v) for v in env.points[i]],
+        "motor_coordinates": env.motor_coordinates(i),
+        "class": CLASS_NAMES[int(env.point_class[i])],
+        "neighbours": [
+            {"index": int(n), "motor": int(env.edge_motor[e]), "steps": int(env.edge_steps[e])}
+            for n, e in zip(nbr[indptr[i]:indptr[i + 1]], eid[indptr[i]:indptr[i + 1]])
+        ],
+    }
+    text = [f"point {i}: ({', '.join(f'{v:.3f}' for v in data['point'])}) mm, "
+            f"class {data['class']}, motor coordinates {data['motor_coordinates']}",
+            "neighbours: " + ", ".join(f"{n['index']} (motor {n['motor']}, {n['steps']} steps)"
+                                       for n in data["neighbours"])]
+    emit(data, args.json, text)
+    return 0
+
+
+def cmd_check_path(args: argparse.Namespace) -> int:
+    env = environment_from(args)
+    bad = env.first_invalid_step(args.path)
+    data = {"valid": bad is None, "first_invalid_step": None if bad is None else list(bad)}
+    emit(data, args.json, "valid" if bad is None else
+         f"invalid: {bad[0]} -> {bad[1]} are not neighbours")
+    return 0 if bad is None else 1
+
+
+def cmd_tip(args: argparse.Namespace) -> int:
+    genv = global_environment_from(args)
+    tip = genv.tip(args.index)
+    emit({"tip": [float(v) for v in tip]}, args.json,
+         "tip: (" + ", ".join(f"{v:.3f}" for v in tip) + ") mm")
+    return 0
+
+
+def cmd_nearest(args: argparse.Namespace) -> int:
+    genv = global_environment_from(args)
+    found = genv.nearest(args.point, args.k)
+    data = {"candidates": [{"index": list(i), "tip": [float(v) for v in t], "error": e}
+                           for i, t, e in found]}
+    emit(data, args.json, [f"{list(i)}: error {e:.3f} mm" for i, _, e in found])
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from crplan.plots.environment import plot_environment, plot_global_environment
+
+    if args.sections == 1 or args.index is None:
+        if args.index is not None:
+            raise ParameterError("--index needs --sections 2 (the Fig. 9 global view)")
+        out = plot_environment(environment_from(args), args.out)
+    else:
+        if args.sections != 2:
+            raise ParameterError(f"sections {args.sections}: the global figure draws 2 sections")
+        genv = global_environment_from(args)
+        genv.sections[0].check_index(args.index)
+        out = plot_global_environment(genv, args.index, args.out)
+    print(out, file=sys.stderr)
+    return 0

@@ -1,0 +1,80 @@
+"""A robot that plans, executes and records: environments + wear store + planners."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from crplan.decision.criteria import SectionWear
+from crplan.geometry.environments import build_environment
+from crplan.geometry.global_environment import GlobalEnvironment
+from crplan.geometry.section import SectionParameters
+from crplan.planners.base import Planner, PlanResult
+from crplan.planners.robot_plan import plan_robot
+from crplan.wear.store import Move, WearStore
+
+
+class Robot:
+    """A robot of a wear store, with its environments, current pose and wear.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from crplan.planners import make_planner
+    >>> store = WearStore.create(os.path.join(tempfile.mkdtemp(), "f.db"))
+    >>> store.add_robot("r", build_environment(1), sections=2)
+    >>> robot = Robot(store, "r")
+    >>> result = robot.plan(make_planner("optimal"), [3, 14], [1, 1, 1, 1])
+    >>> robot.execute(result)
+    1
+    >>> robot.pose
+    (3, 14)
+    """
+
+    def __init__(self, store: WearStore, name: str) -> None:
+        self.store = store
+        self.name = name
+        rec = store.robot(name)
+        section = SectionParameters(rec.radius, rec.motor_range, rec.steps_per_move)
+        env = build_environment(rec.environment, section)
+        self.environment = GlobalEnvironment.uniform(env, rec.sections, rec.composition)
+
+    @property
+    def pose(self) -> tuple[int, ...]:
+        return self.store.robot(self.name).pose
+
+    def wear(self) -> list[SectionWear]:
+        """Wear factors of every section, read from the store now."""
+        steps = self.store.motor_steps(self.name)
+        mean = float(steps.mean())
+        return [
+            SectionWear.from_counts(
+                steps[k], mean, self.store.segment_traversals(self.name, k, env))
+            for k, env in enumerate(self.environment.sections)
+        ]
+
+    def plan(
+        self,
+        planner: Planner,
+        goal: Sequence[int] | None,
+        weights: Sequence[float],
+        *,
+        goal_point: Sequence[float] | None = None,
+        seed: int | None = None,
+        rng: np.random.Generator | None = None,
+        use_wear: bool = True,
+    ) -> PlanResult:
+        """Plan from the current pose, with the stored wear feeding the criteria."""
+        return plan_robot(
+            self.environment, planner, self.pose, goal, weights, goal_point=goal_point,
+            wear=self.wear() if use_wear else None, seed=seed, rng=rng,
+        )
+
+    def execute(self, result: PlanResult) -> int:
+        """Record an executed plan (one transaction); returns the move id."""
+        return self.store.execute(
+            self.name, self.environment.sections,
+            Move(paths=[s.path for s in result.sections], planner=result.planner,
+                 params=result.params, weights=result.weights,
+                 criteria=result.criteria_totals(), fitness=result.fitness))

@@ -1,0 +1,423 @@
+"""The wear store (SPEC §6): one SQLite file per fleet.
+
+Tables: ``meta`` (application tag, schema version), ``robots`` (sections, environment,
+parameters, pose), ``motors`` (lifetime steps), ``segments`` (traversal counts) and
+``moves`` (an append-only log of executed plans). Executing a plan updates all of them
+in one ``BEGIN IMMEDIATE`` transaction, so a crash never leaves a half-recorded move and
+concurrent writers queue instead of losing updates (WAL, busy timeout).
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+import numpy as np
+
+from crplan.errors import MotorRangeError, ParameterError, WearStoreError
+from crplan.geometry.environments import Environment
+
+APPLICATION = "crplan-wear-store"
+SCHEMA_VERSION = 1
+BUSY_TIMEOUT_S = 60.0
+
+_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE robots (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL UNIQUE,
+    environment INTEGER NOT NULL,
+    sections INTEGER NOT NULL,
+    radius REAL NOT NULL,
+    motor_range INTEGER NOT NULL,
+    steps_per_move INTEGER NOT NULL,
+    composition TEXT NOT NULL,
+    pose TEXT NOT NULL,
+    created_utc TEXT NOT NULL
+);
+CREATE TABLE motors (
+    robot_id INTEGER NOT NULL REFERENCES robots(id) ON DELETE CASCADE,
+    section INTEGER NOT NULL,
+    motor INTEGER NOT NULL,
+    steps INTEGER NOT NULL DEFAULT 0,
+    PRIMARY KEY (robot_id, section, motor)
+);
+CREATE TABLE segments (
+    robot_id INTEGER NOT NULL REFERENCES robots(id) ON DELETE CASCADE,
+    section INTEGER NOT NULL,
+    u INTEGER NOT NULL,
+    v INTEGER NOT NULL,
+    traversals INTEGER NOT NULL,
+    PRIMARY KEY (robot_id, section, u, v)
+);
+CREATE TABLE moves (
+    id INTEGER PRIMARY KEY,
+    robot_id INTEGER NOT NULL REFERENCES robots(id) ON DELETE CASCADE,
+    utc TEXT NOT NULL,
+    planner TEXT NOT NULL,
+    params TEXT NOT NULL,
+    weights TEXT NOT NULL,
+    paths TEXT NOT NULL,
+    motor_steps TEXT NOT NULL,
+    criteria TEXT NOT NULL,
+    fitness REAL NOT NULL
+);
+CREATE INDEX moves_robot ON moves(robot_id);
+"""
+
+
+@dataclass(frozen=True)
+class RobotRecord:
+    id: int
+    name: str
+    environment: int
+    sections: int
+    radius: float
+    motor_range: int
+    steps_per_move: int
+    composition: str
+    pose: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Move:
+    """What one executed plan does to a robot: paths per section and its scores."""
+
+    paths: list[list[int]]
+    planner: str = "manual"
+    params: dict[str, Any] | None = None
+    weights: list[float] | None = None
+    criteria: dict[str, float] | None = None
+    fitness: float = 0.0
+
+
+class WearStore:
+    """A crplan wear store file.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from crplan.geometry.environments import build_environment
+    >>> path = os.path.join(tempfile.mkdtemp(), "fleet.db")
+    >>> store = WearStore.create(path)
+    >>> env = build_environment(2)
+    >>> store.add_robot("r1", env, sections=2)
+    >>> store.execute("r1", [env, env], Move(paths=[[30, 31], [30]]))
+    1
+    >>> store.motor_steps("r1").tolist()
+    [[70, 0], [0, 0]]
+    """
+
+    def __init__(self, path: str | Path, _conn: sqlite3.Connection) -> None:
+        self.path = Path(path)
+        self._conn = _conn
+
+    # ------------------------------------------------------------- opening
+    @classmethod
+    def create(cls, path: str | Path) -> "WearStore":
+        """Open ``path``, creating an empty store if the file does not exist."""
+        p = Path(path)
+        if p.exists() and p.stat().st_size > 0:
+            return cls.open(p)
+        if p.parent and not p.parent.exists():
+            raise WearStoreError(f"database folder {str(p.parent)!r} does not exist")
+        conn = _connect(p)
+        try:
+            with _transaction(conn):
+                if not _has_table(conn, "meta"):
+                    for stmt in _SCHEMA.strip().split(";"):
+                        if stmt.strip():
+                            conn.execute(stmt)
+                    conn.execute("INSERT INTO meta VALUES ('application', ?)", (APPLICATION,))
+                    conn.execute("INSERT INTO meta VALUES ('schema_version', ?)",
+                                 (str(SCHEMA_VERSION),))
+        except sqlite3.DatabaseError as exc:
+            conn.close()
+            raise WearStoreError(f"{str(p)!r} is not a crplan wear store: {exc}") from None
+        store = cls(p, conn)
+        store._check()
+        return store
+
+    @classmethod
+    def open(cls, path: str | Path) -> "WearStore":
+        """Open an existing store; clear errors for a missing file, a foreign database or
+        a newer schema, and nothing is changed."""
+        p = Path(path)
+        if not p.exists():
+            raise WearStoreError(f"wear store {str(p)!r} does not exist (create it with "
+                                 f"'crplan wear init')")
+        try:
+            conn = _connect(p)
+        except sqlite3.DatabaseError as exc:
+            raise WearStoreError(f"{str(p)!r} is not a crplan wear store: {exc}") from None
+        store = cls(p, conn)
+        store._check()
+        return store
+
+    def _check(self) -> None:
+        try:
+            if not _has_table(self._conn, "meta"):
+                raise WearStoreError(f"{str(self.path)!r} is not a crplan wear store "
+                                     f"(no meta table)")
+            meta = dict(self._conn.execute("SELECT key, value FROM meta").fetchall())
+        except sqlite3.DatabaseError as exc:
+            self._conn.close()
+            raise WearStoreError(f"{str(self.path)!r} is not a crplan wear store: {exc}") from None
+        if meta.get("application") != APPLICATION:
+            self._conn.close()
+            raise WearStoreError(f"{str(self.path)!r} is not a crplan wear store "
+                                 f"(application {meta.get('application')!r})")
+        version = int(meta.get("schema_version", "0"))
+        if version > SCHEMA_VERSION:
+            self._conn.close()
+            raise WearStoreError(
+                f"{str(self.path)!r} has schema version {version}; this crplan reads versions "
+                f"up to {SCHEMA_VERSION}: upgrade crplan"
+            )
+
+    def close(self) -> None:
+        self._conn.close()
+
+    def __enter__(self) -> "WearStore":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------- robots
+    def add_robot(
+        self, name: str, env: Environment, sections: int, composition: str = "translate",
+        pose: Sequence[int] | None = None,
+    ) -> None:
+        """Register a robot whose sections all use ``env``; pose defaults to straight up."""
+        if not name or not isinstance(name, str):
+            raise ParameterError(f"robot name {name!r}: expected a non-empty string")
+        if not isinstance(sections, int) or sections < 1:
+            raise ParameterError(f"sections {sections!r}: expected a whole number >= 1")
+        pose_t = [env.straight_up] * sections if pose is None else [int(x) for x in pose]
+        if len(pose_t) != sections:
+            raise ParameterError(f"pose {pose_t}: expected {sections} indices")
+        for k in pose_t:
+            env.check_index(k, "pose index")
+        s = env.section
+        with _transaction(self._conn):
+            if self._conn.execute("SELECT 1 FROM robots WHERE name = ?", (name,)).fetchone():
+                raise WearStoreError(f"robot {name!r} already exists in {str(self.path)!r}")
+            cur = self._conn.execute(
+                "INSERT INTO robots (name, environment, sections, radius, motor_range, "
+                "steps_per_move, composition, pose, created_utc) VALUES (?,?,?,?,?,?,?,?,?)",
+                (name, env.kind, sections, s.radius, s.motor_range, s.steps_per_move,
+                 composition, json.dumps(pose_t), _utc()),
+            )
+            rid = cur.lastrowid
+            self._conn.executemany(
+                "INSERT INTO motors (robot_id, section, motor, steps) VALUES (?,?,?,0)",
+                [(rid, k, m) for k in range(sections) for m in (1, 2)],
+            )
+
+    def robots(self) -> list[RobotRecord]:
+        rows = self._conn.execute(
+            "SELECT id, name, environment, sections, radius, motor_range, steps_per_move, "
+            "composition, pose FROM robots ORDER BY id").fetchall()
+        return [RobotRecord(*r[:8], tuple(json.loads(r[8]))) for r in rows]
+
+    def robot(self, name: str) -> RobotRecord:
+        for r in self.robots():
+            if r.name == name:
+                return r
+        known = ", ".join(r.name for r in self.robots()) or "none"
+        raise WearStoreError(f"robot {name!r} is not in {str(self.path)!r} (robots: {known})")
+
+    # ------------------------------------------------------------- reading
+    def motor_steps(self, name: str) -> np.ndarray:
+        """Lifetime steps, shape (sections, 2)."""
+        r = self.robot(name)
+        out = np.zeros((r.sections, 2), dtype=np.int64)
+        for sec, mot, steps in self._conn.execute(
+                "SELECT section, motor, steps FROM motors WHERE robot_id = ?", (r.id,)):
+            out[sec, mot - 1] = steps
+        return out
+
+    def segment_traversals(self, name: str, section: int, env: Environment) -> np.ndarray:
+        """Traversal count of each edge of ``env`` for one section, shape (E,)."""
+        r = self.robot(name)
+        out = np.zeros(env.n_edges, dtype=np.int64)
+        rows = self._conn.execute(
+            "SELECT u, v, traversals FROM segments WHERE robot_id = ? AND section = ?",
+            (r.id, section)).fetchall()
+        if rows:
+            arr = np.array(rows, dtype=np.int64)
+            eid = env.edge_ids(arr[:, 0], arr[:, 1])
+            out[eid[eid >= 0]] = arr[eid >= 0, 2]
+        return out
+
+    def top_segments(self, name: str, limit: int = 10) -> list[dict[str, int]]:
+        r = self.robot(name)
+        rows = self._conn.execute(
+            "SELECT section, u, v, traversals FROM segments WHERE robot_id = ? "
+            "ORDER BY traversals DESC, section, u, v LIMIT ?", (r.id, limit)).fetchall()
+        return [{"section": s + 1, "u": u, "v": v, "traversals": t} for s, u, v, t in rows]
+
+    def moves(self, name: str | None = None) -> list[dict[str, Any]]:
+        q = ("SELECT m.id, r.name, m.utc, m.planner, m.params, m.weights, m.paths, "
+             "m.motor_steps, m.criteria, m.fitness FROM moves m JOIN robots r ON r.id = "
+             "m.robot_id")
+        args: tuple[Any, ...] = ()
+        if name is not None:
+            q += " WHERE r.id = ?"
+            args = (self.robot(name).id,)
+        rows = self._conn.execute(q + " ORDER BY m.id", args).fetchall()
+        return [
+            {"id": i, "robot": rn, "utc": utc, "planner": pl, "params": json.loads(pa),
+             "weights": json.loads(w), "paths": json.loads(p), "motor_steps": json.loads(ms),
+             "criteria": json.loads(c), "fitness": f}
+            for i, rn, utc, pl, pa, w, p, ms, c, f in rows
+        ]
+
+    def move_count(self, name: str) -> int:
+        r = self.robot(name)
+        return int(self._conn.execute(
+            "SELECT COUNT(*) FROM moves WHERE robot_id = ?", (r.id,)).fetchone()[0])
+
+    # ------------------------------------------------------------- writing
+    def execute(self, name: str, envs: Sequence[Environment], move: Move) -> int:
+        """Record an executed plan in one transaction; returns the move's id.
+
+        Every check (pose, validity, motor range) happens before anything is written.
+        """
+        r = self.robot(name)
+        if len(move.paths) != r.sections or len(envs) != r.sections:
+            raise ParameterError(f"move with {len(move.paths)} paths: robot {name!r} has "
+                                 f"{r.sections} sections")
+        steps = np.zeros((r.sections, 2), dtype=np.int64)
+        traversed: list[tuple[int, int, int]] = []
+        for k, (env, path) in enumerate(zip(envs, move.paths)):
+            bad = env.first_invalid_step(path)
+            if bad is not None:
+                raise ParameterError(f"section {k + 1} path steps {bad[0]}->{bad[1]} between "
+                                     f"points that are not neighbours; nothing recorded")
+            _check_motor_range(env, path, k)
+            p = np.asarray(path, dtype=np.int64)
+            if len(p) > 1:
+                eid = env.edge_ids(p[:-1], p[1:])
+                np.add.at(steps[k], env.edge_motor[eid].astype(np.int64) - 1,
+                          env.edge_steps[eid])
+                a, b = np.minimum(p[:-1], p[1:]), np.maximum(p[:-1], p[1:])
+                traversed += [(k, int(x), int(y)) for x, y in zip(a, b)]
+        with _transaction(self._conn):
+            pose = tuple(json.loads(self._conn.execute(
+                "SELECT pose FROM robots WHERE id = ?", (r.id,)).fetchone()[0]))
+            starts = tuple(int(p[0]) for p in move.paths)
+            if starts != pose:
+                raise ParameterError(f"move starts at {list(starts)} but robot {name!r} is at "
+                                     f"{list(pose)}; nothing recorded")
+            self._conn.executemany(
+                "UPDATE motors SET steps = steps + ? WHERE robot_id = ? AND section = ? "
+                "AND motor = ?",
+                [(int(steps[k, m]), r.id, k, m + 1) for k in range(r.sections) for m in (0, 1)
+                 if steps[k, m]])
+            self._conn.executemany(
+                "INSERT INTO segments (robot_id, section, u, v, traversals) VALUES (?,?,?,?,1) "
+                "ON CONFLICT(robot_id, section, u, v) DO UPDATE SET traversals = traversals + 1",
+                [(r.id, k, a, b) for k, a, b in traversed])
+            cur = self._conn.execute(
+                "INSERT INTO moves (robot_id, utc, planner, params, weights, paths, motor_steps, "
+                "criteria, fitness) VALUES (?,?,?,?,?,?,?,?,?)",
+                (r.id, _utc(), move.planner, json.dumps(move.params or {}, default=str),
+                 json.dumps(move.weights or []), json.dumps(move.paths),
+                 json.dumps(steps.tolist()), json.dumps(move.criteria or {}),
+                 float(move.fitness)))
+            self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
+                               (json.dumps([int(p[-1]) for p in move.paths]), r.id))
+            return int(cur.lastrowid or 0)
+
+    def reset(self, name: str) -> None:
+        """Forget a robot's wear history and log; pose back to straight up."""
+        r = self.robot(name)
+        from crplan.geometry.environments import build_environment  # noqa: PLC0415
+        from crplan.geometry.section import SectionParameters  # noqa: PLC0415
+
+        up = build_environment(r.environment, SectionParameters(
+            r.radius, r.motor_range, r.steps_per_move)).straight_up
+        with _transaction(self._conn):
+            self._conn.execute("UPDATE motors SET steps = 0 WHERE robot_id = ?", (r.id,))
+            self._conn.execute("DELETE FROM segments WHERE robot_id = ?", (r.id,))
+            self._conn.execute("DELETE FROM moves WHERE robot_id = ?", (r.id,))
+            self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
+                               (json.dumps([up] * r.sections), r.id))
+
+    def export(self) -> dict[str, Any]:
+        """Everything in the store as plain data."""
+        out: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "robots": []}
+        for r in self.robots():
+            segs = self._conn.execute(
+                "SELECT section, u, v, traversals FROM segments WHERE robot_id = ? "
+                "ORDER BY section, u, v", (r.id,)).fetchall()
+            out["robots"].append({
+                "name": r.name, "environment": r.environment, "sections": r.sections,
+                "radius": r.radius, "motor_range": r.motor_range,
+                "steps_per_move": r.steps_per_move, "composition": r.composition,
+                "pose": list(r.pose), "motor_steps": self.motor_steps(r.name).tolist(),
+                "segments": [{"section": s + 1, "u": u, "v": v, "traversals": t}
+                             for s, u, v, t in segs],
+                "moves": self.moves(r.name),
+            })
+        return out
+
+
+def _check_motor_range(env: Environment, path: Sequence[int], section: int) -> None:
+    """A motion never commands a motor beyond +-M/2 (SPEC §9)."""
+    half = env.section.motor_range // 2
+    m = env.section.steps_per_move
+    for fam in (env.motor1_first_coordinates, env.motor2_first_coordinates):
+        c = fam[np.asarray(path, dtype=np.int64)]
+        present = c[:, 0] != np.iinfo(np.int32).min
+        if np.any(np.abs(c[present]) * m > half):
+            raise MotorRangeError(f"section {section + 1} path would drive a motor beyond "
+                                  f"+-{half} steps; nothing recorded")
+
+
+def _connect(path: Path) -> sqlite3.Connection:
+    conn = sqlite3.connect(str(path), timeout=BUSY_TIMEOUT_S, isolation_level=None)
+    conn.execute(f"PRAGMA busy_timeout = {int(BUSY_TIMEOUT_S * 1000)}")
+    mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()
+    if mode and str(mode[0]).lower() != "wal":  # pragma: no cover - network filesystems
+        conn.execute("PRAGMA journal_mode = DELETE")
+    conn.execute("PRAGMA synchronous = FULL")
+    conn.execute("PRAGMA foreign_keys = ON")
+    return conn
+
+
+def _has_table(conn: sqlite3.Connection, name: str) -> bool:
+    return conn.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND name=?",
+                        (name,)).fetchone() is not None
+
+
+@contextmanager
+def _transaction(conn: sqlite3.Connection) -> Iterator[None]:
+    """``BEGIN IMMEDIATE`` takes the write lock up front: read-modify-write never races."""
+    for attempt in range(50):
+        try:
+            conn.execute("BEGIN IMMEDIATE")
+            break
+        except sqlite3.OperationalError as exc:  # pragma: no cover - heavy contention
+            if "locked" not in str(exc) or attempt == 49:
+                raise WearStoreError(f"wear store is locked: {exc}") from None
+            time.sleep(0.05)
+    try:
+        yield
+    except BaseException:
+        conn.execute("ROLLBACK")
+        raise
+    else:
+        conn.execute("COMMIT")
+
+
+def _utc() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")

@@ -93,7 +93,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from crplan.plots.environment import plot_paths
 
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], args.plot,
-                   title=f"{result.planner}: F = {result.fitness:.2f}")
+                   title=f"{result.planner}: F = {result.fitness:.2f}",
+                   goals=[sec.goal for sec in result.sections])
     lines = [f"{result.planner}: F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms), "
              f"reached {result.reached}"]
     for k, s in enumerate(result.sections):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 from crplan.errors import ParameterError
@@ -28,10 +29,14 @@ def make_planner(name: str, **params: Any) -> Planner:
     """A planner by its registry name, configured with keyword parameters."""
     if name not in PLANNERS:
         raise ParameterError(f"planner {name!r}: expected one of {', '.join(sorted(PLANNERS))}")
-    try:
-        return PLANNERS[name](**params)
-    except TypeError as exc:
-        raise ParameterError(f"planner {name!r}: {exc}") from None
+    cls = PLANNERS[name]
+    accepted = [k for k, v in inspect.signature(cls.__init__).parameters.items()
+                if k != "self" and v.kind == v.KEYWORD_ONLY]
+    for key in params:
+        if key not in accepted:
+            raise ParameterError(f"planner {name!r} has no parameter {key!r} (accepted: "
+                                 f"{', '.join(accepted) or 'none'})")
+    return cls(**params)
 
 
 __all__ = ["PLANNERS", "Planner", "PlanResult", "SectionResult", "SectionSearch",

@@ -98,7 +98,7 @@ def plot_global_environment(genv: GlobalEnvironment, lower_index: int, out: str 
 
 def plot_paths(
     genv: GlobalEnvironment, paths: Sequence[tuple[str, Sequence[Sequence[int]]]],
-    out: str | Path, title: str = "Planned paths",
+    out: str | Path, title: str = "Planned paths", goals: Sequence[int] | None = None,
 ) -> Path:
     """Fig. 18-like figure: each section's environment with the planned path(s)."""
     n = genv.n_sections
@@ -116,6 +116,9 @@ def plot_paths(
             ax.plot(*p.T, color=colour, lw=2.5, label=label)
             ax.scatter(*p[0], s=50, c=colour, marker="o", edgecolors="k")
             ax.scatter(*p[-1], s=80, c=colour, marker="X", edgecolors="k")
+        if goals is not None:
+            ax.scatter(*env.points[goals[k]], s=160, c="gold", marker="*", edgecolors="k",
+                       label=f"goal {goals[k]}", depthshade=False)
         ax.view_init(elev=30, azim=-60)
         if k == 0:
             ax.legend(loc="upper left", fontsize=8)

@@ -1,0 +1,168 @@
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from crplan.errors import MotorRangeError, ParameterError, WearStoreError
+from crplan.wear.store import SCHEMA_VERSION, Move, WearStore
+
+WORKER = Path(__file__).with_name("worker.py")
+
+
+@pytest.fixture
+def store(tmp_path, env2):
+    s = WearStore.create(tmp_path / "fleet.db")
+    s.add_robot("r", env2, sections=2)
+    yield s
+    s.close()
+
+
+def assert_consistent(store, name, envs):
+    """Totals equal what the logged moves imply; every logged move is complete."""
+    moves = store.moves(name)
+    steps = np.zeros((len(envs), 2), dtype=np.int64)
+    for m in moves:
+        assert m["paths"] and all(m["paths"])
+        steps += np.array(m["motor_steps"])
+        implied = np.zeros((len(envs), 2), dtype=np.int64)
+        for k, (env, p) in enumerate(zip(envs, m["paths"])):
+            if len(p) > 1:
+                eid = env.edge_ids(p[:-1], p[1:])
+                assert np.all(eid >= 0)
+                np.add.at(implied[k], env.edge_motor[eid] - 1, env.edge_steps[eid])
+        assert np.array_equal(implied, np.array(m["motor_steps"]))
+    assert np.array_equal(store.motor_steps(name), steps)
+    for k, env in enumerate(envs):
+        t = np.zeros(env.n_edges, dtype=np.int64)
+        for m in moves:
+            p = m["paths"][k]
+            if len(p) > 1:
+                np.add.at(t, env.edge_ids(p[:-1], p[1:]), 1)
+        assert np.array_equal(store.segment_traversals(name, k, env), t)
+    if moves:
+        assert list(store.robot(name).pose) == [p[-1] for p in moves[-1]["paths"]]
+    return len(moves)
+
+
+def test_execute_updates_everything(store, env2):
+    mid = store.execute("r", [env2, env2], Move(paths=[[30, 31, 32], [30, 20]], planner="x",
+                                                 weights=[1, 1, 1, 1], fitness=3.5))
+    assert mid == 1
+    assert store.motor_steps("r").tolist() == [[140, 0], [0, 70]]
+    assert store.robot("r").pose == (32, 20)
+    assert store.move_count("r") == 1
+    assert store.moves("r")[0]["fitness"] == 3.5
+    assert_consistent(store, "r", [env2, env2])
+    store.execute("r", [env2, env2], Move(paths=[[32, 31], [20]]))
+    t = store.segment_traversals("r", 0, env2)
+    assert t[env2.edge_ids([30], [31])[0]] == 1 and t[env2.edge_ids([31], [32])[0]] == 2
+    assert store.top_segments("r", 1)[0]["traversals"] == 2
+
+
+def test_refused_moves_change_nothing(store, env2):
+    before = store.export()
+    with pytest.raises(ParameterError, match="nothing recorded"):
+        store.execute("r", [env2, env2], Move(paths=[[31, 32], [30]]))  # wrong start
+    with pytest.raises(ParameterError, match="not neighbours"):
+        store.execute("r", [env2, env2], Move(paths=[[30, 60], [30]]))
+    with pytest.raises(ParameterError, match="2 sections"):
+        store.execute("r", [env2, env2], Move(paths=[[30]]))
+    assert store.export() == before
+
+
+def test_motor_range_is_checked_before_writing(store, env2, monkeypatch):
+    import crplan.wear.store as ws
+
+    before = store.export()
+    bad = env2.motor1_first_coordinates.copy()
+    bad[31] = [6, 0]  # pretend point 31 lies beyond +-350 steps
+    monkeypatch.setattr(env2, "motor1_first_coordinates", bad)
+    with pytest.raises(MotorRangeError, match="350"):
+        store.execute("r", [env2, env2], Move(paths=[[30, 31], [30]]))
+    monkeypatch.undo()
+    assert store.export() == before
+    assert ws  # module imported for the monkeypatch target's sake
+
+
+def test_missing_robot_foreign_file_newer_schema(tmp_path, store):
+    with pytest.raises(WearStoreError, match="robot 'nobody'"):
+        store.robot("nobody")
+    with pytest.raises(WearStoreError, match="does not exist"):
+        WearStore.open(tmp_path / "nope.db")
+    junk = tmp_path / "junk.db"
+    junk.write_bytes(b"this is not sqlite at all" * 100)
+    with pytest.raises(WearStoreError, match="not a crplan wear store"):
+        WearStore.open(junk)
+    assert junk.read_bytes() == b"this is not sqlite at all" * 100
+    other = tmp_path / "other.db"
+    c = sqlite3.connect(other)
+    c.execute("CREATE TABLE x (a)")
+    c.commit()
+    c.close()
+    with pytest.raises(WearStoreError, match="no meta table"):
+        WearStore.open(other)
+    newer = tmp_path / "newer.db"
+    WearStore.create(newer).close()
+    c = sqlite3.connect(newer)
+    c.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION + 1),))
+    c.commit()
+    c.close()
+    with pytest.raises(WearStoreError, match="schema version"):
+        WearStore.open(newer)
+
+
+def test_duplicate_robot_and_reset(store, env2):
+    with pytest.raises(WearStoreError, match="already exists"):
+        store.add_robot("r", env2, 2)
+    store.execute("r", [env2, env2], Move(paths=[[30, 31], [30]]))
+    store.reset("r")
+    assert store.motor_steps("r").sum() == 0 and store.move_count("r") == 0
+    assert store.robot("r").pose == (30, 30)
+
+
+def test_export_is_json(store, env2):
+    store.execute("r", [env2, env2], Move(paths=[[30, 31], [30]]))
+    data = json.loads(json.dumps(store.export()))
+    assert data["robots"][0]["motor_steps"] == [[70, 0], [0, 0]]
+
+
+def _spawn(db, n, seed):
+    env = dict(os.environ)
+    return subprocess.Popen([sys.executable, str(WORKER), str(db), "r", str(n), str(seed)],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def test_sigkill_never_leaves_a_half_recorded_move(tmp_path, env2):
+    db = tmp_path / "crash.db"
+    with WearStore.create(db) as s:
+        s.add_robot("r", env2, sections=2)
+    rng = np.random.default_rng(7)
+    counts = []
+    for k in range(20):
+        proc = _spawn(db, -1, k)
+        time.sleep(float(rng.uniform(0.4, 0.9)))  # import time plus some executed moves
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        with WearStore.open(db) as s:
+            counts.append(assert_consistent(s, "r", [env2, env2]))
+    assert counts[-1] > 20  # the children really were killed mid-work, many times over
+    assert len(set(counts)) > 10
+
+
+def test_four_processes_lose_no_update(tmp_path, env2):
+    db = tmp_path / "busy.db"
+    with WearStore.create(db) as s:
+        s.add_robot("r", env2, sections=2)
+    procs = [_spawn(db, 250, k) for k in range(4)]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err.decode()
+    with WearStore.open(db) as s:
+        assert assert_consistent(s, "r", [env2, env2]) == 1000

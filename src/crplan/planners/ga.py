@@ -81,24 +81,22 @@ class GeneticPlanner(Planner):
 
     # ------------------------------------------------------------------ operators
     def _random_walk(
-        self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
+        self, neighbours: "_Neighbours", start: int, goal: int, rng: np.random.Generator
     ) -> Chromosome:
         """Neighbour random walk from the start; stops at the goal or the length limit.
         Avoids immediate returns, dead ends and, where it can, points already visited."""
-        env = objective.env
-        indptr, nbr, _ = env.adjacency
-        degree = np.diff(indptr)
         genes = [start]
         seen = {start}
+        draws = rng.random(self.max_genes).tolist()
         while genes[-1] != goal and len(genes) < self.max_genes:
             here = genes[-1]
-            options = nbr[indptr[here] : indptr[here + 1]]
+            options = neighbours(here)
             prev = genes[-2] if len(genes) > 1 else -1
-            good = [int(o) for o in options
-                    if o != prev and o not in seen and (degree[o] > 1 or o == goal)]
+            good = [o for o in options
+                    if o != prev and o not in seen and (o == goal or len(neighbours(o)) > 1)]
             if not good:
-                good = [int(o) for o in options if o != prev] or [int(o) for o in options]
-            nxt = good[int(rng.integers(len(good)))]
+                good = [o for o in options if o != prev] or list(options)
+            nxt = good[int(draws[len(genes)] * len(good))]
             genes.append(nxt)
             seen.add(nxt)
         return tuple(genes)
@@ -141,7 +139,8 @@ class GeneticPlanner(Planner):
                     cache[c] = (float(f), int(inv))
             return np.array([cache[c][0] for c in pop])
 
-        pop = [self._random_walk(objective, start, goal, rng) for _ in range(self.population)]
+        neighbours = _Neighbours(objective)
+        pop = [self._random_walk(neighbours, start, goal, rng) for _ in range(self.population)]
         fit = evaluate(pop)
         for _ in range(self.generations):
             parents = [pop[i] for i in self._roulette(fit, rng)]
@@ -158,6 +157,21 @@ class GeneticPlanner(Planner):
         if self.repair_to_goal and path[-1] != goal:
             path = path + dijkstra_path(objective.edge_weight, objective.env, path[-1], goal)[1:]
         return SectionSearch(path, evaluations=len(cache))
+
+
+class _Neighbours:
+    """Neighbour lists as plain Python lists, built lazily (cheap at a million points)."""
+
+    def __init__(self, objective: MultiFitness) -> None:
+        self._indptr, self._nbr, _ = objective.env.adjacency
+        self._cache: dict[int, list[int]] = {}
+
+    def __call__(self, node: int) -> list[int]:
+        got = self._cache.get(node)
+        if got is None:
+            got = self._nbr[self._indptr[node] : self._indptr[node + 1]].tolist()
+            self._cache[node] = got
+        return got
 
 
 def _best_valid(

@@ -1,0 +1,31 @@
+"""``crplan bench``: run the benchmark suites and write a table."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from crplan.experiments.bench import SUITES, format_table, machine, run_suites, write
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="benchmark suites (paper, resolution, hardware)",
+                       description="Timings of the planners, written as a table. Timings "
+                       "are of this machine; the paper's Table 5 is of another.")
+    p.add_argument("--suite", choices=SUITES + ("all",), default="all")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions")
+    p.add_argument("--out", default="results/bench", help="folder for bench.md and bench.json")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bench)
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    suites = list(SUITES) if args.suite == "all" else [args.suite]
+    rows = run_suites(suites, quick=args.quick)
+    write(rows, Path(args.out))
+    if args.json:
+        print(json.dumps({"machine": machine(), "rows": rows}, indent=2))
+    else:
+        print(format_table(rows))
+    return 0

@@ -26,6 +26,8 @@ from crplan.geometry.environments import Environment
 APPLICATION = "crplan-wear-store"
 SCHEMA_VERSION = 1
 BUSY_TIMEOUT_S = 60.0
+#: Path of a store kept in memory (simulations): same code, no file, no fsync.
+MEMORY = ":memory:"
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -122,6 +124,14 @@ class WearStore:
     @classmethod
     def create(cls, path: str | Path) -> "WearStore":
         """Open ``path``, creating an empty store if the file does not exist."""
+        if str(path) == MEMORY:
+            conn = sqlite3.connect(MEMORY, isolation_level=None)
+            for stmt in _SCHEMA.strip().split(";"):
+                if stmt.strip():
+                    conn.execute(stmt)
+            conn.execute("INSERT INTO meta VALUES ('application', ?)", (APPLICATION,))
+            conn.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            return cls(MEMORY, conn)
         p = Path(path)
         if p.exists() and p.stat().st_size > 0:
             return cls.open(p)

@@ -1,0 +1,39 @@
+"""``crplan reproduce``: the paper's experiments with one command."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from crplan.errors import ParameterError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "reproduce", help="run every experiment of the paper's section 5 into a folder",
+        description="Table 4, Figs. A1-A2, Figs. 19-20, Table 5 and the paper's claims, with "
+        "CSV tables, PNG figures, report.md, report.html and manifest.json.")
+    p.add_argument("--out", default="results", help="output folder (default results)")
+    p.add_argument("--seeds", type=int, default=5, help="seeds for the randomised parts")
+    p.add_argument("--quick", action="store_true",
+                   help="fewer tasks, runs and resolutions (about a minute)")
+    p.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=cmd_reproduce)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from crplan.experiments.paper import Settings
+    from crplan.experiments.reproduce import reproduce
+
+    if args.seeds < 1:
+        raise ParameterError(f"seeds {args.seeds}: expected a whole number >= 1")
+    if args.jobs is not None and args.jobs < 1:
+        raise ParameterError(f"jobs {args.jobs}: expected a whole number >= 1")
+    settings = Settings.quick(min(args.seeds, 2)) if args.quick else Settings(
+        seeds=tuple(range(args.seeds)))
+    manifest = reproduce(Path(args.out), settings, jobs=args.jobs,
+                         progress=not args.no_progress)
+    print(json.dumps({"out": args.out, "timings_s": manifest["timings_s"]}, indent=2))
+    return 0

@@ -1,0 +1,167 @@
+"""The paper's experiments (§5, SPEC §8), side by side with the published numbers.
+
+Work is split in units that run in parallel processes; every unit seeds its own
+``numpy.random.Generator`` from (seed, unit), so the same seeds give the same tables
+whatever ``--jobs`` is.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import statistics
+import time
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
+from crplan.decision.ahp import preset_weights
+from crplan.geometry.environments import build_environment
+from crplan.geometry.global_environment import GlobalEnvironment
+from crplan.geometry.section import SectionParameters
+from crplan.planners import make_planner
+from crplan.planners.robot_plan import plan_robot
+
+START = (50, 47, 30, 30)
+GOAL = (3, 14, 60, 29)
+ROBOTS = [(1, 2), (1, 4), (2, 2), (2, 4)]  # (environment, sections)
+COMBINATIONS = tuple(range(1, 16))
+TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Settings:
+    seeds: tuple[int, ...] = (0, 1, 2, 3, 4)
+    tasks: int = 100
+    timing_runs: int = 100
+    resolutions: tuple[int, ...] = (11, 21, 51, 101)
+    resolution_pairs: int = 10
+
+    @classmethod
+    def quick(cls, seeds: int = 2) -> "Settings":
+        return cls(seeds=tuple(range(seeds)), tasks=10, timing_runs=3, resolutions=(11, 21),
+                   resolution_pairs=2)
+
+
+def _rng(seed: int, *key: int) -> np.random.Generator:
+    return np.random.default_rng([seed, *key])
+
+
+# ---------------------------------------------------------------------------- paper data
+def paper_table4() -> dict[tuple[int, int, int], dict[str, float]]:
+    text = resources.files("crplan.data").joinpath("table4_fitness.csv").read_text()
+    out = {}
+    for r in csv.DictReader(text.splitlines()):
+        for env in (1, 2):
+            out[(env, int(r["sections"]), int(r["combination"]))] = {
+                "ga": float(r[f"env{env}_ga"]), "astar": float(r[f"env{env}_astar"])}
+    return out
+
+
+def paper_paths() -> dict[tuple[int, int, int, str], list[list[int]]]:
+    d = json.loads(resources.files("crplan.data").joinpath("appendix_paths.json").read_text())
+    return {(r["environment"], r["sections"], r["combination"],
+             "astar" if r["planner"] == "A*" else "ga"): r["paths"] for r in d["records"]}
+
+
+def paper_table5() -> dict[tuple[int, int, str, int], float]:
+    text = resources.files("crplan.data").joinpath("table5_seconds.csv").read_text()
+    out = {}
+    for r in csv.DictReader(text.splitlines()):
+        name = "astar" if r["planner"] == "A*" else "ga"
+        for c in COMBINATIONS:
+            out[(int(r["environment"]), int(r["sections"]), name, c)] = float(r[f"c{c}"])
+    return out
+
+
+# ---------------------------------------------------------------------------- units
+def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
+    """Algorithm 1 for every combination: GA per seed, A*, optimal, relaxed optimal."""
+    g = GlobalEnvironment.uniform(build_environment(env_kind), sections)
+    start, goal = START[:sections], GOAL[:sections]
+    rows = []
+    for c in COMBINATIONS:
+        w = preset_weights(c)
+        det = {name: plan_robot(g, make_planner(name), start, goal, w, seed=0)
+               for name in ("astar", "optimal", "optimal-relaxed")}
+        ga = [plan_robot(g, make_planner("ga"), start, goal, w, rng=_rng(s, env_kind,
+                                                                         sections, c), seed=s)
+              for s in seeds]
+        rows.append({
+            "environment": env_kind, "sections": sections, "combination": c,
+            "ga": [r.fitness for r in ga], "ga_reached": [r.reached for r in ga],
+            "ga_paths": [[sec.path for sec in r.sections] for r in ga],
+            "astar": det["astar"].fitness,
+            "astar_paths": [sec.path for sec in det["astar"].sections],
+            "optimal": det["optimal"].fitness,
+            "optimal_relaxed": det["optimal-relaxed"].fitness,
+        })
+    return rows
+
+
+def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks: int
+               ) -> dict[str, Any]:
+    """Figs. 19-20: twin robots (GA, A*), same random goal sequence, own wear stores."""
+    from crplan.experiments.simulation import random_goals, run_task, twin_robot
+
+    w = preset_weights(combination)
+    twins = {name: twin_robot(env_kind, sections) for name in ("ga", "astar")}
+    goals = random_goals(twins["ga"].environment, tasks, _rng(seed, env_kind, sections, 99))
+    rng = _rng(seed, env_kind, sections, combination)
+    counts = {"astar_better": 0, "equal": 0, "ga_better": 0}
+    for goal in goals:
+        f = {name: run_task(robot, make_planner(name), goal, w, rng).planned.fitness
+             for name, robot in twins.items()}
+        d = f["astar"] - f["ga"]
+        if abs(d) <= TOL * max(1.0, abs(f["ga"])):
+            counts["equal"] += 1
+        elif d < 0:
+            counts["astar_better"] += 1
+        else:
+            counts["ga_better"] += 1
+    for robot in twins.values():
+        robot.store.close()
+    return {"environment": env_kind, "sections": sections, "combination": combination,
+            "seed": seed, **counts}
+
+
+def unit_timing(env_kind: int, sections: int, runs: int) -> list[dict[str, Any]]:
+    """Table 5: mean planning time of ``runs`` plans per planner and combination."""
+    g = GlobalEnvironment.uniform(build_environment(env_kind), sections)
+    start, goal = START[:sections], GOAL[:sections]
+    rows = []
+    for name in ("ga", "astar", "optimal"):
+        planner = make_planner(name)
+        for c in COMBINATIONS:
+            w = preset_weights(c)
+            times = []
+            for k in range(runs):
+                t = time.perf_counter()
+                plan_robot(g, planner, start, goal, w, seed=k)
+                times.append(time.perf_counter() - t)
+            rows.append({"environment": env_kind, "sections": sections, "planner": name,
+                         "combination": c, "seconds": statistics.mean(times)})
+    return rows
+
+
+def unit_resolution(env_kind: int, points_per_arc: int, pairs: int) -> list[dict[str, Any]]:
+    """Claim (3) beyond the paper's sizes: GA and A* time per section plan."""
+    env = build_environment(env_kind, SectionParameters(steps_per_move=700 // (points_per_arc - 1)))
+    g = GlobalEnvironment.uniform(env, 1)
+    rng = _rng(points_per_arc, env_kind)
+    pts = [(int(rng.integers(env.n_points)), int(rng.integers(env.n_points)))
+           for _ in range(pairs)]
+    rows = []
+    for name in ("ga", "astar", "optimal"):
+        planner = make_planner(name)
+        times = []
+        for k, (s, gl) in enumerate(pts):
+            t = time.perf_counter()
+            plan_robot(g, planner, [s], [gl], preset_weights(15), seed=k)
+            times.append(time.perf_counter() - t)
+        rows.append({"environment": env_kind, "points_per_arc": points_per_arc,
+                     "points": env.n_points, "planner": name,
+                     "seconds": statistics.median(times)})
+    return rows

@@ -1,0 +1,121 @@
+"""Figures of the paper's experiments: Table 4 bars, Figs. A1-A2 paths, Figs. 19-20
+stacked bars, Table 5 timings, and the resolution scaling."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from crplan.geometry.environments import build_environment
+from crplan.plots.environment import _save, draw_environment
+
+COMBOS = np.arange(1, 16)
+
+
+def plot_table4(rows: list[dict[str, Any]], out: Path) -> Path:
+    fig, axes = plt.subplots(2, 2, figsize=(14, 8.5), dpi=100)
+    for ax, (env, sec) in zip(axes.ravel(), [(1, 2), (1, 4), (2, 2), (2, 4)]):
+        sel = sorted((r for r in rows if r["environment"] == env and r["sections"] == sec),
+                     key=lambda r: r["combination"])
+        x = np.arange(len(sel))
+        series = [("GA (ours, mean of seeds)", "ga_mean", "#1f77b4"),
+                  ("A* (ours)", "astar", "#ff7f0e"), ("optimal", "optimal", "#2ca02c"),
+                  ("GA (paper)", "paper_ga", "#aec7e8"), ("A* (paper)", "paper_astar", "#ffbb78")]
+        wdt = 0.16
+        for k, (label, key, colour) in enumerate(series):
+            ax.bar(x + (k - 2) * wdt, [r[key] for r in sel], wdt, label=label, color=colour)
+        ax.set_yscale("log")
+        ax.set_xticks(x, [str(r["combination"]) for r in sel])
+        ax.set_xlabel("weight combination (Table 3)")
+        ax.set_ylabel("fitness F (log scale, lower is better)")
+        ax.set_title(f"Environment {env}, {sec}-section robot")
+    axes[0, 0].legend(fontsize=8, ncol=2)
+    fig.suptitle("Table 4: F of the paper's start -> goal task, ours beside the paper's")
+    return _save(fig, out)
+
+
+def plot_appendix_paths(rows: list[dict[str, Any]], env_kind: int, out: Path) -> Path:
+    """Figs. A1/A2: section 1 of the 2-section robot, paths of all 15 combinations."""
+    env = build_environment(env_kind)
+    sel = sorted((r for r in rows if r["environment"] == env_kind and r["sections"] == 2),
+                 key=lambda r: r["combination"])
+    fig = plt.figure(figsize=(13, 6), dpi=100)
+    cmap = plt.get_cmap("tab20")
+    for k, (label, key) in enumerate([("GA (seed 0)", "ga_paths"), ("A*", "astar_paths")]):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        draw_environment(ax, env, label_points=False, edge_colour="0.85")
+        seen: dict[tuple[int, ...], int] = {}
+        for r in sel:
+            path = r[key][0][0] if key == "ga_paths" else r[key][0]
+            seen.setdefault(tuple(path), r["combination"])
+        for i, (path, first) in enumerate(seen.items()):
+            p = env.points[list(path)]
+            jitter = (i - len(seen) / 2) * 0.8
+            ax.plot(p[:, 0] + jitter, p[:, 1] + jitter, p[:, 2], lw=2.2, color=cmap(i % 20),
+                    label=f"path first seen at combination {first}")
+        ax.set_title(f"{label}: {len(seen)} distinct section-1 paths over 15 combinations")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_zlabel("z (mm)")
+        ax.legend(fontsize=6, loc="upper left")
+        ax.view_init(elev=35, azim=-60)
+    fig.suptitle(f"Fig. A{env_kind}: paths of the 2-section robot, Environment {env_kind}, "
+                 f"start 50 -> goal 3")
+    return _save(fig, out)
+
+
+def plot_task_counts(rows: list[dict[str, Any]], env_kind: int, out: Path) -> Path:
+    """Figs. 19/20: per combination, tasks where A* is better / equal / GA is better."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), dpi=100, sharey=True)
+    for ax, sec in zip(axes, (2, 4)):
+        sel = sorted((r for r in rows if r["environment"] == env_kind and r["sections"] == sec),
+                     key=lambda r: r["combination"])
+        x = np.array([r["combination"] for r in sel])
+        a = np.array([r["astar_better_mean"] for r in sel])
+        e = np.array([r["equal_mean"] for r in sel])
+        g = np.array([r["ga_better_mean"] for r in sel])
+        ax.bar(x, a, label="A* better", color="#ff7f0e")
+        ax.bar(x, e, bottom=a, label="equal", color="#c7c7c7")
+        ax.bar(x, g, bottom=a + e, label="GA better", color="#1f77b4")
+        ax.set_xticks(x)
+        ax.set_xlabel("weight combination (Table 3)")
+        ax.set_title(f"{sec}-section robot")
+    axes[0].set_ylabel("tasks (mean over seeds)")
+    axes[1].legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.suptitle(f"Fig. {18 + env_kind}: sequential random tasks, Environment {env_kind}")
+    return _save(fig, out)
+
+
+def plot_table5(summary: list[dict[str, Any]], out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(11, 4.8), dpi=100)
+    labels = [f"E{r['environment']} S{r['sections']} {r['planner']}" for r in summary]
+    x = np.arange(len(summary))
+    ax.bar(x - 0.2, [r["seconds"] for r in summary], 0.4, label="crplan (this machine)")
+    ax.bar(x + 0.2, [r["paper_seconds"] or np.nan for r in summary], 0.4,
+           label="paper (Intel i5-10310U)")
+    ax.set_yscale("log")
+    ax.set_xticks(x, labels, rotation=30, ha="right")
+    ax.set_ylabel("mean seconds per plan (log)")
+    ax.set_title("Table 5: planning time, mean over combinations")
+    ax.legend()
+    return _save(fig, out)
+
+
+def plot_resolution(rows: list[dict[str, Any]], out: Path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=100)
+    for ax, env in zip(axes, (1, 2)):
+        for name, colour in (("ga", "#1f77b4"), ("astar", "#ff7f0e"), ("optimal", "#2ca02c")):
+            sel = sorted((r for r in rows if r["environment"] == env and r["planner"] == name),
+                         key=lambda r: r["points_per_arc"])
+            if sel:
+                ax.loglog([r["points"] for r in sel], [r["seconds"] for r in sel], "o-",
+                          label=name, color=colour)
+        ax.set_xlabel("points in the section's environment (log)")
+        ax.set_ylabel("median seconds per section plan (log)")
+        ax.set_title(f"Environment {env}")
+        ax.legend()
+    fig.suptitle("Planning time against environment size (claim 3)")
+    return _save(fig, out)

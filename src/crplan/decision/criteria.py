@@ -28,11 +28,13 @@ class SectionWear:
 
     motor_factor: np.ndarray
     segment_factor: np.ndarray
+    #: Raw traversal counts ``T_e`` (for planners that reason about absolute wear).
+    segment_traversals: np.ndarray | None = None
 
     @classmethod
     def none(cls, env: Environment) -> "SectionWear":
         """No history: every step and every segment costs 1."""
-        return cls(np.ones(2), np.ones(env.n_edges))
+        return cls(np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges))
 
     @classmethod
     def from_counts(
@@ -43,7 +45,7 @@ class SectionWear:
     ) -> "SectionWear":
         h = np.asarray(motor_steps, dtype=float)
         t = np.asarray(segment_traversals, dtype=float)
-        return cls((h + 1.0) / (robot_mean_motor_steps + 1.0), (t + 1.0) / (t.mean() + 1.0))
+        return cls((h + 1.0) / (robot_mean_motor_steps + 1.0), (t + 1.0) / (t.mean() + 1.0), t)
 
 
 class Criterion(Protocol):

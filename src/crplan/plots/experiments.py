@@ -119,3 +119,67 @@ def plot_resolution(rows: list[dict[str, Any]], out: Path) -> Path:
         ax.legend()
     fig.suptitle("Planning time against environment size (claim 3)")
     return _save(fig, out)
+
+
+def plot_wear_over_time(results: list[dict[str, Any]], limit: int | None, out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(9, 5), dpi=100)
+    for r in results:
+        h = r.get("history", [])
+        ax.plot([x["task"] for x in h], [x["max_segment_wear"] for x in h], label=r["setting"])
+    if limit:
+        ax.axhline(limit, color="k", ls="--", lw=1, label=f"segment limit {limit}")
+    ax.set_xlabel("task")
+    ax.set_ylabel("traversals of the most-worn segment")
+    ax.set_title("Wear over time (same goal sequence for every setting)")
+    ax.legend(fontsize=8)
+    return _save(fig, out)
+
+
+def plot_wear_maps(results: list[dict[str, Any]], env_kind: int, out: Path) -> Path:
+    """Section 1's segments coloured by traversals, one panel per setting."""
+    env = build_environment(env_kind)
+    n = len(results)
+    cols = min(4, n)
+    rows = (n + cols - 1) // cols
+    fig = plt.figure(figsize=(4.6 * cols, 4.4 * rows), dpi=90)
+    vmax = max(max(r["traversals"][0]) for r in results)
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    for k, r in enumerate(results):
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        lc = Line3DCollection(env.points[env.edges], cmap="inferno_r", linewidths=2.2)
+        lc.set_array(np.asarray(r["traversals"][0], dtype=float))
+        lc.set_clim(0, vmax)
+        ax.add_collection3d(lc)
+        ax.scatter(*env.points.T, s=3, c="0.5")
+        rr = env.section.radius
+        ax.set_xlim(-rr, rr)
+        ax.set_ylim(-rr, rr)
+        ax.set_zlim(0, rr)
+        ax.set_title(f"{r['setting']}\nmax {max(r['traversals'][0])}", fontsize=9)
+        ax.set_xlabel("x (mm)", fontsize=7)
+        ax.set_ylabel("y (mm)", fontsize=7)
+        ax.view_init(elev=40, azim=-60)
+    fig.colorbar(lc, ax=fig.axes, shrink=0.6, label="segment traversals (section 1)")
+    fig.suptitle(f"Wear maps, Environment {env_kind}, section 1")
+    p = Path(out)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p)
+    plt.close(fig)
+    return p
+
+
+def plot_motor_usage(results: list[dict[str, Any]], out: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(10, 4.8), dpi=100)
+    labels = [r["setting"] for r in results]
+    steps = np.array([np.ravel(r["motor_steps"]) for r in results], dtype=float)
+    x = np.arange(len(results))
+    width = 0.8 / steps.shape[1]
+    for m in range(steps.shape[1]):
+        ax.bar(x + (m - steps.shape[1] / 2 + 0.5) * width, steps[:, m], width,
+               label=f"section {m // 2 + 1} motor {m % 2 + 1}")
+    ax.set_xticks(x, labels, rotation=25, ha="right", fontsize=8)
+    ax.set_ylabel("lifetime motor steps")
+    ax.set_title("Motor usage")
+    ax.legend(fontsize=8)
+    return _save(fig, out)

@@ -1,0 +1,150 @@
+"""Resilience over a robot's life (beyond the paper): simulate long use and measure time
+to maintenance.
+
+Random goal sequences as in SPEC §8 (each start the previous goal); every plan is
+executed into a wear store and the wear feeds the next plan. Maintenance is due at the
+first task after which the most-worn segment has ``segment_limit`` traversals or a
+motor has made ``motor_limit`` steps.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.sparse.csgraph import dijkstra
+
+from crplan.experiments.simulation import random_goals, run_task, twin_robot
+from crplan.planners import make_planner
+from crplan.wear.store import MEMORY
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One planner with its weights and parameters, as compared in ``lifetime compare``."""
+
+    planner: str
+    weights: tuple[float, ...]
+    label: str = ""
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return self.label or f"{self.planner} {','.join(f'{w:g}' for w in self.weights)}"
+
+
+def gini(values: np.ndarray) -> float:
+    """Gini coefficient of non-negative values (0 = even, towards 1 = concentrated).
+
+    Examples
+    --------
+    >>> gini(np.array([1, 1, 1, 1]))
+    0.0
+    >>> round(gini(np.array([0, 0, 0, 4])), 3)
+    0.75
+    """
+    v = np.sort(np.asarray(values, dtype=float))
+    n = v.size
+    if n == 0 or v.sum() == 0:
+        return 0.0
+    ranks = np.arange(1, n + 1)
+    return float((2 * ranks - n - 1) @ v / (n * v.sum()))
+
+
+def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: int = 1,
+             segment_limit: int | None = 500, motor_limit: int | None = None,
+             db: str = MEMORY, goals: Sequence[tuple[int, ...]] | None = None,
+             history_every: int = 0, progress: bool = False) -> dict[str, Any]:
+    """Run ``tasks`` sequential tasks; returns the metrics (and optionally wear history)."""
+    from tqdm import tqdm
+
+    robot = twin_robot(env_kind, sections, db=db, name=f"lifetime-{setting.name}")
+    genv = robot.environment
+    if goals is None:
+        goals = random_goals(genv, tasks, np.random.default_rng([seed, 7]))
+    goals = list(goals)[:tasks]
+    rng = np.random.default_rng([seed, 11])
+    planner = make_planner(setting.planner, **setting.params)
+    lengths = [env.edge_lengths() for env in genv.sections]
+    shortest = [dijkstra(env.to_scipy(lengths[k])) if env.n_points <= 5000 else None
+                for k, env in enumerate(genv.sections)]
+    traversals = [np.zeros(env.n_edges, dtype=np.int64) for env in genv.sections]
+    motor = np.zeros((sections, 2), dtype=np.int64)
+    pairs: dict[tuple[int, int, int], set[tuple[int, ...]]] = defaultdict(set)
+    occurrences: dict[tuple[int, int, int], int] = defaultdict(int)
+    extra: list[float] = []
+    plan_seconds = 0.0
+    due: int | None = None
+    history: list[dict[str, Any]] = []
+    for t, goal in enumerate(tqdm(goals, disable=not progress, desc=setting.name), start=1):
+        t0 = time.perf_counter()
+        rec = run_task(robot, planner, goal, setting.weights, rng)
+        plan_seconds += time.perf_counter() - t0
+        walked, best = 0.0, 0.0
+        for k, (env, path) in enumerate(zip(genv.sections, rec.executed_paths)):
+            key = (k, rec.start[k], goal[k])
+            occurrences[key] += 1
+            pairs[key].add(tuple(path))
+            if len(path) > 1:
+                p = np.asarray(path)
+                eid = env.edge_ids(p[:-1], p[1:])
+                np.add.at(traversals[k], eid, 1)
+                np.add.at(motor[k], env.edge_motor[eid].astype(np.int64) - 1, env.edge_steps[eid])
+                walked += float(lengths[k][eid].sum())
+            if shortest[k] is not None:
+                best += float(shortest[k][rec.start[k], goal[k]])
+        if best > 0:
+            extra.append(walked / best - 1.0)
+        max_seg = max(int(tr.max()) for tr in traversals)
+        if due is None and ((segment_limit is not None and max_seg >= segment_limit) or
+                            (motor_limit is not None and motor.max() >= motor_limit)):
+            due = t
+        if history_every and (t % history_every == 0 or t == len(goals)):
+            history.append({"task": t, "max_segment_wear": max_seg,
+                            "mean_segment_wear": float(np.mean(np.concatenate(traversals))),
+                            "motor_steps": motor.tolist()})
+    # the store's totals are the truth; the local mirror must agree
+    stored = robot.store.motor_steps(robot.name)
+    assert np.array_equal(stored, motor), "wear store and simulation disagree"
+    robot.store.close()
+    allt = np.concatenate(traversals)
+    repeated = [k for k, n in occurrences.items() if n > 1]
+    result = {
+        "setting": setting.name, "planner": setting.planner, "weights": list(setting.weights),
+        "environment": env_kind, "sections": sections, "seed": seed,
+        "tasks": len(goals), "segment_limit": segment_limit, "motor_limit": motor_limit,
+        "tasks_to_maintenance": due,
+        "max_segment_wear": int(allt.max()),
+        "mean_segment_wear": float(allt.mean()),
+        "segment_wear_gini": gini(allt),
+        "motor_steps": motor.tolist(),
+        "motor_balance": float(motor.max() / motor.min()) if motor.min() > 0 else None,
+        "distinct_path_ratio": (sum(len(pairs[k]) for k in repeated) /
+                                sum(occurrences[k] for k in repeated)) if repeated else None,
+        "mean_extra_distance": max(0.0, float(np.mean(extra))) if extra else 0.0,
+        "seconds_per_task": plan_seconds / max(1, len(goals)),
+        "traversals": [tr.tolist() for tr in traversals],
+    }
+    if history_every:
+        result["history"] = history
+    return result
+
+
+def default_compare_settings() -> list[Setting]:
+    from crplan.decision.ahp import preset_weights
+
+    w1 = tuple(float(x) for x in preset_weights(1))
+    w3 = tuple(float(x) for x in preset_weights(3))
+    return [
+        Setting("optimal", (1.0, 0.0, 0.0, 0.0), "shortest (distance only)"),
+        Setting("ga", w1, "ga, combination 1"),
+        Setting("ga", w3, "ga, combination 3"),
+        Setting("astar", w1, "astar, combination 1"),
+        Setting("astar", w3, "astar, combination 3"),
+        Setting("optimal", w1, "optimal, combination 1"),
+        Setting("optimal", w3, "optimal, combination 3"),
+        Setting("wear-spreading", (1.0, 0.0, 0.0, 0.0), "wear-spreading"),
+    ]

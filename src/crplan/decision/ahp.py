@@ -207,7 +207,7 @@ def ahp_weights(
     --------
     >>> r = ahp_weights(parse_matrix("1,3,5;1/3,1,9;1/5,1/9,1"), ("a", "b", "c"),
     ...                 allow_inconsistent=True)
-    >>> [round(w, 3) for w in r.weights], round(r.cr, 2)
+    >>> [round(float(w), 3) for w in r.weights], round(r.cr, 2)
     ([0.589, 0.344, 0.067], 0.28)
     """
     check_criteria_names(criteria)

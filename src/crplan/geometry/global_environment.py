@@ -64,7 +64,7 @@ class GlobalEnvironment:
     --------
     >>> from crplan.geometry.environments import build_environment
     >>> g = GlobalEnvironment.uniform(build_environment(1), 2)
-    >>> [round(v, 6) for v in g.tip([82, 82])]
+    >>> [round(float(v), 6) for v in g.tip([82, 82])]
     [0.0, 0.0, 280.0]
     """
 

@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from crplan.decision.criteria import SectionWear
-from crplan.geometry.environments import build_environment
+from crplan.geometry.cache import load_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
 from crplan.planners.base import Planner, PlanResult
@@ -23,7 +23,7 @@ class Robot:
     >>> import tempfile, os
     >>> from crplan.planners import make_planner
     >>> store = WearStore.create(os.path.join(tempfile.mkdtemp(), "f.db"))
-    >>> store.add_robot("r", build_environment(1), sections=2)
+    >>> store.add_robot("r", load_environment(1), sections=2)
     >>> robot = Robot(store, "r")
     >>> result = robot.plan(make_planner("optimal"), [3, 14], [1, 1, 1, 1])
     >>> robot.execute(result)
@@ -37,7 +37,7 @@ class Robot:
         self.name = name
         rec = store.robot(name)
         section = SectionParameters(rec.radius, rec.motor_range, rec.steps_per_move)
-        env = build_environment(rec.environment, section)
+        env = load_environment(rec.environment, section)
         self.environment = GlobalEnvironment.uniform(env, rec.sections, rec.composition)
 
     @property

@@ -11,7 +11,7 @@ import numpy as np
 
 from crplan.decision.ahp import CRITERIA, ahp_weights, matrix_from_judgements, preset_weights
 from crplan.errors import ParameterError
-from crplan.geometry.environments import Environment, build_environment
+from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import COMPOSITIONS, GlobalEnvironment
 from crplan.geometry.section import SectionParameters
 
@@ -68,7 +68,9 @@ def add_environment_args(p: argparse.ArgumentParser, sections: bool = False) -> 
 
 
 def environment_from(args: argparse.Namespace) -> Environment:
-    return build_environment(
+    from crplan.geometry.cache import load_environment
+
+    return load_environment(
         args.env, SectionParameters(args.radius, args.motor_range, args.steps_per_move))
 
 

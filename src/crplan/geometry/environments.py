@@ -9,6 +9,7 @@ paper's published index coordinates mean the same points here.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
@@ -65,6 +66,9 @@ class Environment:
     point_class: np.ndarray
     motor1_first_coordinates: np.ndarray
     motor2_first_coordinates: np.ndarray
+    #: Point index at motor coordinates ``(i + K, j + K)`` per family (motor 1 first,
+    #: motor 2 first), shape (2, 2K + 1, 2K + 1); -1 where there is no point.
+    motor_grid: np.ndarray | None = None
     _csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     # ----------------------------------------------------------------- sizes
@@ -101,7 +105,7 @@ class Environment:
             self._csr = (indptr, v.astype(np.int32), eid.astype(np.int64))
         return self._csr
 
-    @property
+    @cached_property
     def _directed_keys(self) -> np.ndarray:
         indptr, nbr, _ = self.adjacency
         rows = np.repeat(np.arange(self.n_points, dtype=np.int64), np.diff(indptr))
@@ -180,9 +184,15 @@ class Environment:
         return {CLASS_NAMES[k]: int(counts[k]) for k in CLASS_NAMES}
 
     def edge_lengths(self) -> np.ndarray:
-        """Euclidean length (mm) of each edge."""
+        """Euclidean length (mm) of each edge (computed once; do not modify)."""
+        return self._edge_lengths
+
+    @cached_property
+    def _edge_lengths(self) -> np.ndarray:
         d = self.points[self.edges[:, 1]] - self.points[self.edges[:, 0]]
-        return np.sqrt(np.einsum("ij,ij->i", d, d))
+        out = np.sqrt(np.einsum("ij,ij->i", d, d))
+        out.flags.writeable = False
+        return out
 
     # --------------------------------------------------------- export
     def to_scipy(self, weights: np.ndarray | None = None) -> "sp.csr_matrix":
@@ -331,6 +341,7 @@ def build_environment_1(section: SectionParameters) -> Environment:
     point_class = np.where(in1 & in2, MULTI_PATH, np.where(in1, MOTOR1_FIRST, MOTOR2_FIRST))
     ki, kj = k[ii], k[jj]
     return Environment(
+        motor_grid=np.stack([id1, id2]).astype(np.int32),
         kind=1,
         section=section,
         points=points,
@@ -376,6 +387,7 @@ def build_environment_2(section: SectionParameters) -> Environment:
     edges, motor = _merge_edges(n, u, v, mo)
     coords = _family_coordinates(n, ids, k[gi], k[gj])
     return Environment(
+        motor_grid=np.stack([grid, grid]).astype(np.int32),
         kind=2,
         section=section,
         points=points,

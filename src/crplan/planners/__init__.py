@@ -11,12 +11,13 @@ from crplan.planners.base import Planner, PlanResult, SectionResult, SectionSear
 from crplan.planners.ga import GeneticPlanner
 from crplan.planners.optimal import OptimalPlanner, RelaxedOptimalPlanner
 from crplan.planners.pareto import ParetoPlanner
+from crplan.planners.waypoint_ga import WaypointGAPlanner
 from crplan.planners.wear_spreading import WearSpreadingPlanner
 
 PLANNERS: dict[str, type[Planner]] = {
     p.name: p
     for p in (GeneticPlanner, PaperAStarPlanner, OptimalPlanner, RelaxedOptimalPlanner,
-              ParetoPlanner, WearSpreadingPlanner)
+              ParetoPlanner, WearSpreadingPlanner, WaypointGAPlanner)
 }
 
 

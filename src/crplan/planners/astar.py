@@ -6,6 +6,9 @@ computed incrementally, ``F(start..n) = g(parent) + edge(parent, n) + terminal(n
 the same value as evaluating the reconstructed path, in O(1). That heuristic is
 inadmissible in general, and a closed node is never reopened, so the result is not
 always optimal: that is the paper's algorithm. Ties are broken first-in, first-out.
+
+The search runs in a compiled kernel; ``compiled=False`` runs the plain-Python twin
+(same semantics, used to check the kernel).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import numpy as np
 
 from crplan.decision.objective import MultiFitness
 from crplan.planners.base import Planner, SectionSearch
-from crplan.planners.graph_search import best_first
+from crplan.planners.graph_search import best_first, fast_best_first
 
 
 class PaperAStarPlanner(Planner):
@@ -31,11 +34,14 @@ class PaperAStarPlanner(Planner):
 
     name = "astar"
 
+    def __init__(self, *, compiled: bool = True) -> None:
+        self.compiled = compiled
+
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
         terminal = objective.terminal(np.arange(objective.env.n_points))
-        path, _, expansions = best_first(
-            objective.edge_weight, objective.env, start, goal, heuristic=terminal, reopen=False
-        )
+        search = fast_best_first if self.compiled else best_first
+        path, _, expansions = search(objective.edge_weight, objective.env, start, goal,
+                                     heuristic=terminal, reopen=False)
         return SectionSearch(path, evaluations=expansions, expansions=expansions)

@@ -123,3 +123,36 @@ def bounded_length_minimum(
             path.append(p)
     path.reverse()
     return path, float(total[end])
+
+
+def fast_best_first(
+    edge_weight: np.ndarray,
+    env: Environment,
+    start: int,
+    goal: int,
+    *,
+    target: np.ndarray | None = None,
+    a: float = 0.0,
+    b: float = 0.0,
+    c: float = 0.0,
+    heuristic: np.ndarray | None = None,
+    reopen: bool = True,
+) -> tuple[list[int], float, int]:
+    """The compiled twin of :func:`best_first` (same semantics, same tie-breaking).
+
+    The heuristic is ``heuristic[n]`` when given, else
+    ``max(a |p_n - target|, b |p_n - target| + c hops(n))`` (see :mod:`kernels`).
+    """
+    from crplan.planners import kernels
+
+    indptr, nbr, eid = env.adjacency
+    tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
+    coords = (env.motor1_first_coordinates if c > 0
+              else np.zeros((0, 2), dtype=np.int32))
+    harr = np.zeros(0) if heuristic is None else np.ascontiguousarray(heuristic, dtype=float)
+    parent, cost, expansions = kernels.astar(
+        indptr, nbr, eid, np.ascontiguousarray(edge_weight, dtype=float), env.points,
+        int(start), int(goal), tgt, float(a), float(b), float(c), coords, harr, reopen)
+    if cost < 0:
+        raise NoPath(f"goal {goal} is not reachable from start {start} in Environment {env.kind}")
+    return kernels.reconstruct(parent, int(start), int(goal)), float(cost), int(expansions)

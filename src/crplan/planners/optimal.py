@@ -14,24 +14,45 @@ from crplan.decision.criteria import Distance
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
 from crplan.planners.base import Planner, SectionSearch
-from crplan.planners.graph_search import best_first, bounded_length_minimum
+from crplan.planners.graph_search import best_first, bounded_length_minimum, fast_best_first
+
+
+def heuristic_coefficients(objective: MultiFitness) -> tuple[float, float, float]:
+    """Coefficients ``(a, b, c)`` of an admissible, consistent heuristic to the goal.
+
+    ``a = min_e cost_e / length_e``: every path to the goal costs at least ``a`` times its
+    length, which is at least the straight-line distance. In Environment 2 every edge
+    changes one motor coordinate by one, so a path needs at least ``hops`` edges
+    (Manhattan distance in motor coordinates); with ``b`` the distance criterion's weight
+    and ``c = min_e (cost_e - b length_e)``, ``b |p - goal| + c hops`` bounds it too. The
+    kernel takes the larger of the two. Both terms are consistent, so the maximum is.
+    """
+    env = objective.env
+    lengths = env.edge_lengths()
+    w = objective.edge_weight
+    pos = lengths > 0
+    a = float(np.min(w[pos] / lengths[pos])) if pos.any() else 0.0
+    b = sum(float(objective.effective_weights[k]) for k, crit in enumerate(objective.criteria)
+            if isinstance(crit, Distance))
+    c = 0.0
+    if env.kind == 2:
+        c = max(0.0, float(np.min(w - b * lengths)))
+    shrink = 1 - 1e-9  # keep rounding from making the bound inadmissible
+    return a * shrink, b * shrink, c * shrink
 
 
 def admissible_heuristic(objective: MultiFitness, goal: int) -> np.ndarray:
-    """A lower bound on the remaining edge cost from every point to ``goal``.
-
-    The distance criterion's edge cost is the Euclidean length, so any path to the goal
-    costs at least ``w_dist * |p - goal|`` of it; other criteria are bounded below by 0.
-    Being a metric times a constant, the bound is also consistent.
-    """
+    """The same heuristic as an array over all points (for the plain-Python search)."""
     env = objective.env
-    w = sum(objective.effective_weights[k] for k, c in enumerate(objective.criteria)
-            if isinstance(c, Distance))
-    if w == 0:
-        return np.zeros(env.n_points)
+    a, b, c = heuristic_coefficients(objective)
     d = env.points - env.points[goal]
-    # a hair below the true bound keeps rounding from making it inadmissible
-    return w * np.sqrt(np.einsum("ij,ij->i", d, d)) * (1 - 1e-9)
+    e = np.sqrt(np.einsum("ij,ij->i", d, d))
+    h = a * e
+    if c > 0:
+        coords = env.motor1_first_coordinates.astype(np.int64)
+        hops = np.abs(coords - coords[goal]).sum(axis=1)
+        h = np.maximum(h, b * e + c * hops)
+    return h
 
 
 class OptimalPlanner(Planner):
@@ -48,11 +69,20 @@ class OptimalPlanner(Planner):
 
     name = "optimal"
 
+    def __init__(self, *, compiled: bool = True) -> None:
+        self.compiled = compiled
+
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
-        h = admissible_heuristic(objective, goal)
-        path, _, expansions = best_first(objective.edge_weight, objective.env, start, goal, h)
+        if self.compiled:
+            a, b, c = heuristic_coefficients(objective)
+            path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
+                                                  goal, a=a, b=b, c=c)
+        else:
+            h = admissible_heuristic(objective, goal)
+            path, _, expansions = best_first(objective.edge_weight, objective.env, start,
+                                             goal, h)
         return SectionSearch(path, expansions=expansions)
 
 

@@ -1,0 +1,112 @@
+"""On-disk cache of built environments, keyed by their parameters.
+
+Environment 1 at the hardware limit (m = 1) has about a million points; building it takes
+about a second, loading it from the cache a fraction of that. A cache file is trusted
+only if its parameters and its checksum match; anything else (a corrupted, truncated or
+foreign file) is rebuilt and rewritten, atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from crplan.geometry.environments import Environment, build_environment
+from crplan.geometry.section import SectionParameters
+
+#: Bump when the construction changes, so old cache files are not trusted.
+FORMAT_VERSION = 2
+#: Smaller environments build faster than a file loads: they are not cached.
+MIN_CACHED_POINTS = 20_000
+
+_ARRAYS = ("points", "edges", "edge_motor", "edge_steps", "point_class",
+           "motor1_first_coordinates", "motor2_first_coordinates", "motor_grid")
+
+
+def cache_dir() -> Path:
+    """``$CRPLAN_CACHE_DIR``, else ``~/.cache/crplan``."""
+    env = os.environ.get("CRPLAN_CACHE_DIR")
+    return Path(env) if env else Path.home() / ".cache" / "crplan"
+
+
+def _params(kind: int, section: SectionParameters) -> dict[str, object]:
+    return {"kind": kind, **section.as_dict(), "format": FORMAT_VERSION}
+
+
+def cache_path(kind: int, section: SectionParameters, folder: Path | None = None) -> Path:
+    key = hashlib.sha256(json.dumps(_params(kind, section), sort_keys=True).encode())
+    return (folder or cache_dir()) / f"environment-{kind}-{key.hexdigest()[:16]}.npz"
+
+
+def _digest(arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(name.encode())
+        h.update(str(a.dtype).encode())
+        h.update(str(a.shape).encode())
+        h.update(a.data)
+    return h.hexdigest()
+
+
+def _save(env: Environment, path: Path) -> None:
+    indptr, nbr, eid = env.adjacency
+    arrays = {name: getattr(env, name) for name in _ARRAYS}
+    arrays.update(indptr=indptr, neighbours=nbr, edge_ids=eid)
+    meta = json.dumps({"params": _params(env.kind, env.section), "digest": _digest(arrays)})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, meta=np.array(meta), **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _load(kind: int, section: SectionParameters, path: Path) -> Environment | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {name: z[name] for name in z.files if name != "meta"}
+    except Exception:  # any unreadable file is rebuilt, never trusted
+        return None
+    if meta.get("params") != _params(kind, section) or meta.get("digest") != _digest(arrays):
+        return None
+    env = Environment(kind=kind, section=section, **{n: arrays[n] for n in _ARRAYS})
+    env._csr = (arrays["indptr"], arrays["neighbours"], arrays["edge_ids"])
+    return env
+
+
+def load_environment(
+    kind: int, section: SectionParameters | None = None, *, folder: Path | None = None,
+    use_cache: bool = True,
+) -> Environment:
+    """Environment ``kind`` from the cache when valid, else built (and cached if large).
+
+    Examples
+    --------
+    >>> load_environment(2).n_points  # small: built, not cached
+    61
+    """
+    section = section or SectionParameters()
+    if not use_cache:
+        return build_environment(kind, section)
+    path = cache_path(kind, section, folder)
+    if path.exists():
+        env = _load(kind, section, path)
+        if env is not None:
+            return env
+    env = build_environment(kind, section)
+    if env.n_points >= MIN_CACHED_POINTS:
+        try:
+            _save(env, path)
+        except OSError:  # a read-only home still plans, only slower to start
+            pass
+    return env

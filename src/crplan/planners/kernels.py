@@ -1,0 +1,164 @@
+"""Compiled search kernels (numba) on an environment's CSR arrays.
+
+One A* kernel serves the paper's A* (inadmissible terminal heuristic, no reopening) and
+the exact planner (admissible, consistent heuristic). The heuristic is
+
+    h(n) = max(a * |p_n - target|, b * |p_n - target| + c * hops(n))
+
+with ``hops(n) = |i_n - i_goal| + |j_n - j_goal|`` in motor coordinates (a lower bound
+on the number of edges in Environment 2, whose points are one-to-one with motor
+coordinates), or an explicit array. Ties in priority go first-in, first-out, as the
+paper's A* needs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _push(keys, order, vals, size, key, seq, val):
+    i = size
+    keys[i] = key
+    order[i] = seq
+    vals[i] = val
+    while i > 0:
+        p = (i - 1) >> 1
+        if keys[p] < keys[i] or (keys[p] == keys[i] and order[p] < order[i]):
+            break
+        keys[p], keys[i] = keys[i], keys[p]
+        order[p], order[i] = order[i], order[p]
+        vals[p], vals[i] = vals[i], vals[p]
+        i = p
+    return size + 1
+
+
+@njit(cache=True)
+def _pop(keys, order, vals, size):
+    val = vals[0]
+    size -= 1
+    keys[0] = keys[size]
+    order[0] = order[size]
+    vals[0] = vals[size]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        best = left
+        right = left + 1
+        if right < size and (keys[right] < keys[left] or
+                             (keys[right] == keys[left] and order[right] < order[left])):
+            best = right
+        if keys[i] < keys[best] or (keys[i] == keys[best] and order[i] < order[best]):
+            break
+        keys[i], keys[best] = keys[best], keys[i]
+        order[i], order[best] = order[best], order[i]
+        vals[i], vals[best] = vals[best], vals[i]
+        i = best
+    return val, size
+
+
+@njit(cache=True)
+def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr):
+    if harr.shape[0] > 0:
+        return harr[n]
+    dx = points[n, 0] - target[0]
+    dy = points[n, 1] - target[1]
+    dz = points[n, 2] - target[2]
+    e = np.sqrt(dx * dx + dy * dy + dz * dz)
+    h = a * e
+    if c > 0.0:
+        hops = abs(coords[n, 0] - goal_i) + abs(coords[n, 1] - goal_j)
+        h2 = b * e + c * hops
+        if h2 > h:
+            h = h2
+    return h
+
+
+@njit(cache=True)
+def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords, harr,
+          reopen):
+    """Returns (parent array, cost to goal, expansions); cost < 0 when unreachable."""
+    n = indptr.shape[0] - 1
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=np.bool_)
+    cap = nbr.shape[0] + 1
+    keys = np.empty(cap)
+    order = np.empty(cap, dtype=np.int64)
+    vals = np.empty(cap, dtype=np.int64)
+    goal_i = coords[goal, 0] if coords.shape[0] > 0 else 0
+    goal_j = coords[goal, 1] if coords.shape[0] > 0 else 0
+    g[start] = 0.0
+    size = _push(keys, order, vals, 0, _h(start, points, target, a, b, c, coords, goal_i,
+                                          goal_j, harr), 0, start)
+    seq = 1
+    expansions = 0
+    while size > 0:
+        u, size = _pop(keys, order, vals, size)
+        if closed[u]:
+            continue
+        if u == goal:
+            return parent, g[u], expansions
+        closed[u] = True
+        expansions += 1
+        gu = g[u]
+        for k in range(indptr[u], indptr[u + 1]):
+            v = nbr[k]
+            if closed[v] and not reopen:
+                continue
+            cand = gu + weight[eid[k]]
+            if cand < g[v]:
+                g[v] = cand
+                parent[v] = u
+                closed[v] = False
+                if size >= keys.shape[0]:
+                    keys = np.concatenate((keys, np.empty(keys.shape[0])))
+                    order = np.concatenate((order, np.empty(order.shape[0], dtype=np.int64)))
+                    vals = np.concatenate((vals, np.empty(vals.shape[0], dtype=np.int64)))
+                size = _push(keys, order, vals, size,
+                             cand + _h(v, points, target, a, b, c, coords, goal_i, goal_j,
+                                       harr), seq, v)
+                seq += 1
+    return parent, -1.0, expansions
+
+
+@njit(cache=True)
+def dijkstra_all(indptr, nbr, eid, weight, start):
+    """Single-source distances to every point (for trees the waypoint GA reuses)."""
+    n = indptr.shape[0] - 1
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    closed = np.zeros(n, dtype=np.bool_)
+    cap = nbr.shape[0] + 1
+    keys = np.empty(cap)
+    order = np.empty(cap, dtype=np.int64)
+    vals = np.empty(cap, dtype=np.int64)
+    g[start] = 0.0
+    size = _push(keys, order, vals, 0, 0.0, 0, start)
+    seq = 1
+    while size > 0:
+        u, size = _pop(keys, order, vals, size)
+        if closed[u]:
+            continue
+        closed[u] = True
+        gu = g[u]
+        for k in range(indptr[u], indptr[u + 1]):
+            v = nbr[k]
+            cand = gu + weight[eid[k]]
+            if cand < g[v]:
+                g[v] = cand
+                parent[v] = u
+                size = _push(keys, order, vals, size, cand, seq, v)
+                seq += 1
+    return g, parent
+
+
+def reconstruct(parent: np.ndarray, start: int, goal: int) -> list[int]:
+    path = [goal]
+    while path[-1] != start:
+        path.append(int(parent[path[-1]]))
+    path.reverse()
+    return path

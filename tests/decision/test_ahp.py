@@ -4,9 +4,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crplan.decision.ahp import (CRITERIA, RANDOM_INDEX, ahp_weights, judgements_for_priorities,
-                                 matrix_from_judgements, parse_matrix, preset_weights,
-                                 prioritised_criteria)
+from crplan.decision.ahp import (
+    CRITERIA,
+    RANDOM_INDEX,
+    ahp_weights,
+    judgements_for_priorities,
+    matrix_from_judgements,
+    parse_matrix,
+    preset_weights,
+    prioritised_criteria,
+)
 from crplan.errors import AHPError, InconsistentJudgements
 
 DATA = Path(__file__).parents[1] / "data"

@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from crplan.errors import IndexOutOfRange, InvalidPath, ParameterError
-from crplan.geometry.environments import (MOTOR1_FIRST, MOTOR2_FIRST, MULTI_PATH,
-                                          build_environment)
+from crplan.geometry.environments import MOTOR1_FIRST, MOTOR2_FIRST, MULTI_PATH, build_environment
 from crplan.geometry.section import SectionParameters, valid_steps_per_move
 
 

@@ -7,8 +7,14 @@ import argparse
 import numpy as np
 
 from crplan.cli.common import emit
-from crplan.decision.ahp import (CRITERIA, ahp_weights, check_criteria_names,
-                                 matrix_from_judgements, parse_matrix, preset_weights)
+from crplan.decision.ahp import (
+    CRITERIA,
+    ahp_weights,
+    check_criteria_names,
+    matrix_from_judgements,
+    parse_matrix,
+    preset_weights,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:

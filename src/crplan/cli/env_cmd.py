@@ -5,10 +5,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from crplan.cli.common import (add_environment_args, emit, environment_from,
-                               global_environment_from, int_list, point3)
-from crplan.geometry.environments import CLASS_NAMES
+from crplan.cli.common import (
+    add_environment_args,
+    emit,
+    environment_from,
+    global_environment_from,
+    int_list,
+    point3,
+)
 from crplan.errors import ParameterError
+from crplan.geometry.environments import CLASS_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:

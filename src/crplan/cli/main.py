@@ -4,7 +4,7 @@ stderr and exit code 2."""
 from __future__ import annotations
 
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 from crplan import __version__
 from crplan.cli import ahp_cmd, env_cmd, plan_cmd, wear_cmd

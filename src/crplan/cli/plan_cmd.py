@@ -6,8 +6,15 @@ import argparse
 import json
 import sys
 
-from crplan.cli.common import (add_environment_args, add_weight_args, emit,
-                               global_environment_from, int_list, point3, weights_from)
+from crplan.cli.common import (
+    add_environment_args,
+    add_weight_args,
+    emit,
+    global_environment_from,
+    int_list,
+    point3,
+    weights_from,
+)
 from crplan.errors import ParameterError
 from crplan.planners import PLANNERS, make_planner
 from crplan.planners.robot_plan import plan_robot
@@ -99,7 +106,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
              f"reached {result.reached}"]
     for k, s in enumerate(result.sections):
         crit = ", ".join(f"{n} {v:.2f}" for n, v in s.criteria.items())
-        lines.append(f"  section {k + 1}: {' '.join(map(str, s.path))}  [{crit}; F {s.fitness:.3f}]")
+        path = " ".join(map(str, s.path))
+        lines.append(f"  section {k + 1}: {path}  [{crit}; F {s.fitness:.3f}]")
     emit(data, args.json, lines)
     if executed is not None and not args.json:
         print(f"recorded as move {executed}", file=sys.stderr)

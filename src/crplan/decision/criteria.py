@@ -8,8 +8,9 @@ edges, ``f_acc`` depends on the end point only.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 
@@ -32,7 +33,7 @@ class SectionWear:
     segment_traversals: np.ndarray | None = None
 
     @classmethod
-    def none(cls, env: Environment) -> "SectionWear":
+    def none(cls, env: Environment) -> SectionWear:
         """No history: every step and every segment costs 1."""
         return cls(np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges))
 
@@ -42,7 +43,7 @@ class SectionWear:
         motor_steps: np.ndarray,
         robot_mean_motor_steps: float,
         segment_traversals: np.ndarray,
-    ) -> "SectionWear":
+    ) -> SectionWear:
         h = np.asarray(motor_steps, dtype=float)
         t = np.asarray(segment_traversals, dtype=float)
         return cls((h + 1.0) / (robot_mean_motor_steps + 1.0), (t + 1.0) / (t.mean() + 1.0), t)

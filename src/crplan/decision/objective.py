@@ -8,8 +8,8 @@ evaluations sum, so all planners agree on every path's F.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -183,7 +183,8 @@ class MultiFitness:
             np.add.at(crit[:, k], owner[valid], self.edge_criteria[row, eid[valid]])
         invalid = np.bincount(owner[~valid], minlength=n_paths)
         crit += self.terminal_criteria(flat[ends - 1]).T
-        penalty = self.invalid_step_penalty if invalid_step_penalty is None else invalid_step_penalty
+        penalty = (self.invalid_step_penalty if invalid_step_penalty is None
+                   else invalid_step_penalty)
         fitness = crit @ self._effective + penalty * invalid
         return BatchEvaluation(crit, fitness, invalid)
 

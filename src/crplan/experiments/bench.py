@@ -21,14 +21,16 @@ import statistics
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from crplan.decision.ahp import preset_weights
 from crplan.decision.objective import MultiFitness
+from crplan.geometry.cache import load_environment
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
@@ -96,83 +98,141 @@ def suite_paper(repeat: int = 100) -> list[dict[str, Any]]:
 
 
 _BUILD_SNIPPET = """
-import resource, sys, time, json
+import resource, time, json, tempfile, os
+from crplan.geometry.cache import load_environment
+from crplan.geometry.cache import load_environment
 from crplan.geometry.environments import build_environment
 from crplan.geometry.section import SectionParameters
+sec = SectionParameters(steps_per_move=1)
 t = time.perf_counter()
-env = build_environment({kind}, SectionParameters(steps_per_move=1))
+env = {call}
 dt = time.perf_counter() - t
-base = {base}
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+{extra}
+# VmHWM starts afresh at exec (ru_maxrss would include the parent's peak)
+peak = [int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM")][0] / 1024
 print(json.dumps({{"seconds": dt, "peak_mb": peak, "points": env.n_points}}))
 """
 
+_PLAN_SNIPPET = """
+import numpy as np
+from crplan.decision.objective import MultiFitness
+from crplan.planners import make_planner
+rng = np.random.default_rng(0)
+for name in ("optimal", "astar", "ga-waypoints"):
+    for _ in range(3):
+        s, g = (int(x) for x in rng.integers(env.n_points, size=2))
+        make_planner(name).plan_section(MultiFitness(env, [1, 1, 1, 1], env.points[g]), s, g,
+                                        rng)
+"""
 
-def _build_in_subprocess(kind: int) -> dict[str, float]:
-    """Build in a fresh interpreter so peak memory (ru_maxrss) is the build's own."""
-    out = subprocess.run([sys.executable, "-c", _BUILD_SNIPPET.format(kind=kind, base=0)],
+
+def _in_subprocess(call: str, extra: str = "") -> dict[str, float]:
+    """Run in a fresh interpreter so peak memory is that work's own."""
+    out = subprocess.run([sys.executable, "-c", _BUILD_SNIPPET.format(call=call, extra=extra)],
                          capture_output=True, text=True, check=True).stdout
-    base = subprocess.run([sys.executable, "-c", "import resource, crplan.geometry.environments;"
-                           "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024)"],
-                          capture_output=True, text=True, check=True).stdout
-    d = json.loads(out)
-    d["baseline_mb"] = float(base)
-    return d
+    return json.loads(out)
 
 
-def suite_hardware(pairs: int = 10) -> list[dict[str, Any]]:
+def _interpreter_baseline_mb() -> float:
+    out = subprocess.run([sys.executable, "-c", "import crplan.geometry.cache;print([int(l.split("
+                          ")[1]) for l in open('/proc/self/status') if l.startswith('VmHWM')]"
+                          "[0] / 1024)"], capture_output=True, text=True, check=True).stdout
+    return float(out)
+
+
+def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 3
+                   ) -> list[dict[str, Any]]:
+    """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
+    2-section nearest configurations."""
     import networkx as nx
+    import scipy.sparse as sp
     from scipy.sparse.csgraph import dijkstra
 
-    rows = []
+    from crplan.geometry.cache import load_environment
+
+    rows: list[dict[str, Any]] = []
+    base = _interpreter_baseline_mb()
     for kind in (1, 2):
-        b = _build_in_subprocess(kind)
-        rows.append({"suite": "hardware", "environment": kind, "planner": "build(m=1)",
-                     "seconds": b["seconds"], "peak_mb": b["peak_mb"],
-                     "interpreter_baseline_mb": b["baseline_mb"], "points": b["points"]})
-        env = build_environment(kind, SectionParameters(steps_per_move=1))
+        fresh = _in_subprocess(f"build_environment({kind}, sec)")
+        load_environment(kind, SectionParameters(steps_per_move=1))  # make sure it is cached
+        cached = _in_subprocess(f"load_environment({kind}, sec)")
+        rows.append({"suite": "hardware", "environment": kind, "what": "build (m=1)",
+                     "points": fresh["points"], "seconds": fresh["seconds"],
+                     "peak_mb": fresh["peak_mb"], "interpreter_baseline_mb": base})
+        rows.append({"suite": "hardware", "environment": kind, "what": "load from cache (m=1)",
+                     "points": cached["points"], "seconds": cached["seconds"],
+                     "peak_mb": cached["peak_mb"], "interpreter_baseline_mb": base})
+        planning = _in_subprocess(f"load_environment({kind}, sec)", _PLAN_SNIPPET)
+        rows.append({"suite": "hardware", "environment": kind,
+                     "what": "load + 9 plans: optimal, astar, ga-waypoints (m=1)",
+                     "points": planning["points"], "seconds": planning["seconds"],
+                     "peak_mb": planning["peak_mb"], "interpreter_baseline_mb": base})
+        env = load_environment(kind, SectionParameters(steps_per_move=1))
         rng = np.random.default_rng(kind)
         w = preset_weights(15)
-        t_opt, t_ast, t_sp, t_nx, equal = [], [], [], [], 0
+        times: dict[str, list[float]] = {"optimal": [], "astar": [], "scipy": [], "nx": [],
+                                          "ga-waypoints": []}
+        equal, within5 = 0, 0
         graph = None
-        for k in range(pairs):
+        indptr, nbr, eid = env.adjacency
+        for k in range(max(pairs, ga_pairs)):
             s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
             obj = MultiFitness(env, w, env.points[gl])
             t = time.perf_counter()
             p_opt = make_planner("optimal").plan_section(obj, s, gl, rng).path
-            t_opt.append(time.perf_counter() - t)
-            t = time.perf_counter()
-            make_planner("astar").plan_section(obj, s, gl, rng)
-            t_ast.append(time.perf_counter() - t)
-            mat = env.to_scipy(obj.edge_weight)
-            t = time.perf_counter()
-            d = dijkstra(mat, indices=s)
-            t_sp.append(time.perf_counter() - t)
+            t_opt = time.perf_counter() - t
             f_opt = obj.evaluate(p_opt).fitness
-            equal += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
-            if k < 3:  # networkx is slow at a million points: three pairs suffice
+            if k < pairs:
+                times["optimal"].append(t_opt)
+                t = time.perf_counter()
+                make_planner("astar").plan_section(obj, s, gl, rng)
+                times["astar"].append(time.perf_counter() - t)
+                t = time.perf_counter()
+                mat = sp.csr_matrix((obj.edge_weight[eid], nbr, indptr),
+                                    shape=(env.n_points,) * 2)
+                d = dijkstra(mat, indices=s)
+                times["scipy"].append(time.perf_counter() - t)
+                equal += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
+            if k < ga_pairs:
+                t = time.perf_counter()
+                p_ga = make_planner("ga-waypoints").plan_section(obj, s, gl, rng).path
+                times["ga-waypoints"].append(time.perf_counter() - t)
+                within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
+            if k < nx_pairs:  # networkx needs seconds a query at this size: a few suffice
                 if graph is None:
                     graph = env.to_networkx(obj.edge_weight)
-                else:
-                    for (a, bb), wt in zip(env.edges.tolist(), obj.edge_weight.tolist()):
-                        graph[a][bb]["weight"] = wt
                 pts = env.points
-                wd = obj.weight_of("distance")
-                h = lambda u, v: wd * float(np.linalg.norm(pts[u] - pts[v]))  # noqa: E731
+                a = float(np.min(obj.edge_weight / np.maximum(env.edge_lengths(), 1e-300)))
+                h = lambda u, v: a * float(np.linalg.norm(pts[u] - pts[v]))  # noqa: E731
                 t = time.perf_counter()
-                nx.astar_path(graph, s, gl, heuristic=h, weight="weight")
-                t_nx.append(time.perf_counter() - t)
-        med = statistics.median
-        rows += [
-            {"suite": "hardware", "environment": kind, "planner": "optimal(m=1)",
-             "seconds": med(t_opt), "networkx_astar_seconds": med(t_nx),
-             "scipy_dijkstra_seconds": med(t_sp), "ratio_vs_networkx": med(t_nx) / med(t_opt),
-             "ratio_vs_scipy": med(t_sp) / med(t_opt), "equal_F": f"{equal}/{pairs}"},
-            {"suite": "hardware", "environment": kind, "planner": "astar(m=1)",
-             "seconds": med(t_ast), "networkx_astar_seconds": med(t_nx),
-             "scipy_dijkstra_seconds": med(t_sp), "ratio_vs_networkx": med(t_nx) / med(t_ast),
-             "ratio_vs_scipy": med(t_sp) / med(t_ast)},
-        ]
+                p_nx = nx.astar_path(graph, s, gl, heuristic=h, weight="weight")
+                times["nx"].append(time.perf_counter() - t)
+                assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
+        med = {k: statistics.median(v) for k, v in times.items() if v}
+        for name in ("optimal", "astar"):
+            rows.append({
+                "suite": "hardware", "environment": kind, "what": f"{name} (m=1)",
+                "points": env.n_points, "seconds": med[name], "max_seconds": max(times[name]),
+                "pairs": pairs, "scipy_dijkstra_seconds": med["scipy"],
+                "networkx_astar_seconds": med["nx"],
+                "ratio_vs_networkx": med["nx"] / med[name],
+                "ratio_vs_scipy": med["scipy"] / med[name],
+                "equal_F_with_scipy": f"{equal}/{pairs}" if name == "optimal" else ""})
+        rows.append({"suite": "hardware", "environment": kind, "what": "ga-waypoints (m=1)",
+                     "points": env.n_points, "seconds": med["ga-waypoints"],
+                     "max_seconds": max(times["ga-waypoints"]), "pairs": ga_pairs,
+                     "within_5pct_of_optimum": f"{within5}/{ga_pairs}"})
+    g = GlobalEnvironment.uniform(load_environment(1, SectionParameters(steps_per_move=1)), 2)
+    rng = np.random.default_rng(5)
+    qt = []
+    for _ in range(5):
+        p = rng.uniform([-200, -200, 0], [200, 200, 280])
+        t = time.perf_counter()
+        g.nearest(p, 5)
+        qt.append(time.perf_counter() - t)
+    rows.append({"suite": "hardware", "environment": 1, "what": "nearest 2 sections (m=1)",
+                 "points": g.sections[0].n_points, "seconds": statistics.median(qt),
+                 "max_seconds": max(qt)})
     return rows
 
 
@@ -180,7 +240,7 @@ RESOLUTION_POINTS_PER_ARC = (11, 21, 51, 101, 201, 351, 701)
 
 
 def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTION_POINTS_PER_ARC,
-                     planners: tuple[str, ...] = ("ga", "astar", "optimal")
+                     planners: tuple[str, ...] = ("ga", "astar", "optimal", "ga-waypoints")
                      ) -> list[dict[str, Any]]:
     rows = []
     for kind in (1, 2):
@@ -188,7 +248,7 @@ def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTIO
             xs, ys = [], []
             for ppa in points_per_arc:
                 m = 700 // (ppa - 1)
-                env = build_environment(kind, SectionParameters(steps_per_move=m))
+                env = load_environment(kind, SectionParameters(steps_per_move=m))
                 rng = np.random.default_rng(ppa)
                 planner = make_planner(name)
                 times = []
@@ -215,7 +275,8 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
         if s == "paper":
             rows += suite_paper(repeat=15 if quick else 100)
         elif s == "hardware":
-            rows += suite_hardware(pairs=3 if quick else 10)
+            rows += suite_hardware(pairs=5 if quick else 50, ga_pairs=3 if quick else 50,
+                                   nx_pairs=1 if quick else 3)
         elif s == "resolution":
             rows += suite_resolution(pairs=2 if quick else 5,
                                      points_per_arc=(11, 21, 51) if quick else
@@ -244,5 +305,10 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 def write(rows: list[dict[str, Any]], out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
+    res = [r for r in rows if r.get("suite") == "resolution" and r.get("points_per_arc") != "fit"]
+    if res:
+        from crplan.plots.experiments import plot_resolution
+
+        plot_resolution(res, out / "resolution.png")
     (out / "bench.json").write_text(json.dumps({"machine": machine(), "rows": rows}, indent=2))
     (out / "bench.md").write_text(format_table(rows) + "\n")

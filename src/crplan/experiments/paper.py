@@ -40,7 +40,7 @@ class Settings:
     resolution_pairs: int = 10
 
     @classmethod
-    def quick(cls, seeds: int = 2) -> "Settings":
+    def quick(cls, seeds: int = 2) -> Settings:
         return cls(seeds=tuple(range(seeds)), tasks=10, timing_runs=3, resolutions=(11, 21),
                    resolution_pairs=2)
 

@@ -3,8 +3,8 @@ every plan executed into the robot's wear store so wear feeds the next plan."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -20,7 +20,7 @@ from crplan.geometry.environments import Environment, build_environment
 from crplan.geometry.section import SectionParameters
 
 #: Bump when the construction changes, so old cache files are not trusted.
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 #: Smaller environments build faster than a file loads: they are not cached.
 MIN_CACHED_POINTS = 20_000
 
@@ -57,7 +57,7 @@ def _digest(arrays: dict[str, np.ndarray]) -> str:
 def _save(env: Environment, path: Path) -> None:
     indptr, nbr, eid = env.adjacency
     arrays = {name: getattr(env, name) for name in _ARRAYS}
-    arrays.update(indptr=indptr, neighbours=nbr, edge_ids=eid)
+    arrays.update(indptr=indptr, neighbours=nbr, edge_ids=eid, hop_landmarks=env.hop_landmarks)
     meta = json.dumps({"params": _params(env.kind, env.section), "digest": _digest(arrays)})
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
@@ -81,6 +81,7 @@ def _load(kind: int, section: SectionParameters, path: Path) -> Environment | No
         return None
     env = Environment(kind=kind, section=section, **{n: arrays[n] for n in _ARRAYS})
     env._csr = (arrays["indptr"], arrays["neighbours"], arrays["edge_ids"])
+    env.__dict__["hop_landmarks"] = arrays["hop_landmarks"]
     return env
 
 

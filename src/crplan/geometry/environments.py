@@ -8,9 +8,10 @@ paper's published index coordinates mean the same points here.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -111,6 +112,15 @@ class Environment:
         rows = np.repeat(np.arange(self.n_points, dtype=np.int64), np.diff(indptr))
         return rows * self.n_points + nbr
 
+    @cached_property
+    def hop_landmarks(self) -> np.ndarray:
+        """Edge counts from a few far-apart landmark points, shape (L, N): the triangle
+        inequality turns them into a lower bound on any path's number of edges."""
+        from crplan.planners.kernels import hop_landmarks  # compiled; lazy import
+
+        indptr, nbr, _ = self.adjacency
+        return hop_landmarks(indptr, nbr)
+
     def neighbours(self, index: int) -> np.ndarray:
         """Indices one activation away from ``index``."""
         self.check_index(index)
@@ -195,7 +205,7 @@ class Environment:
         return out
 
     # --------------------------------------------------------- export
-    def to_scipy(self, weights: np.ndarray | None = None) -> "sp.csr_matrix":
+    def to_scipy(self, weights: np.ndarray | None = None) -> sp.csr_matrix:
         """Symmetric sparse adjacency with ``weights`` per edge (default: edge lengths)."""
         import scipy.sparse as sp
 
@@ -209,7 +219,7 @@ class Environment:
             shape=(n, n),
         )
 
-    def to_networkx(self, weights: np.ndarray | None = None) -> "nx.Graph":
+    def to_networkx(self, weights: np.ndarray | None = None) -> nx.Graph:
         """A networkx graph; nodes carry ``pos`` and ``point_class``, edges ``weight``,
         ``motor`` and ``steps``."""
         import networkx as nx

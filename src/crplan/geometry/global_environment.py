@@ -7,8 +7,8 @@ configurations to a spatial point use a meet-in-the-middle search over KD-trees.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -82,7 +82,7 @@ class GlobalEnvironment:
     @classmethod
     def uniform(
         cls, env: Environment, n_sections: int, composition: str = "translate"
-    ) -> "GlobalEnvironment":
+    ) -> GlobalEnvironment:
         if not isinstance(n_sections, int) or n_sections < 1:
             raise ParameterError(f"sections {n_sections!r}: expected a whole number >= 1")
         return cls(tuple([env] * n_sections), composition)

@@ -81,7 +81,7 @@ class GeneticPlanner(Planner):
 
     # ------------------------------------------------------------------ operators
     def _random_walk(
-        self, neighbours: "_Neighbours", start: int, goal: int, rng: np.random.Generator
+        self, neighbours: _Neighbours, start: int, goal: int, rng: np.random.Generator
     ) -> Chromosome:
         """Neighbour random walk from the start; stops at the goal or the length limit.
         Avoids immediate returns, dead ends and, where it can, points already visited."""

@@ -7,7 +7,7 @@ thin public functions). Weights are the objective's ``edge_weight`` array.
 from __future__ import annotations
 
 import heapq
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -147,12 +147,19 @@ def fast_best_first(
 
     indptr, nbr, eid = env.adjacency
     tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
-    coords = (env.motor1_first_coordinates if c > 0
-              else np.zeros((0, 2), dtype=np.int32))
+    no_coords = np.zeros((0, 2), dtype=np.int32)
+    no_landmarks = np.zeros((0, 0), dtype=np.int32)
+    coords, landmarks = no_coords, no_landmarks
+    if c > 0:
+        if env.kind == 2:  # one point per motor coordinate: Manhattan hops are exact
+            coords = env.motor1_first_coordinates
+        else:
+            landmarks = env.hop_landmarks
     harr = np.zeros(0) if heuristic is None else np.ascontiguousarray(heuristic, dtype=float)
     parent, cost, expansions = kernels.astar(
         indptr, nbr, eid, np.ascontiguousarray(edge_weight, dtype=float), env.points,
-        int(start), int(goal), tgt, float(a), float(b), float(c), coords, harr, reopen)
+        int(start), int(goal), tgt, float(a), float(b), float(c), coords, harr, reopen,
+        landmarks)
     if cost < 0:
         raise NoPath(f"goal {goal} is not reachable from start {start} in Environment {env.kind}")
     return kernels.reconstruct(parent, int(start), int(goal)), float(cost), int(expansions)

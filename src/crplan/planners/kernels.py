@@ -61,7 +61,7 @@ def _pop(keys, order, vals, size):
 
 
 @njit(cache=True)
-def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr):
+def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr, landmarks, goal):
     if harr.shape[0] > 0:
         return harr[n]
     dx = points[n, 0] - target[0]
@@ -70,7 +70,14 @@ def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr):
     e = np.sqrt(dx * dx + dy * dy + dz * dz)
     h = a * e
     if c > 0.0:
-        hops = abs(coords[n, 0] - goal_i) + abs(coords[n, 1] - goal_j)
+        if coords.shape[0] > 0:
+            hops = abs(coords[n, 0] - goal_i) + abs(coords[n, 1] - goal_j)
+        else:  # landmarks: |hops(L, n) - hops(L, goal)| <= hops(n, goal)
+            hops = 0
+            for k in range(landmarks.shape[0]):
+                d = abs(landmarks[k, n] - landmarks[k, goal])
+                if d > hops:
+                    hops = d
         h2 = b * e + c * hops
         if h2 > h:
             h = h2
@@ -79,7 +86,7 @@ def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr):
 
 @njit(cache=True)
 def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords, harr,
-          reopen):
+          reopen, landmarks):
     """Returns (parent array, cost to goal, expansions); cost < 0 when unreachable."""
     n = indptr.shape[0] - 1
     g = np.full(n, np.inf)
@@ -93,7 +100,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
     goal_j = coords[goal, 1] if coords.shape[0] > 0 else 0
     g[start] = 0.0
     size = _push(keys, order, vals, 0, _h(start, points, target, a, b, c, coords, goal_i,
-                                          goal_j, harr), 0, start)
+                                          goal_j, harr, landmarks, goal), 0, start)
     seq = 1
     expansions = 0
     while size > 0:
@@ -120,7 +127,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
                     vals = np.concatenate((vals, np.empty(vals.shape[0], dtype=np.int64)))
                 size = _push(keys, order, vals, size,
                              cand + _h(v, points, target, a, b, c, coords, goal_i, goal_j,
-                                       harr), seq, v)
+                                       harr, landmarks, goal), seq, v)
                 seq += 1
     return parent, -1.0, expansions
 
@@ -162,3 +169,36 @@ def reconstruct(parent: np.ndarray, start: int, goal: int) -> list[int]:
         path.append(int(parent[path[-1]]))
     path.reverse()
     return path
+
+
+@njit(cache=True)
+def bfs_hops(indptr, nbr, source):
+    """Edge count from ``source`` to every point (breadth-first)."""
+    n = indptr.shape[0] - 1
+    dist = np.full(n, -1, dtype=np.int32)
+    queue = np.empty(n, dtype=np.int64)
+    head, tail = 0, 1
+    queue[0] = source
+    dist[source] = 0
+    while head < tail:
+        u = queue[head]
+        head += 1
+        for k in range(indptr[u], indptr[u + 1]):
+            v = nbr[k]
+            if dist[v] < 0:
+                dist[v] = dist[u] + 1
+                queue[tail] = v
+                tail += 1
+    return dist
+
+
+def hop_landmarks(indptr: np.ndarray, nbr: np.ndarray, count: int = 8) -> np.ndarray:
+    """Hop distances from ``count`` landmarks chosen farthest-first, shape (count, N)."""
+    rows = [bfs_hops(indptr, nbr, 0)]
+    rows = [bfs_hops(indptr, nbr, int(np.argmax(rows[0])))]
+    nearest = rows[0].astype(np.int64)
+    while len(rows) < count:
+        nxt = int(np.argmax(nearest))
+        rows.append(bfs_hops(indptr, nbr, nxt))
+        nearest = np.minimum(nearest, rows[-1])
+    return np.stack(rows)

@@ -21,10 +21,11 @@ def heuristic_coefficients(objective: MultiFitness) -> tuple[float, float, float
     """Coefficients ``(a, b, c)`` of an admissible, consistent heuristic to the goal.
 
     ``a = min_e cost_e / length_e``: every path to the goal costs at least ``a`` times its
-    length, which is at least the straight-line distance. In Environment 2 every edge
-    changes one motor coordinate by one, so a path needs at least ``hops`` edges
-    (Manhattan distance in motor coordinates); with ``b`` the distance criterion's weight
-    and ``c = min_e (cost_e - b length_e)``, ``b |p - goal| + c hops`` bounds it too. The
+    length, which is at least the straight-line distance. A path also needs at least
+    ``hops`` edges: in Environment 2, whose points are one-to-one with motor coordinates,
+    the Manhattan distance in motor coordinates; elsewhere the landmark bound
+    ``max_L |hops(L, n) - hops(L, goal)|``. With ``b`` the distance criterion's weight and
+    ``c = min_e (cost_e - b length_e)``, ``b |p - goal| + c hops`` bounds the cost too. The
     kernel takes the larger of the two. Both terms are consistent, so the maximum is.
     """
     env = objective.env
@@ -34,9 +35,7 @@ def heuristic_coefficients(objective: MultiFitness) -> tuple[float, float, float
     a = float(np.min(w[pos] / lengths[pos])) if pos.any() else 0.0
     b = sum(float(objective.effective_weights[k]) for k, crit in enumerate(objective.criteria)
             if isinstance(crit, Distance))
-    c = 0.0
-    if env.kind == 2:
-        c = max(0.0, float(np.min(w - b * lengths)))
+    c = max(0.0, float(np.min(w - b * lengths)))
     shrink = 1 - 1e-9  # keep rounding from making the bound inadmissible
     return a * shrink, b * shrink, c * shrink
 
@@ -49,8 +48,12 @@ def admissible_heuristic(objective: MultiFitness, goal: int) -> np.ndarray:
     e = np.sqrt(np.einsum("ij,ij->i", d, d))
     h = a * e
     if c > 0:
-        coords = env.motor1_first_coordinates.astype(np.int64)
-        hops = np.abs(coords - coords[goal]).sum(axis=1)
+        if env.kind == 2:
+            coords = env.motor1_first_coordinates.astype(np.int64)
+            hops = np.abs(coords - coords[goal]).sum(axis=1)
+        else:
+            lm = env.hop_landmarks.astype(np.int64)
+            hops = np.abs(lm - lm[:, [goal]]).max(axis=0)
         h = np.maximum(h, b * e + c * hops)
     return h
 

@@ -9,7 +9,7 @@ weighted criteria, accuracy included, pick one.
 from __future__ import annotations
 
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -12,11 +12,12 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -122,7 +123,7 @@ class WearStore:
 
     # ------------------------------------------------------------- opening
     @classmethod
-    def create(cls, path: str | Path) -> "WearStore":
+    def create(cls, path: str | Path) -> WearStore:
         """Open ``path``, creating an empty store if the file does not exist."""
         if str(path) == MEMORY:
             conn = sqlite3.connect(MEMORY, isolation_level=None)
@@ -155,7 +156,7 @@ class WearStore:
         return store
 
     @classmethod
-    def open(cls, path: str | Path) -> "WearStore":
+    def open(cls, path: str | Path) -> WearStore:
         """Open an existing store; clear errors for a missing file, a foreign database or
         a newer schema, and nothing is changed."""
         p = Path(path)
@@ -194,7 +195,7 @@ class WearStore:
     def close(self) -> None:
         self._conn.close()
 
-    def __enter__(self) -> "WearStore":
+    def __enter__(self) -> WearStore:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -430,4 +431,4 @@ def _transaction(conn: sqlite3.Connection) -> Iterator[None]:
 
 
 def _utc() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    return datetime.now(UTC).isoformat(timespec="milliseconds")

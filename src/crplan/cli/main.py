@@ -30,7 +30,7 @@ def build_parser() -> OneLineParser:
 
 def _optional_modules() -> list:
     mods = []
-    for name in ("reproduce_cmd", "lifetime_cmd", "bench_cmd"):
+    for name in ("reproduce_cmd", "lifetime_cmd", "bench_cmd", "web_cmd"):
         try:
             mods.append(__import__(f"crplan.cli.{name}", fromlist=["register"]))
         except ModuleNotFoundError as exc:

@@ -395,7 +395,10 @@ def _check_motor_range(env: Environment, path: Sequence[int], section: int) -> N
 
 
 def _connect(path: Path) -> sqlite3.Connection:
-    conn = sqlite3.connect(str(path), timeout=BUSY_TIMEOUT_S, isolation_level=None)
+    # check_same_thread=False: a web server's worker threads share a store; callers
+    # serialise access (one connection is not used by two threads at once)
+    conn = sqlite3.connect(str(path), timeout=BUSY_TIMEOUT_S, isolation_level=None,
+                           check_same_thread=False)
     conn.execute(f"PRAGMA busy_timeout = {int(BUSY_TIMEOUT_S * 1000)}")
     mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()
     if mode and str(mode[0]).lower() != "wal":  # pragma: no cover - network filesystems

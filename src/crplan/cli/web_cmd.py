@@ -1,0 +1,71 @@
+"""``crplan view`` and ``crplan serve``: see environments, paths and wear in a browser."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from crplan.cli.common import add_environment_args, global_environment_from, int_list
+from crplan.errors import ParameterError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("view", help="write a self-contained interactive 3D view (HTML)",
+                       description="Points coloured by class, arcs, the robot's rods, planned "
+                       "paths (toggle them in the legend) and segment wear; hover a point for "
+                       "its index, motor coordinates, class and wear. No network needed.")
+    add_environment_args(p, sections=True)
+    p.add_argument("--index", type=int_list, help="pose: index coordinates of the rods")
+    p.add_argument("--plan", action="append", default=[], metavar="FILE.json",
+                   help="a plan from 'crplan plan --json' (repeatable)")
+    p.add_argument("--db", help="wear store: use a robot's environment, pose and wear")
+    p.add_argument("--robot", help="robot name in --db")
+    p.add_argument("--out", required=True, help="HTML file to write")
+    p.set_defaults(func=cmd_view)
+
+    q = sub.add_parser("serve", help="local web app: judgements, plans, execute",
+                       description="A local web app on the wear store: set AHP judgements, "
+                       "click a goal, compare ga, astar and optimal, execute one.")
+    q.add_argument("--host", default="127.0.0.1", help="bind address (default loopback)")
+    q.add_argument("--port", type=int, default=8765)
+    q.add_argument("--db", default="crplan-fleet.db", help="wear store (created if missing)")
+    q.set_defaults(func=cmd_serve)
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from crplan.web.static import load_plans, write_view
+
+    wear = None
+    pose = args.index
+    if args.db or args.robot:
+        if not (args.db and args.robot):
+            raise ParameterError("--db and --robot go together")
+        from crplan.robot import Robot
+        from crplan.wear.store import WearStore
+
+        with WearStore.open(args.db) as store:
+            robot = Robot(store, args.robot)
+            genv = robot.environment
+            wear = [store.segment_traversals(args.robot, k, env)
+                    for k, env in enumerate(genv.sections)]
+            pose = pose or list(robot.pose)
+    else:
+        genv = global_environment_from(args)
+    if pose is not None:
+        genv.check_index_coordinates(pose)
+    plans = load_plans(args.plan, genv.n_sections)
+    out = write_view(args.out, genv, pose, plans, wear,
+                     f"Environment {genv.sections[0].kind}, {genv.n_sections} sections")
+    print(out, file=sys.stderr)
+    return 0
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from crplan.web.server import serve
+
+    if not 0 < args.port < 65536:
+        raise ParameterError(f"port {args.port}: expected 1..65535")
+    print(f"crplan serving on http://{args.host}:{args.port}/ (wear store {args.db})",
+          file=sys.stderr)
+    serve(args.db, args.host, args.port)
+    return 0

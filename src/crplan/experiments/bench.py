@@ -30,6 +30,7 @@ import numpy as np
 
 from crplan.decision.ahp import preset_weights
 from crplan.decision.objective import MultiFitness
+from crplan.errors import ParameterError
 from crplan.geometry.cache import load_environment
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
@@ -116,6 +117,7 @@ print(json.dumps({{"seconds": dt, "peak_mb": peak, "points": env.n_points}}))
 _PLAN_SNIPPET = """
 import numpy as np
 from crplan.decision.objective import MultiFitness
+from crplan.errors import ParameterError
 from crplan.planners import make_planner
 rng = np.random.default_rng(0)
 for name in ("optimal", "astar", "ga-waypoints"):
@@ -236,7 +238,9 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 3
     return rows
 
 
-RESOLUTION_POINTS_PER_ARC = (11, 21, 51, 101, 201, 351, 701)
+#: 2K + 1 points per arc with K = 350 / m a whole number: 201 is not possible with a
+#: 700-step range (K = 100 does not divide 350), so 141 (m = 5) stands in for it.
+RESOLUTION_POINTS_PER_ARC = (11, 21, 51, 101, 141, 351, 701)
 
 
 def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTION_POINTS_PER_ARC,
@@ -248,6 +252,8 @@ def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTIO
             xs, ys = [], []
             for ppa in points_per_arc:
                 m = 700 // (ppa - 1)
+                if 700 % (ppa - 1):
+                    raise ParameterError(f"points per arc {ppa}: (points - 1) must divide 700")
                 env = load_environment(kind, SectionParameters(steps_per_move=m))
                 rng = np.random.default_rng(ppa)
                 planner = make_planner(name)

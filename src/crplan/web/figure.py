@@ -7,7 +7,8 @@ toggleable traces; and one scene with the robot's rods at its pose.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

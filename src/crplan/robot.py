@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from crplan.decision.criteria import SectionWear
+from crplan.decision.objective import Weights
 from crplan.geometry.cache import load_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
@@ -58,7 +59,7 @@ class Robot:
         self,
         planner: Planner,
         goal: Sequence[int] | None,
-        weights: Sequence[float],
+        weights: Weights,
         *,
         goal_point: Sequence[float] | None = None,
         seed: int | None = None,

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from crplan.experiments.bench import SUITES, format_table, machine, run_suites, write
+from crplan.experiments.bench import SUITES, format_tables, machine, run_suites, write
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,5 +27,5 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"machine": machine(), "rows": rows}, indent=2))
     else:
-        print(format_table(rows))
+        print(format_tables(rows))
     return 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from crplan.cli.common import (
     add_environment_args,
@@ -78,7 +79,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     env = environment_from(args)
     i = env.check_index(args.index)
     indptr, nbr, eid = env.adjacency
-    data = {
+    data: dict[str, Any] = {
         "environment": env.kind,
         "index": i,
         "point": [float(v) for v in env.points[i]],

@@ -57,7 +57,7 @@ def _parse_setting(text: str) -> Any:
     if planner not in PLANNERS:
         raise ParameterError(f"setting {text!r}: planner {planner!r} is not one of "
                              f"{', '.join(sorted(PLANNERS))}")
-    weights = (1.0, 0.0, 0.0, 0.0)
+    weights: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0)
     if len(parts) > 1 and parts[1]:
         try:
             weights = tuple(float(x) for x in parts[1].split(","))

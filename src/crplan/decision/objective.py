@@ -17,6 +17,9 @@ from crplan.decision.criteria import Criterion, SectionWear, paper_criteria
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 
+#: Criteria weights: a sequence or an array, one per criterion.
+Weights = Sequence[float] | np.ndarray
+
 #: Added to F for each step of a chromosome that joins non-neighbours (SPEC §7).
 DEFAULT_INVALID_STEP_PENALTY = 10_000.0
 
@@ -74,7 +77,7 @@ class MultiFitness:
     """
 
     env: Environment
-    weights: Sequence[float]
+    weights: Weights
     goal_point: np.ndarray
     wear: SectionWear | None = None
     criteria: Sequence[Criterion] = field(default_factory=paper_criteria)

@@ -36,6 +36,7 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
 from crplan.planners import make_planner
+from crplan.planners.optimal import admissible_heuristic
 from crplan.planners.robot_plan import plan_robot
 
 SUITES = ("paper", "hardware", "resolution")
@@ -119,6 +120,7 @@ import numpy as np
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
 from crplan.planners import make_planner
+from crplan.planners.optimal import admissible_heuristic
 rng = np.random.default_rng(0)
 for name in ("optimal", "astar", "ga-waypoints"):
     for _ in range(3):
@@ -142,7 +144,7 @@ def _interpreter_baseline_mb() -> float:
     return float(out)
 
 
-def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 3
+def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
                    ) -> list[dict[str, Any]]:
     """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
     2-section nearest configurations."""
@@ -176,6 +178,7 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 3
                                           "ga-waypoints": []}
         equal, within5 = 0, 0
         graph = None
+        graph_weights = np.zeros(0)
         indptr, nbr, eid = env.adjacency
         for k in range(max(pairs, ga_pairs)):
             s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
@@ -201,11 +204,12 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 3
                 times["ga-waypoints"].append(time.perf_counter() - t)
                 within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
             if k < nx_pairs:  # networkx needs seconds a query at this size: a few suffice
-                if graph is None:
+                if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
                     graph = env.to_networkx(obj.edge_weight)
-                pts = env.points
-                a = float(np.min(obj.edge_weight / np.maximum(env.edge_lengths(), 1e-300)))
-                h = lambda u, v: a * float(np.linalg.norm(pts[u] - pts[v]))  # noqa: E731
+                    graph_weights = obj.edge_weight
+                # the same admissible heuristic ours uses, as networkx's callable
+                harr = admissible_heuristic(obj, gl)
+                h = lambda u, v: float(harr[u])  # noqa: E731
                 t = time.perf_counter()
                 p_nx = nx.astar_path(graph, s, gl, heuristic=h, weight="weight")
                 times["nx"].append(time.perf_counter() - t)
@@ -282,7 +286,7 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             rows += suite_paper(repeat=15 if quick else 100)
         elif s == "hardware":
             rows += suite_hardware(pairs=5 if quick else 50, ga_pairs=3 if quick else 50,
-                                   nx_pairs=1 if quick else 3)
+                                   nx_pairs=1 if quick else 5)
         elif s == "resolution":
             rows += suite_resolution(pairs=2 if quick else 5,
                                      points_per_arc=(11, 21, 51) if quick else
@@ -293,6 +297,15 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
 def machine() -> dict[str, str]:
     return {"python": platform.python_version(), "platform": platform.platform(),
             "processor": platform.processor() or platform.machine()}
+
+
+def format_tables(rows: list[dict[str, Any]]) -> str:
+    """One Markdown table per suite, each with only its own columns."""
+    out = []
+    for suite in dict.fromkeys(r.get("suite", "") for r in rows):
+        out.append(f"### {suite}\n\n" + format_table([r for r in rows
+                                                         if r.get("suite", "") == suite]))
+    return "\n\n".join(out)
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
@@ -317,4 +330,4 @@ def write(rows: list[dict[str, Any]], out: Path) -> None:
 
         plot_resolution(res, out / "resolution.png")
     (out / "bench.json").write_text(json.dumps({"machine": machine(), "rows": rows}, indent=2))
-    (out / "bench.md").write_text(format_table(rows) + "\n")
+    (out / "bench.md").write_text(format_tables(rows) + "\n")

@@ -95,8 +95,9 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
                 np.add.at(traversals[k], eid, 1)
                 np.add.at(motor[k], env.edge_motor[eid].astype(np.int64) - 1, env.edge_steps[eid])
                 walked += float(lengths[k][eid].sum())
-            if shortest[k] is not None:
-                best += float(shortest[k][rec.start[k], goal[k]])
+            table = shortest[k]
+            if table is not None:
+                best += float(table[rec.start[k], goal[k]])
         if best > 0:
             extra.append(walked / best - 1.0)
         max_seg = max(int(tr.max()) for tr in traversals)

@@ -158,9 +158,9 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                                              u["combination"]) == (e, s, c)]
             row: dict[str, Any] = {"environment": e, "sections": s, "combination": c,
                                    "tasks": settings.tasks, "seeds": len(sel)}
-            for key in ("astar_better", "equal", "ga_better"):
-                m, lo, hi = _spread([float(u[key]) for u in sel])
-                row.update({f"{key}_mean": m, f"{key}_min": lo, f"{key}_max": hi})
+            for outcome in ("astar_better", "equal", "ga_better"):
+                m, lo, hi = _spread([float(u[outcome]) for u in sel])
+                row.update({f"{outcome}_mean": m, f"{outcome}_min": lo, f"{outcome}_max": hi})
             figs.append(row)
 
     # ---------------------------------------------------------------- Table 5, resolution
@@ -222,7 +222,7 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     F.plot_table5(t5_summary, out / "table5.png")
     F.plot_resolution(resolution, out / "resolution.png")
 
-    manifest = {
+    manifest: dict[str, Any] = {
         "crplan_version": __version__,
         "settings": {"seeds": list(settings.seeds), "tasks": settings.tasks,
                      "timing_runs": settings.timing_runs,

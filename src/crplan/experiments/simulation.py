@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crplan.decision.objective import Weights
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.base import Planner, PlanResult
@@ -50,7 +51,7 @@ def twin_robot(env_kind: int, sections: int, steps_per_move: int = 70,
     return Robot(store, name)
 
 
-def run_task(robot: Robot, planner: Planner, goal: Sequence[int], weights: Sequence[float],
+def run_task(robot: Robot, planner: Planner, goal: Sequence[int], weights: Weights,
              rng: np.random.Generator, use_wear: bool = True) -> TaskRecord:
     """Plan from the robot's pose to ``goal`` and execute it.
 

@@ -127,12 +127,13 @@ class Environment:
         indptr, nbr, _ = self.adjacency
         return nbr[indptr[index] : indptr[index + 1]]
 
-    def edge_ids(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def edge_ids(self, u: np.ndarray | Sequence[int], v: np.ndarray | Sequence[int]
+                 ) -> np.ndarray:
         """Edge id of each step ``u[k] -> v[k]``; ``-1`` where they are not neighbours."""
-        u = np.asarray(u, dtype=np.int64)
-        v = np.asarray(v, dtype=np.int64)
+        uu = np.asarray(u, dtype=np.int64)
+        vv = np.asarray(v, dtype=np.int64)
         keys = self._directed_keys
-        q = u * self.n_points + v
+        q = uu * self.n_points + vv
         pos = np.searchsorted(keys, q)
         pos_c = np.minimum(pos, keys.size - 1)
         found = keys[pos_c] == q
@@ -324,8 +325,8 @@ def build_environment_1(section: SectionParameters) -> Environment:
     big_k = section.activations_to_quarter
     r = section.radius
     side = k.size
-    ii, jj = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
-    ii, jj = ii.ravel(), jj.ravel()
+    gi, gj = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
+    ii, jj = gi.ravel(), gj.ravel()
     fam1 = np.stack([r * s[ii], -r * c[ii] * s[jj], r * c[ii] * c[jj]], axis=1)
     fam2 = np.stack([r * c[jj] * s[ii], -r * s[jj], r * c[jj] * c[ii]], axis=1)
     points, ids = _merge_points(np.concatenate([fam1, fam2]))
@@ -333,15 +334,17 @@ def build_environment_1(section: SectionParameters) -> Environment:
     g = side * side
     id1, id2 = ids[:g].reshape(side, side), ids[g:].reshape(side, side)
 
-    us, vs, ms = [], [], []
-    # motor-1-first: main arc (j = 0) moves motor 1, additional arcs (fixed i) motor 2
-    us.append(id1[:-1, big_k]), vs.append(id1[1:, big_k]), ms.append(np.full(side - 1, 1))
-    us.append(id1[:, :-1].ravel()), vs.append(id1[:, 1:].ravel())
-    ms.append(np.full(side * (side - 1), 2))
-    # motor-2-first: main arc (i = 0) moves motor 2, additional arcs (fixed j) motor 1
-    us.append(id2[big_k, :-1]), vs.append(id2[big_k, 1:]), ms.append(np.full(side - 1, 2))
-    us.append(id2[:-1, :].ravel()), vs.append(id2[1:, :].ravel())
-    ms.append(np.full(side * (side - 1), 1))
+    arcs = [
+        # motor-1-first: main arc (j = 0) moves motor 1, additional arcs (fixed i) motor 2
+        (id1[:-1, big_k], id1[1:, big_k], 1),
+        (id1[:, :-1].ravel(), id1[:, 1:].ravel(), 2),
+        # motor-2-first: main arc (i = 0) moves motor 2, additional arcs (fixed j) motor 1
+        (id2[big_k, :-1], id2[big_k, 1:], 2),
+        (id2[:-1, :].ravel(), id2[1:, :].ravel(), 1),
+    ]
+    us = [a for a, _, _ in arcs]
+    vs = [b for _, b, _ in arcs]
+    ms = [np.full(len(a), motor) for a, _, motor in arcs]
     edges, motor = _merge_edges(n, np.concatenate(us), np.concatenate(vs), np.concatenate(ms))
 
     in1 = np.zeros(n, dtype=bool)

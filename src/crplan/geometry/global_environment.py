@@ -126,7 +126,7 @@ class GlobalEnvironment:
 
     # --------------------------------------------------------------- nearest
     def nearest(
-        self, point: Sequence[float], k: int = 5
+        self, point: Sequence[float] | np.ndarray, k: int = 5
     ) -> list[tuple[tuple[int, ...], np.ndarray, float]]:
         """The ``k`` index coordinates whose tips lie nearest to ``point``, exactly.
 
@@ -135,7 +135,8 @@ class GlobalEnvironment:
         """
         target = np.asarray(point, dtype=float)
         if target.shape != (3,) or not np.all(np.isfinite(target)):
-            raise ParameterError(f"point {list(point)}: expected three finite numbers x,y,z")
+            raise ParameterError(f"point {list(np.ravel(point))}: expected three finite "
+                                 "numbers x,y,z")
         if not isinstance(k, int) or k < 1:
             raise ParameterError(f"k {k!r}: expected a whole number >= 1")
         if self.composition == "rotate" or self.n_sections == 1:

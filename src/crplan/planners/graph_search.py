@@ -7,6 +7,7 @@ thin public functions). Weights are the objective's ``edge_weight`` array.
 from __future__ import annotations
 
 import heapq
+import threading
 from collections.abc import Callable
 
 import numpy as np
@@ -156,10 +157,28 @@ def fast_best_first(
         else:
             landmarks = env.hop_landmarks
     harr = np.zeros(0) if heuristic is None else np.ascontiguousarray(heuristic, dtype=float)
-    parent, cost, expansions = kernels.astar(
+    g, parent, closed = _workspace(env.n_points)
+    path, cost, expansions = kernels.astar(
         indptr, nbr, eid, np.ascontiguousarray(edge_weight, dtype=float), env.points,
         int(start), int(goal), tgt, float(a), float(b), float(c), coords, harr, reopen,
-        landmarks)
+        landmarks, g, parent, closed)
     if cost < 0:
         raise NoPath(f"goal {goal} is not reachable from start {start} in Environment {env.kind}")
-    return kernels.reconstruct(parent, int(start), int(goal)), float(cost), int(expansions)
+    return path.tolist(), float(cost), int(expansions)
+
+
+_WORKSPACES = threading.local()
+
+
+def _workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-thread search arrays of length ``n``, reused across calls (the kernel restores
+    them), so a search costs what it touches, not what the environment holds."""
+    cache = getattr(_WORKSPACES, "arrays", None)
+    if cache is None:
+        cache = _WORKSPACES.arrays = {}
+    if n not in cache:
+        if len(cache) >= 4:
+            cache.clear()
+        cache[n] = (np.full(n, np.inf), np.full(n, -1, dtype=np.int64),
+                    np.zeros(n, dtype=np.bool_))
+    return cache[n]

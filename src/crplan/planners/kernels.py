@@ -86,29 +86,33 @@ def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr, landmarks, goal
 
 @njit(cache=True)
 def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords, harr,
-          reopen, landmarks):
-    """Returns (parent array, cost to goal, expansions); cost < 0 when unreachable."""
-    n = indptr.shape[0] - 1
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
-    cap = nbr.shape[0] + 1
+          reopen, landmarks, g, parent, closed):
+    """A* from ``start`` to ``goal``; returns (path, cost, expansions), cost < 0 when
+    unreachable. ``g`` (inf), ``parent`` (-1) and ``closed`` (False) are workspaces of
+    length N, restored before returning, so a call costs O(points touched), not O(N)."""
+    cap = 1024
     keys = np.empty(cap)
     order = np.empty(cap, dtype=np.int64)
     vals = np.empty(cap, dtype=np.int64)
+    touched = np.empty(cap, dtype=np.int64)
+    n_touched = 0
     goal_i = coords[goal, 0] if coords.shape[0] > 0 else 0
     goal_j = coords[goal, 1] if coords.shape[0] > 0 else 0
     g[start] = 0.0
+    touched[0] = start
+    n_touched = 1
     size = _push(keys, order, vals, 0, _h(start, points, target, a, b, c, coords, goal_i,
                                           goal_j, harr, landmarks, goal), 0, start)
     seq = 1
     expansions = 0
+    cost = -1.0
     while size > 0:
         u, size = _pop(keys, order, vals, size)
         if closed[u]:
             continue
         if u == goal:
-            return parent, g[u], expansions
+            cost = g[u]
+            break
         closed[u] = True
         expansions += 1
         gu = g[u]
@@ -118,6 +122,12 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
                 continue
             cand = gu + weight[eid[k]]
             if cand < g[v]:
+                if g[v] == np.inf:
+                    if n_touched >= touched.shape[0]:
+                        touched = np.concatenate((touched, np.empty(touched.shape[0],
+                                                                    dtype=np.int64)))
+                    touched[n_touched] = v
+                    n_touched += 1
                 g[v] = cand
                 parent[v] = u
                 closed[v] = False
@@ -129,7 +139,25 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
                              cand + _h(v, points, target, a, b, c, coords, goal_i, goal_j,
                                        harr, landmarks, goal), seq, v)
                 seq += 1
-    return parent, -1.0, expansions
+    length = 0
+    if cost >= 0:
+        node = goal
+        length = 1
+        while node != start:
+            node = parent[node]
+            length += 1
+    path = np.empty(length, dtype=np.int64)
+    if cost >= 0:
+        node = goal
+        for k in range(length - 1, -1, -1):
+            path[k] = node
+            node = parent[node]
+    for k in range(n_touched):
+        t = touched[k]
+        g[t] = np.inf
+        parent[t] = -1
+        closed[t] = False
+    return path, cost, expansions
 
 
 @njit(cache=True)

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from crplan.decision.criteria import Criterion, SectionWear
-from crplan.decision.objective import MultiFitness
+from crplan.decision.objective import MultiFitness, Weights
 from crplan.errors import ParameterError
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.base import Planner, PlanResult, SectionResult
@@ -23,7 +23,7 @@ from crplan.planners.base import Planner, PlanResult, SectionResult
 def section_objectives(
     genv: GlobalEnvironment,
     goal: Sequence[int],
-    weights: Sequence[float],
+    weights: Weights,
     wear: Sequence[SectionWear] | None = None,
     criteria: Sequence[Criterion] | None = None,
     reference: dict[str, float] | None = None,
@@ -31,10 +31,13 @@ def section_objectives(
     """One objective per section, aimed at that section's goal point."""
     out = []
     for k, env in enumerate(genv.sections):
-        kw = {} if criteria is None else {"criteria": tuple(criteria)}
-        out.append(MultiFitness(env, weights, env.points[goal[k]],
-                                wear=None if wear is None else wear[k],
-                                reference=reference, **kw))
+        section_wear = None if wear is None else wear[k]
+        if criteria is None:
+            out.append(MultiFitness(env, weights, env.points[goal[k]], wear=section_wear,
+                                    reference=reference))
+        else:
+            out.append(MultiFitness(env, weights, env.points[goal[k]], wear=section_wear,
+                                    criteria=tuple(criteria), reference=reference))
     return out
 
 
@@ -43,9 +46,9 @@ def plan_robot(
     planner: Planner,
     start: Sequence[int],
     goal: Sequence[int] | None,
-    weights: Sequence[float],
+    weights: Weights,
     *,
-    goal_point: Sequence[float] | None = None,
+    goal_point: Sequence[float] | np.ndarray | None = None,
     wear: Sequence[SectionWear] | None = None,
     seed: int | None = None,
     rng: np.random.Generator | None = None,

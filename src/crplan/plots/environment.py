@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.collections import LineCollection  # noqa: F401  (2D fallback users)
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from crplan.geometry.environments import CLASS_NAMES, Environment
@@ -19,7 +19,7 @@ PATH_COLOURS = ["#ff7f0e", "#9467bd", "#17becf", "#8c564b", "#e377c2", "#7f7f7f"
 MAX_DRAWN_POINTS = 20_000
 
 
-def _axes(title: str) -> tuple[plt.Figure, plt.Axes]:
+def _axes(title: str) -> tuple[plt.Figure, Any]:
     fig = plt.figure(figsize=(8, 7), dpi=110)
     ax = fig.add_subplot(111, projection="3d")
     ax.set_title(title)
@@ -30,7 +30,7 @@ def _axes(title: str) -> tuple[plt.Figure, plt.Axes]:
 
 
 def draw_environment(
-    ax: plt.Axes, env: Environment, offset: np.ndarray | None = None, label_points: bool = True,
+    ax: Any, env: Environment, offset: np.ndarray | None = None, label_points: bool = True,
     edge_colour: str = "0.7", edge_values: np.ndarray | None = None,
 ) -> None:
     """Points coloured by class and the arcs between them (optionally coloured by value)."""

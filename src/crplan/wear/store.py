@@ -236,7 +236,9 @@ class WearStore:
         rows = self._conn.execute(
             "SELECT id, name, environment, sections, radius, motor_range, steps_per_move, "
             "composition, pose FROM robots ORDER BY id").fetchall()
-        return [RobotRecord(*r[:8], tuple(json.loads(r[8]))) for r in rows]
+        return [RobotRecord(id=r[0], name=r[1], environment=r[2], sections=r[3], radius=r[4],
+                            motor_range=r[5], steps_per_move=r[6], composition=r[7],
+                            pose=tuple(json.loads(r[8]))) for r in rows]
 
     def robot(self, name: str) -> RobotRecord:
         for r in self.robots():

@@ -55,7 +55,7 @@ def write_view(out: str | Path, genv: GlobalEnvironment, pose: Sequence[int] | N
 const figure = {json.dumps(fig)};
 Plotly.newPlot("view", figure.data, figure.layout, {{responsive: true}});
 </script></body></html>"""
-    p = Path(out)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(html)
-    return p
+    target = Path(out)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(html)
+    return target

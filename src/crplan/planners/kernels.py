@@ -230,3 +230,19 @@ def hop_landmarks(indptr: np.ndarray, nbr: np.ndarray, count: int = 8) -> np.nda
         rows.append(bfs_hops(indptr, nbr, nxt))
         nearest = np.minimum(nearest, rows[-1])
     return np.stack(rows)
+
+
+@njit(cache=True)
+def heuristic_bounds(weight, lengths, b):
+    """``(min_e weight_e / length_e, min_e weight_e - b length_e)`` in one pass."""
+    a = np.inf
+    c = np.inf
+    for e in range(weight.shape[0]):
+        if lengths[e] > 0.0:
+            r = weight[e] / lengths[e]
+            if r < a:
+                a = r
+        d = weight[e] - b * lengths[e]
+        if d < c:
+            c = d
+    return a, c

@@ -28,14 +28,14 @@ def heuristic_coefficients(objective: MultiFitness) -> tuple[float, float, float
     ``c = min_e (cost_e - b length_e)``, ``b |p - goal| + c hops`` bounds the cost too. The
     kernel takes the larger of the two. Both terms are consistent, so the maximum is.
     """
-    env = objective.env
-    lengths = env.edge_lengths()
-    w = objective.edge_weight
-    pos = lengths > 0
-    a = float(np.min(w[pos] / lengths[pos])) if pos.any() else 0.0
+    from crplan.planners.kernels import heuristic_bounds
+
+    lengths = objective.env.edge_lengths()
     b = sum(float(objective.effective_weights[k]) for k, crit in enumerate(objective.criteria)
             if isinstance(crit, Distance))
-    c = max(0.0, float(np.min(w - b * lengths)))
+    a, c = heuristic_bounds(np.ascontiguousarray(objective.edge_weight), lengths, b)
+    a = 0.0 if not np.isfinite(a) else float(a)
+    c = max(0.0, float(c)) if np.isfinite(c) else 0.0
     shrink = 1 - 1e-9  # keep rounding from making the bound inadmissible
     return a * shrink, b * shrink, c * shrink
 

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from crplan.decision.objective import MultiFitness
+from crplan.errors import ParameterError
 
 
 @dataclass
@@ -110,6 +111,18 @@ class PlanResult:
             d["goal_point"] = self.goal_point
             d["tip_error"] = self.tip_error
         return d
+
+
+def require_whole(label: str, value: object, lowest: int) -> None:
+    """A planner parameter that must be a whole number >= ``lowest``."""
+    if not isinstance(value, int) or isinstance(value, bool) or value < lowest:
+        raise ParameterError(f"{label} {value!r}: expected a whole number >= {lowest}")
+
+
+def require_probability(label: str, value: object) -> None:
+    """A planner parameter that must be a probability."""
+    if not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
+        raise ParameterError(f"{label} {value!r}: expected a probability in 0..1")
 
 
 class Planner(ABC):

@@ -13,7 +13,7 @@ import numpy as np
 
 from crplan.decision.objective import DEFAULT_INVALID_STEP_PENALTY, MultiFitness
 from crplan.errors import ParameterError
-from crplan.planners.base import Planner, SectionSearch
+from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
 from crplan.planners.graph_search import dijkstra_path
 
 Chromosome = tuple[int, ...]
@@ -62,13 +62,11 @@ class GeneticPlanner(Planner):
         invalid_step_penalty: float = DEFAULT_INVALID_STEP_PENALTY,
         repair_to_goal: bool = False,
     ) -> None:
-        for label, v, lo in (("population", population, 2), ("generations", generations, 0),
-                             ("max_genes", max_genes, 1)):
-            if not isinstance(v, int) or v < lo:
-                raise ParameterError(f"{label} {v!r}: expected a whole number >= {lo}")
-        for label, p in (("mutation_rate", mutation_rate), ("crossover_rate", crossover_rate)):
-            if not 0.0 <= p <= 1.0:
-                raise ParameterError(f"{label} {p!r}: expected a probability in 0..1")
+        require_whole("population", population, 2)
+        require_whole("generations", generations, 0)
+        require_whole("max_genes", max_genes, 1)
+        require_probability("mutation_rate", mutation_rate)
+        require_probability("crossover_rate", crossover_rate)
         if not invalid_step_penalty >= 0:
             raise ParameterError(f"invalid_step_penalty {invalid_step_penalty!r}: expected >= 0")
         self.population = population

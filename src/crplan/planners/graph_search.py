@@ -16,9 +16,10 @@ from crplan.errors import NoPath
 from crplan.geometry.environments import Environment
 
 
-def _reconstruct(parent: dict[int, int] | np.ndarray, start: int, goal: int) -> list[int]:
-    path = [goal]
-    while path[-1] != start:
+def tree_path(parent: dict[int, int] | np.ndarray, root: int, node: int) -> list[int]:
+    """Path ``root -> node`` from the parent pointers of a search tree rooted at ``root``."""
+    path = [node]
+    while path[-1] != root:
         path.append(int(parent[path[-1]]))
     path.reverse()
     return path
@@ -57,7 +58,7 @@ def best_first(
         if n in closed:
             continue
         if n == goal:
-            return _reconstruct(parent, start, goal), g[n], expansions
+            return tree_path(parent, start, goal), g[n], expansions
         closed.add(n)
         expansions += 1
         gn = g[n]

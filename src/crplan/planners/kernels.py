@@ -191,14 +191,6 @@ def dijkstra_all(indptr, nbr, eid, weight, start):
     return g, parent
 
 
-def reconstruct(parent: np.ndarray, start: int, goal: int) -> list[int]:
-    path = [goal]
-    while path[-1] != start:
-        path.append(int(parent[path[-1]]))
-    path.reverse()
-    return path
-
-
 @njit(cache=True)
 def bfs_hops(indptr, nbr, source):
     """Edge count from ``source`` to every point (breadth-first)."""

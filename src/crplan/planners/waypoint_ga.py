@@ -20,21 +20,11 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from crplan.decision.objective import MultiFitness
-from crplan.errors import ParameterError
-from crplan.planners.base import Planner, SectionSearch
-from crplan.planners.graph_search import fast_best_first
+from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
+from crplan.planners.graph_search import fast_best_first, tree_path
 from crplan.planners.optimal import heuristic_coefficients
 
 Chromosome = tuple[int, ...]
-
-
-def _tree_path(pred: np.ndarray, root: int, node: int) -> list[int]:
-    """Path root -> node from a predecessor array of a tree rooted at ``root``."""
-    out = [node]
-    while out[-1] != root:
-        out.append(int(pred[out[-1]]))
-    out.reverse()
-    return out
 
 
 class WaypointGAPlanner(Planner):
@@ -54,12 +44,11 @@ class WaypointGAPlanner(Planner):
 
     def __init__(self, *, population: int = 24, generations: int = 4, max_via: int = 2,
                  mutation_rate: float = 0.5, walk: int = 30) -> None:
-        for label, v, lo in (("population", population, 2), ("generations", generations, 0),
-                             ("max_via", max_via, 1), ("walk", walk, 1)):
-            if not isinstance(v, int) or v < lo:
-                raise ParameterError(f"{label} {v!r}: expected a whole number >= {lo}")
-        if not 0 <= mutation_rate <= 1:
-            raise ParameterError(f"mutation_rate {mutation_rate!r}: expected 0..1")
+        require_whole("population", population, 2)
+        require_whole("generations", generations, 0)
+        require_whole("max_via", max_via, 1)
+        require_whole("walk", walk, 1)
+        require_probability("mutation_rate", mutation_rate)
         self.population = population
         self.generations = generations
         self.max_via = max_via
@@ -77,7 +66,7 @@ class WaypointGAPlanner(Planner):
         graph = sp.csr_matrix((w[eid] + 1e-300, nbr, indptr), shape=(env.n_points,) * 2)
         ds, ps = dijkstra(graph, indices=start, return_predecessors=True)
         dg, pg = dijkstra(graph, indices=goal, return_predecessors=True)
-        best_path = _tree_path(ps, start, goal)
+        best_path = tree_path(ps, start, goal)
         a, b, c = heuristic_coefficients(objective)
         legs: dict[tuple[int, int], tuple[list[int], float]] = {}
 
@@ -98,10 +87,10 @@ class WaypointGAPlanner(Planner):
         def expand(ch: Chromosome) -> list[int]:
             if not ch:
                 return best_path
-            path = _tree_path(ps, start, ch[0])
+            path = tree_path(ps, start, ch[0])
             for u, v in zip(ch[:-1], ch[1:]):
                 path += leg(u, v)[0][1:]
-            path += _tree_path(pg, goal, ch[-1])[::-1][1:]
+            path += tree_path(pg, goal, ch[-1])[::-1][1:]
             return path
 
         def wander(node: int) -> int:

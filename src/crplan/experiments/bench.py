@@ -36,7 +36,7 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
 from crplan.planners import make_planner
-from crplan.planners.optimal import admissible_heuristic
+from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
 from crplan.planners.robot_plan import plan_robot
 
 SUITES = ("paper", "hardware", "resolution")
@@ -120,7 +120,7 @@ import numpy as np
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
 from crplan.planners import make_planner
-from crplan.planners.optimal import admissible_heuristic
+from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
 rng = np.random.default_rng(0)
 for name in ("optimal", "astar", "ga-waypoints"):
     for _ in range(3):
@@ -175,7 +175,7 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
         rng = np.random.default_rng(kind)
         w = preset_weights(15)
         times: dict[str, list[float]] = {"optimal": [], "astar": [], "scipy": [], "nx": [],
-                                          "ga-waypoints": []}
+                                          "nx_euclid": [], "ga-waypoints": []}
         equal, within5 = 0, 0
         graph = None
         graph_weights = np.zeros(0)
@@ -207,13 +207,20 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
                 if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
                     graph = env.to_networkx(obj.edge_weight)
                     graph_weights = obj.edge_weight
-                # the same admissible heuristic ours uses, as networkx's callable
+                # networkx twice: with the same admissible heuristic ours uses, and with
+                # the plain Euclidean bound a user would write (a * |p - goal|)
                 harr = admissible_heuristic(obj, gl)
-                h = lambda u, v: float(harr[u])  # noqa: E731
-                t = time.perf_counter()
-                p_nx = nx.astar_path(graph, s, gl, heuristic=h, weight="weight")
-                times["nx"].append(time.perf_counter() - t)
-                assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
+                a_coef = heuristic_coefficients(obj)[0]
+                pts = env.points
+                for key, h in (
+                    ("nx", lambda u, v: float(harr[u])),
+                    ("nx_euclid",
+                     lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v]))),
+                ):
+                    t = time.perf_counter()
+                    p_nx = nx.astar_path(graph, s, gl, heuristic=h, weight="weight")
+                    times[key].append(time.perf_counter() - t)
+                    assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
         med = {k: statistics.median(v) for k, v in times.items() if v}
         for name in ("optimal", "astar"):
             rows.append({
@@ -222,6 +229,8 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
                 "pairs": pairs, "scipy_dijkstra_seconds": med["scipy"],
                 "networkx_astar_seconds": med["nx"],
                 "ratio_vs_networkx": med["nx"] / med[name],
+                "networkx_astar_euclid_seconds": med["nx_euclid"],
+                "ratio_vs_networkx_euclid": med["nx_euclid"] / med[name],
                 "ratio_vs_scipy": med["scipy"] / med[name],
                 "equal_F_with_scipy": f"{equal}/{pairs}" if name == "optimal" else ""})
         rows.append({"suite": "hardware", "environment": kind, "what": "ga-waypoints (m=1)",

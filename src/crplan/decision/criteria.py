@@ -58,9 +58,9 @@ class Criterion(Protocol):
         """Additive cost of traversing each edge, shape (E,)."""
 
     def terminal_costs(
-        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray
+        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray | None
     ) -> np.ndarray | None:
-        """Cost of ending the path at each of ``nodes``."""
+        """Cost of ending the path at each of ``nodes`` (``None``: at every point)."""
 
 
 class Distance:
@@ -71,7 +71,8 @@ class Distance:
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return env.edge_lengths()
 
-    def terminal_costs(self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray) -> None:
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray,
+                       nodes: np.ndarray | None) -> None:
         return None
 
 
@@ -83,7 +84,8 @@ class MotorDamage:
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return env.edge_steps * wear.motor_factor[env.edge_motor.astype(np.int64) - 1]
 
-    def terminal_costs(self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray) -> None:
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray,
+                       nodes: np.ndarray | None) -> None:
         return None
 
 
@@ -95,7 +97,8 @@ class MechanicalDamage:
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return np.asarray(wear.segment_factor, dtype=float)
 
-    def terminal_costs(self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray) -> None:
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray,
+                       nodes: np.ndarray | None) -> None:
         return None
 
 
@@ -108,9 +111,10 @@ class Accuracy:
         return None
 
     def terminal_costs(
-        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray
+        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray | None
     ) -> np.ndarray:
-        d = env.points[nodes] - goal_point
+        pts = env.points if nodes is None else env.points[nodes]
+        d = pts - goal_point
         return np.sqrt(np.einsum("...i,...i->...", d, d))
 
 
@@ -138,11 +142,12 @@ class CustomCriterion:
         return None if self.edge is None else np.asarray(self.edge(env, wear), dtype=float)
 
     def terminal_costs(
-        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray
+        self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray | None
     ) -> np.ndarray | None:
         if self.terminal is None:
             return None
-        return np.asarray(self.terminal(env, goal_point, nodes), dtype=float)
+        at = np.arange(env.n_points) if nodes is None else nodes
+        return np.asarray(self.terminal(env, goal_point, at), dtype=float)
 
 
 def paper_criteria() -> tuple[Criterion, ...]:

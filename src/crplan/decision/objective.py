@@ -123,6 +123,7 @@ class MultiFitness:
         self.edge_criteria = np.array(rows).reshape(len(rows), self.env.n_edges)
         #: Weighted additive cost of each edge: the g-part of F.
         self.edge_weight = self._effective[self._edge_index] @ self.edge_criteria
+        self._terminal_all: np.ndarray | None = None
         if np.any(self.edge_weight < 0):
             raise ParameterError("edge costs must be >= 0 for planning; a criterion gave less")
 
@@ -147,10 +148,20 @@ class MultiFitness:
             out[k] = self.criteria[k].terminal_costs(self.env, self.goal_point, nodes.ravel())
         return out
 
-    def terminal(self, nodes: np.ndarray | int) -> np.ndarray:
-        """Weighted terminal cost (the end-point part of F) at ``nodes``."""
-        arr = np.atleast_1d(np.asarray(nodes, dtype=np.int64))
-        return self._effective @ self.terminal_criteria(arr)
+    def terminal(self, nodes: np.ndarray | int | None) -> np.ndarray:
+        """Weighted terminal cost (the end-point part of F) at ``nodes`` (None: all)."""
+        arr = None if nodes is None else np.atleast_1d(np.asarray(nodes, dtype=np.int64))
+        out = np.zeros(self.env.n_points if arr is None else arr.size)
+        for k in self._terminal_index:  # only the criteria that have a terminal cost
+            cost = self.criteria[k].terminal_costs(self.env, self.goal_point, arr)
+            out += self._effective[k] * np.asarray(cost)
+        return out
+
+    def terminal_all(self) -> np.ndarray:
+        """:meth:`terminal` at every point (the heuristic array of the paper's A*)."""
+        if self._terminal_all is None:
+            self._terminal_all = self.terminal(None)
+        return self._terminal_all
 
     # ------------------------------------------------------------------ evaluation
     def evaluate_batch(

@@ -137,6 +137,11 @@ def _in_subprocess(call: str, extra: str = "") -> dict[str, float]:
     return json.loads(out)
 
 
+def _paired_ratio(theirs: list[float], ours: list[float]) -> float:
+    """Median over the pairs both were timed on of their time / our time."""
+    return statistics.median(t / o for t, o in zip(theirs, ours))
+
+
 def _interpreter_baseline_mb() -> float:
     out = subprocess.run([sys.executable, "-c", "import crplan.geometry.cache;print([int(l.split("
                           ")[1]) for l in open('/proc/self/status') if l.startswith('VmHWM')]"
@@ -228,10 +233,11 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
                 "points": env.n_points, "seconds": med[name], "max_seconds": max(times[name]),
                 "pairs": pairs, "scipy_dijkstra_seconds": med["scipy"],
                 "networkx_astar_seconds": med["nx"],
-                "ratio_vs_networkx": med["nx"] / med[name],
+                # ratios pair by pair on the same start/goal pairs, then the median
+                "ratio_vs_networkx": _paired_ratio(times["nx"], times[name]),
                 "networkx_astar_euclid_seconds": med["nx_euclid"],
-                "ratio_vs_networkx_euclid": med["nx_euclid"] / med[name],
-                "ratio_vs_scipy": med["scipy"] / med[name],
+                "ratio_vs_networkx_euclid": _paired_ratio(times["nx_euclid"], times[name]),
+                "ratio_vs_scipy": _paired_ratio(times["scipy"], times[name]),
                 "equal_F_with_scipy": f"{equal}/{pairs}" if name == "optimal" else ""})
         rows.append({"suite": "hardware", "environment": kind, "what": "ga-waypoints (m=1)",
                      "points": env.n_points, "seconds": med["ga-waypoints"],
@@ -284,7 +290,7 @@ def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTIO
                              "seconds": ys[-1]})
             slope = float(np.polyfit(np.log(xs), np.log(np.maximum(ys, 1e-9)), 1)[0])
             rows.append({"suite": "resolution", "environment": kind, "planner": name,
-                         "points_per_arc": "fit", "growth_exponent": slope})
+                         "points_per_arc": "fit", "growth_exponent_vs_points_per_arc": slope})
     return rows
 
 

@@ -40,7 +40,7 @@ class PaperAStarPlanner(Planner):
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
-        terminal = objective.terminal(np.arange(objective.env.n_points))
+        terminal = objective.terminal_all()
         search = fast_best_first if self.compiled else best_first
         path, _, expansions = search(objective.edge_weight, objective.env, start, goal,
                                      heuristic=terminal, reopen=False)

@@ -102,7 +102,7 @@ class RelaxedOptimalPlanner(Planner):
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
-        terminal = objective.terminal(np.arange(objective.env.n_points))
+        terminal = objective.terminal_all()
         path, _ = bounded_length_minimum(
             objective.edge_weight, terminal, objective.env, start, self.max_genes
         )

@@ -38,22 +38,34 @@ class WaypointGAPlanner(Planner):
     mutation_rate : float
     walk : int
         Longest random walk (in edges) a mutation moves a via point.
+    slack : float
+        Via points whose legs cost more than ``(1 + slack)`` times the optimum are not
+        explored (the shortest-path trees stop there).
+    max_legs : int
+        Budget of exact connections between via points per plan; chromosomes that would
+        need more are not evaluated (this bounds the time of a plan).
     """
 
     name = "ga-waypoints"
 
     def __init__(self, *, population: int = 24, generations: int = 4, max_via: int = 2,
-                 mutation_rate: float = 0.5, walk: int = 30) -> None:
+                 mutation_rate: float = 0.5, walk: int = 30, slack: float = 0.2,
+                 max_legs: int = 10) -> None:
         require_whole("population", population, 2)
         require_whole("generations", generations, 0)
         require_whole("max_via", max_via, 1)
         require_whole("walk", walk, 1)
+        require_whole("max_legs", max_legs, 0)
         require_probability("mutation_rate", mutation_rate)
+        if not slack >= 0:
+            raise ParameterError(f"slack {slack!r}: expected a fraction >= 0")
         self.population = population
         self.generations = generations
         self.max_via = max_via
         self.mutation_rate = mutation_rate
         self.walk = walk
+        self.slack = slack
+        self.max_legs = max_legs
 
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
@@ -63,23 +75,30 @@ class WaypointGAPlanner(Planner):
             return SectionSearch([start])
         indptr, nbr, eid = env.adjacency
         w = objective.edge_weight
-        graph = sp.csr_matrix((w[eid] + 1e-300, nbr, indptr), shape=(env.n_points,) * 2)
-        ds, ps = dijkstra(graph, indices=start, return_predecessors=True)
-        dg, pg = dijkstra(graph, indices=goal, return_predecessors=True)
-        best_path = tree_path(ps, start, goal)
         a, b, c = heuristic_coefficients(objective)
+        best_path, f_best, _ = fast_best_first(w, env, start, goal, a=a, b=b, c=c)
+        # via points worth trying lie within (1 + slack) of the optimum from both ends:
+        # the trees need not reach further
+        limit = f_best * (1 + self.slack) + 1e-9
+        graph = sp.csr_matrix((w[eid] + 1e-300, nbr, indptr), shape=(env.n_points,) * 2)
+        ds, ps = dijkstra(graph, indices=start, return_predecessors=True, limit=limit)
+        dg, pg = dijkstra(graph, indices=goal, return_predecessors=True, limit=limit)
         legs: dict[tuple[int, int], tuple[list[int], float]] = {}
 
         def leg(u: int, v: int) -> tuple[list[int], float]:
             if (u, v) not in legs:
+                if len(legs) >= self.max_legs:
+                    return [], np.inf
                 path, cost, _ = fast_best_first(w, env, u, v, a=a, b=b, c=c)
                 legs[(u, v)] = (path, cost)
             return legs[(u, v)]
 
         def cost(ch: Chromosome) -> float:
             if not ch:
-                return float(ds[goal])
+                return float(f_best)
             total = float(ds[ch[0]] + dg[ch[-1]])
+            if not np.isfinite(total):
+                return np.inf  # beyond the trees' reach: not worth a leg
             for u, v in zip(ch[:-1], ch[1:]):
                 total += leg(u, v)[1]
             return total
@@ -114,7 +133,9 @@ class WaypointGAPlanner(Planner):
 
         fit = evaluate(pop)
         for _ in range(self.generations):
-            inv = 1.0 / np.maximum(fit, 1e-12)
+            inv = np.where(np.isfinite(fit), 1.0 / np.maximum(fit, 1e-12), 0.0)
+            if inv.sum() == 0:
+                inv = np.ones_like(inv)
             parents = [pop[i] for i in rng.choice(len(pop), size=len(pop), p=inv / inv.sum())]
             children: list[Chromosome] = [pop[int(np.argmin(fit))]]  # elitism
             for k in range(0, len(parents) - 1, 2):
@@ -131,4 +152,6 @@ class WaypointGAPlanner(Planner):
             pop = mutated
             fit = evaluate(pop)
         best = min(cache, key=lambda ch: (cache[ch], len(ch)))
+        if not np.isfinite(cache[best]):
+            best = ()
         return SectionSearch(expand(best), evaluations=len(cache))

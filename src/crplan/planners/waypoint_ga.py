@@ -20,6 +20,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from crplan.decision.objective import MultiFitness
+from crplan.errors import ParameterError
 from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
 from crplan.planners.graph_search import fast_best_first, tree_path
 from crplan.planners.optimal import heuristic_coefficients

@@ -65,11 +65,12 @@ class Robot:
         seed: int | None = None,
         rng: np.random.Generator | None = None,
         use_wear: bool = True,
+        candidates: int = 5,
     ) -> PlanResult:
         """Plan from the current pose, with the stored wear feeding the criteria."""
         return plan_robot(
             self.environment, planner, self.pose, goal, weights, goal_point=goal_point,
-            wear=self.wear() if use_wear else None, seed=seed, rng=rng,
+            wear=self.wear() if use_wear else None, seed=seed, rng=rng, candidates=candidates,
         )
 
     def execute(self, result: PlanResult) -> int:

@@ -80,7 +80,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
                 raise ParameterError(f"start {args.start} differs from robot {args.robot!r}'s "
                                      f"pose {list(robot.pose)}; omit --start with --db")
             result = robot.plan(planner, args.goal, weights, goal_point=args.goal_point,
-                                seed=args.seed)
+                                seed=args.seed, candidates=args.candidates)
         else:
             start = args.start or [genv.sections[0].straight_up] * genv.n_sections
             result = plan_robot(genv, planner, start, args.goal, weights,

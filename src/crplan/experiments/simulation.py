@@ -8,11 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crplan.decision.objective import Weights
+from crplan.decision.objective import MultiFitness, Weights
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.base import Planner, PlanResult
 from crplan.planners.graph_search import dijkstra_path
+from crplan.planners.robot_plan import plan_robot
 from crplan.robot import Robot
 from crplan.wear.store import MEMORY, Move, WearStore
 
@@ -60,14 +61,12 @@ def run_task(robot: Robot, planner: Planner, goal: Sequence[int], weights: Weigh
     the previous goal as SPEC §8 prescribes; the plan's F is the planned path's.
     """
     start = robot.pose
-    result = robot.plan(planner, goal, weights, rng=rng, use_wear=use_wear)
+    wear = robot.wear() if use_wear else None  # read once: the plan and its completion
+    result = plan_robot(robot.environment, planner, start, goal, weights, wear=wear, rng=rng)
     executed = []
-    wear = robot.wear() if use_wear else None
     for k, sec in enumerate(result.sections):
         path = list(sec.path)
         if path[-1] != goal[k]:
-            from crplan.decision.objective import MultiFitness
-
             env = robot.environment.sections[k]
             obj = MultiFitness(env, weights, env.points[goal[k]],
                                wear=None if wear is None else wear[k])

@@ -315,6 +315,11 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
         ("table", claims),
         ("h2", "Optimality gaps (Table 4 task)"),
         ("table", [{"quantity": k, "value": v} for k, v in gaps.items()]),
+        ("p", "Gaps are (F - F_best) / F_best. The exact optimum reaches the goal; the GA "
+              "mostly stops short of it (its paths end where 13 genes run out), so its gap to "
+              "the optimum can be negative. The relaxed optimum is the best path of at most 13 "
+              "genes ending anywhere, the GA's own search space: with small accuracy weights it "
+              "barely moves, which is why the GA's gap to it is large."),
         ("p", f"Winner per combination agrees with the paper's in {agree} of 60 rows."),
         ("h2", "Table 4: F of the start -> goal task"),
         ("img", str(out / "table4.png"), "Table 4 as bars"),

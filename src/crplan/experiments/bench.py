@@ -149,7 +149,7 @@ def _interpreter_baseline_mb() -> float:
     return float(out)
 
 
-def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
+def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 12
                    ) -> list[dict[str, Any]]:
     """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
     2-section nearest configurations."""
@@ -213,17 +213,24 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 5
                     graph = env.to_networkx(obj.edge_weight)
                     graph_weights = obj.edge_weight
                 # networkx twice: with the same admissible heuristic ours uses, and with
-                # the plain Euclidean bound a user would write (a * |p - goal|)
-                harr = admissible_heuristic(obj, gl)
-                a_coef = heuristic_coefficients(obj)[0]
+                # the plain Euclidean bound a user would write (a * |p - goal|); like ours,
+                # each pays for preparing its heuristic inside its time
                 pts = env.points
-                for key, h in (
-                    ("nx", lambda u, v: float(harr[u])),
-                    ("nx_euclid",
-                     lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v]))),
-                ):
+
+                def nx_same() -> list[int]:
+                    harr = admissible_heuristic(obj, gl)
+                    return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
+                                         weight="weight")
+
+                def nx_euclid() -> list[int]:
+                    a_coef = heuristic_coefficients(obj)[0]
+                    return nx.astar_path(
+                        graph, s, gl, weight="weight",
+                        heuristic=lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v])))
+
+                for key, run in (("nx", nx_same), ("nx_euclid", nx_euclid)):
                     t = time.perf_counter()
-                    p_nx = nx.astar_path(graph, s, gl, heuristic=h, weight="weight")
+                    p_nx = run()
                     times[key].append(time.perf_counter() - t)
                     assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
         med = {k: statistics.median(v) for k, v in times.items() if v}
@@ -301,7 +308,7 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             rows += suite_paper(repeat=15 if quick else 100)
         elif s == "hardware":
             rows += suite_hardware(pairs=5 if quick else 50, ga_pairs=3 if quick else 50,
-                                   nx_pairs=1 if quick else 5)
+                                   nx_pairs=1 if quick else 12)
         elif s == "resolution":
             rows += suite_resolution(pairs=2 if quick else 5,
                                      points_per_arc=(11, 21, 51) if quick else

@@ -50,7 +50,7 @@ class WaypointGAPlanner(Planner):
     name = "ga-waypoints"
 
     def __init__(self, *, population: int = 24, generations: int = 4, max_via: int = 2,
-                 mutation_rate: float = 0.5, walk: int = 30, slack: float = 0.2,
+                 mutation_rate: float = 0.5, walk: int = 30, slack: float = 0.1,
                  max_legs: int = 10) -> None:
         require_whole("population", population, 2)
         require_whole("generations", generations, 0)

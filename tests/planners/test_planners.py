@@ -33,7 +33,7 @@ def random_instance(env, data, with_wear):
     return MultiFitness(env, w, env.points[goal], wear=wear), start, goal, seed
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(data=st.data(), which=st.sampled_from([1, 2]), with_wear=st.booleans())
 def test_no_planner_beats_the_exact_optimum(env1, env2, data, which, with_wear):
     env = env1 if which == 1 else env2

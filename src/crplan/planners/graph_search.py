@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from crplan.errors import NoPath
+from crplan.errors import NoPath, ParameterError
 from crplan.geometry.environments import Environment
 
 
@@ -147,6 +147,9 @@ def fast_best_first(
     """
     from crplan.planners import kernels
 
+    if env.n_points > kernels.MAX_POINTS:
+        raise ParameterError(f"environment of {env.n_points} points: the compiled search "
+                             f"handles at most {kernels.MAX_POINTS}; use compiled=False")
     indptr, nbr, eid = env.adjacency
     tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
     no_coords = np.zeros((0, 2), dtype=np.int32)

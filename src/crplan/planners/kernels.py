@@ -16,31 +16,34 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+_NODE_BITS = 24  # a heap entry packs (push sequence << 24 | node): up to 16,777,215 points
+_NODE_MASK = (1 << _NODE_BITS) - 1
+MAX_POINTS = _NODE_MASK
+
 
 @njit(cache=True)
-def _push(keys, order, vals, size, key, seq, val):
+def _push(keys, packed, size, key, seq, val):
+    """Sift up; entries order by (key, push sequence): first in, first out on ties."""
+    tag = (seq << _NODE_BITS) | val
     i = size
-    keys[i] = key
-    order[i] = seq
-    vals[i] = val
     while i > 0:
         p = (i - 1) >> 1
-        if keys[p] < keys[i] or (keys[p] == keys[i] and order[p] < order[i]):
+        if keys[p] < key or (keys[p] == key and packed[p] < tag):
             break
-        keys[p], keys[i] = keys[i], keys[p]
-        order[p], order[i] = order[i], order[p]
-        vals[p], vals[i] = vals[i], vals[p]
+        keys[i] = keys[p]
+        packed[i] = packed[p]
         i = p
+    keys[i] = key
+    packed[i] = tag
     return size + 1
 
 
 @njit(cache=True)
-def _pop(keys, order, vals, size):
-    val = vals[0]
+def _pop(keys, packed, size):
+    val = packed[0] & _NODE_MASK
     size -= 1
-    keys[0] = keys[size]
-    order[0] = order[size]
-    vals[0] = vals[size]
+    key = keys[size]
+    tag = packed[size]
     i = 0
     while True:
         left = 2 * i + 1
@@ -49,14 +52,16 @@ def _pop(keys, order, vals, size):
         best = left
         right = left + 1
         if right < size and (keys[right] < keys[left] or
-                             (keys[right] == keys[left] and order[right] < order[left])):
+                             (keys[right] == keys[left] and packed[right] < packed[left])):
             best = right
-        if keys[i] < keys[best] or (keys[i] == keys[best] and order[i] < order[best]):
+        if key < keys[best] or (key == keys[best] and tag < packed[best]):
             break
-        keys[i], keys[best] = keys[best], keys[i]
-        order[i], order[best] = order[best], order[i]
-        vals[i], vals[best] = vals[best], vals[i]
+        keys[i] = keys[best]
+        packed[i] = packed[best]
         i = best
+    if size > 0:
+        keys[i] = key
+        packed[i] = tag
     return val, size
 
 
@@ -92,8 +97,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
     length N, restored before returning, so a call costs O(points touched), not O(N)."""
     cap = 1024
     keys = np.empty(cap)
-    order = np.empty(cap, dtype=np.int64)
-    vals = np.empty(cap, dtype=np.int64)
+    packed = np.empty(cap, dtype=np.int64)
     touched = np.empty(cap, dtype=np.int64)
     n_touched = 0
     goal_i = coords[goal, 0] if coords.shape[0] > 0 else 0
@@ -101,13 +105,13 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
     g[start] = 0.0
     touched[0] = start
     n_touched = 1
-    size = _push(keys, order, vals, 0, _h(start, points, target, a, b, c, coords, goal_i,
-                                          goal_j, harr, landmarks, goal), 0, start)
+    size = _push(keys, packed, 0, _h(start, points, target, a, b, c, coords, goal_i,
+                                     goal_j, harr, landmarks, goal), 0, start)
     seq = 1
     expansions = 0
     cost = -1.0
     while size > 0:
-        u, size = _pop(keys, order, vals, size)
+        u, size = _pop(keys, packed, size)
         if closed[u]:
             continue
         if u == goal:
@@ -133,9 +137,9 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
                 closed[v] = False
                 if size >= keys.shape[0]:
                     keys = np.concatenate((keys, np.empty(keys.shape[0])))
-                    order = np.concatenate((order, np.empty(order.shape[0], dtype=np.int64)))
-                    vals = np.concatenate((vals, np.empty(vals.shape[0], dtype=np.int64)))
-                size = _push(keys, order, vals, size,
+                    packed = np.concatenate((packed, np.empty(packed.shape[0],
+                                                              dtype=np.int64)))
+                size = _push(keys, packed, size,
                              cand + _h(v, points, target, a, b, c, coords, goal_i, goal_j,
                                        harr, landmarks, goal), seq, v)
                 seq += 1
@@ -169,13 +173,12 @@ def dijkstra_all(indptr, nbr, eid, weight, start):
     closed = np.zeros(n, dtype=np.bool_)
     cap = nbr.shape[0] + 1
     keys = np.empty(cap)
-    order = np.empty(cap, dtype=np.int64)
-    vals = np.empty(cap, dtype=np.int64)
+    packed = np.empty(cap, dtype=np.int64)
     g[start] = 0.0
-    size = _push(keys, order, vals, 0, 0.0, 0, start)
+    size = _push(keys, packed, 0, 0.0, 0, start)
     seq = 1
     while size > 0:
-        u, size = _pop(keys, order, vals, size)
+        u, size = _pop(keys, packed, size)
         if closed[u]:
             continue
         closed[u] = True
@@ -186,7 +189,7 @@ def dijkstra_all(indptr, nbr, eid, weight, start):
             if cand < g[v]:
                 g[v] = cand
                 parent[v] = u
-                size = _push(keys, order, vals, size, cand, seq, v)
+                size = _push(keys, packed, size, cand, seq, v)
                 seq += 1
     return g, parent
 

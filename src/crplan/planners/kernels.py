@@ -165,36 +165,6 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
 
 
 @njit(cache=True)
-def dijkstra_all(indptr, nbr, eid, weight, start):
-    """Single-source distances to every point (for trees the waypoint GA reuses)."""
-    n = indptr.shape[0] - 1
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    closed = np.zeros(n, dtype=np.bool_)
-    cap = nbr.shape[0] + 1
-    keys = np.empty(cap)
-    packed = np.empty(cap, dtype=np.int64)
-    g[start] = 0.0
-    size = _push(keys, packed, 0, 0.0, 0, start)
-    seq = 1
-    while size > 0:
-        u, size = _pop(keys, packed, size)
-        if closed[u]:
-            continue
-        closed[u] = True
-        gu = g[u]
-        for k in range(indptr[u], indptr[u + 1]):
-            v = nbr[k]
-            cand = gu + weight[eid[k]]
-            if cand < g[v]:
-                g[v] = cand
-                parent[v] = u
-                size = _push(keys, packed, size, cand, seq, v)
-                seq += 1
-    return g, parent
-
-
-@njit(cache=True)
 def bfs_hops(indptr, nbr, source):
     """Edge count from ``source`` to every point (breadth-first)."""
     n = indptr.shape[0] - 1

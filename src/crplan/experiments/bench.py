@@ -14,7 +14,6 @@ Suites:
 
 from __future__ import annotations
 
-import csv
 import json
 import platform
 import statistics
@@ -22,7 +21,6 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +29,7 @@ import numpy as np
 from crplan.decision.ahp import preset_weights
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
+from crplan.experiments.paper import paper_table5_average
 from crplan.geometry.cache import load_environment
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
@@ -53,19 +52,9 @@ def _median_time(fn: Callable[[], Any], repeat: int) -> float:
     return statistics.median(times)
 
 
-def paper_table5() -> dict[tuple[int, int, str], float]:
-    """The paper's Table 5 average seconds per (environment, sections, planner)."""
-    text = resources.files("crplan.data").joinpath("table5_seconds.csv").read_text()
-    out = {}
-    for r in csv.DictReader(text.splitlines()):
-        name = "astar" if r["planner"] == "A*" else "ga"
-        out[(int(r["environment"]), int(r["sections"]), name)] = float(r["average"])
-    return out
-
-
 def suite_paper(repeat: int = 100) -> list[dict[str, Any]]:
     rows = []
-    paper = paper_table5()
+    paper = paper_table5_average()
     for env_kind in (1, 2):
         env = build_environment(env_kind)
         for sections in (2, 4):
@@ -119,6 +108,7 @@ _PLAN_SNIPPET = """
 import numpy as np
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
+from crplan.experiments.paper import paper_table5_average
 from crplan.planners import make_planner
 from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
 rng = np.random.default_rng(0)

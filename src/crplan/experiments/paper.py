@@ -66,14 +66,22 @@ def paper_paths() -> dict[tuple[int, int, int, str], list[list[int]]]:
              "astar" if r["planner"] == "A*" else "ga"): r["paths"] for r in d["records"]}
 
 
-def paper_table5() -> dict[tuple[int, int, str, int], float]:
+def _table5_rows() -> list[tuple[int, int, str, dict[str, str]]]:
     text = resources.files("crplan.data").joinpath("table5_seconds.csv").read_text()
-    out = {}
-    for r in csv.DictReader(text.splitlines()):
-        name = "astar" if r["planner"] == "A*" else "ga"
-        for c in COMBINATIONS:
-            out[(int(r["environment"]), int(r["sections"]), name, c)] = float(r[f"c{c}"])
-    return out
+    return [(int(r["environment"]), int(r["sections"]),
+             "astar" if r["planner"] == "A*" else "ga", r)
+            for r in csv.DictReader(text.splitlines())]
+
+
+def paper_table5() -> dict[tuple[int, int, str, int], float]:
+    """The paper's Table 5 seconds per (environment, sections, planner, combination)."""
+    return {(e, s, name, c): float(r[f"c{c}"])
+            for e, s, name, r in _table5_rows() for c in COMBINATIONS}
+
+
+def paper_table5_average() -> dict[tuple[int, int, str], float]:
+    """The paper's Table 5 average column per (environment, sections, planner)."""
+    return {(e, s, name): float(r["average"]) for e, s, name, r in _table5_rows()}
 
 
 # ---------------------------------------------------------------------------- units

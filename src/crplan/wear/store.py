@@ -127,11 +127,7 @@ class WearStore:
         """Open ``path``, creating an empty store if the file does not exist."""
         if str(path) == MEMORY:
             conn = sqlite3.connect(MEMORY, isolation_level=None)
-            for stmt in _SCHEMA.strip().split(";"):
-                if stmt.strip():
-                    conn.execute(stmt)
-            conn.execute("INSERT INTO meta VALUES ('application', ?)", (APPLICATION,))
-            conn.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            _create_schema(conn)
             return cls(MEMORY, conn)
         p = Path(path)
         if p.exists() and p.stat().st_size > 0:
@@ -142,12 +138,7 @@ class WearStore:
         try:
             with _transaction(conn):
                 if not _has_table(conn, "meta"):
-                    for stmt in _SCHEMA.strip().split(";"):
-                        if stmt.strip():
-                            conn.execute(stmt)
-                    conn.execute("INSERT INTO meta VALUES ('application', ?)", (APPLICATION,))
-                    conn.execute("INSERT INTO meta VALUES ('schema_version', ?)",
-                                 (str(SCHEMA_VERSION),))
+                    _create_schema(conn)
         except sqlite3.DatabaseError as exc:
             conn.close()
             raise WearStoreError(f"{str(p)!r} is not a crplan wear store: {exc}") from None
@@ -408,6 +399,15 @@ def _connect(path: Path) -> sqlite3.Connection:
     conn.execute("PRAGMA synchronous = FULL")
     conn.execute("PRAGMA foreign_keys = ON")
     return conn
+
+
+def _create_schema(conn: sqlite3.Connection) -> None:
+    """Tables and the meta rows of an empty store (inside the caller's transaction)."""
+    for stmt in _SCHEMA.strip().split(";"):
+        if stmt.strip():
+            conn.execute(stmt)
+    conn.execute("INSERT INTO meta VALUES ('application', ?)", (APPLICATION,))
+    conn.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
 
 
 def _has_table(conn: sqlite3.Connection, name: str) -> bool:

@@ -115,7 +115,8 @@ class Accuracy:
     ) -> np.ndarray:
         pts = env.points if nodes is None else env.points[nodes]
         d = pts - goal_point
-        return np.sqrt(np.einsum("...i,...i->...", d, d))
+        # summed x, y, z in this order: the compiled A* computes the same value
+        return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
 
 
 @dataclass(frozen=True)

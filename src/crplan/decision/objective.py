@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from crplan.decision.criteria import Criterion, SectionWear, paper_criteria
+from crplan.decision.criteria import Accuracy, Criterion, Distance, SectionWear, paper_criteria
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 
@@ -123,6 +123,9 @@ class MultiFitness:
         self.edge_criteria = np.array(rows).reshape(len(rows), self.env.n_edges)
         #: Weighted additive cost of each edge: the g-part of F.
         self.edge_weight = self._effective[self._edge_index] @ self.edge_criteria
+        #: Smallest edge cost of each row of :attr:`edge_criteria` (for heuristic bounds).
+        self.edge_criteria_floor = (self.edge_criteria.min(axis=1) if self.env.n_edges
+                                    else np.zeros(len(rows)))
         self._terminal_all: np.ndarray | None = None
         if np.any(self.edge_weight < 0):
             raise ParameterError("edge costs must be >= 0 for planning; a criterion gave less")
@@ -156,6 +159,27 @@ class MultiFitness:
             cost = self.criteria[k].terminal_costs(self.env, self.goal_point, arr)
             out += self._effective[k] * np.asarray(cost)
         return out
+
+    def edge_bounds(self) -> tuple[float, float]:
+        """``(b, c)`` with ``edge_weight[e] >= b * length(e) + c`` for every edge: ``b`` the
+        summed weight of the :class:`Distance` criteria (whose cost is the length) and ``c``
+        the other criteria's weighted smallest costs, summed (O(criteria))."""
+        b = c = 0.0
+        for row, k in enumerate(self._edge_index):
+            if type(self.criteria[k]) is Distance:
+                b += float(self._effective[k])
+            else:
+                c += float(self._effective[k] * self.edge_criteria_floor[row])
+        return b, c
+
+    def terminal_distance_scale(self) -> float | None:
+        """``a`` when the terminal cost is exactly ``a * |p - goal point|`` (one
+        :class:`Accuracy` criterion and no other terminal cost), else ``None``."""
+        if len(self._terminal_index) == 1:
+            k = self._terminal_index[0]
+            if type(self.criteria[k]) is Accuracy:
+                return float(self._effective[k])
+        return None
 
     def terminal_all(self) -> np.ndarray:
         """:meth:`terminal` at every point (the heuristic array of the paper's A*)."""

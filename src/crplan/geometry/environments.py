@@ -121,6 +121,25 @@ class Environment:
         indptr, nbr, _ = self.adjacency
         return hop_landmarks(indptr, nbr)
 
+    def arc_order(self) -> np.ndarray:
+        """A permutation of the points that puts each arc's points next to each other.
+
+        Environment 1: the motor-1-first family sorted by motor coordinates ``(i, j)`` (its
+        additional arcs, at fixed ``i``, become runs), then the points only in the other
+        family by ``(j, i)``. Environment 2's index order (rows of equal ``j``) already is
+        one, so it is returned unchanged. Searches use it for memory locality only.
+        """
+        if self.kind != 1:
+            return np.arange(self.n_points)
+        c1 = self.motor1_first_coordinates.astype(np.int64)
+        c2 = self.motor2_first_coordinates.astype(np.int64)
+        k = self.section.activations_to_quarter
+        span = 2 * k + 1
+        family1 = c1[:, 0] != _NO_COORDINATE
+        key = np.where(family1, (c1[:, 0] + k) * span + (c1[:, 1] + k),
+                       span * span + (c2[:, 1] + k) * span + (c2[:, 0] + k))
+        return np.argsort(key, kind="stable")
+
     def neighbours(self, index: int) -> np.ndarray:
         """Indices one activation away from ``index``."""
         self.check_index(index)
@@ -197,6 +216,11 @@ class Environment:
     def edge_lengths(self) -> np.ndarray:
         """Euclidean length (mm) of each edge (computed once; do not modify)."""
         return self._edge_lengths
+
+    @cached_property
+    def longest_edge(self) -> float:
+        """Length (mm) of the longest edge (0 without edges)."""
+        return float(self._edge_lengths.max()) if self.n_edges else 0.0
 
     @cached_property
     def _edge_lengths(self) -> np.ndarray:

@@ -40,8 +40,19 @@ class PaperAStarPlanner(Planner):
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
-        terminal = objective.terminal_all()
-        search = fast_best_first if self.compiled else best_first
-        path, _, expansions = search(objective.edge_weight, objective.env, start, goal,
-                                     heuristic=terminal, reopen=False)
+        if not self.compiled:
+            path, _, expansions = best_first(objective.edge_weight, objective.env, start,
+                                             goal, heuristic=objective.terminal_all(),
+                                             reopen=False)
+            return SectionSearch(path, evaluations=expansions, expansions=expansions)
+        scale = objective.terminal_distance_scale()
+        if scale is None:  # some other terminal criterion: its values as an array
+            path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
+                                                  goal, heuristic=objective.terminal_all(),
+                                                  reopen=False)
+        else:  # the paper's criteria: terminal(n) = w_acc |p_n - goal point|, computed
+            # in the kernel for the points it touches (the same floating-point value)
+            path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
+                                                  goal, target=objective.goal_point, a=scale,
+                                                  reopen=False)
         return SectionSearch(path, evaluations=expansions, expansions=expansions)

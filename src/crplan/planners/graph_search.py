@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import heapq
 import threading
+import weakref
 from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -127,6 +130,76 @@ def bounded_length_minimum(
     return path, float(total[end])
 
 
+#: Below this many points the index order is compact enough; above it a search runs on a
+#: copy of the graph in :meth:`Environment.arc_order` (measured at m = 1 in Environment 1:
+#: the paper's A* 1.5x faster; Environment 2's index order already is an arc order).
+LAYOUT_MIN_POINTS = 20_000
+
+
+@dataclass(frozen=True, eq=False)
+class SearchGraph:
+    """An environment's CSR arrays in the point order searches run in.
+
+    ``order[k]`` is the environment index of search point ``k`` (``None``: the same
+    order); ``rank`` maps back. Neighbour lists keep the environment's order, so a
+    search explores in the same order, and ties break the same way, in either layout.
+    """
+
+    indptr: np.ndarray
+    nbr: np.ndarray
+    eid: np.ndarray
+    points: np.ndarray
+    order: np.ndarray | None
+    rank: np.ndarray | None
+    env: Environment
+
+    @classmethod
+    def of(cls, env: Environment) -> SearchGraph:
+        indptr, nbr, eid = env.adjacency
+        order = env.arc_order() if env.n_points >= LAYOUT_MIN_POINTS else None
+        if order is None or np.array_equal(order, np.arange(env.n_points)):
+            return cls(indptr, nbr, eid, env.points, None, None, env)
+        rank = np.empty(env.n_points, dtype=np.int64)
+        rank[order] = np.arange(env.n_points)
+        degree = np.diff(indptr)[order]
+        new_indptr = np.zeros(env.n_points + 1, dtype=np.int64)
+        np.cumsum(degree, out=new_indptr[1:])
+        slots = np.repeat(indptr[order] - new_indptr[:-1], degree) + np.arange(new_indptr[-1])
+        return cls(new_indptr, rank[nbr[slots]].astype(np.int32), eid[slots],
+                   np.ascontiguousarray(env.points[order]), order, rank, env)
+
+    def to_search(self, index: int) -> int:
+        return int(index) if self.rank is None else int(self.rank[index])
+
+    def per_point(self, values: np.ndarray) -> np.ndarray:
+        """An array over environment points, in search order."""
+        arr = values if self.order is None else values[self.order]
+        return np.ascontiguousarray(arr)
+
+    @cached_property
+    def coords(self) -> np.ndarray:
+        """Motor coordinates (Environment 2: one point per coordinate pair)."""
+        return self.per_point(self.env.motor1_first_coordinates)
+
+    @cached_property
+    def landmarks(self) -> np.ndarray:
+        lm = self.env.hop_landmarks
+        return np.ascontiguousarray(lm if self.order is None else lm[:, self.order])
+
+
+_SEARCH_GRAPHS: weakref.WeakKeyDictionary[Environment, SearchGraph] = weakref.WeakKeyDictionary()
+_LOCK = threading.Lock()
+
+
+def search_graph(env: Environment) -> SearchGraph:
+    """The environment's :class:`SearchGraph`, built on first use."""
+    with _LOCK:
+        graph = _SEARCH_GRAPHS.get(env)
+        if graph is None:
+            graph = _SEARCH_GRAPHS[env] = SearchGraph.of(env)
+        return graph
+
+
 def fast_best_first(
     edge_weight: np.ndarray,
     env: Environment,
@@ -150,39 +223,63 @@ def fast_best_first(
     if env.n_points > kernels.MAX_POINTS:
         raise ParameterError(f"environment of {env.n_points} points: the compiled search "
                              f"handles at most {kernels.MAX_POINTS}; use compiled=False")
-    indptr, nbr, eid = env.adjacency
+    graph = search_graph(env)
     tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
-    no_coords = np.zeros((0, 2), dtype=np.int32)
-    no_landmarks = np.zeros((0, 0), dtype=np.int32)
-    coords, landmarks = no_coords, no_landmarks
-    if c > 0:
+    coords, landmarks = _NO_COORDS, _NO_LANDMARKS
+    if c > 0 and heuristic is None:
         if env.kind == 2:  # one point per motor coordinate: Manhattan hops are exact
-            coords = env.motor1_first_coordinates
+            coords = graph.coords
         else:
-            landmarks = env.hop_landmarks
-    harr = np.zeros(0) if heuristic is None else np.ascontiguousarray(heuristic, dtype=float)
-    g, parent, closed = _workspace(env.n_points)
-    path, cost, expansions = kernels.astar(
-        indptr, nbr, eid, np.ascontiguousarray(edge_weight, dtype=float), env.points,
-        int(start), int(goal), tgt, float(a), float(b), float(c), coords, harr, reopen,
-        landmarks, g, parent, closed)
+            landmarks = graph.landmarks
+    harr = _NO_HEURISTIC if heuristic is None else graph.per_point(
+        np.asarray(heuristic, dtype=float))
+    weight = np.ascontiguousarray(edge_weight, dtype=float)
+    s, t = graph.to_search(start), graph.to_search(goal)
+    space = _workspace(env.n_points)
+    while True:
+        path, cost, expansions, complete = kernels.astar(
+            graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
+            float(b), float(c), coords, harr, reopen, landmarks, space.g, space.parent,
+            space.closed, space.touched, space.heap_keys, space.heap_tags)
+        if complete:
+            break
+        space.grow_heap()
     if cost < 0:
         raise NoPath(f"goal {goal} is not reachable from start {start} in Environment {env.kind}")
+    if graph.order is not None:
+        path = graph.order[path]
     return path.tolist(), float(cost), int(expansions)
 
 
+_NO_COORDS = np.zeros((0, 2), dtype=np.int32)
+_NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
+_NO_HEURISTIC = np.zeros(0)
 _WORKSPACES = threading.local()
 
 
-def _workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-thread search arrays of length ``n``, reused across calls (the kernel restores
+class _Workspace:
+    """Per-thread search arrays of length N, reused across calls (the kernel restores
     them), so a search costs what it touches, not what the environment holds."""
-    cache = getattr(_WORKSPACES, "arrays", None)
+
+    def __init__(self, n: int) -> None:
+        self.g = np.full(n, np.inf)
+        self.parent = np.full(n, -1, dtype=np.int32)
+        self.closed = np.zeros(n, dtype=np.bool_)
+        self.touched = np.empty(n, dtype=np.int32)
+        self.heap_keys = np.empty(4096)
+        self.heap_tags = np.empty(4096, dtype=np.int64)
+
+    def grow_heap(self) -> None:
+        self.heap_keys = np.empty(4 * self.heap_keys.size)
+        self.heap_tags = np.empty(4 * self.heap_tags.size, dtype=np.int64)
+
+
+def _workspace(n: int) -> _Workspace:
+    cache = getattr(_WORKSPACES, "spaces", None)
     if cache is None:
-        cache = _WORKSPACES.arrays = {}
+        cache = _WORKSPACES.spaces = {}
     if n not in cache:
         if len(cache) >= 4:
             cache.clear()
-        cache[n] = (np.full(n, np.inf), np.full(n, -1, dtype=np.int64),
-                    np.zeros(n, dtype=np.bool_))
+        cache[n] = _Workspace(n)
     return cache[n]

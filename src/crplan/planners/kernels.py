@@ -22,96 +22,65 @@ MAX_POINTS = _NODE_MASK
 
 
 @njit(cache=True)
-def _push(keys, packed, size, key, seq, val):
-    """Sift up; entries order by (key, push sequence): first in, first out on ties."""
-    tag = (seq << _NODE_BITS) | val
-    i = size
-    while i > 0:
-        p = (i - 1) >> 1
-        if keys[p] < key or (keys[p] == key and packed[p] < tag):
-            break
-        keys[i] = keys[p]
-        packed[i] = packed[p]
-        i = p
-    keys[i] = key
-    packed[i] = tag
-    return size + 1
-
-
-@njit(cache=True)
-def _pop(keys, packed, size):
-    val = packed[0] & _NODE_MASK
-    size -= 1
-    key = keys[size]
-    tag = packed[size]
-    i = 0
-    while True:
-        left = 2 * i + 1
-        if left >= size:
-            break
-        best = left
-        right = left + 1
-        if right < size and (keys[right] < keys[left] or
-                             (keys[right] == keys[left] and packed[right] < packed[left])):
-            best = right
-        if key < keys[best] or (key == keys[best] and tag < packed[best]):
-            break
-        keys[i] = keys[best]
-        packed[i] = packed[best]
-        i = best
-    if size > 0:
-        keys[i] = key
-        packed[i] = tag
-    return val, size
-
-
-@njit(cache=True)
-def _h(n, points, target, a, b, c, coords, goal_i, goal_j, harr, landmarks, goal):
-    if harr.shape[0] > 0:
-        return harr[n]
-    dx = points[n, 0] - target[0]
-    dy = points[n, 1] - target[1]
-    dz = points[n, 2] - target[2]
-    e = np.sqrt(dx * dx + dy * dy + dz * dz)
-    h = a * e
-    if c > 0.0:
-        if coords.shape[0] > 0:
-            hops = abs(coords[n, 0] - goal_i) + abs(coords[n, 1] - goal_j)
-        else:  # landmarks: |hops(L, n) - hops(L, goal)| <= hops(n, goal)
-            hops = 0
-            for k in range(landmarks.shape[0]):
-                d = abs(landmarks[k, n] - landmarks[k, goal])
-                if d > hops:
-                    hops = d
-        h2 = b * e + c * hops
-        if h2 > h:
-            h = h2
-    return h
-
-
-@njit(cache=True)
 def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords, harr,
-          reopen, landmarks, g, parent, closed):
-    """A* from ``start`` to ``goal``; returns (path, cost, expansions), cost < 0 when
-    unreachable. ``g`` (inf), ``parent`` (-1) and ``closed`` (False) are workspaces of
-    length N, restored before returning, so a call costs O(points touched), not O(N)."""
-    cap = 1024
-    keys = np.empty(cap)
-    packed = np.empty(cap, dtype=np.int64)
-    touched = np.empty(cap, dtype=np.int64)
-    n_touched = 0
-    goal_i = coords[goal, 0] if coords.shape[0] > 0 else 0
-    goal_j = coords[goal, 1] if coords.shape[0] > 0 else 0
+          reopen, landmarks, g, parent, closed, touched, heap_keys, heap_tags):
+    """A* from ``start`` to ``goal``; returns ``(path, cost, expansions, complete)``.
+
+    ``cost < 0`` when the goal is unreachable. ``g`` (inf), ``parent`` (-1), ``closed``
+    (False) and ``touched`` are workspaces of length N, restored before returning, so a
+    call costs O(points touched), not O(N). The heap lives in ``heap_keys`` and
+    ``heap_tags``; when they are full the search stops with ``complete = False`` and the
+    caller reruns it with larger ones. (Arrays are never reallocated inside the loop:
+    numba then keeps their data pointers in registers -- about 3x faster.)
+
+    A heap entry orders by (key, push sequence), the sequence and the point packed in one
+    int64, so ties go first in, first out.
+    """
+    use_harr = harr.shape[0] > 0
+    use_coords = c > 0.0 and coords.shape[0] > 0
+    n_lm = landmarks.shape[0] if c > 0.0 and not use_coords else 0
+    goal_i = coords[goal, 0] if use_coords else 0
+    goal_j = coords[goal, 1] if use_coords else 0
+    lm_goal = np.zeros(max(n_lm, 1), dtype=np.int64)
+    for q in range(n_lm):
+        lm_goal[q] = landmarks[q, goal]
+    tx, ty, tz = target[0], target[1], target[2]
+    keys = heap_keys
+    tags = heap_tags
+    cap = keys.shape[0]
     g[start] = 0.0
     touched[0] = start
     n_touched = 1
-    size = _push(keys, packed, 0, _h(start, points, target, a, b, c, coords, goal_i,
-                                     goal_j, harr, landmarks, goal), 0, start)
+    keys[0] = 0.0
+    tags[0] = start
+    size = 1
     seq = 1
     expansions = 0
     cost = -1.0
-    while size > 0:
-        u, size = _pop(keys, packed, size)
+    complete = True
+    while size > 0 and complete:
+        # pop the smallest entry; sift the last one down from the root's hole
+        u = tags[0] & _NODE_MASK
+        size -= 1
+        key = keys[size]
+        tag = tags[size]
+        i = 0
+        while True:
+            left = 2 * i + 1
+            if left >= size:
+                break
+            best = left
+            right = left + 1
+            if right < size and (keys[right] < keys[left] or
+                                 (keys[right] == keys[left] and tags[right] < tags[left])):
+                best = right
+            if key < keys[best] or (key == keys[best] and tag < tags[best]):
+                break
+            keys[i] = keys[best]
+            tags[i] = tags[best]
+            i = best
+        keys[i] = key
+        tags[i] = tag
         if closed[u]:
             continue
         if u == goal:
@@ -125,24 +94,53 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
             if closed[v] and not reopen:
                 continue
             cand = gu + weight[eid[k]]
-            if cand < g[v]:
-                if g[v] == np.inf:
-                    if n_touched >= touched.shape[0]:
-                        touched = np.concatenate((touched, np.empty(touched.shape[0],
-                                                                    dtype=np.int64)))
+            gv = g[v]
+            if cand < gv:
+                if gv == np.inf:
                     touched[n_touched] = v
                     n_touched += 1
                 g[v] = cand
                 parent[v] = u
                 closed[v] = False
-                if size >= keys.shape[0]:
-                    keys = np.concatenate((keys, np.empty(keys.shape[0])))
-                    packed = np.concatenate((packed, np.empty(packed.shape[0],
-                                                              dtype=np.int64)))
-                size = _push(keys, packed, size,
-                             cand + _h(v, points, target, a, b, c, coords, goal_i, goal_j,
-                                       harr, landmarks, goal), seq, v)
+                # the heuristic: an array, or max(a e, b e + c hops) with e = |p_v - target|
+                if use_harr:
+                    h = harr[v]
+                else:
+                    dx = points[v, 0] - tx
+                    dy = points[v, 1] - ty
+                    dz = points[v, 2] - tz
+                    e = np.sqrt(dx * dx + dy * dy + dz * dz)
+                    h = a * e
+                    if use_coords or n_lm > 0:
+                        if use_coords:
+                            hops = abs(coords[v, 0] - goal_i) + abs(coords[v, 1] - goal_j)
+                        else:  # landmarks: |hops(L, v) - hops(L, goal)| <= hops(v, goal)
+                            hops = 0
+                            for q in range(n_lm):
+                                d = abs(landmarks[q, v] - lm_goal[q])
+                                if d > hops:
+                                    hops = d
+                        h2 = b * e + c * hops
+                        if h2 > h:
+                            h = h2
+                if size >= cap:
+                    complete = False
+                    break
+                # push: sift up from the new leaf
+                kk = cand + h
+                tg = (seq << _NODE_BITS) | v
                 seq += 1
+                i = size
+                while i > 0:
+                    p = (i - 1) >> 1
+                    if keys[p] < kk or (keys[p] == kk and tags[p] < tg):
+                        break
+                    keys[i] = keys[p]
+                    tags[i] = tags[p]
+                    i = p
+                keys[i] = kk
+                tags[i] = tg
+                size += 1
     length = 0
     if cost >= 0:
         node = goal
@@ -161,7 +159,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
         g[t] = np.inf
         parent[t] = -1
         closed[t] = False
-    return path, cost, expansions
+    return path, cost, expansions, complete
 
 
 @njit(cache=True)
@@ -195,19 +193,3 @@ def hop_landmarks(indptr: np.ndarray, nbr: np.ndarray, count: int = 8) -> np.nda
         rows.append(bfs_hops(indptr, nbr, nxt))
         nearest = np.minimum(nearest, rows[-1])
     return np.stack(rows)
-
-
-@njit(cache=True)
-def heuristic_bounds(weight, lengths, b):
-    """``(min_e weight_e / length_e, min_e weight_e - b length_e)`` in one pass."""
-    a = np.inf
-    c = np.inf
-    for e in range(weight.shape[0]):
-        if lengths[e] > 0.0:
-            r = weight[e] / lengths[e]
-            if r < a:
-                a = r
-        d = weight[e] - b * lengths[e]
-        if d < c:
-            c = d
-    return a, c

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from crplan.decision.criteria import Distance
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
 from crplan.planners.base import Planner, SectionSearch
@@ -20,22 +19,20 @@ from crplan.planners.graph_search import best_first, bounded_length_minimum, fas
 def heuristic_coefficients(objective: MultiFitness) -> tuple[float, float, float]:
     """Coefficients ``(a, b, c)`` of an admissible, consistent heuristic to the goal.
 
-    ``a = min_e cost_e / length_e``: every path to the goal costs at least ``a`` times its
-    length, which is at least the straight-line distance. A path also needs at least
-    ``hops`` edges: in Environment 2, whose points are one-to-one with motor coordinates,
-    the Manhattan distance in motor coordinates; elsewhere the landmark bound
-    ``max_L |hops(L, n) - hops(L, goal)|``. With ``b`` the distance criterion's weight and
-    ``c = min_e (cost_e - b length_e)``, ``b |p - goal| + c hops`` bounds the cost too. The
-    kernel takes the larger of the two. Both terms are consistent, so the maximum is.
+    Every edge costs at least ``b * length + c`` (:meth:`MultiFitness.edge_bounds`: ``b``
+    the distance criterion's weight, ``c`` the other criteria's smallest edge costs), so
+    at least ``a = b + c / longest edge`` per mm: a path to the goal costs at least ``a``
+    times its length, which is at least the straight-line distance. A path also needs at
+    least ``hops`` edges: in Environment 2, whose points are one-to-one with motor
+    coordinates, the Manhattan distance in motor coordinates; elsewhere the landmark
+    bound ``max_L |hops(L, n) - hops(L, goal)|``. So ``b |p - goal| + c hops`` bounds the
+    cost too. The kernel takes the larger of the two. Both terms are consistent (each
+    changes along an edge by at most that edge's bound), so the maximum is. O(1).
     """
-    from crplan.planners.kernels import heuristic_bounds
-
-    lengths = objective.env.edge_lengths()
-    b = sum(float(objective.effective_weights[k]) for k, crit in enumerate(objective.criteria)
-            if isinstance(crit, Distance))
-    a, c = heuristic_bounds(np.ascontiguousarray(objective.edge_weight), lengths, b)
-    a = 0.0 if not np.isfinite(a) else float(a)
-    c = max(0.0, float(c)) if np.isfinite(c) else 0.0
+    b, c = objective.edge_bounds()
+    c = max(0.0, c)
+    longest = objective.env.longest_edge
+    a = b + c / longest if longest > 0 else b
     shrink = 1 - 1e-9  # keep rounding from making the bound inadmissible
     return a * shrink, b * shrink, c * shrink
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from crplan.decision.ahp import preset_weights
@@ -63,3 +63,119 @@ def test_waypoint_ga_reaches_the_goal_and_never_beats_the_optimum():
             again = make_planner("ga-waypoints").plan_section(obj, s, g,
                                                               np.random.default_rng(1))
             assert again.path == r.path
+
+
+@pytest.fixture()
+def arc_layout(monkeypatch):
+    """Searches run on the arc-order copy of the graph even in small environments, from
+    fresh workspaces whose heaps start tiny (so the grow-and-rerun path runs too)."""
+    from crplan.planners import graph_search
+
+    monkeypatch.setattr(graph_search, "LAYOUT_MIN_POINTS", 0)
+    monkeypatch.setattr(graph_search, "HEAP_START", 2)
+    monkeypatch.setattr(graph_search, "_WORKSPACES", __import__("threading").local())
+    return graph_search
+
+
+def test_arc_order_makes_arcs_contiguous():
+    env = build_environment(1, SectionParameters(steps_per_move=14))
+    order = env.arc_order()
+    assert sorted(order.tolist()) == list(range(env.n_points))
+    rank = np.empty(env.n_points, dtype=np.int64)
+    rank[order] = np.arange(env.n_points)
+    gap = np.abs(rank[env.edges[:, 0]] - rank[env.edges[:, 1]])
+    assert np.mean(gap == 1) > 0.9  # all but the main arcs' edges join consecutive points
+    index_gap = np.abs(env.edges[:, 0] - env.edges[:, 1])
+    assert np.mean(index_gap == 1) < 0.6  # the (y, x, z) index order does not
+
+
+@settings(max_examples=40, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # it only configures
+@given(seed=st.integers(0, 2**31 - 1), with_wear=st.booleans(), custom=st.booleans())
+def test_searches_in_arc_order_match_plain_python(arc_layout, seed, with_wear, custom):
+    """Same paths in the arc-order layout, with the accuracy term computed in the kernel
+    or (a custom terminal criterion besides it) passed as an array."""
+    from crplan.decision.criteria import CustomCriterion, paper_criteria
+
+    env = build_environment(1, SectionParameters(steps_per_move=14))
+    graph = arc_layout.search_graph(env)
+    assert graph.order is not None
+    rng = np.random.default_rng(seed)
+    s, g = (int(x) for x in rng.integers(env.n_points, size=2))
+    wear = (SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
+                                    rng.integers(0, 40, env.n_edges)) if with_wear else None)
+    criteria = list(paper_criteria())
+    weights = list(preset_weights(int(rng.integers(1, 16))))
+    if custom:
+        criteria.append(CustomCriterion("height", terminal=lambda e, gp, n: e.points[n, 2]))
+        weights.append(0.01)
+    obj = MultiFitness(env, weights, env.points[g], wear=wear, criteria=criteria)
+    assert (obj.terminal_distance_scale() is None) == custom
+    for name in ("astar", "optimal"):
+        fast = make_planner(name).plan_section(obj, s, g, rng)
+        slow = make_planner(name, compiled=False).plan_section(obj, s, g, rng)
+        validate_path(env, fast.path, s, g)
+        assert obj.evaluate(fast.path).fitness == pytest.approx(
+            obj.evaluate(slow.path).fitness, rel=1e-12, abs=1e-9)
+        if name == "astar":
+            assert fast.path == slow.path and fast.expansions == slow.expansions
+
+
+def test_kernel_accuracy_term_is_bitwise_the_terminal_array():
+    """The paper's A* gets the same priorities from the kernel's own |p - goal| as from
+    the objective's terminal array: the very same floating-point values."""
+    from crplan.planners.graph_search import fast_best_first
+
+    env = ENVS[(1, 35)]
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        g = int(rng.integers(env.n_points))
+        goal_point = env.points[g] + rng.normal(0, 5, 3)
+        obj = MultiFitness(env, rng.uniform(0.01, 1, 4), goal_point)
+        scale = obj.terminal_distance_scale()
+        for n in rng.integers(env.n_points, size=10).tolist():
+            # a one-point path's F is its terminal cost: ask the kernel for it
+            _, cost, _ = fast_best_first(np.zeros(env.n_edges), env, n, n)
+            d = env.points[n] - goal_point
+            e = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+            assert obj.terminal_all()[n] == scale * e
+            assert cost == 0.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(key=st.sampled_from(sorted(ENVS)), seed=st.integers(0, 2**31 - 1),
+       with_wear=st.booleans())
+def test_heuristic_bounds_hold_for_every_edge_and_path(key, seed, with_wear):
+    """``edge_weight >= b length + c`` on every edge, and the heuristic never exceeds the
+    true cost to the goal (checked against a full Dijkstra from the goal)."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from crplan.planners.optimal import admissible_heuristic
+
+    env = ENVS[key]
+    rng = np.random.default_rng(seed)
+    wear = (SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
+                                    rng.integers(0, 40, env.n_edges)) if with_wear else None)
+    g = int(rng.integers(env.n_points))
+    obj = MultiFitness(env, rng.uniform(0, 1, 4), env.points[g], wear=wear)
+    b, c = obj.edge_bounds()
+    assert np.all(obj.edge_weight >= b * env.edge_lengths() + c - 1e-9)
+    assert env.planar_edges
+    true = dijkstra(env.to_scipy(obj.edge_weight + 1e-300), indices=g)
+    h = admissible_heuristic(obj, g)
+    assert np.all(h <= true + 1e-9)
+
+
+def test_planar_heuristic_is_refused_where_edges_move_x_and_y_together():
+    from crplan.errors import ParameterError
+    from crplan.geometry.environments import Environment
+    from crplan.planners.graph_search import fast_best_first
+
+    env = ENVS[(2, 70)]
+    tilted = Environment(env.kind, env.section, env.points @ np.array(
+        [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1.0]]), env.edges, env.edge_motor,
+        env.edge_steps, env.point_class, env.motor1_first_coordinates,
+        env.motor2_first_coordinates)
+    assert env.planar_edges and not tilted.planar_edges
+    with pytest.raises(ParameterError, match="planar"):
+        fast_best_first(tilted.edge_lengths(), tilted, 0, 5, planar=True)

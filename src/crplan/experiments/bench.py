@@ -35,6 +35,7 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
 from crplan.planners import make_planner
+from crplan.planners.graph_search import prepare_search
 from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
 from crplan.planners.robot_plan import plan_robot
 
@@ -143,12 +144,6 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 12
                    ) -> list[dict[str, Any]]:
     """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
     2-section nearest configurations."""
-    import networkx as nx
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import dijkstra
-
-    from crplan.geometry.cache import load_environment
-
     rows: list[dict[str, Any]] = []
     base = _interpreter_baseline_mb()
     for kind in (1, 2):
@@ -167,79 +162,12 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 12
                      "points": planning["points"], "seconds": planning["seconds"],
                      "peak_mb": planning["peak_mb"], "interpreter_baseline_mb": base})
         env = load_environment(kind, SectionParameters(steps_per_move=1))
-        rng = np.random.default_rng(kind)
-        w = preset_weights(15)
-        times: dict[str, list[float]] = {"optimal": [], "astar": [], "scipy": [], "nx": [],
-                                          "nx_euclid": [], "ga-waypoints": []}
-        equal, within5 = 0, 0
-        graph = None
-        graph_weights = np.zeros(0)
-        indptr, nbr, eid = env.adjacency
-        for k in range(max(pairs, ga_pairs)):
-            s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
-            obj = MultiFitness(env, w, env.points[gl])
-            t = time.perf_counter()
-            p_opt = make_planner("optimal").plan_section(obj, s, gl, rng).path
-            t_opt = time.perf_counter() - t
-            f_opt = obj.evaluate(p_opt).fitness
-            if k < pairs:
-                times["optimal"].append(t_opt)
-                t = time.perf_counter()
-                make_planner("astar").plan_section(obj, s, gl, rng)
-                times["astar"].append(time.perf_counter() - t)
-                t = time.perf_counter()
-                mat = sp.csr_matrix((obj.edge_weight[eid], nbr, indptr),
-                                    shape=(env.n_points,) * 2)
-                d = dijkstra(mat, indices=s)
-                times["scipy"].append(time.perf_counter() - t)
-                equal += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
-            if k < ga_pairs:
-                t = time.perf_counter()
-                p_ga = make_planner("ga-waypoints").plan_section(obj, s, gl, rng).path
-                times["ga-waypoints"].append(time.perf_counter() - t)
-                within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
-            if k < nx_pairs:  # networkx needs seconds a query at this size: a few suffice
-                if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
-                    graph = env.to_networkx(obj.edge_weight)
-                    graph_weights = obj.edge_weight
-                # networkx twice: with the same admissible heuristic ours uses, and with
-                # the plain Euclidean bound a user would write (a * |p - goal|); like ours,
-                # each pays for preparing its heuristic inside its time
-                pts = env.points
-
-                def nx_same() -> list[int]:
-                    harr = admissible_heuristic(obj, gl)
-                    return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
-                                         weight="weight")
-
-                def nx_euclid() -> list[int]:
-                    a_coef = heuristic_coefficients(obj)[0]
-                    return nx.astar_path(
-                        graph, s, gl, weight="weight",
-                        heuristic=lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v])))
-
-                for key, run in (("nx", nx_same), ("nx_euclid", nx_euclid)):
-                    t = time.perf_counter()
-                    p_nx = run()
-                    times[key].append(time.perf_counter() - t)
-                    assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
-        med = {k: statistics.median(v) for k, v in times.items() if v}
-        for name in ("optimal", "astar"):
-            rows.append({
-                "suite": "hardware", "environment": kind, "what": f"{name} (m=1)",
-                "points": env.n_points, "seconds": med[name], "max_seconds": max(times[name]),
-                "pairs": pairs, "scipy_dijkstra_seconds": med["scipy"],
-                "networkx_astar_seconds": med["nx"],
-                # ratios pair by pair on the same start/goal pairs, then the median
-                "ratio_vs_networkx": _paired_ratio(times["nx"], times[name]),
-                "networkx_astar_euclid_seconds": med["nx_euclid"],
-                "ratio_vs_networkx_euclid": _paired_ratio(times["nx_euclid"], times[name]),
-                "ratio_vs_scipy": _paired_ratio(times["scipy"], times[name]),
-                "equal_F_with_scipy": f"{equal}/{pairs}" if name == "optimal" else ""})
-        rows.append({"suite": "hardware", "environment": kind, "what": "ga-waypoints (m=1)",
-                     "points": env.n_points, "seconds": med["ga-waypoints"],
-                     "max_seconds": max(times["ga-waypoints"]), "pairs": ga_pairs,
-                     "within_5pct_of_optimum": f"{within5}/{ga_pairs}"})
+        t = time.perf_counter()
+        prepare_search(env)
+        rows.append({"suite": "hardware", "environment": kind,
+                     "what": "prepare search arrays (once per environment, m=1)",
+                     "points": env.n_points, "seconds": time.perf_counter() - t})
+        rows += _peers(env, pairs, ga_pairs, nx_pairs)
     g = GlobalEnvironment.uniform(load_environment(1, SectionParameters(steps_per_move=1)), 2)
     rng = np.random.default_rng(5)
     qt = []
@@ -251,6 +179,105 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 12
     rows.append({"suite": "hardware", "environment": 1, "what": "nearest 2 sections (m=1)",
                  "points": g.sections[0].n_points, "seconds": statistics.median(qt),
                  "max_seconds": max(qt)})
+    return rows
+
+
+
+def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str, Any]]:
+    """optimal, astar and ga-waypoints against scipy and networkx on the same pairs.
+
+    Peers, each timed with what it needs prepared inside its time (as ours is): scipy's
+    ``dijkstra`` from the start (matrix built from the costs); networkx's ``astar_path``
+    with the admissible heuristic ``optimal`` uses (``nx``) and with the plain Euclidean
+    bound (``nx_euclid``): both are exact, so F must equal ours; and for the paper's A*,
+    ``astar_path`` with the paper's heuristic, the accuracy term (``nx_paper``: the same
+    algorithm up to networkx reopening closed points, so its path may differ).
+    """
+    import networkx as nx
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    rng = np.random.default_rng(env.kind)
+    w = preset_weights(15)
+    times: dict[str, list[float]] = {k: [] for k in (
+        "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper", "ga-waypoints")}
+    equal, within5, same_paper = 0, 0, 0
+    graph = None
+    graph_weights = np.zeros(0)
+    indptr, nbr, eid = env.adjacency
+    pts = env.points
+    for k in range(max(pairs, ga_pairs)):
+        s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
+        obj = MultiFitness(env, w, env.points[gl])
+        t = time.perf_counter()
+        p_opt = make_planner("optimal").plan_section(obj, s, gl, rng).path
+        t_opt = time.perf_counter() - t
+        f_opt = obj.evaluate(p_opt).fitness
+        if k < pairs:
+            times["optimal"].append(t_opt)
+            t = time.perf_counter()
+            p_astar = make_planner("astar").plan_section(obj, s, gl, rng).path
+            times["astar"].append(time.perf_counter() - t)
+            t = time.perf_counter()
+            mat = sp.csr_matrix((obj.edge_weight[eid], nbr, indptr), shape=(env.n_points,) * 2)
+            d = dijkstra(mat, indices=s)
+            times["scipy"].append(time.perf_counter() - t)
+            equal += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
+        if k < ga_pairs:
+            t = time.perf_counter()
+            p_ga = make_planner("ga-waypoints").plan_section(obj, s, gl, rng).path
+            times["ga-waypoints"].append(time.perf_counter() - t)
+            within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
+        if k < nx_pairs:  # networkx needs seconds a query at this size: a few suffice
+            if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
+                graph = env.to_networkx(obj.edge_weight)
+                graph_weights = obj.edge_weight
+
+            def nx_same() -> list[int]:
+                harr = admissible_heuristic(obj, gl)
+                return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
+                                     weight="weight")
+
+            def nx_euclid() -> list[int]:
+                a_coef = heuristic_coefficients(obj)[0]
+                return nx.astar_path(
+                    graph, s, gl, weight="weight",
+                    heuristic=lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v])))
+
+            def nx_paper() -> list[int]:
+                harr = obj.terminal_all()
+                return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
+                                     weight="weight")
+
+            for key, run in (("nx", nx_same), ("nx_euclid", nx_euclid), ("nx_paper", nx_paper)):
+                t = time.perf_counter()
+                p_nx = run()
+                times[key].append(time.perf_counter() - t)
+                if key == "nx_paper":
+                    same_paper += list(p_nx) == list(p_astar)
+                else:
+                    assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
+    med = {k: statistics.median(v) for k, v in times.items() if v}
+    rows: list[dict[str, Any]] = []
+    for name, peer in (("optimal", "nx"), ("astar", "nx_paper")):
+        rows.append({
+            "suite": "hardware", "environment": env.kind, "what": f"{name} (m=1)",
+            "points": env.n_points, "seconds": med[name], "max_seconds": max(times[name]),
+            "pairs": pairs, "scipy_dijkstra_seconds": med["scipy"],
+            # ratios pair by pair on the same start/goal pairs, then the median
+            "ratio_vs_scipy": _paired_ratio(times["scipy"], times[name]),
+            "networkx_same_heuristic_seconds": med[peer],
+            "ratio_vs_networkx_same_heuristic": _paired_ratio(times[peer], times[name]),
+            "networkx_euclid_seconds": med["nx_euclid"],
+            "ratio_vs_networkx_euclid": _paired_ratio(times["nx_euclid"], times[name]),
+            "networkx_pairs": nx_pairs,
+            "agrees": (f"equal F with scipy {equal}/{pairs}, with networkx {nx_pairs}/{nx_pairs}"
+                       if name == "optimal" else
+                       f"same path as networkx {same_paper}/{nx_pairs}")})
+    rows.append({"suite": "hardware", "environment": env.kind, "what": "ga-waypoints (m=1)",
+                 "points": env.n_points, "seconds": med["ga-waypoints"],
+                 "max_seconds": max(times["ga-waypoints"]), "pairs": ga_pairs,
+                 "within_5pct_of_optimum": f"{within5}/{ga_pairs}"})
     return rows
 
 

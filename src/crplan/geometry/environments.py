@@ -218,6 +218,19 @@ class Environment:
         return self._edge_lengths
 
     @cached_property
+    def planar_edges(self) -> bool:
+        """Whether every edge keeps x or y fixed (moves in a plane parallel to x0z or
+        y0z, as one motor does): then the length of any path is at least the norm
+        ``sqrt((|dx| + |dy|)^2 + dz^2)`` of its end-to-end difference."""
+        d = np.abs(self.points[self.edges[:, 1]] - self.points[self.edges[:, 0]])
+        return bool(np.all(np.minimum(d[:, 0], d[:, 1]) <= 1e-9))
+
+    @cached_property
+    def shortest_edge(self) -> float:
+        """Length (mm) of the shortest edge (0 without edges)."""
+        return float(self._edge_lengths.min()) if self.n_edges else 0.0
+
+    @cached_property
     def longest_edge(self) -> float:
         """Length (mm) of the longest edge (0 without edges)."""
         return float(self._edge_lengths.max()) if self.n_edges else 0.0

@@ -17,7 +17,7 @@ import numpy as np
 
 from crplan.decision.objective import MultiFitness
 from crplan.planners.base import Planner, SectionSearch
-from crplan.planners.graph_search import best_first, fast_best_first
+from crplan.planners.graph_search import Bound, best_first, fast_best_first
 
 
 class PaperAStarPlanner(Planner):
@@ -53,6 +53,6 @@ class PaperAStarPlanner(Planner):
         else:  # the paper's criteria: terminal(n) = w_acc |p_n - goal point|, computed
             # in the kernel for the points it touches (the same floating-point value)
             path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
-                                                  goal, target=objective.goal_point, a=scale,
-                                                  reopen=False)
+                                                  goal, target=objective.goal_point,
+                                                  bound=Bound(scale), reopen=False)
         return SectionSearch(path, evaluations=expansions, expansions=expansions)

@@ -12,6 +12,7 @@ import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -130,6 +131,17 @@ def bounded_length_minimum(
     return path, float(total[end])
 
 
+class Bound(NamedTuple):
+    """The heuristic ``max(a e, b e + c hops(n), d hops(n))`` with ``e = |p_n - target|``
+    and ``hops(n)`` a lower bound on the edges from ``n`` to the goal (see
+    :func:`crplan.planners.optimal.heuristic_coefficients`)."""
+
+    a: float
+    b: float = 0.0
+    c: float = 0.0
+    d: float = 0.0
+
+
 #: Below this many points the index order is compact enough; above it a search runs on a
 #: copy of the graph in :meth:`Environment.arc_order` (measured at m = 1 in Environment 1:
 #: the paper's A* 1.5x faster; Environment 2's index order already is an arc order).
@@ -200,6 +212,23 @@ def search_graph(env: Environment) -> SearchGraph:
         return graph
 
 
+def prepare_search(env: Environment) -> None:
+    """Build what the compiled searches of ``env`` use (otherwise built by the first
+    search): its :class:`SearchGraph`, the hop bounds in search order, the edge facts the
+    heuristics use, and the compiled kernel itself (loaded from numba's cache)."""
+    graph = search_graph(env)
+    if env.kind == 2:
+        graph.coords  # noqa: B018 -- cached on first use
+    else:
+        graph.landmarks  # noqa: B018
+    env.planar_edges  # noqa: B018
+    env.longest_edge  # noqa: B018
+    env.shortest_edge  # noqa: B018
+    if env.n_points <= _max_points():
+        up = env.straight_up
+        fast_best_first(env.edge_lengths(), env, up, up, bound=Bound(1.0, 1.0, 1.0, 1.0))
+
+
 def fast_best_first(
     edge_weight: np.ndarray,
     env: Environment,
@@ -207,26 +236,31 @@ def fast_best_first(
     goal: int,
     *,
     target: np.ndarray | None = None,
-    a: float = 0.0,
-    b: float = 0.0,
-    c: float = 0.0,
+    bound: Bound | None = None,
     heuristic: np.ndarray | None = None,
     reopen: bool = True,
+    planar: bool = False,
 ) -> tuple[list[int], float, int]:
     """The compiled twin of :func:`best_first` (same semantics, same tie-breaking).
 
-    The heuristic is ``heuristic[n]`` when given, else
-    ``max(a |p_n - target|, b |p_n - target| + c hops(n))`` (see :mod:`kernels`).
+    The heuristic is ``heuristic[n]`` when given, else the :class:`Bound` (none: 0),
+    where
+    ``|.|`` is the Euclidean norm or, with ``planar`` (allowed where
+    :attr:`Environment.planar_edges`), the larger ``sqrt((|dx| + |dy|)^2 + dz^2)``.
     """
     from crplan.planners import kernels
 
-    if env.n_points > kernels.MAX_POINTS:
+    if env.n_points > _max_points():
         raise ParameterError(f"environment of {env.n_points} points: the compiled search "
                              f"handles at most {kernels.MAX_POINTS}; use compiled=False")
+    if planar and not env.planar_edges:
+        raise ParameterError("planar heuristic: this environment has edges that move x and y "
+                             "together; expected planar=False")
     graph = search_graph(env)
     tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
+    a, b, c, d = bound or Bound(0.0, 0.0, 0.0, 0.0)
     coords, landmarks = _NO_COORDS, _NO_LANDMARKS
-    if c > 0 and heuristic is None:
+    if (c > 0 or d > 0) and heuristic is None:
         if env.kind == 2:  # one point per motor coordinate: Manhattan hops are exact
             coords = graph.coords
         else:
@@ -239,8 +273,8 @@ def fast_best_first(
     while True:
         path, cost, expansions, complete = kernels.astar(
             graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
-            float(b), float(c), coords, harr, reopen, landmarks, space.g, space.parent,
-            space.closed, space.touched, space.heap_keys, space.heap_tags)
+            float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, space.g,
+            space.parent, space.closed, space.touched, space.heap_keys, space.heap_tags)
         if complete:
             break
         space.grow_heap()
@@ -251,10 +285,18 @@ def fast_best_first(
     return path.tolist(), float(cost), int(expansions)
 
 
+def _max_points() -> int:
+    from crplan.planners.kernels import MAX_POINTS
+
+    return MAX_POINTS
+
+
 _NO_COORDS = np.zeros((0, 2), dtype=np.int32)
 _NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
 _NO_HEURISTIC = np.zeros(0)
 _WORKSPACES = threading.local()
+#: Heap entries a new workspace holds; a search that needs more reruns with 4x as many.
+HEAP_START = 4096
 
 
 class _Workspace:
@@ -266,8 +308,8 @@ class _Workspace:
         self.parent = np.full(n, -1, dtype=np.int32)
         self.closed = np.zeros(n, dtype=np.bool_)
         self.touched = np.empty(n, dtype=np.int32)
-        self.heap_keys = np.empty(4096)
-        self.heap_tags = np.empty(4096, dtype=np.int64)
+        self.heap_keys = np.empty(HEAP_START)
+        self.heap_tags = np.empty(HEAP_START, dtype=np.int64)
 
     def grow_heap(self) -> None:
         self.heap_keys = np.empty(4 * self.heap_keys.size)

@@ -3,7 +3,7 @@
 One A* kernel serves the paper's A* (inadmissible terminal heuristic, no reopening) and
 the exact planner (admissible, consistent heuristic). The heuristic is
 
-    h(n) = max(a * |p_n - target|, b * |p_n - target| + c * hops(n))
+    h(n) = max(a * |p_n - target|, b * |p_n - target| + c * hops(n), d * hops(n))
 
 with ``hops(n) = |i_n - i_goal| + |j_n - j_goal|`` in motor coordinates (a lower bound
 on the number of edges in Environment 2, whose points are one-to-one with motor
@@ -22,8 +22,9 @@ MAX_POINTS = _NODE_MASK
 
 
 @njit(cache=True)
-def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords, harr,
-          reopen, landmarks, g, parent, closed, touched, heap_keys, heap_tags):
+def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coords, harr,
+          reopen, landmarks, planar, g, parent, closed, touched, heap_keys,
+          heap_tags):
     """A* from ``start`` to ``goal``; returns ``(path, cost, expansions, complete)``.
 
     ``cost < 0`` when the goal is unreachable. ``g`` (inf), ``parent`` (-1), ``closed``
@@ -37,8 +38,9 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
     int64, so ties go first in, first out.
     """
     use_harr = harr.shape[0] > 0
-    use_coords = c > 0.0 and coords.shape[0] > 0
-    n_lm = landmarks.shape[0] if c > 0.0 and not use_coords else 0
+    use_hops = c > 0.0 or d > 0.0
+    use_coords = use_hops and coords.shape[0] > 0
+    n_lm = landmarks.shape[0] if use_hops and not use_coords else 0
     goal_i = coords[goal, 0] if use_coords else 0
     goal_j = coords[goal, 1] if use_coords else 0
     lm_goal = np.zeros(max(n_lm, 1), dtype=np.int64)
@@ -109,7 +111,11 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
                     dx = points[v, 0] - tx
                     dy = points[v, 1] - ty
                     dz = points[v, 2] - tz
-                    e = np.sqrt(dx * dx + dy * dy + dz * dz)
+                    if planar:
+                        dxy = abs(dx) + abs(dy)
+                        e = np.sqrt(dxy * dxy + dz * dz)
+                    else:
+                        e = np.sqrt(dx * dx + dy * dy + dz * dz)
                     h = a * e
                     if use_coords or n_lm > 0:
                         if use_coords:
@@ -117,12 +123,15 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, coords
                         else:  # landmarks: |hops(L, v) - hops(L, goal)| <= hops(v, goal)
                             hops = 0
                             for q in range(n_lm):
-                                d = abs(landmarks[q, v] - lm_goal[q])
-                                if d > hops:
-                                    hops = d
+                                dq = abs(landmarks[q, v] - lm_goal[q])
+                                if dq > hops:
+                                    hops = dq
                         h2 = b * e + c * hops
                         if h2 > h:
                             h = h2
+                        h3 = d * hops
+                        if h3 > h:
+                            h = h3
                 if size >= cap:
                     complete = False
                     break

@@ -13,45 +13,62 @@ import numpy as np
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
 from crplan.planners.base import Planner, SectionSearch
-from crplan.planners.graph_search import best_first, bounded_length_minimum, fast_best_first
+from crplan.planners.graph_search import (
+    Bound,
+    best_first,
+    bounded_length_minimum,
+    fast_best_first,
+)
 
 
-def heuristic_coefficients(objective: MultiFitness) -> tuple[float, float, float]:
-    """Coefficients ``(a, b, c)`` of an admissible, consistent heuristic to the goal.
+def heuristic_coefficients(objective: MultiFitness) -> Bound:
+    """Coefficients of an admissible, consistent heuristic to the goal (O(1)).
 
     Every edge costs at least ``b * length + c`` (:meth:`MultiFitness.edge_bounds`: ``b``
-    the distance criterion's weight, ``c`` the other criteria's smallest edge costs), so
-    at least ``a = b + c / longest edge`` per mm: a path to the goal costs at least ``a``
-    times its length, which is at least the straight-line distance. A path also needs at
-    least ``hops`` edges: in Environment 2, whose points are one-to-one with motor
-    coordinates, the Manhattan distance in motor coordinates; elsewhere the landmark
-    bound ``max_L |hops(L, n) - hops(L, goal)|``. So ``b |p - goal| + c hops`` bounds the
-    cost too. The kernel takes the larger of the two. Both terms are consistent (each
-    changes along an edge by at most that edge's bound), so the maximum is. O(1).
+    the distance criterion's weight, ``c`` the other criteria's smallest edge costs).
+    Hence a path to the goal costs at least
+
+    - ``a = b + c / longest edge`` per mm of its length, which is at least the
+      straight-line distance ``|p - goal|`` -- or, where every edge moves in a plane
+      parallel to x0z or y0z (:attr:`Environment.planar_edges`: one motor at a time),
+      the larger norm ``sqrt((|dx| + |dy|)^2 + dz^2)``;
+    - ``b |p - goal| + c hops`` and ``d hops`` with ``d = b * shortest edge + c``, where
+      ``hops`` bounds its number of edges from below: in Environment 2, whose points are
+      one-to-one with motor coordinates, the Manhattan distance in motor coordinates
+      (exact); elsewhere the landmark bound ``max_L |hops(L, n) - hops(L, goal)|``.
+
+    Each term changes along an edge by at most that edge's cost (consistent), so their
+    maximum is consistent too. In Environment 2 every edge is nearly as long as the
+    shortest, so ``d hops`` is within a few per cent of the true cost.
     """
     b, c = objective.edge_bounds()
     c = max(0.0, c)
-    longest = objective.env.longest_edge
-    a = b + c / longest if longest > 0 else b
+    env = objective.env
+    a = b + c / env.longest_edge if env.longest_edge > 0 else b
+    d = b * env.shortest_edge + c
     shrink = 1 - 1e-9  # keep rounding from making the bound inadmissible
-    return a * shrink, b * shrink, c * shrink
+    return Bound(a * shrink, b * shrink, c * shrink, d * shrink)
 
 
 def admissible_heuristic(objective: MultiFitness, goal: int) -> np.ndarray:
     """The same heuristic as an array over all points (for the plain-Python search)."""
     env = objective.env
-    a, b, c = heuristic_coefficients(objective)
+    a, b, c, d_coef = heuristic_coefficients(objective)
     d = env.points - env.points[goal]
-    e = np.sqrt(np.einsum("ij,ij->i", d, d))
+    if env.planar_edges:
+        dxy = np.abs(d[:, 0]) + np.abs(d[:, 1])
+        e = np.sqrt(dxy * dxy + d[:, 2] * d[:, 2])
+    else:
+        e = np.sqrt(np.einsum("ij,ij->i", d, d))
     h = a * e
-    if c > 0:
+    if c > 0 or d_coef > 0:
         if env.kind == 2:
             coords = env.motor1_first_coordinates.astype(np.int64)
             hops = np.abs(coords - coords[goal]).sum(axis=1)
         else:
             lm = env.hop_landmarks.astype(np.int64)
             hops = np.abs(lm - lm[:, [goal]]).max(axis=0)
-        h = np.maximum(h, b * e + c * hops)
+        h = np.maximum(np.maximum(h, b * e + c * hops), d_coef * hops)
     return h
 
 
@@ -76,9 +93,9 @@ class OptimalPlanner(Planner):
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
         if self.compiled:
-            a, b, c = heuristic_coefficients(objective)
-            path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
-                                                  goal, a=a, b=b, c=c)
+            path, _, expansions = fast_best_first(
+                objective.edge_weight, objective.env, start, goal,
+                bound=heuristic_coefficients(objective), planar=objective.env.planar_edges)
         else:
             h = admissible_heuristic(objective, goal)
             path, _, expansions = best_first(objective.edge_weight, objective.env, start,

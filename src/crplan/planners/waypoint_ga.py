@@ -76,8 +76,9 @@ class WaypointGAPlanner(Planner):
             return SectionSearch([start])
         indptr, nbr, eid = env.adjacency
         w = objective.edge_weight
-        a, b, c = heuristic_coefficients(objective)
-        best_path, f_best, _ = fast_best_first(w, env, start, goal, a=a, b=b, c=c)
+        bound = heuristic_coefficients(objective)
+        best_path, f_best, _ = fast_best_first(w, env, start, goal, bound=bound,
+                                              planar=env.planar_edges)
         # via points worth trying lie within (1 + slack) of the optimum from both ends:
         # the trees need not reach further
         limit = f_best * (1 + self.slack) + 1e-9
@@ -90,7 +91,8 @@ class WaypointGAPlanner(Planner):
             if (u, v) not in legs:
                 if len(legs) >= self.max_legs:
                     return [], np.inf
-                path, cost, _ = fast_best_first(w, env, u, v, a=a, b=b, c=c)
+                path, cost, _ = fast_best_first(w, env, u, v, bound=bound,
+                                                planar=env.planar_edges)
                 legs[(u, v)] = (path, cost)
             return legs[(u, v)]
 

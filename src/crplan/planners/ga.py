@@ -9,10 +9,13 @@ are penalised, never returned. Like the paper's, it may stop short of the goal.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from crplan.decision.objective import DEFAULT_INVALID_STEP_PENALTY, MultiFitness
 from crplan.errors import ParameterError
+from crplan.geometry.environments import Environment
 from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
 from crplan.planners.graph_search import dijkstra_path
 
@@ -86,12 +89,13 @@ class GeneticPlanner(Planner):
         genes = [start]
         seen = {start}
         draws = rng.random(self.max_genes).tolist()
+        branching = neighbours.branching
         while genes[-1] != goal and len(genes) < self.max_genes:
             here = genes[-1]
             options = neighbours(here)
             prev = genes[-2] if len(genes) > 1 else -1
             good = [o for o in options
-                    if o != prev and o not in seen and (o == goal or len(neighbours(o)) > 1)]
+                    if o != prev and o not in seen and (o == goal or branching[o])]
             if not good:
                 good = [o for o in options if o != prev] or list(options)
             nxt = good[int(draws[len(genes)] * len(good))]
@@ -137,7 +141,7 @@ class GeneticPlanner(Planner):
                     cache[c] = (float(f), int(inv))
             return np.array([cache[c][0] for c in pop])
 
-        neighbours = _Neighbours(objective)
+        neighbours = _Neighbours.of(objective.env)
         pop = [self._random_walk(neighbours, start, goal, rng) for _ in range(self.population)]
         fit = evaluate(pop)
         for _ in range(self.generations):
@@ -158,11 +162,23 @@ class GeneticPlanner(Planner):
 
 
 class _Neighbours:
-    """Neighbour lists as plain Python lists, built lazily (cheap at a million points)."""
+    """An environment's neighbour lists as plain Python lists, built lazily (cheap at a
+    million points) and kept for the environment's lifetime; ``branching[n]``: whether
+    ``n`` has more than one neighbour (is no dead end)."""
 
-    def __init__(self, objective: MultiFitness) -> None:
-        self._indptr, self._nbr, _ = objective.env.adjacency
+    _of: weakref.WeakKeyDictionary[Environment, _Neighbours] = weakref.WeakKeyDictionary()
+
+    def __init__(self, env: Environment) -> None:
+        self._indptr, self._nbr, _ = env.adjacency
         self._cache: dict[int, list[int]] = {}
+        self.branching: list[bool] = (np.diff(self._indptr) > 1).tolist()
+
+    @classmethod
+    def of(cls, env: Environment) -> _Neighbours:
+        got = cls._of.get(env)
+        if got is None:
+            got = cls._of[env] = cls(env)
+        return got
 
     def __call__(self, node: int) -> list[int]:
         got = self._cache.get(node)

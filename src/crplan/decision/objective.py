@@ -122,7 +122,11 @@ class MultiFitness:
         ]
         self.edge_criteria = np.array(rows).reshape(len(rows), self.env.n_edges)
         #: Weighted additive cost of each edge: the g-part of F.
-        self.edge_weight = self._effective[self._edge_index] @ self.edge_criteria
+        # summed row by row, not by a BLAS product: at a million edges BLAS starts threads
+        # that keep spinning on the other core after the product, slowing the search
+        self.edge_weight = np.zeros(self.env.n_edges)
+        for row, k in enumerate(self._edge_index):
+            self.edge_weight += self._effective[k] * self.edge_criteria[row]
         #: Smallest edge cost of each row of :attr:`edge_criteria` (for heuristic bounds).
         self.edge_criteria_floor = (self.edge_criteria.min(axis=1) if self.env.n_edges
                                     else np.zeros(len(rows)))

@@ -202,10 +202,9 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     times: dict[str, list[float]] = {k: [] for k in (
         "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper", "ga-waypoints")}
     equal, within5, same_paper = 0, 0, 0
-    graph = None
-    graph_weights = np.zeros(0)
     indptr, nbr, eid = env.adjacency
     pts = env.points
+    done: list[tuple[int, int, float, list[int]]] = []  # start, goal, optimum, astar path
     for k in range(max(pairs, ga_pairs)):
         s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
         obj = MultiFitness(env, w, env.points[gl])
@@ -213,6 +212,7 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
         p_opt = make_planner("optimal").plan_section(obj, s, gl, rng).path
         t_opt = time.perf_counter() - t
         f_opt = obj.evaluate(p_opt).fitness
+        p_astar: list[int] = []
         if k < pairs:
             times["optimal"].append(t_opt)
             t = time.perf_counter()
@@ -228,35 +228,43 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             p_ga = make_planner("ga-waypoints").plan_section(obj, s, gl, rng).path
             times["ga-waypoints"].append(time.perf_counter() - t)
             within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
-        if k < nx_pairs:  # networkx needs seconds a query at this size: a few suffice
-            if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
-                graph = env.to_networkx(obj.edge_weight)
-                graph_weights = obj.edge_weight
+        done.append((s, gl, f_opt, p_astar))
+    # networkx last, on the first pairs: its graph holds millions of Python objects, which
+    # would otherwise sit in memory (and in the collector's way) while ours are timed
+    graph = None
+    graph_weights = np.zeros(0)
+    for s, gl, f_opt, p_astar in done[:min(nx_pairs, pairs)]:
+        obj = MultiFitness(env, w, env.points[gl])
+        if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
+            graph = env.to_networkx(obj.edge_weight)
+            graph_weights = obj.edge_weight
 
-            def nx_same() -> list[int]:
-                harr = admissible_heuristic(obj, gl)
-                return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
-                                     weight="weight")
+        def nx_same() -> list[int]:
+            harr = admissible_heuristic(obj, gl)
+            return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
+                                 weight="weight")
 
-            def nx_euclid() -> list[int]:
-                a_coef = heuristic_coefficients(obj)[0]
-                return nx.astar_path(
-                    graph, s, gl, weight="weight",
-                    heuristic=lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v])))
+        def nx_euclid() -> list[int]:
+            a_coef = heuristic_coefficients(obj)[0]
+            return nx.astar_path(
+                graph, s, gl, weight="weight",
+                heuristic=lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v])))
 
-            def nx_paper() -> list[int]:
-                harr = obj.terminal_all()
-                return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
-                                     weight="weight")
+        def nx_paper() -> list[int]:
+            harr = obj.terminal_all()
+            return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
+                                 weight="weight")
 
-            for key, run in (("nx", nx_same), ("nx_euclid", nx_euclid), ("nx_paper", nx_paper)):
-                t = time.perf_counter()
-                p_nx = run()
-                times[key].append(time.perf_counter() - t)
-                if key == "nx_paper":
-                    same_paper += list(p_nx) == list(p_astar)
-                else:
-                    assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
+        for key, run in (("nx", nx_same), ("nx_euclid", nx_euclid), ("nx_paper", nx_paper)):
+            t = time.perf_counter()
+            p_nx = run()
+            times[key].append(time.perf_counter() - t)
+            if key == "nx_paper":
+                same_paper += list(p_nx) == list(p_astar)
+            else:
+                assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
+    graph = None  # free its objects before the next environment
+    nx_pairs = len(times["nx"])
     med = {k: statistics.median(v) for k, v in times.items() if v}
     rows: list[dict[str, Any]] = []
     for name, peer in (("optimal", "nx"), ("astar", "nx_paper")):

@@ -306,6 +306,7 @@ def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTIO
                 if 700 % (ppa - 1):
                     raise ParameterError(f"points per arc {ppa}: (points - 1) must divide 700")
                 env = load_environment(kind, SectionParameters(steps_per_move=m))
+                prepare_search(env)  # once per environment (timed in the hardware suite)
                 rng = np.random.default_rng(ppa)
                 planner = make_planner(name)
                 times = []

@@ -179,3 +179,38 @@ def test_planar_heuristic_is_refused_where_edges_move_x_and_y_together():
     assert env.planar_edges and not tilted.planar_edges
     with pytest.raises(ParameterError, match="planar"):
         fast_best_first(tilted.edge_lengths(), tilted, 0, 5, planar=True)
+
+
+def test_heuristic_stays_admissible_with_a_negative_custom_cost():
+    """A custom criterion may lower some edges' cost (the total stays >= 0): the bounds
+    then come from the edges themselves, and optimal still equals Dijkstra."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from crplan.decision.criteria import CustomCriterion, paper_criteria
+
+    env = ENVS[(2, 35)]
+    rng = np.random.default_rng(11)
+    # on a third of the edges, the motor cost and half the length come back: the cost is
+    # half the length there, and the other criteria's floors sum to less than 0
+    bonus = np.where(rng.random(env.n_edges) < 1 / 3,
+                     -env.edge_steps - 0.5 * env.edge_lengths(), 0.0)
+    criteria = [*paper_criteria(), CustomCriterion("bonus", edge=lambda e, w: bonus)]
+    for _ in range(10):
+        s, g = (int(x) for x in rng.integers(env.n_points, size=2))
+        obj = MultiFitness(env, [1, 1, 0, 0, 1], env.points[g], criteria=criteria)
+        assert obj.edge_bounds()[1] < 0
+        path = make_planner("optimal").plan_section(obj, s, g, rng).path
+        validate_path(env, path, s, g)
+        true = dijkstra(env.to_scipy(obj.edge_weight + 1e-300), indices=s)[g]
+        assert obj.evaluate(path).fitness == pytest.approx(true, rel=1e-9)
+
+
+def test_compiled_search_names_a_bad_index():
+    from crplan.errors import IndexOutOfRange
+    from crplan.planners.graph_search import fast_best_first
+
+    env = ENVS[(2, 70)]
+    with pytest.raises(IndexOutOfRange, match="goal 61"):
+        fast_best_first(env.edge_lengths(), env, 0, 61)
+    with pytest.raises(IndexOutOfRange, match="start -1"):
+        fast_best_first(env.edge_lengths(), env, -1, 3)

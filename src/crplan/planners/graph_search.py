@@ -246,9 +246,8 @@ def fast_best_first(
 ) -> tuple[list[int], float, int]:
     """The compiled twin of :func:`best_first` (same semantics, same tie-breaking).
 
-    The heuristic is ``heuristic[n]`` when given, else the :class:`Bound` (none: 0),
-    where
-    ``|.|`` is the Euclidean norm or, with ``planar`` (allowed where
+    The heuristic is ``heuristic[n]`` when given, else the :class:`Bound` (none: 0), with
+    ``e`` the Euclidean distance or, with ``planar`` (allowed where
     :attr:`Environment.planar_edges`), the larger ``sqrt((|dx| + |dy|)^2 + dz^2)``.
     """
     from crplan.planners import kernels
@@ -259,6 +258,7 @@ def fast_best_first(
     if planar and not env.planar_edges:
         raise ParameterError("planar heuristic: this environment has edges that move x and y "
                              "together; expected planar=False")
+    start, goal = env.check_index(start, "start"), env.check_index(goal, "goal")
     graph = search_graph(env)
     tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
     a, b, c, d = bound or Bound(0.0, 0.0, 0.0, 0.0)

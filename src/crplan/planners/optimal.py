@@ -39,13 +39,21 @@ def heuristic_coefficients(objective: MultiFitness) -> Bound:
 
     Each term changes along an edge by at most that edge's cost (consistent), so their
     maximum is consistent too. In Environment 2 every edge is nearly as long as the
-    shortest, so ``d hops`` is within a few per cent of the true cost.
+    shortest, so ``d hops`` is within a few per cent of the true cost. (Should a custom
+    criterion's costs be negative somewhere, ``a = min_e cost_e / length_e`` and
+    ``d = min_e cost_e`` are taken from every edge instead.)
     """
     b, c = objective.edge_bounds()
-    c = max(0.0, c)
     env = objective.env
-    a = b + c / env.longest_edge if env.longest_edge > 0 else b
-    d = b * env.shortest_edge + c
+    if c >= 0:
+        a = b + c / env.longest_edge if env.longest_edge > 0 else b
+        d = b * env.shortest_edge + c
+    else:  # a custom criterion with negative costs: the exact bounds, from every edge
+        w, lengths = objective.edge_weight, env.edge_lengths()
+        b = c = 0.0
+        positive = lengths > 0
+        a = float(np.min(w[positive] / lengths[positive])) if positive.any() else 0.0
+        d = float(w.min()) if w.size else 0.0
     shrink = 1 - 1e-9  # keep rounding from making the bound inadmissible
     return Bound(a * shrink, b * shrink, c * shrink, d * shrink)
 

@@ -3,12 +3,13 @@
 One A* kernel serves the paper's A* (inadmissible terminal heuristic, no reopening) and
 the exact planner (admissible, consistent heuristic). The heuristic is
 
-    h(n) = max(a * |p_n - target|, b * |p_n - target| + c * hops(n), d * hops(n))
+    h(n) = max(a * e(n), b * e(n) + c * hops(n), d * hops(n))
 
-with ``hops(n) = |i_n - i_goal| + |j_n - j_goal|`` in motor coordinates (a lower bound
-on the number of edges in Environment 2, whose points are one-to-one with motor
-coordinates), or an explicit array. Ties in priority go first-in, first-out, as the
-paper's A* needs.
+with ``e(n) = |p_n - target|`` (Euclidean, or with ``planar`` the larger norm
+``sqrt((|dx| + |dy|)^2 + dz^2)``) and ``hops(n)`` a lower bound on the number of edges to
+the goal (``|i_n - i_goal| + |j_n - j_goal|`` in motor coordinates, exact in Environment
+2, or the landmark bound), or an explicit array. Ties in priority go first-in,
+first-out, as the paper's A* needs.
 """
 
 from __future__ import annotations

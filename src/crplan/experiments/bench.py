@@ -294,7 +294,7 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
 RESOLUTION_POINTS_PER_ARC = (11, 21, 51, 101, 141, 351, 701)
 
 
-def suite_resolution(pairs: int = 5, points_per_arc: tuple[int, ...] = RESOLUTION_POINTS_PER_ARC,
+def suite_resolution(pairs: int = 11, points_per_arc: tuple[int, ...] = RESOLUTION_POINTS_PER_ARC,
                      planners: tuple[str, ...] = ("ga", "astar", "optimal", "ga-waypoints")
                      ) -> list[dict[str, Any]]:
     rows = []
@@ -336,7 +336,7 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             rows += suite_hardware(pairs=5 if quick else 50, ga_pairs=3 if quick else 50,
                                    nx_pairs=1 if quick else 12)
         elif s == "resolution":
-            rows += suite_resolution(pairs=2 if quick else 5,
+            rows += suite_resolution(pairs=2 if quick else 11,
                                      points_per_arc=(11, 21, 51) if quick else
                                      RESOLUTION_POINTS_PER_ARC)
     return rows

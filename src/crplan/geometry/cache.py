@@ -20,7 +20,7 @@ from crplan.geometry.environments import Environment, build_environment
 from crplan.geometry.section import SectionParameters
 
 #: Bump when the construction changes, so old cache files are not trusted.
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 #: Smaller environments build faster than a file loads: they are not cached.
 MIN_CACHED_POINTS = 20_000
 

@@ -9,7 +9,7 @@ paper's published index coordinates mean the same points here.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
@@ -46,7 +46,8 @@ class Environment:
     points : ndarray, shape (N, 3)
         Spatial tip positions in mm, base at the origin, sorted by (y, x, z).
     edges : ndarray, shape (E, 2)
-        Undirected edges ``u < v``, sorted.
+        Undirected edges ``u < v``: Environment 1's in :meth:`arc_order` (each arc's edges
+        consecutive), Environment 2's sorted.
     edge_motor : ndarray, shape (E,)
         Which motor (1 or 2) moves along each edge.
     edge_steps : ndarray, shape (E,)
@@ -390,7 +391,7 @@ def build_environment_1(section: SectionParameters) -> Environment:
     in2[ids[g:]] = True
     point_class = np.where(in1 & in2, MULTI_PATH, np.where(in1, MOTOR1_FIRST, MOTOR2_FIRST))
     ki, kj = k[ii], k[jj]
-    return Environment(
+    env = Environment(
         motor_grid=np.stack([id1, id2]).astype(np.int32),
         kind=1,
         section=section,
@@ -402,6 +403,15 @@ def build_environment_1(section: SectionParameters) -> Environment:
         motor1_first_coordinates=_family_coordinates(n, ids[:g], ki, kj),
         motor2_first_coordinates=_family_coordinates(n, ids[g:], ki, kj),
     )
+    # edges in arc order: the edges of each arc get consecutive ids, so a search along the
+    # arcs reads their costs from neighbouring memory
+    rank = np.empty(n, dtype=np.int64)
+    rank[env.arc_order()] = np.arange(n)
+    lo = np.minimum(rank[edges[:, 0]], rank[edges[:, 1]])
+    hi = np.maximum(rank[edges[:, 0]], rank[edges[:, 1]])
+    perm = np.lexsort((hi, lo))
+    return replace(env, edges=np.ascontiguousarray(edges[perm]), edge_motor=motor[perm],
+                   edge_steps=env.edge_steps[perm])
 
 
 def build_environment_2(section: SectionParameters) -> Environment:

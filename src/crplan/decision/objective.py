@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import chain
 
 import numpy as np
 
@@ -202,10 +203,10 @@ class MultiFitness:
         """
         n_paths = len(paths)
         n_crit = len(self.criteria)
-        lengths = np.fromiter((len(p) for p in paths), dtype=np.int64, count=n_paths)
+        lengths = np.fromiter(map(len, paths), dtype=np.int64, count=n_paths)
         if n_paths and lengths.min() < 1:
             raise ParameterError("a path is empty: expected at least one point")
-        flat = np.fromiter((x for p in paths for x in p), dtype=np.int64, count=int(lengths.sum()))
+        flat = np.fromiter(chain.from_iterable(paths), dtype=np.int64, count=int(lengths.sum()))
         if flat.size and (flat.min() < 0 or flat.max() >= self.env.n_points):
             bad = flat[(flat < 0) | (flat >= self.env.n_points)][0]
             raise ParameterError(

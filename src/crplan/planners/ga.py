@@ -82,25 +82,25 @@ class GeneticPlanner(Planner):
 
     # ------------------------------------------------------------------ operators
     def _random_walk(
-        self, neighbours: _Neighbours, start: int, goal: int, rng: np.random.Generator
+        self, neighbours: _Neighbours, start: int, goal: int, draws: list[float]
     ) -> Chromosome:
         """Neighbour random walk from the start; stops at the goal or the length limit.
-        Avoids immediate returns, dead ends and, where it can, points already visited."""
+        Avoids immediate returns, dead ends and, where it can, points already visited.
+        ``draws[n]`` (uniform in [0, 1)) picks the gene after ``n`` genes."""
         genes = [start]
         seen = {start}
-        draws = rng.random(self.max_genes).tolist()
         branching = neighbours.branching
-        while genes[-1] != goal and len(genes) < self.max_genes:
-            here = genes[-1]
+        here, prev, n = start, -1, 1
+        while here != goal and n < self.max_genes:
             options = neighbours(here)
-            prev = genes[-2] if len(genes) > 1 else -1
             good = [o for o in options
                     if o != prev and o not in seen and (o == goal or branching[o])]
             if not good:
                 good = [o for o in options if o != prev] or list(options)
-            nxt = good[int(draws[len(genes)] * len(good))]
+            nxt = good[int(draws[n] * len(good))]
             genes.append(nxt)
             seen.add(nxt)
+            prev, here, n = here, nxt, n + 1
         return tuple(genes)
 
     def _roulette(self, fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -142,7 +142,9 @@ class GeneticPlanner(Planner):
             return np.array([cache[c][0] for c in pop])
 
         neighbours = _Neighbours.of(objective.env)
-        pop = [self._random_walk(neighbours, start, goal, rng) for _ in range(self.population)]
+        # one row of draws per walk (the same stream as a draw of max_genes per walk)
+        draws = rng.random((self.population, self.max_genes)).tolist()
+        pop = [self._random_walk(neighbours, start, goal, d) for d in draws]
         fit = evaluate(pop)
         for _ in range(self.generations):
             parents = [pop[i] for i in self._roulette(fit, rng)]

@@ -128,9 +128,7 @@ class MultiFitness:
         self.edge_weight = np.zeros(self.env.n_edges)
         for row, k in enumerate(self._edge_index):
             self.edge_weight += self._effective[k] * self.edge_criteria[row]
-        #: Smallest edge cost of each row of :attr:`edge_criteria` (for heuristic bounds).
-        self.edge_criteria_floor = (self.edge_criteria.min(axis=1) if self.env.n_edges
-                                    else np.zeros(len(rows)))
+        self._edge_floor: np.ndarray | None = None
         self._terminal_all: np.ndarray | None = None
         if np.any(self.edge_weight < 0):
             raise ParameterError("edge costs must be >= 0 for planning; a criterion gave less")
@@ -168,13 +166,17 @@ class MultiFitness:
     def edge_bounds(self) -> tuple[float, float]:
         """``(b, c)`` with ``edge_weight[e] >= b * length(e) + c`` for every edge: ``b`` the
         summed weight of the :class:`Distance` criteria (whose cost is the length) and ``c``
-        the other criteria's weighted smallest costs, summed (O(criteria))."""
+        the other criteria's weighted smallest costs, summed. The smallest costs are found
+        on the first call (one pass over the edges) and kept."""
+        if self._edge_floor is None:
+            self._edge_floor = (self.edge_criteria.min(axis=1) if self.env.n_edges
+                                else np.zeros(len(self._edge_index)))
         b = c = 0.0
         for row, k in enumerate(self._edge_index):
             if type(self.criteria[k]) is Distance:
                 b += float(self._effective[k])
             else:
-                c += float(self._effective[k] * self.edge_criteria_floor[row])
+                c += float(self._effective[k] * self._edge_floor[row])
         return b, c
 
     def terminal_distance_scale(self) -> float | None:

@@ -92,7 +92,6 @@ def suite_paper(repeat: int = 100) -> list[dict[str, Any]]:
 _BUILD_SNIPPET = """
 import resource, time, json, tempfile, os
 from crplan.geometry.cache import load_environment
-from crplan.geometry.cache import load_environment
 from crplan.geometry.environments import build_environment
 from crplan.geometry.section import SectionParameters
 sec = SectionParameters(steps_per_move=1)

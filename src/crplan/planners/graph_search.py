@@ -227,7 +227,9 @@ def prepare_search(env: Environment) -> None:
     env.planar_edges  # noqa: B018
     env.longest_edge  # noqa: B018
     env.shortest_edge  # noqa: B018
-    if env.n_points <= _max_points():
+    from crplan.planners import kernels
+
+    if env.n_points <= kernels.MAX_POINTS:
         up = env.straight_up
         fast_best_first(env.edge_lengths(), env, up, up, bound=Bound(1.0, 1.0, 1.0, 1.0))
 
@@ -252,7 +254,7 @@ def fast_best_first(
     """
     from crplan.planners import kernels
 
-    if env.n_points > _max_points():
+    if env.n_points > kernels.MAX_POINTS:
         raise ParameterError(f"environment of {env.n_points} points: the compiled search "
                              f"handles at most {kernels.MAX_POINTS}; use compiled=False")
     if planar and not env.planar_edges:
@@ -286,12 +288,6 @@ def fast_best_first(
     if graph.order is not None:
         path = graph.order[path]
     return path.tolist(), float(cost), int(expansions)
-
-
-def _max_points() -> int:
-    from crplan.planners.kernels import MAX_POINTS
-
-    return MAX_POINTS
 
 
 _NO_COORDS = np.zeros((0, 2), dtype=np.int32)

@@ -22,7 +22,8 @@ from crplan.planners.graph_search import (
 
 
 def heuristic_coefficients(objective: MultiFitness) -> Bound:
-    """Coefficients of an admissible, consistent heuristic to the goal (O(1)).
+    """Coefficients of an admissible, consistent heuristic to the goal (one pass over the
+    edge costs, on the objective's first call).
 
     Every edge costs at least ``b * length + c`` (:meth:`MultiFitness.edge_bounds`: ``b``
     the distance criterion's weight, ``c`` the other criteria's smallest edge costs).

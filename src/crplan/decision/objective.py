@@ -168,9 +168,11 @@ class MultiFitness:
         summed weight of the :class:`Distance` criteria (whose cost is the length) and ``c``
         the other criteria's weighted smallest costs, summed. The smallest costs are found
         on the first call (one pass over the edges) and kept."""
-        if self._edge_floor is None:
-            self._edge_floor = (self.edge_criteria.min(axis=1) if self.env.n_edges
-                                else np.zeros(len(self._edge_index)))
+        if self._edge_floor is None:  # the distance rows need none: their part is b
+            self._edge_floor = np.array([
+                0.0 if type(self.criteria[k]) is Distance or not self.env.n_edges
+                else float(self.edge_criteria[row].min())
+                for row, k in enumerate(self._edge_index)])
         b = c = 0.0
         for row, k in enumerate(self._edge_index):
             if type(self.criteria[k]) is Distance:

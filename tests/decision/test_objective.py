@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from crplan.decision.criteria import CustomCriterion, SectionWear
 from crplan.decision.objective import MultiFitness, auto_reference
 from crplan.errors import ParameterError
+from crplan.geometry.environments import build_environment
 
 
 def test_criteria_by_hand_env2(env2):
@@ -109,3 +110,25 @@ def test_batch_and_single_agree(env1, data):
         if e.valid:
             eid = env1.edge_ids(p[:-1], p[1:])
             assert f.edge_weight[eid].sum() + f.terminal(p[-1])[0] == pytest.approx(e.fitness)
+
+
+@pytest.mark.parametrize("kind", [1, 2])
+def test_criteria_floors_equal_the_smallest_edge_costs(kind):
+    """The paper's criteria give their smallest edge cost from small arrays; it must be
+    the very minimum of their costs, with wear from counts and wear given directly."""
+    from crplan.decision.criteria import MechanicalDamage, MotorDamage, SectionWear
+    from crplan.geometry.section import SectionParameters
+
+    env = build_environment(kind, SectionParameters(steps_per_move=35))
+    rng = np.random.default_rng(kind)
+    wears = [SectionWear.none(env),
+             SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
+                                     rng.integers(0, 40, env.n_edges)),
+             SectionWear(rng.uniform(0.5, 2, 2), rng.uniform(0.5, 2, env.n_edges))]
+    for wear in wears:
+        for criterion in (MotorDamage(), MechanicalDamage()):
+            assert criterion.edge_cost_floor(env, wear) == criterion.edge_costs(env, wear).min()
+        obj = MultiFitness(env, [1, 2, 3, 4], env.points[0], wear=wear)
+        b, c = obj.edge_bounds()
+        assert b == 1 and c == 2 * MotorDamage().edge_costs(env, wear).min() + 3 * np.min(
+            wear.segment_factor)

@@ -72,7 +72,7 @@ def arc_layout(monkeypatch):
     from crplan.planners import graph_search
 
     monkeypatch.setattr(graph_search, "LAYOUT_MIN_POINTS", 0)
-    monkeypatch.setattr(graph_search, "HEAP_START", 2)
+    monkeypatch.setattr(graph_search, "HEAP_START", 1)  # below the root and sentinel
     monkeypatch.setattr(graph_search, "_WORKSPACES", __import__("threading").local())
     return graph_search
 
@@ -119,6 +119,35 @@ def test_searches_in_arc_order_match_plain_python(arc_layout, seed, with_wear, c
             obj.evaluate(slow.path).fitness, rel=1e-12, abs=1e-9)
         if name == "astar":
             assert fast.path == slow.path and fast.expansions == slow.expansions
+
+
+@pytest.mark.parametrize("kind", [1, 2])
+def test_indexed_and_lazy_heaps_expand_the_same_points(monkeypatch, kind):
+    """Decrease-key (the grid's heap) and lazy deletion (the arcs') hold the same live
+    entries: the same paths and the same expansion counts, from a heap that must grow."""
+    from crplan.planners import graph_search
+
+    monkeypatch.setattr(graph_search, "HEAP_START", 1)
+    rng = np.random.default_rng(kind)
+    n_edges = ENVS[(kind, 14)].n_edges
+    pairs = [tuple(int(x) for x in rng.integers(ENVS[(kind, 14)].n_points, size=2))
+             for _ in range(15)]
+    counts = [(rng.integers(0, 900, 2), rng.integers(0, 40, n_edges)) for _ in pairs]
+    results = []
+    for degree in (0.0, 100.0):  # every graph indexed; none
+        monkeypatch.setattr(graph_search, "INDEXED_HEAP_MIN_DEGREE", degree)
+        monkeypatch.setattr(graph_search, "_WORKSPACES", __import__("threading").local())
+        env = build_environment(kind, SectionParameters(steps_per_move=14))  # a new graph
+        assert graph_search.search_graph(env).indexed_heap == (degree == 0.0)
+        runs = []
+        for k, (s, g) in enumerate(pairs):
+            wear = SectionWear.from_counts(counts[k][0], 400.0, counts[k][1]) if k % 2 else None
+            obj = MultiFitness(env, preset_weights(k + 1), env.points[g], wear=wear)
+            for name in ("astar", "optimal"):
+                r = make_planner(name).plan_section(obj, s, g, rng)
+                runs.append((r.path, r.expansions))
+        results.append(runs)
+    assert results[0] == results[1]
 
 
 def test_kernel_accuracy_term_is_bitwise_the_terminal_array():

@@ -31,11 +31,16 @@ class SectionWear:
     segment_factor: np.ndarray
     #: Raw traversal counts ``T_e`` (for planners that reason about absolute wear).
     segment_traversals: np.ndarray | None = None
+    #: ``min(segment_factor)`` when known from how the factors were made (else found on
+    #: demand): the exact planner's bound needs it, and a scan of a million edges is not
+    #: free.
+    segment_floor: float | None = None
 
     @classmethod
     def none(cls, env: Environment) -> SectionWear:
         """No history: every step and every segment costs 1."""
-        return cls(np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges))
+        return cls(np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges),
+                   1.0 if env.n_edges else None)
 
     @classmethod
     def from_counts(
@@ -46,7 +51,17 @@ class SectionWear:
     ) -> SectionWear:
         h = np.asarray(motor_steps, dtype=float)
         t = np.asarray(segment_traversals, dtype=float)
-        return cls((h + 1.0) / (robot_mean_motor_steps + 1.0), (t + 1.0) / (t.mean() + 1.0), t)
+        mean = t.mean() + 1.0
+        # the smallest factor by the same arithmetic as the factors: the same value
+        floor = float((t.min() + 1.0) / mean) if t.size else None
+        return cls((h + 1.0) / (robot_mean_motor_steps + 1.0), (t + 1.0) / mean, t, floor)
+
+    @property
+    def min_segment_factor(self) -> float:
+        """The least-worn segment's factor (1 without edges)."""
+        if self.segment_floor is not None:
+            return self.segment_floor
+        return float(self.segment_factor.min()) if self.segment_factor.size else 1.0
 
 
 class Criterion(Protocol):
@@ -61,6 +76,14 @@ class Criterion(Protocol):
         self, env: Environment, goal_point: np.ndarray, nodes: np.ndarray | None
     ) -> np.ndarray | None:
         """Cost of ending the path at each of ``nodes`` (``None``: at every point)."""
+
+
+class FloorCriterion(Criterion, Protocol):
+    """A criterion that knows its smallest edge cost without scanning every edge (the
+    exact planner's heuristic uses it; for others the objective finds the minimum)."""
+
+    def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
+        """``min(edge_costs(env, wear))``, exactly."""
 
 
 class Distance:
@@ -84,6 +107,12 @@ class MotorDamage:
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return env.edge_steps * wear.motor_factor[env.edge_motor.astype(np.int64) - 1]
 
+    def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
+        # the same products as edge_costs, over each motor's fewest steps an edge
+        steps = env.motor_min_steps
+        moved = np.isfinite(steps)
+        return float(np.min(steps[moved] * wear.motor_factor[moved])) if moved.any() else 0.0
+
     def terminal_costs(self, env: Environment, goal_point: np.ndarray,
                        nodes: np.ndarray | None) -> None:
         return None
@@ -96,6 +125,9 @@ class MechanicalDamage:
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return np.asarray(wear.segment_factor, dtype=float)
+
+    def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
+        return wear.min_segment_factor
 
     def terminal_costs(self, env: Environment, goal_point: np.ndarray,
                        nodes: np.ndarray | None) -> None:

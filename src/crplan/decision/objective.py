@@ -14,7 +14,13 @@ from itertools import chain
 
 import numpy as np
 
-from crplan.decision.criteria import Accuracy, Criterion, Distance, SectionWear, paper_criteria
+from crplan.decision.criteria import (
+    Accuracy,
+    Criterion,
+    Distance,
+    SectionWear,
+    paper_criteria,
+)
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 
@@ -105,7 +111,7 @@ class MultiFitness:
                 raise ParameterError(f"reference {name}={ref!r}: expected a number > 0")
             scale[names.index(name)] = 1.0 / ref
         self._effective = w * scale
-        wear = self.wear or SectionWear.none(self.env)
+        wear = self._wear = self.wear or SectionWear.none(self.env)
         if wear.segment_factor.shape != (self.env.n_edges,):
             raise ParameterError(
                 f"segment wear of shape {wear.segment_factor.shape}: expected "
@@ -166,13 +172,13 @@ class MultiFitness:
     def edge_bounds(self) -> tuple[float, float]:
         """``(b, c)`` with ``edge_weight[e] >= b * length(e) + c`` for every edge: ``b`` the
         summed weight of the :class:`Distance` criteria (whose cost is the length) and ``c``
-        the other criteria's weighted smallest costs, summed. The smallest costs are found
-        on the first call (one pass over the edges) and kept."""
-        if self._edge_floor is None:  # the distance rows need none: their part is b
-            self._edge_floor = np.array([
-                0.0 if type(self.criteria[k]) is Distance or not self.env.n_edges
-                else float(self.edge_criteria[row].min())
-                for row, k in enumerate(self._edge_index)])
+        the other criteria's weighted smallest costs, summed. A criterion with an
+        ``edge_cost_floor`` (:class:`~crplan.decision.criteria.FloorCriterion`: the
+        paper's) gives its smallest cost from its own small arrays; another's is found by
+        one pass over its costs, on the first call, and kept."""
+        if self._edge_floor is None:
+            self._edge_floor = np.array([self._floor(row, k)
+                                         for row, k in enumerate(self._edge_index)])
         b = c = 0.0
         for row, k in enumerate(self._edge_index):
             if type(self.criteria[k]) is Distance:
@@ -180,6 +186,15 @@ class MultiFitness:
             else:
                 c += float(self._effective[k] * self._edge_floor[row])
         return b, c
+
+    def _floor(self, row: int, k: int) -> float:
+        criterion = self.criteria[k]
+        if type(criterion) is Distance or not self.env.n_edges:
+            return 0.0  # the distance rows need none: their part is b
+        floor = getattr(criterion, "edge_cost_floor", None)  # see FloorCriterion
+        if floor is not None:
+            return float(floor(self.env, self._wear))
+        return float(self.edge_criteria[row].min())
 
     def terminal_distance_scale(self) -> float | None:
         """``a`` when the terminal cost is exactly ``a * |p - goal point|`` (one

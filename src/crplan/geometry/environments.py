@@ -232,6 +232,18 @@ class Environment:
         return float(self._edge_lengths.min()) if self.n_edges else 0.0
 
     @cached_property
+    def motor_min_steps(self) -> np.ndarray:
+        """Fewest motor steps of an edge moved by motor 1 and by motor 2 (inf where a
+        motor moves no edge), as floats."""
+        out = np.full(2, np.inf)
+        for k in (1, 2):
+            steps = self.edge_steps[self.edge_motor == k]
+            if steps.size:
+                out[k - 1] = float(steps.min())
+        out.flags.writeable = False
+        return out
+
+    @cached_property
     def longest_edge(self) -> float:
         """Length (mm) of the longest edge (0 without edges)."""
         return float(self._edge_lengths.max()) if self.n_edges else 0.0

@@ -146,6 +146,9 @@ class Bound(NamedTuple):
 #: copy of the graph in :meth:`Environment.arc_order` (measured at m = 1 in Environment 1:
 #: the paper's A* 1.5x faster; Environment 2's index order already is an arc order).
 LAYOUT_MIN_POINTS = 20_000
+#: Mean neighbours per point above which searches use the indexed heap
+#: (:attr:`SearchGraph.indexed_heap`).
+INDEXED_HEAP_MIN_DEGREE = 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -182,6 +185,17 @@ class SearchGraph:
         return cls(new_indptr.astype(np.int32), rank[nbr[slots]].astype(np.int32),
                    eid[slots].astype(np.int32), np.ascontiguousarray(env.points[order]), order,
                    rank, env)
+
+    @cached_property
+    def indexed_heap(self) -> bool:
+        """Search with an indexed heap (decrease-key) when points have more than
+        :data:`INDEXED_HEAP_MIN_DEGREE` neighbours on average: in Environment 2's grid
+        (degree 4) a point's cost improves several times before it is expanded, and a
+        lazy heap pops 0.3-0.45 stale entries an expansion (the indexed one: 7-11 %
+        faster at m = 1); Environment 1's arcs (degree 2) leave none, and there the
+        index's upkeep made it 9 % slower."""
+        n = self.indptr.shape[0] - 1
+        return n > 0 and int(self.indptr[-1]) / n > INDEXED_HEAP_MIN_DEGREE
 
     def to_search(self, index: int) -> int:
         return int(index) if self.rank is None else int(self.rank[index])
@@ -279,7 +293,8 @@ def fast_best_first(
         path, cost, expansions, complete = kernels.astar(
             graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
             float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, space.g,
-            space.parent, space.closed, space.touched, space.heap_keys, space.heap_tags)
+            space.parent, space.closed, space.touched, space.heap_keys, space.heap_tags,
+            space.pos if graph.indexed_heap else _NO_POS)
         if complete:
             break
         space.grow_heap()
@@ -293,6 +308,7 @@ def fast_best_first(
 _NO_COORDS = np.zeros((0, 2), dtype=np.int32)
 _NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
 _NO_HEURISTIC = np.zeros(0)
+_NO_POS = np.zeros(0, dtype=np.int32)
 _WORKSPACES = threading.local()
 #: Heap entries a new workspace holds; a search that needs more reruns with 4x as many.
 HEAP_START = 4096
@@ -309,10 +325,19 @@ class _Workspace:
         self.touched = np.empty(n, dtype=np.int32)
         self.heap_keys = np.empty(HEAP_START)
         self.heap_tags = np.empty(HEAP_START, dtype=np.int64)
+        self._pos: np.ndarray | None = None
+
+    @property
+    def pos(self) -> np.ndarray:
+        """Heap slot of each point (-1: none), for the indexed heap; made on first use."""
+        if self._pos is None:
+            self._pos = np.full(self.g.size, -1, dtype=np.int32)
+        return self._pos
 
     def grow_heap(self) -> None:
-        self.heap_keys = np.empty(4 * self.heap_keys.size)
-        self.heap_tags = np.empty(4 * self.heap_tags.size, dtype=np.int64)
+        size = max(4 * self.heap_keys.size, 16)
+        self.heap_keys = np.empty(size)
+        self.heap_tags = np.empty(size, dtype=np.int64)
 
 
 def _workspace(n: int) -> _Workspace:

@@ -25,7 +25,7 @@ MAX_POINTS = _NODE_MASK
 @njit(cache=True)
 def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coords, harr,
           reopen, landmarks, planar, g, parent, closed, touched, heap_keys,
-          heap_tags):
+          heap_tags, pos):
     """A* from ``start`` to ``goal``; returns ``(path, cost, expansions, complete)``.
 
     ``cost < 0`` when the goal is unreachable. ``g`` (inf), ``parent`` (-1), ``closed``
@@ -36,7 +36,14 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
     numba then keeps their data pointers in registers -- about 3x faster.)
 
     A heap entry orders by (key, push sequence), the sequence and the point packed in one
-    int64, so ties go first in, first out.
+    int64, so ties go first in, first out. ``keys[size]`` is kept at +inf, so a missing
+    right child never wins and the choice of child needs no branch (about 5 % faster).
+
+    With ``pos`` (length N, -1) the heap is indexed: a point's entry is moved up when its
+    cost improves instead of pushed again, so no stale entry is ever popped -- worth it
+    where points are improved several times before they are expanded (grids); with an
+    empty ``pos`` stale entries are skipped when popped. The entries, and so the order
+    of expansion, are the same either way: the live entry of a point is its latest push.
     """
     use_harr = harr.shape[0] > 0
     use_hops = c > 0.0 or d > 0.0
@@ -48,6 +55,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
     for q in range(n_lm):
         lm_goal[q] = landmarks[q, goal]
     tx, ty, tz = target[0], target[1], target[2]
+    indexed = pos.shape[0] > 0
     keys = heap_keys
     tags = heap_tags
     cap = keys.shape[0]
@@ -56,34 +64,46 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
     n_touched = 1
     keys[0] = 0.0
     tags[0] = start
+    if indexed:
+        pos[start] = 0
     size = 1
     seq = 1
     expansions = 0
     cost = -1.0
-    complete = True
+    complete = cap >= 2  # the root and the sentinel
+    if complete:
+        keys[1] = np.inf
     while size > 0 and complete:
         # pop the smallest entry; sift the last one down from the root's hole
         u = tags[0] & _NODE_MASK
+        if indexed:
+            pos[u] = -1
         size -= 1
         key = keys[size]
         tag = tags[size]
+        keys[size] = np.inf  # the sentinel past the end: a missing right child never wins
         i = 0
         while True:
             left = 2 * i + 1
             if left >= size:
                 break
-            best = left
             right = left + 1
-            if right < size and (keys[right] < keys[left] or
-                                 (keys[right] == keys[left] and tags[right] < tags[left])):
-                best = right
-            if key < keys[best] or (key == keys[best] and tag < tags[best]):
+            kl = keys[left]
+            kr = keys[right]
+            rl = (kr < kl) | ((kr == kl) & (tags[right] < tags[left]))
+            best = left + np.int64(rl)
+            kb = keys[best]
+            if key < kb or (key == kb and tag < tags[best]):
                 break
-            keys[i] = keys[best]
+            keys[i] = kb
             tags[i] = tags[best]
+            if indexed:
+                pos[tags[i] & _NODE_MASK] = i
             i = best
         keys[i] = key
         tags[i] = tag
+        if indexed and size > 0:
+            pos[tag & _NODE_MASK] = i
         if closed[u]:
             continue
         if u == goal:
@@ -133,7 +153,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
                         h3 = d * hops
                         if h3 > h:
                             h = h3
-                if size >= cap:
+                if size + 1 >= cap:
                     complete = False
                     break
                 # push: sift up from the new leaf
@@ -141,16 +161,27 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
                 tg = (seq << _NODE_BITS) | v
                 seq += 1
                 i = size
+                if indexed and pos[v] >= 0:
+                    i = pos[v]
                 while i > 0:
                     p = (i - 1) >> 1
                     if keys[p] < kk or (keys[p] == kk and tags[p] < tg):
                         break
                     keys[i] = keys[p]
                     tags[i] = tags[p]
+                    if indexed:
+                        pos[tags[i] & _NODE_MASK] = i
                     i = p
                 keys[i] = kk
                 tags[i] = tg
-                size += 1
+                if indexed:
+                    if pos[v] < 0:
+                        size += 1
+                        keys[size] = np.inf
+                    pos[v] = i
+                else:
+                    size += 1
+                    keys[size] = np.inf
     length = 0
     if cost >= 0:
         node = goal
@@ -169,6 +200,8 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
         g[t] = np.inf
         parent[t] = -1
         closed[t] = False
+        if indexed:
+            pos[t] = -1
     return path, cost, expansions, complete
 
 

@@ -195,6 +195,38 @@ def test_heuristic_bounds_hold_for_every_edge_and_path(key, seed, with_wear):
     assert np.all(h <= true + 1e-9)
 
 
+@pytest.mark.parametrize("m", [35, 14, 7])
+def test_kernel_heuristic_is_the_plain_array_in_environment_2(m):
+    """The kernel's own heuristic (row-aware lengths included) and the plain-Python array
+    of :func:`admissible_heuristic` give the very same search: same path, same count."""
+    from crplan.planners.graph_search import fast_best_first
+    from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
+
+    env = build_environment(2, SectionParameters(steps_per_move=m))
+    assert env.move_length_prefix is not None
+    rng = np.random.default_rng(m)
+    gains = 0
+    for k in range(12):
+        s, g = (int(x) for x in rng.integers(env.n_points, size=2))
+        wear = (SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
+                                        rng.integers(0, 40, env.n_edges)) if k % 3 else None)
+        obj = MultiFitness(env, preset_weights(int(rng.integers(1, 16))), env.points[g],
+                           wear=wear)
+        bound = heuristic_coefficients(obj)
+        inline = fast_best_first(obj.edge_weight, env, s, g, bound=bound, planar=True)
+        h = admissible_heuristic(obj, g)
+        assert fast_best_first(obj.edge_weight, env, s, g, heuristic=h) == inline
+        # the row-aware term lifts h above the other terms somewhere
+        d = env.points - env.points[g]
+        dxy = np.abs(d[:, 0]) + np.abs(d[:, 1])
+        e = np.sqrt(dxy * dxy + d[:, 2] * d[:, 2])
+        hops = np.abs(env.motor1_first_coordinates - env.motor1_first_coordinates[g]).sum(1)
+        rest = np.maximum(np.maximum(bound.a * e, bound.b * e + bound.c * hops),
+                          bound.d * hops)
+        gains += bool(np.any(h > rest))
+    assert gains >= 6
+
+
 def test_planar_heuristic_is_refused_where_edges_move_x_and_y_together():
     from crplan.errors import ParameterError
     from crplan.geometry.environments import Environment

@@ -8,6 +8,8 @@ edges, ``f_acc`` depends on the end point only.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -38,9 +40,17 @@ class SectionWear:
 
     @classmethod
     def none(cls, env: Environment) -> SectionWear:
-        """No history: every step and every segment costs 1."""
-        return cls(np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges),
-                   1.0 if env.n_edges else None)
+        """No history: every step and every segment costs 1 (one read-only instance per
+        environment: an objective is built before every plan, and at m = 1 these arrays
+        hold a million edges)."""
+        with _NO_WEAR_LOCK:
+            wear = _NO_WEAR.get(env)
+            if wear is None:
+                arrays = np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges)
+                for a in arrays:
+                    a.flags.writeable = False
+                wear = _NO_WEAR[env] = cls(*arrays, 1.0 if env.n_edges else None)
+            return wear
 
     @classmethod
     def from_counts(
@@ -62,6 +72,10 @@ class SectionWear:
         if self.segment_floor is not None:
             return self.segment_floor
         return float(self.segment_factor.min()) if self.segment_factor.size else 1.0
+
+
+_NO_WEAR: weakref.WeakKeyDictionary[Environment, SectionWear] = weakref.WeakKeyDictionary()
+_NO_WEAR_LOCK = threading.Lock()
 
 
 class Criterion(Protocol):
@@ -105,7 +119,10 @@ class MotorDamage:
     name = "motor"
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
-        return env.edge_steps * wear.motor_factor[env.edge_motor.astype(np.int64) - 1]
+        factor = wear.motor_factor
+        if factor[0] == factor[1]:  # no gather needed (no history: both 1)
+            return env.edge_steps * factor[0]
+        return env.edge_steps * factor[env.edge_motor_index]
 
     def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
         # the same products as edge_costs, over each motor's fewest steps an edge

@@ -121,23 +121,55 @@ class MultiFitness:
         for k, c in enumerate(self.criteria):
             costs = c.edge_costs(self.env, wear)
             if costs is not None:
-                rows.append(np.asarray(costs, dtype=float))
+                rows.append(np.asarray(costs, dtype=float).reshape(self.env.n_edges))
                 self._edge_index.append(k)
+        #: Each edge criterion's raw cost per edge (not copied: they may be the
+        #: environment's or the wear's own, read-only arrays).
+        self.edge_rows: tuple[np.ndarray, ...] = tuple(rows)
         self._terminal_index = [
             k for k, c in enumerate(self.criteria)
             if c.terminal_costs(self.env, self.goal_point, np.zeros(1, dtype=np.int64)) is not None
         ]
-        self.edge_criteria = np.array(rows).reshape(len(rows), self.env.n_edges)
         #: Weighted additive cost of each edge: the g-part of F.
-        # summed row by row, not by a BLAS product: at a million edges BLAS starts threads
-        # that keep spinning on the other core after the product, slowing the search
-        self.edge_weight = np.zeros(self.env.n_edges)
-        for row, k in enumerate(self._edge_index):
-            self.edge_weight += self._effective[k] * self.edge_criteria[row]
+        self.edge_weight = self._weighted_edge_sum()
         self._edge_floor: np.ndarray | None = None
         self._terminal_all: np.ndarray | None = None
-        if np.any(self.edge_weight < 0):
+        self._edge_criteria: np.ndarray | None = None
+        if self.env.n_edges and self.edge_weight.min() < 0:
             raise ParameterError("edge costs must be >= 0 for planning; a criterion gave less")
+
+    def _weighted_edge_sum(self) -> np.ndarray:
+        """``sum_k w_k cost_k`` row by row, in criterion order: the same floating-point
+        values as ``0 + w_1 c_1 + w_2 c_2 + ...`` (a zero weight adds +0, a unit weight
+        multiplies exactly), with no more passes over a million edges than needed. Not a
+        BLAS product: at that size BLAS starts threads that keep spinning on the other
+        core afterwards, slowing the search."""
+        total: np.ndarray | None = None
+        scratch: np.ndarray | None = None
+        for row, k in enumerate(self._edge_index):
+            weight = float(self._effective[k])
+            if weight == 0.0:
+                continue
+            costs = self.edge_rows[row]
+            if total is None:
+                total = costs * weight
+            elif weight == 1.0:
+                total += costs
+            else:
+                if scratch is None:
+                    scratch = np.empty(self.env.n_edges)
+                np.multiply(costs, weight, out=scratch)
+                total += scratch
+        return np.zeros(self.env.n_edges) if total is None else total
+
+    @property
+    def edge_criteria(self) -> np.ndarray:
+        """The edge criteria's costs stacked, shape (n_edge_criteria, E) (made on first
+        use: only the Pareto planner needs them side by side)."""
+        if self._edge_criteria is None:
+            self._edge_criteria = np.array(self.edge_rows).reshape(len(self.edge_rows),
+                                                                   self.env.n_edges)
+        return self._edge_criteria
 
     @property
     def criterion_names(self) -> list[str]:
@@ -194,7 +226,7 @@ class MultiFitness:
         floor = getattr(criterion, "edge_cost_floor", None)  # see FloorCriterion
         if floor is not None:
             return float(floor(self.env, self._wear))
-        return float(self.edge_criteria[row].min())
+        return float(self.edge_rows[row].min())
 
     def terminal_distance_scale(self) -> float | None:
         """``a`` when the terminal cost is exactly ``a * |p - goal point|`` (one
@@ -242,7 +274,7 @@ class MultiFitness:
         valid = eid >= 0
         crit = np.zeros((n_paths, n_crit))
         for row, k in enumerate(self._edge_index):
-            np.add.at(crit[:, k], owner[valid], self.edge_criteria[row, eid[valid]])
+            np.add.at(crit[:, k], owner[valid], self.edge_rows[row][eid[valid]])
         invalid = np.bincount(owner[~valid], minlength=n_paths)
         crit += self.terminal_criteria(flat[ends - 1]).T
         penalty = (self.invalid_step_penalty if invalid_step_penalty is None

@@ -185,12 +185,14 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 12
 def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str, Any]]:
     """optimal, astar and ga-waypoints against scipy and networkx on the same pairs.
 
-    Peers, each timed with what it needs prepared inside its time (as ours is): scipy's
-    ``dijkstra`` from the start (matrix built from the costs); networkx's ``astar_path``
-    with the admissible heuristic ``optimal`` uses (``nx``) and with the plain Euclidean
-    bound (``nx_euclid``): both are exact, so F must equal ours; and for the paper's A*,
-    ``astar_path`` with the paper's heuristic, the accuracy term (``nx_paper``: the same
-    algorithm up to networkx reopening closed points, so its path may differ).
+    Peers, each timed on its search call alone, with what it needs prepared outside its
+    timer (a conservative comparison: ours is timed from the objective to the path, its
+    heuristic's set-up included): scipy's ``dijkstra`` from the start on a matrix of the
+    costs; networkx's ``astar_path`` with the admissible heuristic ``optimal`` uses, as an
+    array (``nx``), and with the plain Euclidean bound (``nx_euclid``): both are exact, so
+    F must equal ours; and for the paper's A*, ``astar_path`` with the paper's heuristic,
+    the accuracy term (``nx_paper``: the same algorithm up to networkx reopening closed
+    points, so its path may differ).
     """
     import networkx as nx
     import scipy.sparse as sp
@@ -199,14 +201,17 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     rng = np.random.default_rng(env.kind)
     w = preset_weights(15)
     times: dict[str, list[float]] = {k: [] for k in (
-        "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper", "ga-waypoints")}
+        "objective", "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper",
+        "ga-waypoints")}
     equal, within5, same_paper = 0, 0, 0
     indptr, nbr, eid = env.adjacency
     pts = env.points
     done: list[tuple[int, int, float, list[int]]] = []  # start, goal, optimum, astar path
     for k in range(max(pairs, ga_pairs)):
         s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
+        t = time.perf_counter()
         obj = MultiFitness(env, w, env.points[gl])
+        times["objective"].append(time.perf_counter() - t)
         t = time.perf_counter()
         p_opt = make_planner("optimal").plan_section(obj, s, gl, rng).path
         t_opt = time.perf_counter() - t
@@ -217,8 +222,8 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             t = time.perf_counter()
             p_astar = make_planner("astar").plan_section(obj, s, gl, rng).path
             times["astar"].append(time.perf_counter() - t)
-            t = time.perf_counter()
             mat = sp.csr_matrix((obj.edge_weight[eid], nbr, indptr), shape=(env.n_points,) * 2)
+            t = time.perf_counter()
             d = dijkstra(mat, indices=s)
             times["scipy"].append(time.perf_counter() - t)
             equal += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
@@ -238,25 +243,17 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             graph = env.to_networkx(obj.edge_weight)
             graph_weights = obj.edge_weight
 
-        def nx_same() -> list[int]:
-            harr = admissible_heuristic(obj, gl)
-            return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
-                                 weight="weight")
-
-        def nx_euclid() -> list[int]:
-            a_coef = heuristic_coefficients(obj)[0]
-            return nx.astar_path(
-                graph, s, gl, weight="weight",
-                heuristic=lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v])))
-
-        def nx_paper() -> list[int]:
-            harr = obj.terminal_all()
-            return nx.astar_path(graph, s, gl, heuristic=lambda u, v: float(harr[u]),
-                                 weight="weight")
-
-        for key, run in (("nx", nx_same), ("nx_euclid", nx_euclid), ("nx_paper", nx_paper)):
+        # each peer's heuristic is prepared outside its timer: the search alone is timed
+        h_same = admissible_heuristic(obj, gl)
+        h_paper = obj.terminal(None)
+        a_coef = heuristic_coefficients(obj)[0]
+        runs: tuple[tuple[str, Callable[[Any, Any], float]], ...] = (
+            ("nx", lambda u, v: float(h_same[u])),
+            ("nx_euclid", lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v]))),
+            ("nx_paper", lambda u, v: float(h_paper[u])))
+        for key, heuristic in runs:
             t = time.perf_counter()
-            p_nx = run()
+            p_nx = nx.astar_path(graph, s, gl, heuristic=heuristic, weight="weight")
             times[key].append(time.perf_counter() - t)
             if key == "nx_paper":
                 same_paper += list(p_nx) == list(p_astar)
@@ -265,7 +262,11 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     graph = None  # free its objects before the next environment
     nx_pairs = len(times["nx"])
     med = {k: statistics.median(v) for k, v in times.items() if v}
-    rows: list[dict[str, Any]] = []
+    rows: list[dict[str, Any]] = [{
+        "suite": "hardware", "environment": env.kind,
+        "what": "objective: F's edge costs for one plan (before any planner, not in its time)",
+        "points": env.n_points, "seconds": med["objective"],
+        "max_seconds": max(times["objective"]), "pairs": len(times["objective"])}]
     for name, peer in (("optimal", "nx"), ("astar", "nx_paper")):
         rows.append({
             "suite": "hardware", "environment": env.kind, "what": f"{name} (m=1)",

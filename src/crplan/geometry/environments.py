@@ -232,6 +232,51 @@ class Environment:
         return float(self._edge_lengths.min()) if self.n_edges else 0.0
 
     @cached_property
+    def move_length_prefix(self) -> np.ndarray | None:
+        """Environment 2's lower bounds on the length of a path's moves, row by row, as
+        prefix sums; ``None`` for Environment 1.
+
+        In the diamond a motor-1 move ``k -> k + 1`` changes x by an amount fixed by
+        ``k``, but its length grows with the row's distance from the axis ``j = 0``.
+        ``T[0, r + K, i + K]`` sums, over the transitions ``k = -K .. i - 1``, the
+        shortest such move in any row at least as far from the axis as row ``r`` on its
+        side (any row at all for ``r = 0``); ``T[1]`` is the same for motor 2 by column.
+        So a path whose motor-1 moves all lie in rows at least as far out as row ``r``
+        travels at least ``|T[0, r + K, i_u + K] - T[0, r + K, i_g + K]|`` mm in them
+        (transitions missing from a row count 0). Shape (2, 2K + 1, 2K + 1).
+        """
+        if self.kind != 2:
+            return None
+        coords = self.motor1_first_coordinates.astype(np.int64)
+        big_k = int(np.abs(coords).max()) if self.n_points else 0
+        width = 2 * big_k + 1
+        out = np.zeros((2, width, width))
+        u, v = self.edges[:, 0], self.edges[:, 1]
+        for axis in (0, 1):
+            moves = coords[u, axis] != coords[v, axis]
+            step = np.minimum(coords[u, axis], coords[v, axis])[moves] + big_k
+            row = coords[u, 1 - axis][moves] + big_k
+            shortest = np.full((width, max(width - 1, 0)), np.inf)
+            np.minimum.at(shortest, (row, step), self._edge_lengths[moves])
+            # rows at least as far out on the same side: running minima outward
+            farther = shortest.copy()
+            farther[:big_k] = np.minimum.accumulate(shortest[:big_k], axis=0)
+            farther[big_k + 1:] = np.minimum.accumulate(shortest[big_k + 1:][::-1],
+                                                        axis=0)[::-1]
+            farther[big_k] = shortest.min(axis=0) if width > 1 else farther[big_k]
+            np.cumsum(np.where(np.isfinite(farther), farther, 0.0), axis=1,
+                      out=out[axis, :, 1:])
+        out.flags.writeable = False
+        return out
+
+    @cached_property
+    def edge_motor_index(self) -> np.ndarray:
+        """``edge_motor - 1`` as array indices (0: motor 1, 1: motor 2)."""
+        out = self.edge_motor.astype(np.intp) - 1
+        out.flags.writeable = False
+        return out
+
+    @cached_property
     def motor_min_steps(self) -> np.ndarray:
         """Fewest motor steps of an edge moved by motor 1 and by motor 2 (inf where a
         motor moves no edge), as floats."""

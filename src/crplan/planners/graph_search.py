@@ -133,8 +133,11 @@ def bounded_length_minimum(
 
 class Bound(NamedTuple):
     """The heuristic ``max(a e, b e + c hops(n), d hops(n))`` with ``e = |p_n - target|``
-    and ``hops(n)`` a lower bound on the edges from ``n`` to the goal (see
-    :func:`crplan.planners.optimal.heuristic_coefficients`)."""
+    and ``hops(n)`` a lower bound on the edges from ``n`` to the goal; in Environment 2
+    also the row-aware ``c hops(n) + L_1(n) + L_2(n)`` (see
+    :func:`crplan.planners.optimal.heuristic_coefficients`). Admissible when every edge
+    costs at least ``b * length + c`` and at least ``d``, and a path costs at least
+    ``a`` per mm of its straight-line distance."""
 
     a: float
     b: float = 0.0
@@ -245,7 +248,8 @@ def prepare_search(env: Environment) -> None:
 
     if env.n_points <= kernels.MAX_POINTS:
         up = env.straight_up
-        fast_best_first(env.edge_lengths(), env, up, up, bound=Bound(1.0, 1.0, 1.0, 1.0))
+        fast_best_first(env.edge_lengths(), env, up, up,  # a valid bound for lengths
+                        bound=Bound(1.0, 1.0, 0.0, env.shortest_edge))
 
 
 def fast_best_first(
@@ -278,10 +282,12 @@ def fast_best_first(
     graph = search_graph(env)
     tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
     a, b, c, d = bound or Bound(0.0, 0.0, 0.0, 0.0)
-    coords, landmarks = _NO_COORDS, _NO_LANDMARKS
+    coords, landmarks, rows = _NO_COORDS, _NO_LANDMARKS, _NO_ROWS
     if (c > 0 or d > 0) and heuristic is None:
         if env.kind == 2:  # one point per motor coordinate: Manhattan hops are exact
             coords = graph.coords
+            if env.move_length_prefix is not None:
+                rows = env.move_length_prefix
         else:
             landmarks = graph.landmarks
     harr = _NO_HEURISTIC if heuristic is None else graph.per_point(
@@ -292,7 +298,7 @@ def fast_best_first(
     while True:
         path, cost, expansions, complete = kernels.astar(
             graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
-            float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, space.g,
+            float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, rows, space.g,
             space.parent, space.closed, space.touched, space.heap_keys, space.heap_tags,
             space.pos if graph.indexed_heap else _NO_POS)
         if complete:
@@ -308,6 +314,8 @@ def fast_best_first(
 _NO_COORDS = np.zeros((0, 2), dtype=np.int32)
 _NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
 _NO_HEURISTIC = np.zeros(0)
+_NO_ROWS = np.zeros((0, 1, 1))
+_NO_ROWS.flags.writeable = False  # the same array type as the tables: one compiled kernel
 _NO_POS = np.zeros(0, dtype=np.int32)
 _WORKSPACES = threading.local()
 #: Heap entries a new workspace holds; a search that needs more reruns with 4x as many.

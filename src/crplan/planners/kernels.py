@@ -8,23 +8,51 @@ the exact planner (admissible, consistent heuristic). The heuristic is
 with ``e(n) = |p_n - target|`` (Euclidean, or with ``planar`` the larger norm
 ``sqrt((|dx| + |dy|)^2 + dz^2)``) and ``hops(n)`` a lower bound on the number of edges to
 the goal (``|i_n - i_goal| + |j_n - j_goal|`` in motor coordinates, exact in Environment
-2, or the landmark bound), or an explicit array. Ties in priority go first-in,
-first-out, as the paper's A* needs.
+2, or the landmark bound) -- in Environment 2 also the row-aware ``c hops + L_1 + L_2``
+of :func:`crplan.planners.optimal.heuristic_coefficients` -- or an explicit array. Ties
+in priority go first-in, first-out, as the paper's A* needs.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 _NODE_BITS = 24  # a heap entry packs (push sequence << 24 | node): up to 16,777,215 points
 _NODE_MASK = (1 << _NODE_BITS) - 1
 MAX_POINTS = _NODE_MASK
 
 
+@intrinsic
+def _prefetch(typingctx, arr, index):  # type: ignore[no-untyped-def]
+    """Ask the CPU to bring ``arr[index]`` into its caches (LLVM's ``prefetch``: never
+    faults, returns nothing)."""
+    sig = types.void(arr, index)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        array_type = signature.args[0]
+        array = context.make_array(array_type)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, array_type, array, [args[1]],
+                                       wraparound=False)
+        byte_ptr = builder.bitcast(ptr, ir.IntType(8).as_pointer())
+        i32 = ir.IntType(32)
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [byte_ptr.type, i32, i32, i32]),
+            "llvm.prefetch.p0")
+        # read, keep in all cache levels, data
+        builder.call(fn, [byte_ptr, ir.Constant(i32, 0), ir.Constant(i32, 3),
+                          ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
 @njit(cache=True)
 def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coords, harr,
-          reopen, landmarks, planar, g, parent, closed, touched, heap_keys,
+          reopen, landmarks, planar, rows, g, parent, closed, touched, heap_keys,
           heap_tags, pos):
     """A* from ``start`` to ``goal``; returns ``(path, cost, expansions, complete)``.
 
@@ -51,12 +79,19 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
     n_lm = landmarks.shape[0] if use_hops and not use_coords else 0
     goal_i = coords[goal, 0] if use_coords else 0
     goal_j = coords[goal, 1] if use_coords else 0
+    use_rows = use_coords and rows.shape[0] > 0
+    mid = (rows.shape[1] - 1) // 2 if use_rows else 0  # K: the axis's row in the tables
+    axis_i = rows[0, mid, goal_i + mid] if use_rows else 0.0
+    axis_j = rows[1, mid, goal_j + mid] if use_rows else 0.0
+    leave = 2.0 * d  # two extra moves, to leave a row range and come back
     lm_goal = np.zeros(max(n_lm, 1), dtype=np.int64)
     for q in range(n_lm):
         lm_goal[q] = landmarks[q, goal]
     tx, ty, tz = target[0], target[1], target[2]
     indexed = pos.shape[0] > 0
     keys = heap_keys
+    flat_points = points.reshape(-1)
+    n_points = g.shape[0]
     tags = heap_tags
     cap = keys.shape[0]
     g[start] = 0.0
@@ -106,6 +141,17 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
             pos[tag & _NODE_MASK] = i
         if closed[u]:
             continue
+        if size > 0:
+            # the new top is almost always the next point expanded: start fetching its
+            # arrays now, so they arrive while this one is expanded (1.2-1.5x at m = 1)
+            nxt = tags[0] & _NODE_MASK
+            _prefetch(indptr, nxt)
+            first = indptr[nxt]
+            _prefetch(nbr, first)
+            _prefetch(eid, first)
+            _prefetch(g, nxt)
+            _prefetch(flat_points, 3 * (nxt - 1 if nxt > 0 else 0))  # its arc neighbours
+            _prefetch(flat_points, 3 * (nxt + 1 if nxt + 1 < n_points else nxt) + 2)
         if u == goal:
             cost = g[u]
             break
@@ -153,6 +199,26 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
                         h3 = d * hops
                         if h3 > h:
                             h = h3
+                        if use_rows:  # each motor's moves in the rows they must cross
+                            h4 = c * hops
+                            vi = coords[v, 0]
+                            vj = coords[v, 1]
+                            lo = min(vj, goal_j)
+                            hi = max(vj, goal_j)
+                            r = 0 if lo <= 0 <= hi else (lo if lo > 0 else hi)
+                            r += mid
+                            box = b * abs(rows[0, r, vi + mid] - rows[0, r, goal_i + mid])
+                            out = b * abs(rows[0, mid, vi + mid] - axis_i) + leave
+                            h4 += box if box < out else out
+                            lo = min(vi, goal_i)
+                            hi = max(vi, goal_i)
+                            r = 0 if lo <= 0 <= hi else (lo if lo > 0 else hi)
+                            r += mid
+                            box = b * abs(rows[1, r, vj + mid] - rows[1, r, goal_j + mid])
+                            out = b * abs(rows[1, mid, vj + mid] - axis_j) + leave
+                            h4 += box if box < out else out
+                            if h4 > h:
+                                h = h4
                 if size + 1 >= cap:
                     complete = False
                     break

@@ -22,8 +22,8 @@ from crplan.planners.graph_search import (
 
 
 def heuristic_coefficients(objective: MultiFitness) -> Bound:
-    """Coefficients of an admissible, consistent heuristic to the goal (one pass over the
-    edge costs, on the objective's first call).
+    """Coefficients of an admissible heuristic to the goal (from the criteria's smallest
+    edge costs).
 
     Every edge costs at least ``b * length + c`` (:meth:`MultiFitness.edge_bounds`: ``b``
     the distance criterion's weight, ``c`` the other criteria's smallest edge costs).
@@ -38,10 +38,18 @@ def heuristic_coefficients(objective: MultiFitness) -> Bound:
       one-to-one with motor coordinates, the Manhattan distance in motor coordinates
       (exact); elsewhere the landmark bound ``max_L |hops(L, n) - hops(L, goal)|``.
 
-    Each term changes along an edge by at most that edge's cost (consistent), so their
-    maximum is consistent too. In Environment 2 every edge is nearly as long as the
-    shortest, so ``d hops`` is within a few per cent of the true cost. (Should a custom
-    criterion's costs be negative somewhere, ``a = min_e cost_e / length_e`` and
+    In Environment 2 also ``c hops + L_1 + L_2``
+    (:attr:`Environment.move_length_prefix`): a motor's moves grow longer away from the
+    axis, and a path that stays within the rows between a point and the goal makes its
+    motor-1 moves there, so ``L_1 = b *`` their shortest lengths in the row of that range
+    nearest the axis -- or it leaves the range, two extra moves of at least ``d``, and
+    ``L_1 = b *`` the axis's lengths ``+ 2 d``; ``L_2`` likewise by column. (Measured at
+    m = 1 over 60 random pairs: 1.7x fewer expansions at the median with equal weights,
+    1.2x over all 15 presets with and without wear, up to 40-60x. It is admissible but
+    not always consistent: the exact planner reopens points.)
+
+    The other terms change along an edge by at most that edge's cost (consistent). (Should
+    a custom criterion's costs be negative somewhere, ``a = min_e cost_e / length_e`` and
     ``d = min_e cost_e`` are taken from every edge instead.)
     """
     b, c = objective.edge_bounds()
@@ -78,7 +86,30 @@ def admissible_heuristic(objective: MultiFitness, goal: int) -> np.ndarray:
             lm = env.hop_landmarks.astype(np.int64)
             hops = np.abs(lm - lm[:, [goal]]).max(axis=0)
         h = np.maximum(np.maximum(h, b * e + c * hops), d_coef * hops)
+        if env.move_length_prefix is not None:
+            h = np.maximum(h, _row_aware(env.move_length_prefix, coords, goal, b, c, d_coef,
+                                         hops))
     return h
+
+
+def _row_aware(rows: np.ndarray, coords: np.ndarray, goal: int, b: float, c: float,
+               d: float, hops: np.ndarray) -> np.ndarray:
+    """``c hops + L_1 + L_2`` (Environment 2), as the kernel computes it: ``L_1`` bounds
+    the cost of the motor-1 moves by their lengths in the row nearest the axis between
+    the point's row and the goal's -- unless the path leaves that range of rows, which
+    takes two more moves (``2 d``) and allows the axis's lengths."""
+    mid = (rows.shape[1] - 1) // 2
+    out = c * hops
+    for axis in (0, 1):
+        mine, other = coords[:, axis] + mid, coords[:, 1 - axis]
+        lo = np.minimum(other, coords[goal, 1 - axis])
+        hi = np.maximum(other, coords[goal, 1 - axis])
+        row = np.where((lo <= 0) & (hi >= 0), 0, np.where(lo > 0, lo, hi)) + mid
+        g = coords[goal, axis] + mid
+        box = b * np.abs(rows[axis, row, mine] - rows[axis, row, g])
+        leave = b * np.abs(rows[axis, mid, mine] - rows[axis, mid, g]) + 2.0 * d
+        out = out + np.minimum(box, leave)
+    return out
 
 
 class OptimalPlanner(Planner):

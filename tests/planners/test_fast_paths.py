@@ -275,3 +275,80 @@ def test_compiled_search_names_a_bad_index():
         fast_best_first(env.edge_lengths(), env, 0, 61)
     with pytest.raises(IndexOutOfRange, match="start -1"):
         fast_best_first(env.edge_lengths(), env, -1, 3)
+
+
+def _csr(n, edge_list):
+    """CSR arrays (indptr, nbr, eid) of an undirected graph, slots sorted by neighbour."""
+    u = np.array([e[0] for e in edge_list] + [e[1] for e in edge_list])
+    v = np.array([e[1] for e in edge_list] + [e[0] for e in edge_list])
+    ids = np.concatenate([np.arange(len(edge_list))] * 2)
+    order = np.lexsort((v, u))
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(np.bincount(u, minlength=n), out=indptr[1:])
+    return indptr, v[order].astype(np.int32), ids[order].astype(np.int32)
+
+
+def test_chain_decomposition_covers_every_point_once():
+    """Junctions and chains, on a graph with a junction-free cycle (0-1-2-3-4-0), a
+    dead end (7-8-9), a loop back to one junction (5-10-11-5) and a direct edge (5-6)."""
+    from crplan.planners.kernels import chain_decomposition
+
+    edges = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (5, 6), (6, 7), (7, 8), (8, 9),
+             (5, 10), (10, 11), (11, 5), (6, 12), (12, 5)]
+    indptr, nbr, eid = _csr(13, edges)
+    (junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr,
+     chain_edges) = chain_decomposition(indptr, nbr, eid)
+    degree = np.diff(indptr)
+    assert np.all(junction[degree != 2])
+    assert junction[[0, 1, 2, 3, 4]].sum() == 1  # the cycle got one junction
+    inner = np.flatnonzero(~junction)
+    assert sorted(nodes.tolist()) == inner.tolist()  # every other point in one chain
+    for c in range(len(chain_a)):
+        walk = [chain_a[c], *nodes[node_ptr[c]:node_ptr[c + 1]], chain_b[c]]
+        ids = chain_edges[edge_ptr[c]:edge_ptr[c + 1]]
+        assert len(ids) == len(walk) - 1
+        for (p, q), e in zip(zip(walk, walk[1:]), ids):
+            assert sorted(edges[e]) == sorted((p, q))
+        for k, x in enumerate(walk[1:-1]):
+            assert chain_of[x] == c and chain_pos[x] == k
+
+
+@settings(max_examples=60, deadline=None)
+@given(m=st.sampled_from([70, 35, 14]), seed=st.integers(0, 2**31 - 1),
+       with_wear=st.booleans(), place=st.sampled_from(["random", "same chain", "junction"]))
+def test_chain_search_matches_the_point_by_point_search(m, seed, with_wear, place):
+    """In Environment 1 the exact search runs on junctions and chains: the same optimum
+    as the point-by-point kernel and the plain-Python search, start and goal anywhere
+    (inside one chain, at junctions, equal)."""
+    from crplan.planners.graph_search import fast_best_first, search_graph
+    from crplan.planners.optimal import heuristic_coefficients
+
+    env = ENVS[(1, m)]
+    graph = search_graph(env)
+    assert graph.chains is not None and graph.order is None
+    junction, chain_of = graph.chains[0], graph.chains[1]
+    rng = np.random.default_rng(seed)
+    s, g = (int(x) for x in rng.integers(env.n_points, size=2))
+    if place == "same chain":
+        c = chain_of[s] if chain_of[s] >= 0 else 0
+        s, g = (int(x) for x in rng.choice(np.flatnonzero(chain_of == c), size=2))
+    elif place == "junction":
+        s, g = (int(x) for x in rng.choice(np.flatnonzero(junction), size=2))
+    wear = (SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
+                                    rng.integers(0, 40, env.n_edges)) if with_wear else None)
+    obj = MultiFitness(env, preset_weights(int(rng.integers(1, 16))), env.points[g], wear=wear)
+    chain_path, chain_cost, _ = fast_best_first(obj.edge_weight, env, s, g,
+                                                bound=heuristic_coefficients(obj))
+    # the point-by-point kernel: the same search without the chains
+    graph.__dict__["chains"] = None
+    try:
+        node_path, node_cost, _ = fast_best_first(obj.edge_weight, env, s, g,
+                                                  bound=heuristic_coefficients(obj))
+    finally:
+        del graph.__dict__["chains"]
+    slow = make_planner("optimal", compiled=False).plan_section(obj, s, g, rng).path
+    validate_path(env, chain_path, s, g)
+    f = obj.evaluate(chain_path).fitness
+    assert f == pytest.approx(obj.evaluate(node_path).fitness, rel=1e-12, abs=1e-9)
+    assert f == pytest.approx(obj.evaluate(slow).fitness, rel=1e-12, abs=1e-9)
+    assert chain_cost == pytest.approx(node_cost, rel=1e-12, abs=1e-9)

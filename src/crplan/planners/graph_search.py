@@ -152,6 +152,9 @@ LAYOUT_MIN_POINTS = 20_000
 #: Mean neighbours per point above which searches use the indexed heap
 #: (:attr:`SearchGraph.indexed_heap`).
 INDEXED_HEAP_MIN_DEGREE = 3.0
+#: Share of two-neighbour points from which exact searches run on the junctions
+#: (:attr:`SearchGraph.chains`).
+CHAIN_MIN_SHARE = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,6 +203,18 @@ class SearchGraph:
         n = self.indptr.shape[0] - 1
         return n > 0 and int(self.indptr[-1]) / n > INDEXED_HEAP_MIN_DEGREE
 
+    @cached_property
+    def chains(self) -> tuple[np.ndarray, ...] | None:
+        """The graph's junctions and chains (:func:`kernels.chain_decomposition`) where at
+        least :data:`CHAIN_MIN_SHARE` of the points have two neighbours (Environment 1's
+        arcs); ``None`` elsewhere. Exact searches then cross a chain in one step."""
+        from crplan.planners import kernels
+
+        n = self.indptr.shape[0] - 1
+        if n == 0 or np.mean(np.diff(self.indptr) == 2) < CHAIN_MIN_SHARE:
+            return None
+        return tuple(kernels.chain_decomposition(self.indptr, self.nbr, self.eid))
+
     def to_search(self, index: int) -> int:
         return int(index) if self.rank is None else int(self.rank[index])
 
@@ -234,13 +249,16 @@ def search_graph(env: Environment) -> SearchGraph:
 
 def prepare_search(env: Environment) -> None:
     """Build what the compiled searches of ``env`` use (otherwise built by the first
-    search): its :class:`SearchGraph`, the hop bounds in search order, the edge facts the
-    heuristics use, and the compiled kernel itself (loaded from numba's cache)."""
+    search): its :class:`SearchGraph` with its chains, the hop bounds in search order,
+    the edge facts the heuristics use, and the compiled kernels themselves (loaded from
+    numba's cache)."""
     graph = search_graph(env)
     if env.kind == 2:
         graph.coords  # noqa: B018 -- cached on first use
+        env.move_length_prefix  # noqa: B018
     else:
         graph.landmarks  # noqa: B018
+    graph.chains  # noqa: B018
     env.planar_edges  # noqa: B018
     env.longest_edge  # noqa: B018
     env.shortest_edge  # noqa: B018
@@ -248,8 +266,9 @@ def prepare_search(env: Environment) -> None:
 
     if env.n_points <= kernels.MAX_POINTS:
         up = env.straight_up
-        fast_best_first(env.edge_lengths(), env, up, up,  # a valid bound for lengths
-                        bound=Bound(1.0, 1.0, 0.0, env.shortest_edge))
+        bound = Bound(1.0, 1.0, 0.0, env.shortest_edge)  # a valid bound for lengths
+        for reopen in (True, False):  # the exact kernel (chains, where any) and the other
+            fast_best_first(env.edge_lengths(), env, up, up, bound=bound, reopen=reopen)
 
 
 def fast_best_first(
@@ -269,6 +288,9 @@ def fast_best_first(
     The heuristic is ``heuristic[n]`` when given, else the :class:`Bound` (none: 0), with
     ``e`` the Euclidean distance or, with ``planar`` (allowed where
     :attr:`Environment.planar_edges`), the larger ``sqrt((|dx| + |dy|)^2 + dz^2)``.
+    An exact search (``reopen``, toward the goal's own point, with a :class:`Bound`) on a
+    graph with :attr:`SearchGraph.chains` runs on its junctions
+    (:func:`kernels.chain_astar`): the same optimum; ``expansions`` then counts junctions.
     """
     from crplan.planners import kernels
 
@@ -295,7 +317,19 @@ def fast_best_first(
     weight = np.ascontiguousarray(edge_weight, dtype=float)
     s, t = graph.to_search(start), graph.to_search(goal)
     space = _workspace(env.n_points)
-    while True:
+    chains = graph.chains if (reopen and heuristic is None and target is None
+                              and coords is _NO_COORDS) else None
+    while chains is not None:  # exact search on the junctions
+        junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, ids = chains
+        path, cost, expansions, complete = kernels.chain_astar(
+            graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, float(a),
+            float(b), float(c), float(d), landmarks, planar, junction, chain_of, chain_pos,
+            chain_a, chain_b, node_ptr, nodes, edge_ptr, ids, space.g, space.parent,
+            space.via, space.closed, space.touched, space.heap_keys, space.heap_tags)
+        if complete:
+            break
+        space.grow_heap()
+    while chains is None:
         path, cost, expansions, complete = kernels.astar(
             graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
             float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, rows, space.g,
@@ -334,6 +368,14 @@ class _Workspace:
         self.heap_keys = np.empty(HEAP_START)
         self.heap_tags = np.empty(HEAP_START, dtype=np.int64)
         self._pos: np.ndarray | None = None
+        self._via: np.ndarray | None = None
+
+    @property
+    def via(self) -> np.ndarray:
+        """How each point was reached (the chain search's workspace); made on first use."""
+        if self._via is None:
+            self._via = np.full(self.g.size, -1, dtype=np.int32)
+        return self._via
 
     @property
     def pos(self) -> np.ndarray:

@@ -302,3 +302,346 @@ def hop_landmarks(indptr: np.ndarray, nbr: np.ndarray, count: int = 8) -> np.nda
         rows.append(bfs_hops(indptr, nbr, nxt))
         nearest = np.minimum(nearest, rows[-1])
     return np.stack(rows)
+
+
+@njit(cache=True)
+def _walk_chains(u, indptr, nbr, eid, junction, chain_of, chain_pos, chain_a, chain_b,
+                 node_ptr, nodes, edge_ptr, edges, n_chains, n_nodes, n_edges):
+    """Walk every chain that leaves junction ``u`` and is not walked yet."""
+    for k in range(indptr[u], indptr[u + 1]):
+        v = nbr[k]
+        if junction[v] or chain_of[v] >= 0:
+            continue  # a direct edge, or a chain already walked from its other end
+        chain_a[n_chains] = u
+        edges[n_edges] = eid[k]
+        n_edges += 1
+        came = eid[k]
+        cur = v
+        pos = 0
+        while not junction[cur]:
+            chain_of[cur] = n_chains
+            chain_pos[cur] = pos
+            pos += 1
+            nodes[n_nodes] = cur
+            n_nodes += 1
+            nxt = indptr[cur]
+            if eid[nxt] == came:
+                nxt += 1
+            came = eid[nxt]
+            edges[n_edges] = came
+            n_edges += 1
+            cur = nbr[nxt]
+        chain_b[n_chains] = cur
+        n_chains += 1
+        node_ptr[n_chains] = n_nodes
+        edge_ptr[n_chains] = n_edges
+    return n_chains, n_nodes, n_edges
+
+
+@njit(cache=True)
+def chain_decomposition(indptr, nbr, eid):
+    """Split a graph into junctions (degree other than 2) and the chains of degree-2
+    points between them.
+
+    Returns ``(junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes,
+    edge_ptr, edges)``: chain ``c`` runs from junction ``chain_a[c]`` through the points
+    ``nodes[node_ptr[c]:node_ptr[c + 1]]`` (in order) to junction ``chain_b[c]`` along
+    the edges ``edges[edge_ptr[c]:edge_ptr[c + 1]]`` (one more than its points); a
+    point's ``chain_of`` is its chain (-1: a junction) and ``chain_pos`` its place in it.
+    A cycle of degree-2 points only gets one of them made a junction.
+    """
+    n = indptr.shape[0] - 1
+    junction = np.zeros(n, dtype=np.bool_)
+    for u in range(n):
+        junction[u] = indptr[u + 1] - indptr[u] != 2
+    chain_of = np.full(n, -1, dtype=np.int32)
+    chain_pos = np.full(n, -1, dtype=np.int32)
+    n_slots = indptr[n]
+    chain_a = np.empty(n_slots + 1, dtype=np.int32)
+    chain_b = np.empty(n_slots + 1, dtype=np.int32)
+    node_ptr = np.zeros(n_slots + 2, dtype=np.int64)
+    edge_ptr = np.zeros(n_slots + 2, dtype=np.int64)
+    nodes = np.empty(n, dtype=np.int32)
+    edges = np.empty(n_slots + 1, dtype=np.int32)
+    counts = (0, 0, 0)
+    for u in range(n):
+        if junction[u]:
+            counts = _walk_chains(u, indptr, nbr, eid, junction, chain_of, chain_pos,
+                                  chain_a, chain_b, node_ptr, nodes, edge_ptr, edges, *counts)
+    for u in range(n):  # a cycle without junctions: make one of its points one
+        if not junction[u] and chain_of[u] < 0:
+            junction[u] = True
+            counts = _walk_chains(u, indptr, nbr, eid, junction, chain_of, chain_pos,
+                                  chain_a, chain_b, node_ptr, nodes, edge_ptr, edges, *counts)
+    n_chains, n_nodes, n_edges = counts
+    return (junction, chain_of, chain_pos, chain_a[:n_chains].copy(),
+            chain_b[:n_chains].copy(), node_ptr[:n_chains + 1].copy(), nodes[:n_nodes].copy(),
+            edge_ptr[:n_chains + 1].copy(), edges[:n_edges].copy())
+
+
+@njit(cache=True, inline="always")
+def _bound_at(v, points, tx, ty, tz, a, b, c, d, planar, landmarks, lm_goal, n_lm):
+    """``max(a e, b e + c hops, d hops)`` at point ``v`` with landmark hops."""
+    dx = points[v, 0] - tx
+    dy = points[v, 1] - ty
+    dz = points[v, 2] - tz
+    if planar:
+        dxy = abs(dx) + abs(dy)
+        e = np.sqrt(dxy * dxy + dz * dz)
+    else:
+        e = np.sqrt(dx * dx + dy * dy + dz * dz)
+    h = a * e
+    if n_lm > 0:
+        hops = 0
+        for q in range(n_lm):
+            dq = abs(landmarks[q, v] - lm_goal[q])
+            if dq > hops:
+                hops = dq
+        h2 = b * e + c * hops
+        if h2 > h:
+            h = h2
+        h3 = d * hops
+        if h3 > h:
+            h = h3
+    return h
+
+
+@njit(cache=True, inline="always")
+def _chain_sum(weight, edges, first, last):
+    """Sum of ``weight`` over ``edges[first:last]``, in order."""
+    total = 0.0
+    for q in range(first, last):
+        total += weight[edges[q]]
+    return total
+
+
+@njit(cache=True)
+def chain_astar(indptr, nbr, eid, weight, points, start, goal, a, b, c, d, landmarks,
+                planar, junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes,
+                edge_ptr, edges, g, parent, via, closed, touched, heap_keys, heap_tags):
+    """The exact A* of :func:`astar` (admissible, consistent bound, reopening) on the
+    junctions only: a chain of degree-2 points is crossed in one step, its cost summed
+    along it -- where nearly every point has two neighbours (Environment 1's arcs) the
+    search then expands a few hundred junctions instead of tens of thousands of points.
+    Start and goal may lie inside chains. Same return value as :func:`astar` (expansions
+    count junctions); ``via`` (-1) is a workspace like ``parent``: how a point was reached
+    (``2 * chain + direction``, -1 for a direct edge).
+    """
+    n_lm = landmarks.shape[0] if (c > 0.0 or d > 0.0) else 0
+    lm_goal = np.zeros(max(n_lm, 1), dtype=np.int64)
+    for q in range(n_lm):
+        lm_goal[q] = landmarks[q, goal]
+    tx, ty, tz = points[goal, 0], points[goal, 1], points[goal, 2]
+    keys = heap_keys
+    tags = heap_tags
+    cap = keys.shape[0]
+    size = 0
+    seq = 0
+    n_touched = 0
+    goal_chain = chain_of[goal]
+    goal_pos = chain_pos[goal]
+    complete = True
+    # the start's relaxations: the start itself, or the two ends of its chain (and the
+    # goal, if it lies on the same chain)
+    g[start] = 0.0
+    touched[n_touched] = start
+    n_touched += 1
+    seeds = np.empty((3, 4), dtype=np.float64)  # rows: point, cost, parent, via
+    n_seeds = 0
+    if junction[start] or start == goal:
+        seeds[0, 0] = start
+        seeds[0, 1] = 0.0
+        seeds[0, 2] = -1
+        seeds[0, 3] = -1
+        n_seeds = 1
+    else:
+        ch = chain_of[start]
+        p = chain_pos[start]
+        e0 = edge_ptr[ch]
+        e1 = edge_ptr[ch + 1]
+        seeds[0, 0] = chain_a[ch]  # backward: the edges before the start, reversed
+        seeds[0, 1] = _chain_sum(weight, edges, e0, e0 + p + 1)
+        seeds[0, 2] = start
+        seeds[0, 3] = 2 * ch + 1
+        seeds[1, 0] = chain_b[ch]
+        seeds[1, 1] = _chain_sum(weight, edges, e0 + p + 1, e1)
+        seeds[1, 2] = start
+        seeds[1, 3] = 2 * ch
+        n_seeds = 2
+        if goal_chain == ch:
+            seeds[2, 0] = goal
+            if goal_pos > p:
+                seeds[2, 1] = _chain_sum(weight, edges, e0 + p + 1, e0 + goal_pos + 1)
+                seeds[2, 3] = 2 * ch
+            else:
+                seeds[2, 1] = _chain_sum(weight, edges, e0 + goal_pos + 1, e0 + p + 1)
+                seeds[2, 3] = 2 * ch + 1
+            seeds[2, 2] = start
+            n_seeds = 3
+    for q in range(n_seeds):
+        x = np.int64(seeds[q, 0])
+        cand = seeds[q, 1]
+        if x != start:
+            if cand >= g[x]:
+                continue
+            if g[x] == np.inf:
+                touched[n_touched] = x
+                n_touched += 1
+            g[x] = cand
+            parent[x] = np.int64(seeds[q, 2])
+            via[x] = np.int64(seeds[q, 3])
+        if size + 1 >= cap:
+            complete = False
+            break
+        kk = cand + _bound_at(x, points, tx, ty, tz, a, b, c, d, planar, landmarks, lm_goal,
+                              n_lm)
+        tg = (seq << _NODE_BITS) | x
+        seq += 1
+        i = size
+        while i > 0:
+            par = (i - 1) >> 1
+            if keys[par] < kk or (keys[par] == kk and tags[par] < tg):
+                break
+            keys[i] = keys[par]
+            tags[i] = tags[par]
+            i = par
+        keys[i] = kk
+        tags[i] = tg
+        size += 1
+    expansions = 0
+    cost = -1.0
+    while size > 0 and complete:
+        u = tags[0] & _NODE_MASK
+        size -= 1
+        key = keys[size]
+        tag = tags[size]
+        i = 0
+        while True:
+            left = 2 * i + 1
+            if left >= size:
+                break
+            best = left
+            right = left + 1
+            if right < size and (keys[right] < keys[left] or
+                                 (keys[right] == keys[left] and tags[right] < tags[left])):
+                best = right
+            if key < keys[best] or (key == keys[best] and tag < tags[best]):
+                break
+            keys[i] = keys[best]
+            tags[i] = tags[best]
+            i = best
+        keys[i] = key
+        tags[i] = tag
+        if closed[u]:
+            continue
+        if u == goal:
+            cost = g[u]
+            break
+        closed[u] = True
+        expansions += 1
+        gu = g[u]
+        for k in range(indptr[u], indptr[u + 1]):
+            v = nbr[k]
+            n_out = 1
+            far = v
+            far_cost = gu + weight[eid[k]]
+            far_via = -1
+            goal_cost = np.inf
+            goal_via = -1
+            if not junction[v]:
+                ch = chain_of[v]
+                e0 = edge_ptr[ch]
+                e1 = edge_ptr[ch + 1]
+                forward = eid[k] == edges[e0]
+                far = chain_b[ch] if forward else chain_a[ch]
+                far_cost = gu + _chain_sum(weight, edges, e0, e1)
+                far_via = 2 * ch + (0 if forward else 1)
+                if goal_chain == ch:
+                    if forward:
+                        goal_cost = gu + _chain_sum(weight, edges, e0, e0 + goal_pos + 1)
+                    else:
+                        goal_cost = gu + _chain_sum(weight, edges, e0 + goal_pos + 1, e1)
+                    goal_via = far_via
+                    n_out = 2
+            for o in range(n_out):
+                x = far if o == 0 else goal
+                cand = far_cost if o == 0 else goal_cost
+                if x == u or cand >= g[x]:
+                    continue
+                if g[x] == np.inf:
+                    touched[n_touched] = x
+                    n_touched += 1
+                g[x] = cand
+                parent[x] = u
+                via[x] = far_via if o == 0 else goal_via
+                closed[x] = False
+                if size + 1 >= cap:
+                    complete = False
+                    break
+                kk = cand + _bound_at(x, points, tx, ty, tz, a, b, c, d, planar, landmarks,
+                                      lm_goal, n_lm)
+                tg = (seq << _NODE_BITS) | x
+                seq += 1
+                i = size
+                while i > 0:
+                    par = (i - 1) >> 1
+                    if keys[par] < kk or (keys[par] == kk and tags[par] < tg):
+                        break
+                    keys[i] = keys[par]
+                    tags[i] = tags[par]
+                    i = par
+                keys[i] = kk
+                tags[i] = tg
+                size += 1
+            if not complete:
+                break
+    # the path: each step back to a parent walks the chain it came along
+    length = 0
+    path = np.empty(0, dtype=np.int64)
+    w = 0
+    for sweep in range(2):
+        if cost < 0:
+            break
+        if sweep == 1:
+            path = np.empty(length, dtype=np.int64)
+            w = length - 1
+            path[w] = goal
+        node = goal
+        length_here = 1
+        while node != start:
+            up = parent[node]
+            how = via[node]
+            if how >= 0:
+                ch = how >> 1
+                forward = (how & 1) == 0
+                count = node_ptr[ch + 1] - node_ptr[ch]
+                # positions on the chain: its ends are -1 (chain_a) and count (chain_b)
+                if chain_of[node] == ch:
+                    hi = chain_pos[node]
+                else:
+                    hi = count if forward else -1
+                if chain_of[up] == ch:
+                    lo = chain_pos[up]
+                else:
+                    lo = -1 if forward else count
+                step = -1 if forward else 1
+                q = hi + step
+                while q != lo:
+                    if sweep == 1:
+                        w -= 1
+                        path[w] = nodes[node_ptr[ch] + q]
+                    length_here += 1
+                    q += step
+            if sweep == 1:
+                w -= 1
+                path[w] = up
+            length_here += 1
+            node = up
+        length = length_here
+    for k in range(n_touched):
+        t = touched[k]
+        g[t] = np.inf
+        parent[t] = -1
+        via[t] = -1
+        closed[t] = False
+    return path, cost, expansions, complete

@@ -192,7 +192,8 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     array (``nx``), and with the plain Euclidean bound (``nx_euclid``): both are exact, so
     F must equal ours; and for the paper's A*, ``astar_path`` with the paper's heuristic,
     the accuracy term (``nx_paper``: the same algorithm up to networkx reopening closed
-    points, so its path may differ).
+    points, so its path may differ). A second ratio counts the time networkx's
+    heuristic array takes to build (over every point) in its time.
     """
     import networkx as nx
     import scipy.sparse as sp
@@ -202,7 +203,7 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     w = preset_weights(15)
     times: dict[str, list[float]] = {k: [] for k in (
         "objective", "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper",
-        "ga-waypoints")}
+        "nx_setup", "nx_paper_setup", "ga-waypoints")}
     equal, within5, same_paper = 0, 0, 0
     indptr, nbr, eid = env.adjacency
     pts = env.points
@@ -244,8 +245,13 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             graph_weights = obj.edge_weight
 
         # each peer's heuristic is prepared outside its timer: the search alone is timed
+        # (the arrays' own time is kept apart, for the ratios that include it)
+        t = time.perf_counter()
         h_same = admissible_heuristic(obj, gl)
+        times["nx_setup"].append(time.perf_counter() - t)
+        t = time.perf_counter()
         h_paper = obj.terminal(None)
+        times["nx_paper_setup"].append(time.perf_counter() - t)
         a_coef = heuristic_coefficients(obj)[0]
         runs: tuple[tuple[str, Callable[[Any, Any], float]], ...] = (
             ("nx", lambda u, v: float(h_same[u])),
@@ -268,6 +274,7 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
         "points": env.n_points, "seconds": med["objective"],
         "max_seconds": max(times["objective"]), "pairs": len(times["objective"])}]
     for name, peer in (("optimal", "nx"), ("astar", "nx_paper")):
+        with_setup = [t + u for t, u in zip(times[peer], times[f"{peer}_setup"])]
         rows.append({
             "suite": "hardware", "environment": env.kind, "what": f"{name} (m=1)",
             "points": env.n_points, "seconds": med[name], "max_seconds": max(times[name]),
@@ -276,6 +283,9 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             "ratio_vs_scipy": _paired_ratio(times["scipy"], times[name]),
             "networkx_same_heuristic_seconds": med[peer],
             "ratio_vs_networkx_same_heuristic": _paired_ratio(times[peer], times[name]),
+            # networkx timed with building its heuristic array (over every point) as well
+            "ratio_vs_networkx_same_heuristic_with_its_array":
+                _paired_ratio(with_setup, times[name]),
             "networkx_euclid_seconds": med["nx_euclid"],
             "ratio_vs_networkx_euclid": _paired_ratio(times["nx_euclid"], times[name]),
             "networkx_pairs": nx_pairs,

@@ -143,7 +143,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
             continue
         if size > 0:
             # the new top is almost always the next point expanded: start fetching its
-            # arrays now, so they arrive while this one is expanded (1.2-1.5x at m = 1)
+            # arrays now, so they arrive while this one is expanded (1.1-1.5x at m = 1)
             nxt = tags[0] & _NODE_MASK
             _prefetch(indptr, nxt)
             first = indptr[nxt]

@@ -125,10 +125,12 @@ class MotorDamage:
         return env.edge_steps * factor[env.edge_motor_index]
 
     def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
-        # the same products as edge_costs, over each motor's fewest steps an edge
-        steps = env.motor_min_steps
-        moved = np.isfinite(steps)
-        return float(np.min(steps[moved] * wear.motor_factor[moved])) if moved.any() else 0.0
+        # the same products as edge_costs, over each motor's fewest steps an edge (in
+        # plain floats: two of them, before every exact plan)
+        floors = [steps * factor for steps, factor in
+                  zip(env.motor_min_steps.tolist(), wear.motor_factor.tolist())
+                  if steps != float("inf")]
+        return min(floors) if floors else 0.0
 
     def terminal_costs(self, env: Environment, goal_point: np.ndarray,
                        nodes: np.ndarray | None) -> None:

@@ -139,7 +139,7 @@ def _interpreter_baseline_mb() -> float:
     return float(out)
 
 
-def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 12
+def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 50
                    ) -> list[dict[str, Any]]:
     """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
     2-section nearest configurations."""
@@ -344,7 +344,7 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             rows += suite_paper(repeat=15 if quick else 100)
         elif s == "hardware":
             rows += suite_hardware(pairs=5 if quick else 50, ga_pairs=3 if quick else 50,
-                                   nx_pairs=1 if quick else 12)
+                                   nx_pairs=1 if quick else 50)
         elif s == "resolution":
             rows += suite_resolution(pairs=2 if quick else 11,
                                      points_per_arc=(11, 21, 51) if quick else

@@ -132,3 +132,24 @@ def test_criteria_floors_equal_the_smallest_edge_costs(kind):
         b, c = obj.edge_bounds()
         assert b == 1 and c == 2 * MotorDamage().edge_costs(env, wear).min() + 3 * np.min(
             wear.segment_factor)
+
+
+def test_with_goal_equals_a_fresh_objective(env1):
+    from crplan.decision.criteria import SectionWear
+
+    rng = np.random.default_rng(4)
+    wear = SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
+                                   rng.integers(0, 40, env1.n_edges))
+    base = MultiFitness(env1, [0.2, 0.3, 0.1, 0.4], env1.points[0], wear=wear)
+    base.terminal_all()  # cached for the old goal: must not leak into the new one
+    paths = [[int(x) for x in rng.integers(env1.n_points, size=5)] for _ in range(20)]
+    for g in (3, 77, 160):
+        moved = base.with_goal(env1.points[g])
+        fresh = MultiFitness(env1, [0.2, 0.3, 0.1, 0.4], env1.points[g], wear=wear)
+        assert np.array_equal(moved.terminal_all(), fresh.terminal_all())
+        assert np.array_equal(moved.evaluate_batch(paths).fitness,
+                              fresh.evaluate_batch(paths).fitness)
+        assert moved.edge_bounds() == fresh.edge_bounds()
+    assert np.array_equal(base.goal_point, env1.points[0])
+    with pytest.raises(ParameterError, match="goal point"):
+        base.with_goal([1.0, 2.0])

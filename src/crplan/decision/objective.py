@@ -8,6 +8,7 @@ evaluations sum, so all planners agree on every path's F.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from itertools import chain
@@ -100,9 +101,7 @@ class MultiFitness:
                 f"for {', '.join(names)}"
             )
         self._w = w
-        self.goal_point = np.asarray(self.goal_point, dtype=float)
-        if self.goal_point.shape != (3,):
-            raise ParameterError(f"goal point {self.goal_point!r}: expected x, y, z")
+        self.goal_point = _goal_point(self.goal_point)
         scale = np.ones(len(names))
         for name, ref in (self.reference or {}).items():
             if name not in names:
@@ -170,6 +169,15 @@ class MultiFitness:
             self._edge_criteria = np.array(self.edge_rows).reshape(len(self.edge_rows),
                                                                    self.env.n_edges)
         return self._edge_criteria
+
+    def with_goal(self, goal_point: np.ndarray) -> MultiFitness:
+        """The same objective toward another goal point: F's edge costs (weights, wear,
+        criteria) are shared, not built again -- many goals under the same wear, as in a
+        planning session or between two updates of the wear, pay for one build."""
+        other = copy.copy(self)
+        other.goal_point = _goal_point(goal_point)
+        other._terminal_all = None
+        return other
 
     @property
     def criterion_names(self) -> list[str]:
@@ -291,6 +299,13 @@ class MultiFitness:
             invalid_steps=int(b.invalid_steps[0]),
             last=int(path[-1]),
         )
+
+
+def _goal_point(value: np.ndarray) -> np.ndarray:
+    point = np.asarray(value, dtype=float)
+    if point.shape != (3,):
+        raise ParameterError(f"goal point {value!r}: expected x, y, z")
+    return point
 
 
 def auto_reference(env: Environment, wear: SectionWear | None = None) -> dict[str, float]:

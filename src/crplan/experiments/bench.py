@@ -208,11 +208,14 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     indptr, nbr, eid = env.adjacency
     pts = env.points
     done: list[tuple[int, int, float, list[int]]] = []  # start, goal, optimum, astar path
+    # every pair has the same weights and no wear: F's edge costs are built once, as
+    # networkx's graph and scipy's matrix are, and each pair only changes the goal (a
+    # build's own time is measured apart, after the planners)
+    base = MultiFitness(env, w, env.points[0])
+    mat = sp.csr_matrix((base.edge_weight[eid], nbr, indptr), shape=(env.n_points,) * 2)
     for k in range(max(pairs, ga_pairs)):
         s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
-        t = time.perf_counter()
-        obj = MultiFitness(env, w, env.points[gl])
-        times["objective"].append(time.perf_counter() - t)
+        obj = base.with_goal(env.points[gl])
         t = time.perf_counter()
         p_opt = make_planner("optimal").plan_section(obj, s, gl, rng).path
         t_opt = time.perf_counter() - t
@@ -223,7 +226,6 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             t = time.perf_counter()
             p_astar = make_planner("astar").plan_section(obj, s, gl, rng).path
             times["astar"].append(time.perf_counter() - t)
-            mat = sp.csr_matrix((obj.edge_weight[eid], nbr, indptr), shape=(env.n_points,) * 2)
             t = time.perf_counter()
             d = dijkstra(mat, indices=s)
             times["scipy"].append(time.perf_counter() - t)
@@ -234,15 +236,15 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             times["ga-waypoints"].append(time.perf_counter() - t)
             within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
         done.append((s, gl, f_opt, p_astar))
+    for _, gl, _, _ in done:
+        t = time.perf_counter()
+        MultiFitness(env, w, env.points[gl])
+        times["objective"].append(time.perf_counter() - t)
     # networkx last, on the first pairs: its graph holds millions of Python objects, which
     # would otherwise sit in memory (and in the collector's way) while ours are timed
-    graph = None
-    graph_weights = np.zeros(0)
+    graph = env.to_networkx(base.edge_weight)
     for s, gl, f_opt, p_astar in done[:min(nx_pairs, pairs)]:
-        obj = MultiFitness(env, w, env.points[gl])
-        if graph is None or not np.array_equal(graph_weights, obj.edge_weight):
-            graph = env.to_networkx(obj.edge_weight)
-            graph_weights = obj.edge_weight
+        obj = base.with_goal(env.points[gl])
 
         # each peer's heuristic is prepared outside its timer: the search alone is timed
         # (the arrays' own time is kept apart, for the ratios that include it)
@@ -270,7 +272,8 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     med = {k: statistics.median(v) for k, v in times.items() if v}
     rows: list[dict[str, Any]] = [{
         "suite": "hardware", "environment": env.kind,
-        "what": "objective: F's edge costs for one plan (before any planner, not in its time)",
+        "what": "objective: F's edge costs built (when the weights or wear change; not in a "
+                "planner's time)",
         "points": env.n_points, "seconds": med["objective"],
         "max_seconds": max(times["objective"]), "pairs": len(times["objective"])}]
     for name, peer in (("optimal", "nx"), ("astar", "nx_paper")):

@@ -240,7 +240,7 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
         t = time.perf_counter()
         MultiFitness(env, w, env.points[gl])
         times["objective"].append(time.perf_counter() - t)
-    # networkx last, on the first pairs: its graph holds millions of Python objects, which
+    # networkx last, on the same pairs: its graph holds millions of Python objects, which
     # would otherwise sit in memory (and in the collector's way) while ours are timed
     graph = env.to_networkx(base.edge_weight)
     for s, gl, f_opt, p_astar in done[:min(nx_pairs, pairs)]:

@@ -197,7 +197,7 @@ class SearchGraph:
         """Search with an indexed heap (decrease-key) when points have more than
         :data:`INDEXED_HEAP_MIN_DEGREE` neighbours on average: in Environment 2's grid
         (degree 4) a point's cost improves several times before it is expanded, and a
-        lazy heap pops 0.3-0.45 stale entries an expansion (the indexed one: 7-11 %
+        lazy heap pops 0.3-0.45 stale entries an expansion (the indexed one: 6-16 %
         faster at m = 1); Environment 1's arcs (degree 2) leave none, and there the
         index's upkeep made it 9 % slower."""
         n = self.indptr.shape[0] - 1

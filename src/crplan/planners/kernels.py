@@ -65,7 +65,7 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
 
     A heap entry orders by (key, push sequence), the sequence and the point packed in one
     int64, so ties go first in, first out. ``keys[size]`` is kept at +inf, so a missing
-    right child never wins and the choice of child needs no branch (about 5 % faster).
+    right child never wins and the choice of child needs no branch (0-14 % faster).
 
     With ``pos`` (length N, -1) the heap is indexed: a point's entry is moved up when its
     cost improves instead of pushed again, so no stale entry is ever popped -- worth it

@@ -50,6 +50,53 @@ def _prefetch(typingctx, arr, index):  # type: ignore[no-untyped-def]
     return sig, codegen
 
 
+@njit(cache=True, inline="always")
+def _heap_pop(keys, tags, size):
+    """Remove the smallest entry of a lazy heap; returns ``(its point, new size)``, with
+    ``keys[size]`` kept at +inf (the same heap as :func:`astar` writes out)."""
+    u = tags[0] & _NODE_MASK
+    size -= 1
+    key = keys[size]
+    tag = tags[size]
+    keys[size] = np.inf
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        right = left + 1
+        kl = keys[left]
+        kr = keys[right]
+        rl = (kr < kl) | ((kr == kl) & (tags[right] < tags[left]))
+        best = left + np.int64(rl)
+        kb = keys[best]
+        if key < kb or (key == kb and tag < tags[best]):
+            break
+        keys[i] = kb
+        tags[i] = tags[best]
+        i = best
+    keys[i] = key
+    tags[i] = tag
+    return u, size
+
+
+@njit(cache=True, inline="always")
+def _heap_push(keys, tags, size, key, tag):
+    """Add ``(key, tag)`` to a lazy heap; returns the new size (``keys[size]`` +inf)."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        if keys[p] < key or (keys[p] == key and tags[p] < tag):
+            break
+        keys[i] = keys[p]
+        tags[i] = tags[p]
+        i = p
+    keys[i] = key
+    tags[i] = tag
+    keys[size + 1] = np.inf
+    return size + 1
+
+
 @njit(cache=True)
 def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coords, harr,
           reopen, landmarks, planar, rows, g, parent, closed, touched, heap_keys,
@@ -65,7 +112,9 @@ def astar(indptr, nbr, eid, weight, points, start, goal, target, a, b, c, d, coo
 
     A heap entry orders by (key, push sequence), the sequence and the point packed in one
     int64, so ties go first in, first out. ``keys[size]`` is kept at +inf, so a missing
-    right child never wins and the choice of child needs no branch (0-14 % faster).
+    right child never wins and the choice of child needs no branch (0-14 % faster). The
+    heap is written out here, not called as :func:`_heap_pop` and :func:`_heap_push`: through
+    such helpers (inlined or not) this loop measured 1.33x slower at m = 1.
 
     With ``pos`` (length N, -1) the heap is indexed: a point's entry is moved up when its
     cost improves instead of pushed again, so no stale entry is ever popped -- worth it
@@ -437,6 +486,8 @@ def chain_astar(indptr, nbr, eid, weight, points, start, goal, a, b, c, d, landm
     cap = keys.shape[0]
     size = 0
     seq = 0
+    if cap > 0:
+        keys[0] = np.inf  # the sentinel (see _heap_pop)
     n_touched = 0
     goal_chain = chain_of[goal]
     goal_pos = chain_pos[goal]
@@ -495,43 +546,12 @@ def chain_astar(indptr, nbr, eid, weight, points, start, goal, a, b, c, d, landm
             break
         kk = cand + _bound_at(x, points, tx, ty, tz, a, b, c, d, planar, landmarks, lm_goal,
                               n_lm)
-        tg = (seq << _NODE_BITS) | x
+        size = _heap_push(keys, tags, size, kk, (seq << _NODE_BITS) | x)
         seq += 1
-        i = size
-        while i > 0:
-            par = (i - 1) >> 1
-            if keys[par] < kk or (keys[par] == kk and tags[par] < tg):
-                break
-            keys[i] = keys[par]
-            tags[i] = tags[par]
-            i = par
-        keys[i] = kk
-        tags[i] = tg
-        size += 1
     expansions = 0
     cost = -1.0
     while size > 0 and complete:
-        u = tags[0] & _NODE_MASK
-        size -= 1
-        key = keys[size]
-        tag = tags[size]
-        i = 0
-        while True:
-            left = 2 * i + 1
-            if left >= size:
-                break
-            best = left
-            right = left + 1
-            if right < size and (keys[right] < keys[left] or
-                                 (keys[right] == keys[left] and tags[right] < tags[left])):
-                best = right
-            if key < keys[best] or (key == keys[best] and tag < tags[best]):
-                break
-            keys[i] = keys[best]
-            tags[i] = tags[best]
-            i = best
-        keys[i] = key
-        tags[i] = tag
+        u, size = _heap_pop(keys, tags, size)
         if closed[u]:
             continue
         if u == goal:
@@ -580,19 +600,8 @@ def chain_astar(indptr, nbr, eid, weight, points, start, goal, a, b, c, d, landm
                     break
                 kk = cand + _bound_at(x, points, tx, ty, tz, a, b, c, d, planar, landmarks,
                                       lm_goal, n_lm)
-                tg = (seq << _NODE_BITS) | x
+                size = _heap_push(keys, tags, size, kk, (seq << _NODE_BITS) | x)
                 seq += 1
-                i = size
-                while i > 0:
-                    par = (i - 1) >> 1
-                    if keys[par] < kk or (keys[par] == kk and tags[par] < tg):
-                        break
-                    keys[i] = keys[par]
-                    tags[i] = tags[par]
-                    i = par
-                keys[i] = kk
-                tags[i] = tg
-                size += 1
             if not complete:
                 break
     # the path: each step back to a parent walks the chain it came along

@@ -319,22 +319,25 @@ def fast_best_first(
     space = _workspace(env.n_points)
     chains = graph.chains if (reopen and heuristic is None and target is None
                               and coords is _NO_COORDS) else None
-    while chains is not None:  # exact search on the junctions
-        junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, ids = chains
-        path, cost, expansions, complete = kernels.chain_astar(
-            graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, float(a),
-            float(b), float(c), float(d), landmarks, planar, junction, chain_of, chain_pos,
-            chain_a, chain_b, node_ptr, nodes, edge_ptr, ids, space.g, space.parent,
-            space.via, space.closed, space.touched, space.heap_keys, space.heap_tags)
-        if complete:
-            break
-        space.grow_heap()
-    while chains is None:
-        path, cost, expansions, complete = kernels.astar(
+
+    def run() -> tuple[np.ndarray, float, int, bool]:
+        if chains is not None:  # exact search on the junctions
+            (junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr,
+             edge_ids) = chains
+            return kernels.chain_astar(
+                graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, float(a),
+                float(b), float(c), float(d), landmarks, planar, junction, chain_of,
+                chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, edge_ids, space.g,
+                space.parent, space.via, space.closed, space.touched, space.heap_keys,
+                space.heap_tags)
+        return kernels.astar(
             graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
-            float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, rows, space.g,
-            space.parent, space.closed, space.touched, space.heap_keys, space.heap_tags,
-            space.pos if graph.indexed_heap else _NO_POS)
+            float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, rows,
+            space.g, space.parent, space.closed, space.touched, space.heap_keys,
+            space.heap_tags, space.pos if graph.indexed_heap else _NO_POS)
+
+    while True:
+        path, cost, expansions, complete = run()
         if complete:
             break
         space.grow_heap()
@@ -374,15 +377,18 @@ class _Workspace:
     def via(self) -> np.ndarray:
         """How each point was reached (the chain search's workspace); made on first use."""
         if self._via is None:
-            self._via = np.full(self.g.size, -1, dtype=np.int32)
+            self._via = self._minus_ones()
         return self._via
 
     @property
     def pos(self) -> np.ndarray:
         """Heap slot of each point (-1: none), for the indexed heap; made on first use."""
         if self._pos is None:
-            self._pos = np.full(self.g.size, -1, dtype=np.int32)
+            self._pos = self._minus_ones()
         return self._pos
+
+    def _minus_ones(self) -> np.ndarray:
+        return np.full(self.g.size, -1, dtype=np.int32)
 
     def grow_heap(self) -> None:
         size = max(4 * self.heap_keys.size, 16)

@@ -186,8 +186,8 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     """optimal, astar and ga-waypoints against scipy and networkx on the same pairs.
 
     Peers, each timed on its search call alone, with what it needs prepared outside its
-    timer (a conservative comparison: ours is timed from the objective to the path, its
-    heuristic's set-up included): scipy's ``dijkstra`` from the start on a matrix of the
+    timer (a conservative comparison: ours is timed from a built objective to the path,
+    its heuristic's set-up included): scipy's ``dijkstra`` from the start on a matrix of the
     costs; networkx's ``astar_path`` with the admissible heuristic ``optimal`` uses, as an
     array (``nx``), and with the plain Euclidean bound (``nx_euclid``): both are exact, so
     F must equal ours; and for the paper's A*, ``astar_path`` with the paper's heuristic,

@@ -16,9 +16,11 @@ from importlib import resources
 
 import numpy as np
 
+from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import AHPError, InconsistentJudgements
 
-CRITERIA = ("distance", "motor", "mechanical", "accuracy")
+#: The criteria judged by default: the registry's default set (Table 3's order).
+CRITERIA = DEFAULT_CRITERIA
 
 #: Saaty's random consistency index for n = 1..10.
 RANDOM_INDEX = (0.0, 0.0, 0.58, 0.90, 1.12, 1.24, 1.32, 1.41, 1.45, 1.49)

@@ -202,6 +202,50 @@ class CustomCriterion:
         return np.asarray(self.terminal(env, goal_point, at), dtype=float)
 
 
+#: Criterion types by name: the one list of what criteria exist (CLI, AHP, web, store and
+#: report derive names and counts from it). A new criterion is one class plus
+#: :func:`register_criterion`.
+CRITERION_TYPES: dict[str, type] = {}
+
+
+def register_criterion(cls: type) -> type:
+    """Add a criterion class (with a ``name`` and a no-argument constructor) to the
+    registry; usable as a class decorator."""
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name:
+        raise ParameterError(f"criterion class {cls!r}: expected a non-empty 'name'")
+    CRITERION_TYPES[name] = cls
+    return cls
+
+
+for _cls in (Distance, MotorDamage, MechanicalDamage, Accuracy):
+    register_criterion(_cls)
+
+#: The default criteria: the paper's four, in Table 3's order (its weight vectors and
+#: presets are in this order).
+DEFAULT_CRITERIA: tuple[str, ...] = ("distance", "motor", "mechanical", "accuracy")
+
+
+def make_criteria(names: tuple[str, ...] | list[str] = DEFAULT_CRITERIA
+                  ) -> tuple[Criterion, ...]:
+    """Criterion instances by registry name, in the given order.
+
+    Examples
+    --------
+    >>> [c.name for c in make_criteria(("motor", "distance"))]
+    ['motor', 'distance']
+    """
+    out = []
+    for name in names:
+        if name not in CRITERION_TYPES:
+            raise ParameterError(f"criterion {name!r}: expected one of "
+                                 f"{', '.join(CRITERION_TYPES)}")
+        out.append(CRITERION_TYPES[name]())
+    if len({c.name for c in out}) != len(out):
+        raise ParameterError(f"criteria {list(names)}: names must be distinct")
+    return tuple(out)
+
+
 def paper_criteria() -> tuple[Criterion, ...]:
     """The paper's four criteria in Table 3's order."""
-    return (Distance(), MotorDamage(), MechanicalDamage(), Accuracy())
+    return make_criteria(DEFAULT_CRITERIA)

@@ -517,11 +517,43 @@ def build_environment_2(section: SectionParameters) -> Environment:
     )
 
 
+#: Workspace builders by kind (the registry): the CLI's choices, the cache, the store and
+#: the web app take their kinds from here. Replaced by workspace classes below.
+WORKSPACES: dict[int | str, Any] = {1: build_environment_1, 2: build_environment_2}
+
+
+def workspace_kinds() -> tuple[int | str, ...]:
+    """The registered workspace kinds, in registration order (e.g. ``(1, 2)``)."""
+    return tuple(WORKSPACES)
+
+
+def parse_kind(text: object) -> int | str:
+    """A workspace kind from user input (``"1"``, ``2``, ``"cc"``), or a
+    :class:`ParameterError` that names the registered kinds.
+
+    Examples
+    --------
+    >>> parse_kind("2")
+    2
+    """
+    for kind in WORKSPACES:
+        if str(kind) == str(text).strip():
+            return kind
+    raise ParameterError(f"environment {text!r}: expected one of "
+                         f"{', '.join(f'{k} ({workspace_name(k)})' for k in WORKSPACES)}")
+
+
+def workspace_name(kind: int | str) -> str:
+    """A kind's descriptive name (``two-stage``, ``diamond``)."""
+    return ENVIRONMENT_NAMES.get(kind, str(kind))  # type: ignore[call-overload]
+
+
 def build_environment(
-    kind: int,
+    kind: int | str,
     section: SectionParameters | None = None,
 ) -> Environment:
-    """Build Environment ``kind`` (1 or 2) of a section; the one entry point.
+    """Build the workspace of ``kind`` (a registered kind) of a section; the one entry
+    point.
 
     Examples
     --------
@@ -529,8 +561,4 @@ def build_environment(
     61
     """
     section = section or SectionParameters()
-    if kind == 1:
-        return build_environment_1(section)
-    if kind == 2:
-        return build_environment_2(section)
-    raise ParameterError(f"environment {kind!r}: expected 1 (two-stage) or 2 (diamond)")
+    return WORKSPACES[parse_kind(kind)](section)

@@ -12,8 +12,6 @@ import numpy as np
 from crplan.geometry.environments import build_environment
 from crplan.plots.environment import _save, draw_environment
 
-COMBOS = np.arange(1, 16)
-
 
 def plot_table4(rows: list[dict[str, Any]], out: Path) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=(14, 8.5), dpi=100)

@@ -11,7 +11,8 @@ def small_cached(monkeypatch):
 
 
 def _same(a, b):
-    for name in cache._ARRAYS:
+    assert type(a) is type(b)
+    for name in a.array_fields():
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     for x, y in zip(a.adjacency, b.adjacency):
         assert np.array_equal(x, y)

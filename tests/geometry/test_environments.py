@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from crplan.errors import IndexOutOfRange, InvalidPath, ParameterError
-from crplan.geometry.environments import MOTOR1_FIRST, MOTOR2_FIRST, MULTI_PATH, build_environment
+from crplan.geometry.environments import build_environment
+from crplan.geometry.two_stage import MOTOR1_FIRST, MOTOR2_FIRST, MULTI_PATH
 from crplan.geometry.section import SectionParameters, valid_steps_per_move
 
 
@@ -23,9 +24,10 @@ def test_environment_2_default_counts(env2):
     assert env2.n_points == 61
     assert env2.straight_up == 30
     assert np.allclose(env2.points[30], [0, 0, 140])
-    assert env2.class_counts() == {"multi_path": 61, "motor1_first": 0, "motor2_first": 0}
+    assert env2.class_counts() == {"multi_path": 61}
+    assert env2.info()["single_path"] == {"motor1_first": 0, "motor2_first": 0}
     # rows of 1-3-5-7-9-11-9-7-5-3-1 points by motor 2 coordinate
-    j = env2.motor1_first_coordinates[:, 1]
+    j = env2.grid_coordinates[:, 1]
     assert np.bincount(j + 5).tolist() == [1, 3, 5, 7, 9, 11, 9, 7, 5, 3, 1]
 
 

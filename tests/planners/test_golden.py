@@ -9,6 +9,10 @@ import pytest
 from tests.planners.golden import GOLDEN, run_cases
 
 _KEYS = ("path", "expansions", "evaluations", "alternatives")
+#: Planners whose search changed on purpose: ``wear-spreading`` runs the exact engine on
+#: its criterion (an admissible heuristic) instead of a plain Dijkstra, so it expands
+#: fewer points; its paths must not change.
+_NEW_SEARCH = {"wear-spreading": ("expansions",)}
 
 
 @pytest.fixture(scope="module")
@@ -34,4 +38,5 @@ def test_every_planner_gives_the_recorded_results(now):
         assert {k: new[k] for k in case} == case
         assert new["fitness"] == pytest.approx(old["fitness"], rel=1e-12, abs=1e-9), case
         for key in _KEYS:
-            assert new[key] == old[key], (key, case)
+            if key not in _NEW_SEARCH.get(old["planner"], ()):
+                assert new[key] == old[key], (key, case)

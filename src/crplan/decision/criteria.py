@@ -46,7 +46,7 @@ class SectionWear:
         with _NO_WEAR_LOCK:
             wear = _NO_WEAR.get(env)
             if wear is None:
-                arrays = np.ones(2), np.ones(env.n_edges), np.zeros(env.n_edges)
+                arrays = np.ones(env.motors), np.ones(env.n_edges), np.zeros(env.n_edges)
                 for a in arrays:
                     a.flags.writeable = False
                 wear = _NO_WEAR[env] = cls(*arrays, 1.0 if env.n_edges else None)
@@ -79,7 +79,15 @@ _NO_WEAR_LOCK = threading.Lock()
 
 
 class Criterion(Protocol):
-    """What a criterion provides; either method may return ``None`` (no such cost)."""
+    """What a criterion provides; either cost method may return ``None`` (no such cost).
+
+    Optional, for the exact planner's heuristic: ``edge_bound(env, wear)`` returning
+    ``(per_mm, floor)`` with every edge cost at least ``per_mm * length + floor`` (a
+    criterion without it gets ``(0, min(edge_costs))``, found by one pass over its
+    costs); ``terminal_is_goal_distance = True`` when the terminal cost is exactly the
+    distance from the end point to the goal point (the paper's A* then computes it in the
+    kernel).
+    """
 
     name: str
 
@@ -92,14 +100,6 @@ class Criterion(Protocol):
         """Cost of ending the path at each of ``nodes`` (``None``: at every point)."""
 
 
-class FloorCriterion(Criterion, Protocol):
-    """A criterion that knows its smallest edge cost without scanning every edge (the
-    exact planner's heuristic uses it; for others the objective finds the minimum)."""
-
-    def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
-        """``min(edge_costs(env, wear))``, exactly."""
-
-
 class Distance:
     """``f_dist``: sum of Euclidean distances between consecutive points (mm)."""
 
@@ -107,6 +107,9 @@ class Distance:
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return env.edge_lengths()
+
+    def edge_bound(self, env: Environment, wear: SectionWear) -> tuple[float, float]:
+        return 1.0, 0.0  # the cost is the length
 
     def terminal_costs(self, env: Environment, goal_point: np.ndarray,
                        nodes: np.ndarray | None) -> None:
@@ -120,7 +123,7 @@ class MotorDamage:
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         factor = wear.motor_factor
-        if factor[0] == factor[1]:  # no gather needed (no history: both 1)
+        if np.all(factor == factor[0]):  # no gather needed (no history: all 1)
             return env.edge_steps * factor[0]
         return env.edge_steps * factor[env.edge_motor_index]
 
@@ -131,6 +134,9 @@ class MotorDamage:
                   zip(env.motor_min_steps.tolist(), wear.motor_factor.tolist())
                   if steps != float("inf")]
         return min(floors) if floors else 0.0
+
+    def edge_bound(self, env: Environment, wear: SectionWear) -> tuple[float, float]:
+        return 0.0, self.edge_cost_floor(env, wear)
 
     def terminal_costs(self, env: Environment, goal_point: np.ndarray,
                        nodes: np.ndarray | None) -> None:
@@ -148,6 +154,9 @@ class MechanicalDamage:
     def edge_cost_floor(self, env: Environment, wear: SectionWear) -> float:
         return wear.min_segment_factor
 
+    def edge_bound(self, env: Environment, wear: SectionWear) -> tuple[float, float]:
+        return 0.0, self.edge_cost_floor(env, wear)
+
     def terminal_costs(self, env: Environment, goal_point: np.ndarray,
                        nodes: np.ndarray | None) -> None:
         return None
@@ -157,6 +166,7 @@ class Accuracy:
     """``f_acc``: distance (mm) from the path's last point to the goal point."""
 
     name = "accuracy"
+    terminal_is_goal_distance = True
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> None:
         return None
@@ -202,6 +212,45 @@ class CustomCriterion:
         return np.asarray(self.terminal(env, goal_point, at), dtype=float)
 
 
+class WearSpreading:
+    """Beyond the paper: the most-worn tendon segments priced up, so that plans keep
+    away from them and the time to maintenance (set by the most-worn segment) grows.
+
+    ``cost_e = length_e * strength * r_e ** exponent`` with
+    ``r_e = clip((T_e - mean T) / (max T - mean T), 0, 1)``: segments at or below the
+    mean wear cost nothing, the most-worn one ``strength`` times its length; a steep
+    exponent touches only the top of the wear distribution, so while wear is even the
+    criterion is silent. Added to ``distance`` with equal weights it makes each edge
+    ``1 + strength * r ** exponent`` times as long (the ``wear-spreading`` planner).
+    """
+
+    name = "wear_spreading"
+
+    def __init__(self, strength: float = 2.0, exponent: float = 8.0) -> None:
+        if not strength >= 0:
+            raise ParameterError(f"strength {strength!r}: expected a number >= 0")
+        if not exponent > 0:
+            raise ParameterError(f"exponent {exponent!r}: expected a number > 0")
+        self.strength = float(strength)
+        self.exponent = float(exponent)
+
+    def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
+        t = (np.zeros(env.n_edges) if wear.segment_traversals is None
+             else np.asarray(wear.segment_traversals, dtype=float))
+        if t.size == 0:
+            return np.zeros(0)
+        spread = t.max() - t.mean()
+        r = np.clip((t - t.mean()) / spread, 0.0, 1.0) if spread > 0 else np.zeros_like(t)
+        return env.edge_lengths() * (self.strength * r ** self.exponent)
+
+    def edge_bound(self, env: Environment, wear: SectionWear) -> tuple[float, float]:
+        return 0.0, 0.0  # a segment at or below the mean costs nothing
+
+    def terminal_costs(self, env: Environment, goal_point: np.ndarray,
+                       nodes: np.ndarray | None) -> None:
+        return None
+
+
 #: Criterion types by name: the one list of what criteria exist (CLI, AHP, web, store and
 #: report derive names and counts from it). A new criterion is one class plus
 #: :func:`register_criterion`.
@@ -218,7 +267,7 @@ def register_criterion(cls: type) -> type:
     return cls
 
 
-for _cls in (Distance, MotorDamage, MechanicalDamage, Accuracy):
+for _cls in (Distance, MotorDamage, MechanicalDamage, Accuracy, WearSpreading):
     register_criterion(_cls)
 
 #: The default criteria: the paper's four, in Table 3's order (its weight vectors and

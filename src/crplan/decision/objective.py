@@ -15,13 +15,7 @@ from itertools import chain
 
 import numpy as np
 
-from crplan.decision.criteria import (
-    Accuracy,
-    Criterion,
-    Distance,
-    SectionWear,
-    paper_criteria,
-)
+from crplan.decision.criteria import Criterion, SectionWear, paper_criteria
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 
@@ -100,7 +94,6 @@ class MultiFitness:
                 f"weights {list(np.atleast_1d(w))}: expected {len(names)} finite numbers >= 0 "
                 f"for {', '.join(names)}"
             )
-        self._w = w
         self.goal_point = _goal_point(self.goal_point)
         scale = np.ones(len(names))
         for name, ref in (self.reference or {}).items():
@@ -183,14 +176,6 @@ class MultiFitness:
     def criterion_names(self) -> list[str]:
         return [c.name for c in self.criteria]
 
-    @property
-    def effective_weights(self) -> np.ndarray:
-        """Weights after normalisation by the reference values."""
-        return self._effective.copy()
-
-    def weight_of(self, name: str) -> float:
-        return float(self._effective[self.criterion_names.index(name)])
-
     # ------------------------------------------------------------------ terms
     def terminal_criteria(self, nodes: np.ndarray) -> np.ndarray:
         """Raw terminal cost of each criterion at ``nodes``, shape (n_criteria, len)."""
@@ -210,38 +195,36 @@ class MultiFitness:
         return out
 
     def edge_bounds(self) -> tuple[float, float]:
-        """``(b, c)`` with ``edge_weight[e] >= b * length(e) + c`` for every edge: ``b`` the
-        summed weight of the :class:`Distance` criteria (whose cost is the length) and ``c``
-        the other criteria's weighted smallest costs, summed. A criterion with an
-        ``edge_cost_floor`` (:class:`~crplan.decision.criteria.FloorCriterion`: the
-        paper's) gives its smallest cost from its own small arrays; another's is found by
-        one pass over its costs, on the first call, and kept."""
+        """``(b, c)`` with ``edge_weight[e] >= b * length(e) + c`` for every edge: the
+        weighted sums of each criterion's ``edge_bound`` (``per_mm``, ``floor``; see
+        :class:`~crplan.decision.criteria.Criterion`). A criterion without one gives its
+        smallest cost, found by one pass over its costs on the first call, and kept."""
         if self._edge_floor is None:
-            self._edge_floor = np.array([self._floor(row, k)
+            self._edge_floor = np.array([self._bound(row, k)
                                          for row, k in enumerate(self._edge_index)])
         b = c = 0.0
         for row, k in enumerate(self._edge_index):
-            if type(self.criteria[k]) is Distance:
-                b += float(self._effective[k])
-            else:
-                c += float(self._effective[k] * self._edge_floor[row])
+            per_mm, floor = self._edge_floor[row]
+            b += float(self._effective[k] * per_mm)
+            c += float(self._effective[k] * floor)
         return b, c
 
-    def _floor(self, row: int, k: int) -> float:
-        criterion = self.criteria[k]
-        if type(criterion) is Distance or not self.env.n_edges:
-            return 0.0  # the distance rows need none: their part is b
-        floor = getattr(criterion, "edge_cost_floor", None)  # see FloorCriterion
-        if floor is not None:
-            return float(floor(self.env, self._wear))
-        return float(self.edge_rows[row].min())
+    def _bound(self, row: int, k: int) -> tuple[float, float]:
+        bound = getattr(self.criteria[k], "edge_bound", None)
+        if bound is not None:
+            if not self.env.n_edges:
+                return 0.0, 0.0
+            per_mm, floor = bound(self.env, self._wear)
+            return float(per_mm), float(floor)
+        return 0.0, float(self.edge_rows[row].min()) if self.env.n_edges else 0.0
 
     def terminal_distance_scale(self) -> float | None:
         """``a`` when the terminal cost is exactly ``a * |p - goal point|`` (one
-        :class:`Accuracy` criterion and no other terminal cost), else ``None``."""
+        criterion with ``terminal_is_goal_distance`` and no other terminal cost), else
+        ``None``."""
         if len(self._terminal_index) == 1:
             k = self._terminal_index[0]
-            if type(self.criteria[k]) is Accuracy:
+            if getattr(self.criteria[k], "terminal_is_goal_distance", False):
                 return float(self._effective[k])
         return None
 

@@ -16,16 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from crplan.geometry.environments import Environment, build_environment
+from crplan.geometry.environments import Environment, build_environment, workspace_type
 from crplan.geometry.section import SectionParameters
 
 #: Bump when the construction changes, so old cache files are not trusted.
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 #: Smaller environments build faster than a file loads: they are not cached.
 MIN_CACHED_POINTS = 20_000
-
-_ARRAYS = ("points", "edges", "edge_motor", "edge_steps", "point_class",
-           "motor1_first_coordinates", "motor2_first_coordinates", "motor_grid")
+#: What the cache keeps beside a workspace's own arrays (:meth:`Environment.array_fields`).
+_DERIVED = ("indptr", "neighbours", "edge_ids", "hop_landmarks")
 
 
 def cache_dir() -> Path:
@@ -34,11 +33,11 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.home() / ".cache" / "crplan"
 
 
-def _params(kind: int, section: SectionParameters) -> dict[str, object]:
+def _params(kind: int | str, section: SectionParameters) -> dict[str, object]:
     return {"kind": kind, **section.as_dict(), "format": FORMAT_VERSION}
 
 
-def cache_path(kind: int, section: SectionParameters, folder: Path | None = None) -> Path:
+def cache_path(kind: int | str, section: SectionParameters, folder: Path | None = None) -> Path:
     key = hashlib.sha256(json.dumps(_params(kind, section), sort_keys=True).encode())
     return (folder or cache_dir()) / f"environment-{kind}-{key.hexdigest()[:16]}.npz"
 
@@ -56,7 +55,7 @@ def _digest(arrays: dict[str, np.ndarray]) -> str:
 
 def _save(env: Environment, path: Path) -> None:
     indptr, nbr, eid = env.adjacency
-    arrays = {name: getattr(env, name) for name in _ARRAYS}
+    arrays = {name: getattr(env, name) for name in env.array_fields()}
     arrays.update(indptr=indptr, neighbours=nbr, edge_ids=eid, hop_landmarks=env.hop_landmarks)
     meta = json.dumps({"params": _params(env.kind, env.section), "digest": _digest(arrays)})
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -70,7 +69,7 @@ def _save(env: Environment, path: Path) -> None:
         raise
 
 
-def _load(kind: int, section: SectionParameters, path: Path) -> Environment | None:
+def _load(kind: int | str, section: SectionParameters, path: Path) -> Environment | None:
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
@@ -79,14 +78,17 @@ def _load(kind: int, section: SectionParameters, path: Path) -> Environment | No
         return None
     if meta.get("params") != _params(kind, section) or meta.get("digest") != _digest(arrays):
         return None
-    env = Environment(kind=kind, section=section, **{n: arrays[n] for n in _ARRAYS})
+    cls = workspace_type(kind)
+    if set(arrays) != set(cls.array_fields()) | set(_DERIVED):
+        return None
+    env = cls.from_arrays(section, arrays)
     env._csr = (arrays["indptr"], arrays["neighbours"], arrays["edge_ids"])
     env.__dict__["hop_landmarks"] = arrays["hop_landmarks"]
     return env
 
 
 def load_environment(
-    kind: int, section: SectionParameters | None = None, *, folder: Path | None = None,
+    kind: int | str, section: SectionParameters | None = None, *, folder: Path | None = None,
     use_cache: bool = True,
 ) -> Environment:
     """Environment ``kind`` from the cache when valid, else built (and cached if large).
@@ -97,6 +99,7 @@ def load_environment(
     61
     """
     section = section or SectionParameters()
+    kind = workspace_type(kind).kind  # "1" and 1 are one kind, one file
     if not use_cache:
         return build_environment(kind, section)
     path = cache_path(kind, section, folder)

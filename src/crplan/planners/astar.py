@@ -7,8 +7,10 @@ the same value as evaluating the reconstructed path, in O(1). That heuristic is
 inadmissible in general, and a closed node is never reopened, so the result is not
 always optimal: that is the paper's algorithm. Ties are broken first-in, first-out.
 
-The search runs in a compiled kernel; ``compiled=False`` runs the plain-Python twin
-(same semantics, used to check the kernel).
+The search runs in the compiled engine where it pays
+(:func:`~crplan.planners.graph_search.kernels_pay_off`: large workspaces, or once the
+kernels are loaded), else in its plain-Python twin, which gives the very same paths and
+expansions; ``compiled=False`` always runs the twin (used to check the kernel).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 
 from crplan.decision.objective import MultiFitness
 from crplan.planners.base import Planner, SectionSearch
-from crplan.planners.graph_search import Bound, best_first, fast_best_first
+from crplan.planners.graph_search import Bound, Heuristic, best_first, kernels_pay_off, search
 
 
 class PaperAStarPlanner(Planner):
@@ -40,19 +42,17 @@ class PaperAStarPlanner(Planner):
     def plan_section(
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> SectionSearch:
-        if not self.compiled:
+        if not (self.compiled and kernels_pay_off(objective.env)):
             path, _, expansions = best_first(objective.edge_weight, objective.env, start,
                                              goal, heuristic=objective.terminal_all(),
                                              reopen=False)
             return SectionSearch(path, evaluations=expansions, expansions=expansions)
         scale = objective.terminal_distance_scale()
         if scale is None:  # some other terminal criterion: its values as an array
-            path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
-                                                  goal, heuristic=objective.terminal_all(),
-                                                  reopen=False)
+            heuristic = Heuristic(values=objective.terminal_all())
         else:  # the paper's criteria: terminal(n) = w_acc |p_n - goal point|, computed
             # in the kernel for the points it touches (the same floating-point value)
-            path, _, expansions = fast_best_first(objective.edge_weight, objective.env, start,
-                                                  goal, target=objective.goal_point,
-                                                  bound=Bound(scale), reopen=False)
+            heuristic = Heuristic(Bound(scale), target=objective.goal_point)
+        path, _, expansions = search(objective.edge_weight, objective.env, start, goal,
+                                     heuristic, exact=False)
         return SectionSearch(path, evaluations=expansions, expansions=expansions)

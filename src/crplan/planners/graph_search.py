@@ -1,23 +1,34 @@
-"""Search kernels on an environment's CSR adjacency with per-edge weights.
+"""The one graph-search engine of the planners: best-first search on a workspace's CSR
+adjacency with per-edge weights (the objective's ``edge_weight``).
 
-Private workhorses of the planners (as networkx's ``_dijkstra_multisource`` serves its
-thin public functions). Weights are the objective's ``edge_weight`` array.
+As networkx's ``astar_path(G, source, target, heuristic, weight)`` knows nothing of the
+graph's kind, :func:`search` takes a workspace, the weights and a :class:`Heuristic`, and
+asks the workspace only what its protocol offers (a search order, a hop bound). Two
+modes: ``exact`` (admissible heuristic, points reopened: the optimum; on graphs made
+mostly of chains of two-neighbour points it runs on the junctions) and the paper's
+classic closed list (``exact=False``). The compiled kernels live in
+:mod:`crplan.planners.kernels`; :func:`best_first` is their plain-Python twin, the
+reference they are tested against.
 """
 
 from __future__ import annotations
 
 import heapq
+import sys
 import threading
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.environments import Environment
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crplan.planners import kernels
 
 
 def tree_path(parent: dict[int, int] | np.ndarray, root: int, node: int) -> list[int]:
@@ -131,23 +142,112 @@ def bounded_length_minimum(
     return path, float(total[end])
 
 
+# ------------------------------------------------------------------------ heuristics
 class Bound(NamedTuple):
-    """The heuristic ``max(a e, b e + c hops(n), d hops(n))`` with ``e = |p_n - target|``
-    and ``hops(n)`` a lower bound on the edges from ``n`` to the goal; in Environment 2
-    also the row-aware ``c hops(n) + L_1(n) + L_2(n)`` (see
-    :func:`crplan.planners.optimal.heuristic_coefficients`). Admissible when every edge
-    costs at least ``b * length + c`` and at least ``d``, and a path costs at least
-    ``a`` per mm of its straight-line distance."""
+    """What every path to the goal costs at least, for the heuristic
+    ``max(straight e, length e + move hops(n), least hops(n))``, with ``e`` the distance
+    from ``n`` to the target and ``hops(n)`` the workspace's lower bound on the moves to
+    the goal. Admissible when a path costs at least ``straight`` per mm of ``e``, and
+    every edge costs at least ``length * its length + move`` and at least ``least``."""
 
-    a: float
-    b: float = 0.0
-    c: float = 0.0
-    d: float = 0.0
+    straight: float
+    length: float = 0.0
+    move: float = 0.0
+    least: float = 0.0
 
 
+@dataclass(frozen=True, eq=False)
+class Heuristic:
+    """A search's heuristic: a :class:`Bound` toward ``target`` (``None``: the goal's
+    point) -- with ``planar`` the distance is ``sqrt((|dx| + |dy|)^2 + dz^2)``, allowed
+    where :attr:`Environment.planar_edges` -- or explicit ``values`` at every point."""
+
+    bound: Bound = Bound(0.0)
+    target: np.ndarray | None = None
+    values: np.ndarray | None = None
+    planar: bool = False
+
+    @property
+    def uses_hops(self) -> bool:
+        return self.values is None and (self.bound.move > 0 or self.bound.least > 0)
+
+
+class _HopTables(NamedTuple):
+    """A workspace's hop bound as the kernels read it, in one point order."""
+
+    mode: int
+    coordinates: np.ndarray
+    landmarks: np.ndarray
+    move_lengths: np.ndarray
+
+
+_NO_COORDS = np.zeros((0, 2), dtype=np.int32)
+_NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
+_NO_VALUES = np.zeros(0)
+_NO_ROWS = np.zeros((0, 1, 1))
+_NO_ROWS.flags.writeable = False  # the same array type as the tables: one compiled kernel
+_NO_GOAL = np.zeros(2, dtype=np.int64)
+
+
+def _hop_tables(env: Environment, reorder: Callable[[np.ndarray], np.ndarray]) -> _HopTables:
+    """``env``'s hop bound with its per-point arrays put in a point order by ``reorder``
+    (which takes an array over points on its last axis)."""
+    from crplan.planners import kernels
+
+    bound = env.hop_bound()
+    if bound.coordinates is not None:
+        rows = _NO_ROWS if bound.move_lengths is None else bound.move_lengths
+        coords = np.ascontiguousarray(reorder(bound.coordinates.T).T, dtype=np.int32)
+        return _HopTables(kernels.COORDINATE_HOPS, coords, _NO_LANDMARKS, rows)
+    landmarks = np.ascontiguousarray(reorder(np.asarray(bound.landmarks)), dtype=np.int32)
+    return _HopTables(kernels.LANDMARK_HOPS, _NO_COORDS, landmarks, _NO_ROWS)
+
+
+def _estimate(tables: _HopTables | None, heuristic: Heuristic, goal: int, target: np.ndarray,
+              values: np.ndarray) -> kernels.Estimate:
+    """The kernels' :class:`~crplan.planners.kernels.Estimate` of one search (``goal`` in
+    the tables' point order)."""
+    from crplan.planners import kernels
+
+    b = heuristic.bound
+    target = np.ascontiguousarray(target, dtype=float)
+    if tables is None or not heuristic.uses_hops:
+        return kernels.Estimate(target, float(b.straight), float(b.length), float(b.move),
+                                float(b.least), heuristic.planar, values, kernels.NO_HOPS,
+                                _NO_COORDS, _NO_GOAL, _NO_LANDMARKS, _NO_GOAL[:0], _NO_ROWS, 0,
+                                np.zeros(2))
+    goal_coordinate, goal_landmarks = _NO_GOAL, _NO_GOAL[:0]
+    row_mid, axis = 0, np.zeros(2)
+    if tables.mode == kernels.COORDINATE_HOPS:
+        goal_coordinate = tables.coordinates[goal].astype(np.int64)
+        if tables.move_lengths.shape[0] > 0:
+            row_mid = (tables.move_lengths.shape[1] - 1) // 2
+            axis = np.array([tables.move_lengths[k, row_mid, goal_coordinate[k] + row_mid]
+                             for k in (0, 1)])
+    else:
+        goal_landmarks = tables.landmarks[:, goal].astype(np.int64)
+    return kernels.Estimate(target, float(b.straight), float(b.length), float(b.move),
+                            float(b.least), heuristic.planar, values, tables.mode,
+                            tables.coordinates, goal_coordinate, tables.landmarks,
+                            goal_landmarks, tables.move_lengths, row_mid, axis)
+
+
+def heuristic_values(env: Environment, heuristic: Heuristic, goal: int) -> np.ndarray:
+    """``heuristic`` at every point of ``env`` toward ``goal``, as an array (what the
+    compiled search computes point by point; the plain-Python search's input)."""
+    from crplan.planners import kernels
+
+    if heuristic.values is not None:
+        return np.asarray(heuristic.values, dtype=float)
+    tables = _hop_tables(env, lambda a: a) if heuristic.uses_hops else None
+    target = env.points[goal] if heuristic.target is None else heuristic.target
+    est = _estimate(tables, heuristic, goal, target, _NO_VALUES)
+    return kernels.estimate_all(est, np.ascontiguousarray(env.points, dtype=float))
+
+
+# ------------------------------------------------------------------- the search graph
 #: Below this many points the index order is compact enough; above it a search runs on a
-#: copy of the graph in :meth:`Environment.arc_order` (measured at m = 1 in Environment 1:
-#: the paper's A* 1.5x faster; Environment 2's index order already is an arc order).
+#: copy of the graph in the workspace's :meth:`Environment.search_order`.
 LAYOUT_MIN_POINTS = 20_000
 #: Mean neighbours per point above which searches use the indexed heap
 #: (:attr:`SearchGraph.indexed_heap`).
@@ -159,79 +259,76 @@ CHAIN_MIN_SHARE = 0.5
 
 @dataclass(frozen=True, eq=False)
 class SearchGraph:
-    """An environment's CSR arrays in the point order searches run in.
+    """A workspace's CSR arrays in the point order searches run in.
 
     ``order[k]`` is the environment index of search point ``k`` (``None``: the same
     order); ``rank`` maps back. Neighbour lists keep the environment's order, so a
     search explores in the same order, and ties break the same way, in either layout.
     """
 
-    indptr: np.ndarray
-    nbr: np.ndarray
-    eid: np.ndarray
-    points: np.ndarray
+    arrays: kernels.Graph
     order: np.ndarray | None
     rank: np.ndarray | None
     env: Environment
 
     @classmethod
     def of(cls, env: Environment) -> SearchGraph:
-        """32-bit offsets and edge ids (less memory to move: about 10 % faster at m = 1)."""
+        """32-bit offsets and edge ids (less memory to move)."""
+        from crplan.planners import kernels
+
         indptr, nbr, eid = env.adjacency
-        order = env.arc_order() if env.n_points >= LAYOUT_MIN_POINTS else None
+        order = env.search_order() if env.n_points >= LAYOUT_MIN_POINTS else None
         if order is None or np.array_equal(order, np.arange(env.n_points)):
-            return cls(indptr.astype(np.int32), nbr, eid.astype(np.int32), env.points, None,
-                       None, env)
+            return cls(kernels.Graph(indptr.astype(np.int32), nbr, eid.astype(np.int32),
+                                     env.points), None, None, env)
         rank = np.empty(env.n_points, dtype=np.int64)
         rank[order] = np.arange(env.n_points)
         degree = np.diff(indptr)[order]
         new_indptr = np.zeros(env.n_points + 1, dtype=np.int64)
         np.cumsum(degree, out=new_indptr[1:])
         slots = np.repeat(indptr[order] - new_indptr[:-1], degree) + np.arange(new_indptr[-1])
-        return cls(new_indptr.astype(np.int32), rank[nbr[slots]].astype(np.int32),
-                   eid[slots].astype(np.int32), np.ascontiguousarray(env.points[order]), order,
-                   rank, env)
+        return cls(kernels.Graph(new_indptr.astype(np.int32), rank[nbr[slots]].astype(np.int32),
+                                 eid[slots].astype(np.int32),
+                                 np.ascontiguousarray(env.points[order])), order, rank, env)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.arrays.indptr.shape[0] - 1)
 
     @cached_property
     def indexed_heap(self) -> bool:
         """Search with an indexed heap (decrease-key) when points have more than
-        :data:`INDEXED_HEAP_MIN_DEGREE` neighbours on average: in Environment 2's grid
-        (degree 4) a point's cost improves several times before it is expanded, and a
-        lazy heap pops 0.3-0.45 stale entries an expansion (the indexed one: 6-16 %
-        faster at m = 1); Environment 1's arcs (degree 2) leave none, and there the
-        index's upkeep made it 9 % slower."""
-        n = self.indptr.shape[0] - 1
-        return n > 0 and int(self.indptr[-1]) / n > INDEXED_HEAP_MIN_DEGREE
+        :data:`INDEXED_HEAP_MIN_DEGREE` neighbours on average: in a grid (degree 4) a
+        point's cost improves several times before it is expanded, and a lazy heap pops
+        stale entries; on arcs (degree 2) there are none, and the index's upkeep costs
+        more than it saves (measured: docs/decisions.md)."""
+        n = self.n_points
+        return n > 0 and int(self.arrays.indptr[-1]) / n > INDEXED_HEAP_MIN_DEGREE
 
     @cached_property
-    def chains(self) -> tuple[np.ndarray, ...] | None:
+    def chains(self) -> kernels.Chains | None:
         """The graph's junctions and chains (:func:`kernels.chain_decomposition`) where at
         least :data:`CHAIN_MIN_SHARE` of the points have two neighbours (Environment 1's
         arcs); ``None`` elsewhere. Exact searches then cross a chain in one step."""
         from crplan.planners import kernels
 
-        n = self.indptr.shape[0] - 1
-        if n == 0 or np.mean(np.diff(self.indptr) == 2) < CHAIN_MIN_SHARE:
+        n = self.n_points
+        if n == 0 or np.mean(np.diff(self.arrays.indptr) == 2) < CHAIN_MIN_SHARE:
             return None
-        return tuple(kernels.chain_decomposition(self.indptr, self.nbr, self.eid))
+        return kernels.chain_decomposition(self.arrays)
+
+    @cached_property
+    def hop_tables(self) -> _HopTables:
+        """The workspace's hop bound in search order."""
+        return _hop_tables(self.env, self.per_point)
 
     def to_search(self, index: int) -> int:
         return int(index) if self.rank is None else int(self.rank[index])
 
     def per_point(self, values: np.ndarray) -> np.ndarray:
-        """An array over environment points, in search order."""
-        arr = values if self.order is None else values[self.order]
+        """An array over environment points (on its last axis), in search order."""
+        arr = values if self.order is None else values[..., self.order]
         return np.ascontiguousarray(arr)
-
-    @cached_property
-    def coords(self) -> np.ndarray:
-        """Motor coordinates (Environment 2: one point per coordinate pair)."""
-        return self.per_point(self.env.motor1_first_coordinates)
-
-    @cached_property
-    def landmarks(self) -> np.ndarray:
-        lm = self.env.hop_landmarks
-        return np.ascontiguousarray(lm if self.order is None else lm[:, self.order])
 
 
 _SEARCH_GRAPHS: weakref.WeakKeyDictionary[Environment, SearchGraph] = weakref.WeakKeyDictionary()
@@ -249,95 +346,79 @@ def search_graph(env: Environment) -> SearchGraph:
 
 def prepare_search(env: Environment) -> None:
     """Build what the compiled searches of ``env`` use (otherwise built by the first
-    search): its :class:`SearchGraph` with its chains, the hop bounds in search order,
-    the edge facts the heuristics use, and the compiled kernels themselves (loaded from
+    search): its :class:`SearchGraph` with its chains and hop bound in search order, the
+    edge facts the heuristics use, and the compiled kernels themselves (loaded from
     numba's cache)."""
+    from crplan.planners import kernels
+
     graph = search_graph(env)
-    if env.kind == 2:
-        graph.coords  # noqa: B018 -- cached on first use
-        env.move_length_prefix  # noqa: B018
-    else:
-        graph.landmarks  # noqa: B018
+    graph.hop_tables  # noqa: B018 -- cached on first use
     graph.chains  # noqa: B018
     env.planar_edges  # noqa: B018
     env.longest_edge  # noqa: B018
-    env.shortest_edge  # noqa: B018
-    from crplan.planners import kernels
-
     if env.n_points <= kernels.MAX_POINTS:
         up = env.straight_up
-        bound = Bound(1.0, 1.0, 0.0, env.shortest_edge)  # a valid bound for lengths
-        for reopen in (True, False):  # the exact kernel (chains, where any) and the other
-            fast_best_first(env.edge_lengths(), env, up, up, bound=bound, reopen=reopen)
+        bound = Heuristic(Bound(1.0, 1.0, 0.0, env.shortest_edge))  # valid for lengths
+        for exact in (True, False):  # the exact kernel (chains, where any) and the other
+            search(env.edge_lengths(), env, up, up, bound, exact=exact)
 
 
-def fast_best_first(
+# ------------------------------------------------------------------------- searching
+#: Below this many points the plain-Python search is as fast as importing the compiled
+#: kernels is slow: :func:`kernels_pay_off` (measured: docs/decisions.md).
+PLAIN_MAX_POINTS = 1_000
+
+
+def kernels_pay_off(env: Environment) -> bool:
+    """Whether a search of ``env`` should run compiled: always on large workspaces; on
+    small ones only once the kernels are loaded (compiling or loading them costs more
+    than many small plain-Python searches). Both give the same paths (tests)."""
+    return env.n_points > PLAIN_MAX_POINTS or "crplan.planners.kernels" in sys.modules
+
+
+def search(
     edge_weight: np.ndarray,
     env: Environment,
     start: int,
     goal: int,
+    heuristic: Heuristic | None = None,
     *,
-    target: np.ndarray | None = None,
-    bound: Bound | None = None,
-    heuristic: np.ndarray | None = None,
-    reopen: bool = True,
-    planar: bool = False,
+    exact: bool = True,
 ) -> tuple[list[int], float, int]:
-    """The compiled twin of :func:`best_first` (same semantics, same tie-breaking).
+    """The compiled twin of :func:`best_first` (``reopen = exact``; same semantics, same
+    tie-breaking); returns ``(path, cost, expansions)``.
 
-    The heuristic is ``heuristic[n]`` when given, else the :class:`Bound` (none: 0), with
-    ``e`` the Euclidean distance or, with ``planar`` (allowed where
-    :attr:`Environment.planar_edges`), the larger ``sqrt((|dx| + |dy|)^2 + dz^2)``.
-    An exact search (``reopen``, toward the goal's own point, with a :class:`Bound`) on a
-    graph with :attr:`SearchGraph.chains` runs on its junctions
+    An exact search on a graph with :attr:`SearchGraph.chains` runs on its junctions
     (:func:`kernels.chain_astar`): the same optimum; ``expansions`` then counts junctions.
     """
     from crplan.planners import kernels
 
+    heuristic = heuristic or Heuristic()
     if env.n_points > kernels.MAX_POINTS:
         raise ParameterError(f"environment of {env.n_points} points: the compiled search "
                              f"handles at most {kernels.MAX_POINTS}; use compiled=False")
-    if planar and not env.planar_edges:
+    if heuristic.planar and not env.planar_edges:
         raise ParameterError("planar heuristic: this environment has edges that move x and y "
                              "together; expected planar=False")
     start, goal = env.check_index(start, "start"), env.check_index(goal, "goal")
     graph = search_graph(env)
-    tgt = env.points[goal] if target is None else np.asarray(target, dtype=float)
-    a, b, c, d = bound or Bound(0.0, 0.0, 0.0, 0.0)
-    coords, landmarks, rows = _NO_COORDS, _NO_LANDMARKS, _NO_ROWS
-    if (c > 0 or d > 0) and heuristic is None:
-        if env.kind == 2:  # one point per motor coordinate: Manhattan hops are exact
-            coords = graph.coords
-            if env.move_length_prefix is not None:
-                rows = env.move_length_prefix
-        else:
-            landmarks = graph.landmarks
-    harr = _NO_HEURISTIC if heuristic is None else graph.per_point(
-        np.asarray(heuristic, dtype=float))
-    weight = np.ascontiguousarray(edge_weight, dtype=float)
     s, t = graph.to_search(start), graph.to_search(goal)
+    values = _NO_VALUES if heuristic.values is None else graph.per_point(
+        np.asarray(heuristic.values, dtype=float))
+    target = env.points[goal] if heuristic.target is None else heuristic.target
+    est = _estimate(graph.hop_tables if heuristic.uses_hops else None, heuristic, t, target,
+                    values)
+    weight = np.ascontiguousarray(edge_weight, dtype=float)
     space = _workspace(env.n_points)
-    chains = graph.chains if (reopen and heuristic is None and target is None
-                              and coords is _NO_COORDS) else None
-
-    def run() -> tuple[np.ndarray, float, int, bool]:
-        if chains is not None:  # exact search on the junctions
-            (junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr,
-             edge_ids) = chains
-            return kernels.chain_astar(
-                graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, float(a),
-                float(b), float(c), float(d), landmarks, planar, junction, chain_of,
-                chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, edge_ids, space.g,
-                space.parent, space.via, space.closed, space.touched, space.heap_keys,
-                space.heap_tags)
-        return kernels.astar(
-            graph.indptr, graph.nbr, graph.eid, weight, graph.points, s, t, tgt, float(a),
-            float(b), float(c), float(d), coords, harr, reopen, landmarks, planar, rows,
-            space.g, space.parent, space.closed, space.touched, space.heap_keys,
-            space.heap_tags, space.pos if graph.indexed_heap else _NO_POS)
-
+    chains = graph.chains if exact else None
     while True:
-        path, cost, expansions, complete = run()
+        scratch = space.scratch(indexed=graph.indexed_heap and chains is None)
+        if chains is not None:
+            path, cost, expansions, complete = kernels.chain_astar(
+                graph.arrays, chains, weight, s, t, est, scratch)
+        else:
+            path, cost, expansions, complete = kernels.astar(
+                graph.arrays, weight, s, t, est, exact, scratch)
         if complete:
             break
         space.grow_heap()
@@ -348,47 +429,39 @@ def fast_best_first(
     return path.tolist(), float(cost), int(expansions)
 
 
-_NO_COORDS = np.zeros((0, 2), dtype=np.int32)
-_NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
-_NO_HEURISTIC = np.zeros(0)
-_NO_ROWS = np.zeros((0, 1, 1))
-_NO_ROWS.flags.writeable = False  # the same array type as the tables: one compiled kernel
-_NO_POS = np.zeros(0, dtype=np.int32)
+def fast_best_first(edge_weight: np.ndarray, env: Environment, start: int, goal: int, *,
+                    bound: Bound | None = None, planar: bool = False
+                    ) -> tuple[list[int], float, int]:
+    """TEMPORARY: the exact :func:`search` under its former name (callers move to it)."""
+    return search(edge_weight, env, start, goal, Heuristic(bound or Bound(0.0), planar=planar),
+                  exact=True)
+
+
 _WORKSPACES = threading.local()
 #: Heap entries a new workspace holds; a search that needs more reruns with 4x as many.
 HEAP_START = 4096
 
 
 class _Workspace:
-    """Per-thread search arrays of length N, reused across calls (the kernel restores
+    """Per-thread search arrays of length N, reused across calls (the kernels restore
     them), so a search costs what it touches, not what the environment holds."""
 
     def __init__(self, n: int) -> None:
         self.g = np.full(n, np.inf)
         self.parent = np.full(n, -1, dtype=np.int32)
+        self.via = np.full(n, -1, dtype=np.int32)
         self.closed = np.zeros(n, dtype=np.bool_)
         self.touched = np.empty(n, dtype=np.int32)
+        self.pos = np.full(n, -1, dtype=np.int32)
         self.heap_keys = np.empty(HEAP_START)
         self.heap_tags = np.empty(HEAP_START, dtype=np.int64)
-        self._pos: np.ndarray | None = None
-        self._via: np.ndarray | None = None
 
-    @property
-    def via(self) -> np.ndarray:
-        """How each point was reached (the chain search's workspace); made on first use."""
-        if self._via is None:
-            self._via = self._minus_ones()
-        return self._via
+    def scratch(self, indexed: bool) -> kernels.Scratch:
+        from crplan.planners import kernels
 
-    @property
-    def pos(self) -> np.ndarray:
-        """Heap slot of each point (-1: none), for the indexed heap; made on first use."""
-        if self._pos is None:
-            self._pos = self._minus_ones()
-        return self._pos
-
-    def _minus_ones(self) -> np.ndarray:
-        return np.full(self.g.size, -1, dtype=np.int32)
+        return kernels.Scratch(self.g, self.parent, self.via, self.closed, self.touched,
+                               self.pos if indexed else self.pos[:0], self.heap_keys,
+                               self.heap_tags)
 
     def grow_heap(self) -> None:
         size = max(4 * self.heap_keys.size, 16)

@@ -2,7 +2,8 @@
 
 Population 50, 3 generations, chromosomes of at most 13 genes grown by random walks over
 neighbours, unique chromosomes evaluated once, roulette-wheel selection with
-probability proportional to 1/F, single-point crossover, random mutation of one gene.
+probability proportional to 1/F, single-point crossover, random mutation of one gene
+(the operators of :mod:`crplan.planners.operators`, shared with the waypoint GA).
 Crossover and mutation can make chromosomes that jump between non-neighbours; those
 are penalised, never returned. Like the paper's, it may stop short of the goal.
 """
@@ -18,8 +19,14 @@ from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
 from crplan.planners.graph_search import dijkstra_path
-
-Chromosome = tuple[int, ...]
+from crplan.planners.operators import (
+    Chromosome,
+    OneGeneMutation,
+    RandomPoint,
+    RouletteSelection,
+    SinglePointCrossover,
+    mate,
+)
 
 
 class GeneticPlanner(Planner):
@@ -80,7 +87,7 @@ class GeneticPlanner(Planner):
         self.invalid_step_penalty = invalid_step_penalty
         self.repair_to_goal = repair_to_goal
 
-    # ------------------------------------------------------------------ operators
+    # ------------------------------------------------------------------ sampling, operators
     def _random_walk(
         self, neighbours: _Neighbours, start: int, goal: int, draws: list[float]
     ) -> Chromosome:
@@ -103,27 +110,20 @@ class GeneticPlanner(Planner):
             prev, here, n = here, nxt, n + 1
         return tuple(genes)
 
-    def _roulette(self, fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Parents' indices, probability proportional to 1/F (minimisation-safe)."""
-        inv = 1.0 / np.maximum(fitness, 1e-12)
-        return rng.choice(len(fitness), size=len(fitness), p=inv / inv.sum())
+    @property
+    def selection(self) -> RouletteSelection:
+        """Roulette-wheel selection, probability proportional to 1/F."""
+        return RouletteSelection()
 
-    def _crossover(
-        self, a: Chromosome, b: Chromosome, rng: np.random.Generator
-    ) -> tuple[Chromosome, Chromosome]:
-        shorter = min(len(a), len(b))
-        if shorter < 2 or rng.random() >= self.crossover_rate:
-            return a, b
-        cut = int(rng.integers(1, shorter))  # after gene `cut`, within the shorter parent
-        return a[:cut] + b[cut:], b[:cut] + a[cut:]
+    @property
+    def crossover(self) -> SinglePointCrossover:
+        """Single-point crossover at ``crossover_rate``."""
+        return SinglePointCrossover(self.crossover_rate)
 
-    def _mutate(self, c: Chromosome, n_points: int, rng: np.random.Generator) -> Chromosome:
-        if len(c) < 2 or rng.random() >= self.mutation_rate:
-            return c
-        pos = int(rng.integers(1, len(c)))  # the start gene never changes
-        genes = list(c)
-        genes[pos] = int(rng.integers(n_points))
-        return tuple(genes)
+    @property
+    def mutation(self) -> OneGeneMutation:
+        """One gene (never the start) to a random point, at ``mutation_rate``."""
+        return OneGeneMutation(self.mutation_rate, fixed=1)
 
     # ------------------------------------------------------------------ search
     def plan_section(
@@ -146,14 +146,11 @@ class GeneticPlanner(Planner):
         draws = rng.random((self.population, self.max_genes)).tolist()
         pop = [self._random_walk(neighbours, start, goal, d) for d in draws]
         fit = evaluate(pop)
+        selection, crossover, mutation = self.selection, self.crossover, self.mutation
+        random_point = RandomPoint(objective.env.n_points)
         for _ in range(self.generations):
-            parents = [pop[i] for i in self._roulette(fit, rng)]
-            children: list[Chromosome] = []
-            for k in range(0, len(parents) - 1, 2):
-                children.extend(self._crossover(parents[k], parents[k + 1], rng))
-            if len(parents) % 2:
-                children.append(parents[-1])
-            pop = [self._mutate(c, objective.env.n_points, rng) for c in children]
+            parents = [pop[i] for i in selection(fit, rng)]
+            pop = [mutation(c, random_point, rng) for c in mate(parents, crossover, rng)]
             fit = evaluate(pop)
         best = _best_valid(pop, cache) or _best_valid(list(cache), cache)
         assert best is not None  # the initial random walks are valid

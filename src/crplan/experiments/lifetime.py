@@ -19,7 +19,9 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from crplan.experiments.simulation import random_goals, run_task, twin_robot
+from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners import make_planner
+from crplan.robot import Robot
 from crplan.wear.store import MEMORY
 
 
@@ -59,7 +61,11 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
              segment_limit: int | None = 500, motor_limit: int | None = None,
              db: str = MEMORY, goals: Sequence[tuple[int, ...]] | None = None,
              history_every: int = 0, progress: bool = False) -> dict[str, Any]:
-    """Run ``tasks`` sequential tasks; returns the metrics (and optionally wear history)."""
+    """Run ``tasks`` sequential tasks; returns the metrics (and optionally wear history).
+
+    The robot's wear store is the one record of the run: every metric is read from it
+    (motor steps, segment traversals and the executed moves), none is kept on the side.
+    """
     from tqdm import tqdm
 
     robot = twin_robot(env_kind, sections, db=db, name=f"lifetime-{setting.name}")
@@ -69,51 +75,23 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
     goals = list(goals)[:tasks]
     rng = np.random.default_rng([seed, 11])
     planner = make_planner(setting.planner, **setting.params)
-    lengths = [env.edge_lengths() for env in genv.sections]
-    shortest = [dijkstra(env.to_scipy(lengths[k])) if env.n_points <= 5000 else None
-                for k, env in enumerate(genv.sections)]
-    traversals = [np.zeros(env.n_edges, dtype=np.int64) for env in genv.sections]
-    motor = np.zeros((sections, 2), dtype=np.int64)
-    pairs: dict[tuple[int, int, int], set[tuple[int, ...]]] = defaultdict(set)
-    occurrences: dict[tuple[int, int, int], int] = defaultdict(int)
-    extra: list[float] = []
     plan_seconds = 0.0
     due: int | None = None
     history: list[dict[str, Any]] = []
     for t, goal in enumerate(tqdm(goals, disable=not progress, desc=setting.name), start=1):
         t0 = time.perf_counter()
-        rec = run_task(robot, planner, goal, setting.weights, rng)
+        run_task(robot, planner, goal, setting.weights, rng)
         plan_seconds += time.perf_counter() - t0
-        walked, best = 0.0, 0.0
-        for k, (env, path) in enumerate(zip(genv.sections, rec.executed_paths)):
-            key = (k, rec.start[k], goal[k])
-            occurrences[key] += 1
-            pairs[key].add(tuple(path))
-            if len(path) > 1:
-                p = np.asarray(path)
-                eid = env.edge_ids(p[:-1], p[1:])
-                np.add.at(traversals[k], eid, 1)
-                np.add.at(motor[k], env.edge_motor[eid].astype(np.int64) - 1, env.edge_steps[eid])
-                walked += float(lengths[k][eid].sum())
-            table = shortest[k]
-            if table is not None:
-                best += float(table[rec.start[k], goal[k]])
-        if best > 0:
-            extra.append(walked / best - 1.0)
-        max_seg = max(int(tr.max()) for tr in traversals)
-        if due is None and ((segment_limit is not None and max_seg >= segment_limit) or
-                            (motor_limit is not None and motor.max() >= motor_limit)):
+        if due is None and _maintenance_due(robot, segment_limit, motor_limit):
             due = t
         if history_every and (t % history_every == 0 or t == len(goals)):
-            history.append({"task": t, "max_segment_wear": max_seg,
-                            "mean_segment_wear": float(np.mean(np.concatenate(traversals))),
-                            "motor_steps": motor.tolist()})
-    # the store's totals are the truth; the local mirror must agree
-    stored = robot.store.motor_steps(robot.name)
-    assert np.array_equal(stored, motor), "wear store and simulation disagree"
-    robot.store.close()
+            history.append({"task": t, **_wear_summary(robot)})
+    store = robot.store
+    motor = store.motor_steps(robot.name)
+    traversals = _traversals(robot)
+    distinct_path_ratio, mean_extra_distance = _path_metrics(genv, store.moves(robot.name))
+    store.close()
     allt = np.concatenate(traversals)
-    repeated = [k for k, n in occurrences.items() if n > 1]
     result = {
         "setting": setting.name, "planner": setting.planner, "weights": list(setting.weights),
         "environment": env_kind, "sections": sections, "seed": seed,
@@ -124,15 +102,79 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
         "segment_wear_gini": gini(allt),
         "motor_steps": motor.tolist(),
         "motor_balance": float(motor.max() / motor.min()) if motor.min() > 0 else None,
-        "distinct_path_ratio": (sum(len(pairs[k]) for k in repeated) /
-                                sum(occurrences[k] for k in repeated)) if repeated else None,
-        "mean_extra_distance": max(0.0, float(np.mean(extra))) if extra else 0.0,
+        "distinct_path_ratio": distinct_path_ratio,
+        "mean_extra_distance": mean_extra_distance,
         "seconds_per_task": plan_seconds / max(1, len(goals)),
         "traversals": [tr.tolist() for tr in traversals],
     }
     if history_every:
         result["history"] = history
     return result
+
+
+def _traversals(robot: Robot) -> list[np.ndarray]:
+    """Each section's segment traversal counts, read from the robot's wear store."""
+    return [robot.store.segment_traversals(robot.name, k, env)
+            for k, env in enumerate(robot.environment.sections)]
+
+
+def _max_traversals(robot: Robot) -> int:
+    """Traversals of the robot's most-worn segment, any section.
+
+    Asked of the store as its top segment, one row, not as every section's counts: this
+    is read after every task.
+    """
+    top = robot.store.top_segments(robot.name, limit=1)
+    return int(top[0]["traversals"]) if top else 0
+
+
+def _maintenance_due(robot: Robot, segment_limit: int | None, motor_limit: int | None
+                     ) -> bool:
+    """Whether the most-worn segment or motor has reached its limit (``None``: no limit)."""
+    if segment_limit is not None and _max_traversals(robot) >= segment_limit:
+        return True
+    return (motor_limit is not None
+            and int(robot.store.motor_steps(robot.name).max()) >= motor_limit)
+
+
+def _wear_summary(robot: Robot) -> dict[str, Any]:
+    """The wear now: most-worn segment, mean traversals over all segments, motor steps."""
+    traversals = _traversals(robot)
+    return {"max_segment_wear": max(int(tr.max()) for tr in traversals),
+            "mean_segment_wear": float(np.mean(np.concatenate(traversals))),
+            "motor_steps": robot.store.motor_steps(robot.name).tolist()}
+
+
+def _path_metrics(genv: GlobalEnvironment, moves: list[dict[str, Any]]
+                  ) -> tuple[float | None, float]:
+    """From the recorded moves: the ratio of distinct paths among repeated tasks (same
+    section, start and goal; ``None`` if none repeats) and the mean distance walked beyond
+    the shortest (0 where the environments are too large for a table of shortest paths).
+    """
+    lengths = [env.edge_lengths() for env in genv.sections]
+    shortest = [dijkstra(env.to_scipy(lengths[k])) if env.n_points <= 5000 else None
+                for k, env in enumerate(genv.sections)]
+    pairs: dict[tuple[int, int, int], set[tuple[int, ...]]] = defaultdict(set)
+    occurrences: dict[tuple[int, int, int], int] = defaultdict(int)
+    extra: list[float] = []
+    for move in moves:
+        walked, best = 0.0, 0.0
+        for k, (env, path) in enumerate(zip(genv.sections, move["paths"])):
+            key = (k, path[0], path[-1])  # an executed path ends at its task's goal
+            occurrences[key] += 1
+            pairs[key].add(tuple(path))
+            if len(path) > 1:
+                p = np.asarray(path)
+                walked += float(lengths[k][env.edge_ids(p[:-1], p[1:])].sum())
+            table = shortest[k]
+            if table is not None:
+                best += float(table[path[0], path[-1]])
+        if best > 0:
+            extra.append(walked / best - 1.0)
+    repeated = [k for k, n in occurrences.items() if n > 1]
+    ratio = (sum(len(pairs[k]) for k in repeated) /
+             sum(occurrences[k] for k in repeated)) if repeated else None
+    return ratio, max(0.0, float(np.mean(extra))) if extra else 0.0
 
 
 def default_compare_settings() -> list[Setting]:

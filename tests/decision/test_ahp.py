@@ -1,6 +1,3 @@
-import csv
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -13,10 +10,10 @@ from crplan.decision.ahp import (
     parse_matrix,
     preset_weights,
     prioritised_criteria,
+    table3_presets,
 )
 from crplan.errors import AHPError, InconsistentJudgements
 
-DATA = Path(__file__).parents[1] / "data"
 PAPER = "1,3,5;1/3,1,9;1/5,1/9,1"
 
 
@@ -45,15 +42,72 @@ def test_geometric_mean_option():
 
 
 def test_random_index_table():
-    assert RANDOM_INDEX == (0, 0, 0.58, 0.90, 1.12, 1.24, 1.32, 1.41, 1.45, 1.49)
+    """Saaty's RI(n) is the mean CI of random reciprocal matrices whose judgements are
+    drawn uniformly from the 17 values 1/9..1/2, 1, 2..9: recompute it by simulation.
+    Saaty's early simulations used few matrices; at n = 3 his 0.58 is known to sit above
+    the large-sample mean (about 0.52), elsewhere within 0.03 of it."""
+    scale = np.array([1 / v for v in range(9, 1, -1)] + list(range(1, 10)), dtype=float)
+    rng = np.random.default_rng(1980)
+    assert len(RANDOM_INDEX) == 10
+    for n in range(1, 11):
+        upper = np.triu_indices(n, 1)
+        a = np.ones((10_000, n, n))
+        v = rng.choice(scale, (10_000, len(upper[0])))
+        a[:, upper[0], upper[1]] = v
+        a[:, upper[1], upper[0]] = 1 / v
+        mean_ci = ((np.linalg.eigvals(a).real.max(axis=1) - n) / max(n - 1, 1)).mean()
+        tolerance = 0.07 if n == 3 else 0.035
+        assert RANDOM_INDEX[n - 1] == pytest.approx(mean_ci, abs=tolerance), n
+    assert RANDOM_INDEX[:2] == (0, 0)  # every 1x1 and 2x2 reciprocal matrix is consistent
+    assert all(x < y for x, y in zip(RANDOM_INDEX[2:], RANDOM_INDEX[3:]))
+
+
+@pytest.mark.parametrize("n", range(3, 11))
+@pytest.mark.parametrize("a", [2.0, 9.0])
+def test_cr_of_matrices_with_a_known_lambda_max(n, a):
+    """A circulant reciprocal matrix with first row (1, a, 1, ..., 1, 1/a) has equal row
+    sums n - 2 + a + 1/a, and a positive matrix's Perron root is its common row sum (the
+    eigenvector is all ones): so lambda_max, CI and equal weights are known by hand, and
+    CR = CI / RI(n) must use RI's entry for this n."""
+    first = np.ones(n)
+    first[1], first[-1] = a, 1 / a
+    m = np.array([np.roll(first, i) for i in range(n)])
+    r = ahp_weights(m, [f"c{i}" for i in range(n)], allow_inconsistent=True)
+    ci = (a + 1 / a - 2) / (n - 1)
+    assert r.lambda_max == pytest.approx(n - 2 + a + 1 / a, rel=1e-9)
+    assert r.weights == pytest.approx(np.full(n, 1 / n), rel=1e-9)
+    assert r.ci == pytest.approx(ci, rel=1e-9)
+    assert r.cr == pytest.approx(ci / RANDOM_INDEX[n - 1], rel=1e-9)
+
+
+#: Table 3's order of combinations (paper §5.1): each criterion alone, then each pair,
+#: then each triple, in the order distance, motor, mechanical, accuracy; 15 is all four.
+TABLE3_PRIORITISED = (
+    [("distance",), ("motor",), ("mechanical",), ("accuracy",)]
+    + [("distance", "motor"), ("distance", "mechanical"), ("distance", "accuracy"),
+       ("motor", "mechanical"), ("motor", "accuracy"), ("mechanical", "accuracy")]
+    + [("distance", "motor", "mechanical"), ("distance", "motor", "accuracy"),
+       ("distance", "mechanical", "accuracy"), ("motor", "mechanical", "accuracy")]
+)
 
 
 def test_table3_presets_match_the_paper_file():
-    rows = list(csv.DictReader((DATA / "table3_weights.csv").open()))
-    assert len(rows) == 15
-    for r in rows:
-        assert preset_weights(int(r["combination"])).tolist() == [float(r[c]) for c in CRITERIA]
+    """Combinations 1-14 are AHP results of judgement 9 for each prioritised criterion
+    over each other one (SPEC §4), printed to 3 decimals; 15 is 1, 1, 1, 1 (kept
+    unnormalised). Recomputed from the judgements, not read from a copy of the file."""
+    assert CRITERIA == ("distance", "motor", "mechanical", "accuracy")
+    for combination, prioritised in enumerate(TABLE3_PRIORITISED, start=1):
+        judgements = {(p, o): 9.0 for p in prioritised for o in CRITERIA
+                      if o not in prioritised}
+        m = matrix_from_judgements(judgements, CRITERIA, fill_equal=True)
+        w = ahp_weights(m, CRITERIA).weights
+        # by hand: the matrix is consistent, k prioritised criteria get 9 / (9k + 4 - k)
+        k = len(prioritised)
+        by_hand = [(9 if c in prioritised else 1) / (8 * k + 4) for c in CRITERIA]
+        assert w == pytest.approx(by_hand, rel=1e-9)
+        assert preset_weights(combination).tolist() == np.round(w, 3).tolist(), combination
     assert preset_weights(15).tolist() == [1, 1, 1, 1]
+    assert sorted(table3_presets()) == list(range(1, 16))
 
 
 @pytest.mark.parametrize("combination", range(1, 15))

@@ -150,25 +150,58 @@ def test_indexed_and_lazy_heaps_expand_the_same_points(monkeypatch, kind):
     assert results[0] == results[1]
 
 
-def test_kernel_accuracy_term_is_bitwise_the_terminal_array():
-    """The paper's A* gets the same priorities from the kernel's own |p - goal| as from
-    the objective's terminal array: the very same floating-point values."""
-    from crplan.planners.graph_search import fast_best_first
+def _astar_twins(obj, s, g):
+    """The paper's A* compiled (the accuracy term computed in the kernel) and in plain
+    Python (the accuracy term read from ``MultiFitness.terminal``)."""
+    rng = np.random.default_rng(0)
+    fast = make_planner("astar").plan_section(obj, s, g, rng)
+    slow = make_planner("astar", compiled=False).plan_section(obj, s, g, rng)
+    return (fast.path, fast.expansions), (slow.path, slow.expansions)
 
-    env = ENVS[(1, 35)]
-    rng = np.random.default_rng(7)
-    for _ in range(20):
-        g = int(rng.integers(env.n_points))
-        goal_point = env.points[g] + rng.normal(0, 5, 3)
-        obj = MultiFitness(env, rng.uniform(0.01, 1, 4), goal_point)
-        scale = obj.terminal_distance_scale()
-        for n in rng.integers(env.n_points, size=10).tolist():
-            # a one-point path's F is its terminal cost: ask the kernel for it
-            _, cost, _ = fast_best_first(np.zeros(env.n_edges), env, n, n)
-            d = env.points[n] - goal_point
-            e = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-            assert obj.terminal_all()[n] == scale * e
-            assert cost == 0.0
+
+def test_kernel_accuracy_term_is_bitwise_the_terminal_array():
+    """The compiled A* computes ``w_acc |p - goal point|`` itself for each point it
+    evaluates; its plain twin reads :meth:`MultiFitness.terminal`. Only the very same
+    floating-point values give the same priorities, hence the same FIFO ties, the same
+    path and the same expansions, on searches whose ties hang on the last bit: with the
+    accuracy term alone and the goal point on the grid, Environment 1 (symmetric under
+    x -> -x, y -> -y, x <-> y) is full of exact ties, and a terminal array one ulp off at
+    a random half of the points changes some results (checked below, so that the cases
+    keep their teeth). Goal points off the grid and all four criteria then check the
+    kernel's target and scale."""
+    from crplan.decision.criteria import CustomCriterion, paper_criteria
+
+    tie_cases = nudged_differ = 0
+    for m in (70, 35, 14, 10):
+        env = build_environment(1, SectionParameters(steps_per_move=m))
+        rng = np.random.default_rng(m)
+        for _ in range(100):
+            s, g = (int(x) for x in rng.choice(env.n_points, size=2, replace=False))
+            obj = MultiFitness(env, [0, 0, 0, 1], env.points[g])
+            assert obj.terminal_distance_scale() == 1.0  # the kernel computes the term
+            fast, slow = _astar_twins(obj, s, g)
+            assert fast == slow, (m, s, g)
+            tie_cases += 1
+            # the plain search on a terminal array one ulp up at half of the points
+            nudged = obj.terminal(None).copy()
+            half = rng.random(env.n_points) < 0.5
+            nudged[half] = np.nextafter(nudged[half], np.inf)
+            off = CustomCriterion("accuracy", terminal=lambda e, p, n, t=nudged: t[n])
+            obj_off = MultiFitness(env, [0, 0, 0, 1], env.points[g],
+                                   criteria=[*paper_criteria()[:3], off])
+            r = make_planner("astar", compiled=False).plan_section(obj_off, s, g, rng)
+            nudged_differ += (r.path, r.expansions) != slow
+    assert nudged_differ >= 5, (nudged_differ, tie_cases)
+    for key in sorted(ENVS):
+        env = ENVS[key]
+        rng = np.random.default_rng(key[0] * 100 + key[1])
+        for _ in range(15):
+            s, g = (int(x) for x in rng.choice(env.n_points, size=2, replace=False))
+            goal_point = env.points[g] + rng.normal(0, 5, 3)
+            obj = MultiFitness(env, rng.uniform(0.01, 1, 4), goal_point)
+            assert obj.terminal_distance_scale() is not None
+            fast, slow = _astar_twins(obj, s, g)
+            assert fast == slow, (key, s, g)
 
 
 @settings(max_examples=60, deadline=None)

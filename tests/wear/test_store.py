@@ -1,10 +1,11 @@
 import json
 import os
+import queue
 import signal
 import sqlite3
 import subprocess
 import sys
-import time
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -78,17 +79,19 @@ def test_refused_moves_change_nothing(store, env2):
 
 
 def test_motor_range_is_checked_before_writing(store, env2, monkeypatch):
-    import crplan.wear.store as ws
-
     before = store.export()
+    half = env2.section.motor_range // 2
+    assert half == 350  # the paper's motors: +-350 steps
     bad = env2.motor1_first_coordinates.copy()
-    bad[31] = [6, 0]  # pretend point 31 lies beyond +-350 steps
+    bad[31] = [6, 0]  # pretend point 31 lies 6 moves of 70 steps out: beyond +-350
     monkeypatch.setattr(env2, "motor1_first_coordinates", bad)
-    with pytest.raises(MotorRangeError, match="350"):
+    with pytest.raises(MotorRangeError, match=rf"section 1 .* beyond \+-{half} steps"):
         store.execute("r", [env2, env2], Move(paths=[[30, 31], [30]]))
     monkeypatch.undo()
     assert store.export() == before
-    assert ws  # module imported for the monkeypatch target's sake
+    # the same move with point 31 where it is: accepted, so the range was the refusal
+    store.execute("r", [env2, env2], Move(paths=[[30, 31], [30]]))
+    assert store.motor_steps("r").tolist() == [[70, 0], [0, 0]]
 
 
 def test_missing_robot_foreign_file_newer_schema(tmp_path, store):
@@ -133,27 +136,72 @@ def test_export_is_json(store, env2):
     assert data["robots"][0]["motor_steps"] == [[70, 0], [0, 0]]
 
 
-def _spawn(db, n, seed):
+def _spawn(db, n, seed, *options):
     env = dict(os.environ)
-    return subprocess.Popen([sys.executable, str(WORKER), str(db), "r", str(n), str(seed)],
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return subprocess.Popen([sys.executable, str(WORKER), str(db), "r", str(n), str(seed),
+                             *options], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+
+
+class _Lines:
+    """A child's stdout, line by line, read on a thread: a child that hangs or dies fails
+    the test with its stderr instead of hanging it (the timeout is a guard, never the
+    means of synchronising)."""
+
+    def __init__(self, proc):
+        self.proc = proc
+        self.lines = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.put(line.decode().strip())
+        self.lines.put(None)
+
+    def expect(self, text):
+        try:
+            line = self.lines.get(timeout=120)
+        except queue.Empty:
+            line = "(nothing within 120 s)"
+        if line != text:
+            self.proc.kill()
+            _, err = self.proc.communicate()
+            pytest.fail(f"child wrote {line!r}, expected {text!r}; stderr: {err.decode()}")
 
 
 def test_sigkill_never_leaves_a_half_recorded_move(tmp_path, env2):
+    """SIGKILL at moments chosen from the child's own reports, never from sleeps: inside
+    the transaction of a move, with everything written but not committed (``--hold-at``),
+    and while the child runs on after N committed moves. Afterwards the store holds
+    exactly the committed moves, each complete, and the totals, segment counts and pose
+    they imply."""
     db = tmp_path / "crash.db"
     with WearStore.create(db) as s:
         s.add_robot("r", env2, sections=2)
     rng = np.random.default_rng(7)
-    counts = []
-    for k in range(20):
-        proc = _spawn(db, -1, k)
-        time.sleep(float(rng.uniform(0.4, 0.9)))  # import time plus some executed moves
+    committed = 0
+    for k in range(12):
+        hold = k % 2 == 0
+        n = int(rng.integers(0, 10)) if hold else int(rng.integers(1, 10))
+        proc = _spawn(db, -1, k, "--report", *(["--hold-at", str(n)] if hold else []))
+        lines = _Lines(proc)
+        for _ in range(n):
+            lines.expect("moved")
+        if hold:
+            lines.expect("holding")
+            with WearStore.open(db) as s:  # the held move is invisible to others
+                assert s.move_count("r") == committed + n
         proc.send_signal(signal.SIGKILL)
         proc.wait()
+        assert proc.returncode == -signal.SIGKILL
         with WearStore.open(db) as s:
-            counts.append(assert_consistent(s, "r", [env2, env2]))
-    assert counts[-1] > 20  # the children really were killed mid-work, many times over
-    assert len(set(counts)) > 10
+            count = assert_consistent(s, "r", [env2, env2])
+        if hold:  # written, not committed: gone, and nothing else is
+            assert count == committed + n
+        else:  # killed anywhere in a later move, or between two
+            assert count >= committed + n
+        committed = count
+    assert committed >= 12
 
 
 def test_four_processes_lose_no_update(tmp_path, env2):

@@ -82,9 +82,9 @@ def test_motor_range_is_checked_before_writing(store, env2, monkeypatch):
     before = store.export()
     half = env2.section.motor_range // 2
     assert half == 350  # the paper's motors: +-350 steps
-    bad = env2.motor1_first_coordinates.copy()
-    bad[31] = [6, 0]  # pretend point 31 lies 6 moves of 70 steps out: beyond +-350
-    monkeypatch.setattr(env2, "motor1_first_coordinates", bad)
+    bad = [table.copy() for table in env2.motor_position_tables()]
+    bad[0][31] = [6 * 70, 0]  # pretend point 31 lies 6 moves of 70 steps out: beyond +-350
+    monkeypatch.setattr(env2, "motor_position_tables", lambda: tuple(bad))
     with pytest.raises(MotorRangeError, match=rf"section 1 .* beyond \+-{half} steps"):
         store.execute("r", [env2, env2], Move(paths=[[30, 31], [30]]))
     monkeypatch.undo()
@@ -158,50 +158,71 @@ class _Lines:
             self.lines.put(line.decode().strip())
         self.lines.put(None)
 
-    def expect(self, text):
+    def next(self, expected=("holding", "moved")):
+        """The next line, which must be one of ``expected``."""
         try:
             line = self.lines.get(timeout=120)
         except queue.Empty:
             line = "(nothing within 120 s)"
-        if line != text:
+        if line not in expected:
             self.proc.kill()
             _, err = self.proc.communicate()
-            pytest.fail(f"child wrote {line!r}, expected {text!r}; stderr: {err.decode()}")
+            pytest.fail(f"child wrote {line!r}, expected {' or '.join(expected)}; stderr: "
+                        f"{err.decode()}")
+        return line
+
+    def expect(self, text):
+        self.next((text,))
+
+
+def _kill(proc):
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
 
 
 def test_sigkill_never_leaves_a_half_recorded_move(tmp_path, env2):
-    """SIGKILL at moments chosen from the child's own reports, never from sleeps: inside
-    the transaction of a move, with everything written but not committed (``--hold-at``),
-    and while the child runs on after N committed moves. Afterwards the store holds
-    exactly the committed moves, each complete, and the totals, segment counts and pose
-    they imply."""
+    """SIGKILL at moments chosen from the child's own reports, never from sleeps: before
+    each SQL statement of a move in turn (``--hold-at K S``: the first kill comes before
+    the move's first statement, the last after its commit), and a few times while the
+    child runs on after N committed moves. After each kill the store holds exactly the
+    committed moves, each complete, and the totals, segment counts and pose they
+    imply."""
     db = tmp_path / "crash.db"
     with WearStore.create(db) as s:
         s.add_robot("r", env2, sections=2)
-    rng = np.random.default_rng(7)
     committed = 0
-    for k in range(12):
-        hold = k % 2 == 0
-        n = int(rng.integers(0, 10)) if hold else int(rng.integers(1, 10))
-        proc = _spawn(db, -1, k, "--report", *(["--hold-at", str(n)] if hold else []))
+    for statement in range(1, 100):  # the move's statements in turn, until it completes
+        before = statement % 3  # moves committed before the held one
+        proc = _spawn(db, -1, statement, "--report", "--hold-at", str(before), str(statement))
+        lines = _Lines(proc)
+        for _ in range(before):
+            lines.expect("moved")
+        complete = lines.next() == "moved"
+        if complete:
+            lines.expect("complete")
+        with WearStore.open(db) as s:  # what others see of a move under way: nothing
+            assert s.move_count("r") == committed + before + complete
+        _kill(proc)
+        with WearStore.open(db) as s:
+            count = assert_consistent(s, "r", [env2, env2])
+        assert count == committed + before + complete, statement
+        committed = count
+        if complete:
+            break
+    assert statement > 5  # (BEGIN, reads and writes, COMMIT: there were statements to stop at)
+    rng = np.random.default_rng(7)
+    for k in range(4):
+        n = int(rng.integers(1, 10))
+        proc = _spawn(db, -1, 100 + k, "--report")
         lines = _Lines(proc)
         for _ in range(n):
             lines.expect("moved")
-        if hold:
-            lines.expect("holding")
-            with WearStore.open(db) as s:  # the held move is invisible to others
-                assert s.move_count("r") == committed + n
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
-        assert proc.returncode == -signal.SIGKILL
+        _kill(proc)  # anywhere in a later move, or between two
         with WearStore.open(db) as s:
             count = assert_consistent(s, "r", [env2, env2])
-        if hold:  # written, not committed: gone, and nothing else is
-            assert count == committed + n
-        else:  # killed anywhere in a later move, or between two
-            assert count >= committed + n
+        assert count >= committed + n
         committed = count
-    assert committed >= 12
 
 
 def test_four_processes_lose_no_update(tmp_path, env2):

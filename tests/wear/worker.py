@@ -1,13 +1,16 @@
 """A child process that executes random plans against a wear store (for crash and
 concurrency tests).
 
-Usage: ``python worker.py DB ROBOT N SEED [--report] [--hold-at K]`` (``N < 0``: forever).
+Usage: ``python worker.py DB ROBOT N SEED [--report] [--hold-at K S]`` (``N < 0``:
+forever).
 
 ``--report`` prints ``moved`` on stdout after each committed move, so that a parent can
-follow the child's progress instead of guessing it from the time. ``--hold-at K`` stops
-the child inside the transaction of its move K (counted from 0), after every write and
-just before ``COMMIT``: it prints ``holding`` and waits for a signal there, so a parent
-can kill it with a move written but not committed.
+follow the child's progress instead of guessing it from the time. ``--hold-at K S``
+stops the child inside its move K (counted from 0; one step per section, so always the
+same SQL statements): just before the S-th SQL statement the store's connection runs
+for it (counted from 1), the child prints ``holding`` and waits there for a signal. If
+the move needs fewer statements, the child prints ``moved`` and ``complete`` after it
+and waits then. A parent kills it where it waits.
 """
 
 import signal
@@ -24,14 +27,22 @@ def main() -> None:
     db, robot_name, n, seed = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
     options = sys.argv[5:]
     report = "--report" in options
-    hold_at = int(options[options.index("--hold-at") + 1]) if "--hold-at" in options else -1
-    holding = [False]  # set while the move to hold at is being executed
+    hold_at, hold_statement = -1, 0
+    if "--hold-at" in options:
+        i = options.index("--hold-at")
+        hold_at, hold_statement = int(options[i + 1]), int(options[i + 2])
+    statements = [-1]  # statements of the held move so far; -1: not in it
+
+    def wait_for_a_signal(line: str) -> None:
+        print(line, flush=True)
+        while True:  # until the parent's SIGKILL
+            signal.pause()
 
     def on_statement(sql: str) -> None:
-        if holding[0] and sql.strip().upper().startswith("COMMIT"):
-            print("holding", flush=True)
-            while True:  # until the parent's SIGKILL
-                signal.pause()
+        if statements[0] >= 0:
+            statements[0] += 1
+            if statements[0] == hold_statement:
+                wait_for_a_signal("holding")
 
     real_connect = sqlite3.connect
 
@@ -51,22 +62,27 @@ def main() -> None:
         # pose can change between reading it and executing (other writers): retry then.
         pose = robot.pose
         paths = []
+        held = done == hold_at
         for env, start in zip(envs, pose):
             path = [int(start)]
-            for _ in range(int(rng.integers(1, 6))):
+            for _ in range(1 if held else int(rng.integers(1, 6))):
                 nb = env.neighbours(path[-1])
                 path.append(int(nb[rng.integers(len(nb))]))
             paths.append(path)
-        holding[0] = done == hold_at
+        statements[0] = 0 if held else -1
         try:
             store.execute(robot_name, envs, Move(paths=paths, planner="worker"))
         except Exception as exc:  # another process moved the robot first
             if "nothing recorded" not in str(exc):
                 raise
             continue
+        finally:
+            statements[0] = -1
         done += 1
         if report:
             print("moved", flush=True)
+        if held:
+            wait_for_a_signal("complete")
     store.close()
 
 

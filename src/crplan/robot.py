@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from crplan.decision.criteria import SectionWear
-from crplan.decision.objective import Weights
 from crplan.geometry.cache import load_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
-from crplan.planners.base import Planner, PlanResult
-from crplan.planners.robot_plan import plan_robot
 from crplan.wear.store import Move, WearStore
+
+if TYPE_CHECKING:  # the planners are imported when a robot first plans
+    import numpy as np
+
+    from crplan.decision.criteria import Criterion
+    from crplan.decision.objective import Weights
+    from crplan.planners.base import Planner, PlanResult
 
 
 class Robot:
@@ -66,11 +69,16 @@ class Robot:
         rng: np.random.Generator | None = None,
         use_wear: bool = True,
         candidates: int = 5,
+        criteria: Sequence[Criterion | str] | None = None,
     ) -> PlanResult:
-        """Plan from the current pose, with the stored wear feeding the criteria."""
+        """Plan from the current pose, with the stored wear feeding the criteria
+        (objects or registry names, one weight each; default the paper's four)."""
+        from crplan.planners.robot_plan import plan_robot
+
         return plan_robot(
             self.environment, planner, self.pose, goal, weights, goal_point=goal_point,
             wear=self.wear() if use_wear else None, seed=seed, rng=rng, candidates=candidates,
+            criteria=criteria,
         )
 
     def execute(self, result: PlanResult) -> int:

@@ -60,7 +60,7 @@ def test_tip_and_nearest(capsys):
     (["env", "check-path", "--path", ""], "at least one"),
     (["env", "tip", "--sections", "2", "--index", "1,2,3"], "expected 2 indices"),
     (["env", "nearest", "--point", "1,2"], "X,Y,Z"),
-    (["env", "info", "--env", "3"], "invalid choice"),
+    (["env", "info", "--env", "3"], "environment '3': expected one of"),  # parse_kind's
     (["ahp", "--matrix", "1,3,5;1/3,1,9;1/5,1/9,1"], "consistency ratio 0.280"),
     (["ahp", "--matrix", "1,3;3,1"], "not reciprocal"),
     (["ahp", "--judgement", "distance:speed=3"], "speed"),
@@ -125,3 +125,43 @@ def test_console_script_help():
     out = subprocess.run([sys.executable, "-m", "crplan.cli.main", "--help"],
                          capture_output=True, text=True, check=True).stdout
     assert "plan" in out and "ahp" in out and "wear" in out
+
+
+def test_plan_with_criteria_by_name(capsys):
+    code, out, _ = run(capsys, "plan", "--env", "2", "--goal", "40,20", "--planner", "optimal",
+                       "--criteria", "distance,accuracy", "--weights", "1,1", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["weights"] == [1.0, 1.0]
+    assert set(d["sections"][0]["criteria"]) == {"distance", "accuracy"}
+    code, _, err = run(capsys, "plan", "--goal", "3,14", "--criteria", "distance,speed")
+    assert code == 2 and "criterion 'speed'" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "plan", "--goal", "3,14", "--criteria", "distance", "--preset", "3")
+    assert code == 2 and "preset 3" in err
+
+
+def _compare(capsys, *extra):
+    return run(capsys, "lifetime", "compare", "--env", "2", "--tasks", "40", "--segment-limit",
+               "4", "--setting", "astar:0.1,0.3,0.5,0.1:mech", "--setting",
+               "optimal:2,0,0,0:short", "--setting", "wear-spreading", "--json",
+               "--no-progress", *extra)
+
+
+def test_lifetime_baseline_is_explicit(capsys):
+    code, out, _ = _compare(capsys)  # default: the distance-only optimal setting
+    rows = {r["setting"]: r for r in json.loads(out)}
+    assert code == 0
+    short = rows["short"]["tasks_to_maintenance"]
+    assert short and rows["short"]["maintenance_ratio_vs_shortest"] == 1.0
+    for r in rows.values():
+        if r["tasks_to_maintenance"]:
+            assert r["maintenance_ratio_vs_shortest"] == r["tasks_to_maintenance"] / short
+    code, out, _ = _compare(capsys, "--baseline", "mech")
+    rows = {r["setting"]: r for r in json.loads(out)}
+    assert code == 0 and rows["mech"]["maintenance_ratio_vs_shortest"] == 1.0
+    code, _, err = _compare(capsys, "--baseline", "ghost")
+    assert code == 2 and "baseline 'ghost'" in err and "'short'" in err
+
+
+def test_env_accepts_registered_kinds_as_text(capsys):
+    code, out, _ = run(capsys, "env", "info", "--env", " 2", "--json")
+    assert code == 0 and json.loads(out)["points"] == 61

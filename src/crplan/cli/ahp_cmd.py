@@ -4,17 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from crplan.cli.common import emit
-from crplan.decision.ahp import (
-    CRITERIA,
-    ahp_weights,
-    check_criteria_names,
-    matrix_from_judgements,
-    parse_matrix,
-    preset_weights,
-)
+from crplan.decision.criteria import DEFAULT_CRITERIA as CRITERIA
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -42,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_ahp(args: argparse.Namespace) -> int:
+    from crplan.app.weights import ahp_from_judgements
+    from crplan.decision.ahp import ahp_weights, check_criteria_names, parse_matrix, preset_weights
+
     if args.preset is not None:
         w = preset_weights(args.preset)
         data = {"criteria": list(CRITERIA), "weights": [float(x) for x in w],
@@ -49,17 +43,18 @@ def cmd_ahp(args: argparse.Namespace) -> int:
                 "preset": args.preset}
         emit(data, args.json, ", ".join(f"{c} {x:.3f}" for c, x in zip(CRITERIA, w)))
         return 0
+    options = {"method": args.method, "allow_inconsistent": args.allow_inconsistent,
+               "allow_outside_scale": args.allow_outside_scale}
     if args.matrix is not None:
         a = parse_matrix(args.matrix)
-        crit = (args.criteria.split(",") if args.criteria else
-                (list(CRITERIA) if a.shape[0] == 4 else [f"c{i + 1}" for i in range(a.shape[0])]))
+        crit = (args.criteria.split(",") if args.criteria else (
+            list(CRITERIA) if a.shape[0] == len(CRITERIA)
+            else [f"c{i + 1}" for i in range(a.shape[0])]))
+        r = ahp_weights(a, crit, **options)
     else:
         crit = args.criteria.split(",") if args.criteria else list(CRITERIA)
         check_criteria_names(crit, CRITERIA if not args.criteria else None)
-        a = matrix_from_judgements(args.judgement, crit, fill_equal=args.fill_equal)
-    r = ahp_weights(np.asarray(a), crit, method=args.method,
-                    allow_inconsistent=args.allow_inconsistent,
-                    allow_outside_scale=args.allow_outside_scale)
+        r = ahp_from_judgements(args.judgement, crit, fill_equal=args.fill_equal, **options)
     text = [", ".join(f"{c} {w:.3f}" for c, w in zip(r.criteria, r.weights)),
             f"lambda_max {r.lambda_max:.4f}, CI {r.ci:.4f}, CR {r.cr:.4f} "
             f"({'consistent' if r.consistent else 'INCONSISTENT'})"]

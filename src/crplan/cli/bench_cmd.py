@@ -6,11 +6,11 @@ import argparse
 import json
 from pathlib import Path
 
-from crplan.experiments.bench import SUITES, format_tables, machine, run_suites, write
+from crplan.experiments.bench import SUITES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="benchmark suites (paper, resolution, hardware)",
+    p = sub.add_parser("bench", help=f"benchmark suites ({', '.join(SUITES)})",
                        description="Timings of the planners, written as a table. Timings "
                        "are of this machine; the paper's Table 5 is of another.")
     p.add_argument("--suite", choices=SUITES + ("all",), default="all")
@@ -21,6 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from crplan.experiments.bench import format_tables, machine, run_suites, write
+
     suites = list(SUITES) if args.suite == "all" else [args.suite]
     rows = run_suites(suites, quick=args.quick)
     write(rows, Path(args.out))

@@ -1,20 +1,29 @@
-"""Argument parsing helpers shared by the CLI's commands."""
+"""Argument parsing helpers shared by the CLI's commands.
+
+The parser is built from cheap names only (criteria, workspace kinds, planner names);
+what a command needs beyond them is imported when it runs, through :mod:`crplan.app`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
-import numpy as np
-
-from crplan.decision.ahp import CRITERIA, ahp_weights, matrix_from_judgements, preset_weights
+from crplan.app.catalog import parse_criteria
+from crplan.app.session import EnvironmentSpec
+from crplan.app.weights import resolve_weights
+from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
-from crplan.geometry.environments import Environment
-from crplan.geometry.global_environment import COMPOSITIONS, GlobalEnvironment
+from crplan.geometry.environments import parse_kind, workspace_kinds, workspace_name
 from crplan.geometry.section import SectionParameters
+
+if TYPE_CHECKING:
+    from crplan.geometry.environments import Environment
+    from crplan.geometry.global_environment import GlobalEnvironment
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -42,7 +51,7 @@ def float_list(text: str) -> list[float]:
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"{text!r}: expected comma-separated numbers, e.g. 100,50,150") from None
-    if not all(np.isfinite(out)):
+    if not all(math.isfinite(x) for x in out):
         raise argparse.ArgumentTypeError(f"{text!r}: expected finite numbers")
     return out
 
@@ -54,9 +63,30 @@ def point3(text: str) -> list[float]:
     return out
 
 
-def add_environment_args(p: argparse.ArgumentParser, sections: bool = False) -> None:
-    p.add_argument("--env", type=int, choices=(1, 2), default=1,
-                   help="local environment: 1 = two-stage, 2 = diamond (default 1)")
+def workspace_kind(text: str) -> int | str:
+    """An ``--env`` value: a registered workspace kind (see :func:`parse_kind`)."""
+    try:
+        return parse_kind(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def criteria_names(text: str) -> tuple[str, ...]:
+    """A ``--criteria`` value: registry names separated by commas."""
+    try:
+        return parse_criteria(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def kinds_help() -> str:
+    return ", ".join(f"{k} = {workspace_name(k)}" for k in workspace_kinds())
+
+
+def add_environment_args(p: argparse.ArgumentParser, sections: bool = False,
+                         default_kind: int | str = 1) -> None:
+    p.add_argument("--env", type=workspace_kind, default=default_kind,
+                   help=f"local environment: {kinds_help()} (default {default_kind})")
     p.add_argument("--steps-per-move", type=int, default=70,
                    help="motor steps per activation; motor-range/(2*m) must be whole (default 70)")
     p.add_argument("--motor-range", type=int, default=700,
@@ -64,46 +94,46 @@ def add_environment_args(p: argparse.ArgumentParser, sections: bool = False) -> 
     p.add_argument("--radius", type=float, default=140.0, help="section length R in mm")
     if sections:
         p.add_argument("--sections", type=int, default=2, help="number of sections (default 2)")
-        p.add_argument("--composition", choices=COMPOSITIONS, default="translate",
-                       help="how sections stack: translate (paper) or rotate")
+        p.add_argument("--composition", default="translate",
+                       help="how sections stack: translate (the paper's, default) or rotate")
+
+
+def environment_spec(args: argparse.Namespace) -> EnvironmentSpec:
+    """The environment the arguments of :func:`add_environment_args` describe."""
+    return EnvironmentSpec(
+        kind=args.env, sections=getattr(args, "sections", 1),
+        composition=getattr(args, "composition", "translate"),
+        section=SectionParameters(args.radius, args.motor_range, args.steps_per_move))
 
 
 def environment_from(args: argparse.Namespace) -> Environment:
-    from crplan.geometry.cache import load_environment
-
-    return load_environment(
-        args.env, SectionParameters(args.radius, args.motor_range, args.steps_per_move))
+    return environment_spec(args).local()
 
 
 def global_environment_from(args: argparse.Namespace) -> GlobalEnvironment:
-    return GlobalEnvironment.uniform(environment_from(args), args.sections, args.composition)
+    return environment_spec(args).build()
 
 
 def add_weight_args(p: argparse.ArgumentParser, required: bool = False) -> None:
     g = p.add_mutually_exclusive_group(required=required)
     g.add_argument("--preset", type=int, help="Table 3 combination 1..15")
     g.add_argument("--weights", type=float_list,
-                   help="four weights: distance,motor,mechanical,accuracy")
+                   help=f"one weight per criterion, e.g. for the default criteria "
+                   f"{len(DEFAULT_CRITERIA)} weights: {','.join(DEFAULT_CRITERIA)}")
     g.add_argument("--judgement", action="append", metavar="A:B=V",
                    help="AHP judgement, repeatable (unspecified pairs count as equal)")
     p.add_argument("--allow-inconsistent", action="store_true",
                    help="accept judgements whose consistency ratio exceeds 0.1")
 
 
-def weights_from(args: argparse.Namespace, default_preset: int = 15) -> list[float]:
-    if getattr(args, "weights", None) is not None:
-        if len(args.weights) != len(CRITERIA):
-            raise ParameterError(f"weights {args.weights}: expected {len(CRITERIA)} numbers for "
-                                 f"{','.join(CRITERIA)}")
-        if any(w < 0 for w in args.weights):
-            raise ParameterError(f"weights {args.weights}: expected numbers >= 0")
-        return list(args.weights)
-    if getattr(args, "judgement", None):
-        m = matrix_from_judgements(args.judgement, CRITERIA, fill_equal=True)
-        return [float(w) for w in ahp_weights(
-            m, CRITERIA, allow_inconsistent=args.allow_inconsistent).weights]
-    preset = args.preset if getattr(args, "preset", None) is not None else default_preset
-    return [float(w) for w in preset_weights(preset)]
+def weights_from(args: argparse.Namespace,
+                 criteria: Sequence[str] = DEFAULT_CRITERIA) -> list[float]:
+    """The weights the arguments of :func:`add_weight_args` give (every weight 1 when
+    none is given: for the default criteria, Table 3's combination 15)."""
+    return resolve_weights(preset=getattr(args, "preset", None),
+                           judgements=getattr(args, "judgement", None),
+                           weights=getattr(args, "weights", None), criteria=criteria,
+                           allow_inconsistent=getattr(args, "allow_inconsistent", False))
 
 
 def emit(data: Any, as_json: bool, text: str | Sequence[str] | None = None) -> None:
@@ -116,6 +146,8 @@ def emit(data: Any, as_json: bool, text: str | Sequence[str] | None = None) -> N
 
 
 def _jsonable(o: Any) -> Any:
+    import numpy as np
+
     if isinstance(o, np.ndarray):
         return o.tolist()
     if isinstance(o, (np.integer,)):

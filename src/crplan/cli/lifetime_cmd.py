@@ -8,9 +8,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from crplan.cli.common import add_weight_args, emit, weights_from
+from crplan.app.catalog import PLANNER_NAMES
+from crplan.cli.common import add_weight_args, emit, kinds_help, weights_from, workspace_kind
 from crplan.errors import ParameterError
-from crplan.planners import PLANNERS
 
 METRICS = ("tasks", "tasks_to_maintenance", "max_segment_wear", "mean_segment_wear",
            "segment_wear_gini", "motor_steps", "motor_balance", "distinct_path_ratio",
@@ -18,7 +18,8 @@ METRICS = ("tasks", "tasks_to_maintenance", "max_segment_wear", "mean_segment_we
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--env", type=int, choices=(1, 2), default=2)
+    p.add_argument("--env", type=workspace_kind, default=2,
+                   help=f"local environment: {kinds_help()} (default 2)")
     p.add_argument("--sections", type=int, default=2)
     p.add_argument("--tasks", type=int, default=10_000)
     p.add_argument("--segment-limit", type=int, default=500,
@@ -40,39 +41,70 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("mode", nargs="?", choices=("run", "compare"), default="run",
                    help="run one setting (default) or compare several")
     _common(p)
-    p.add_argument("--planner", default="astar", help=f"one of {', '.join(sorted(PLANNERS))}")
+    p.add_argument("--planner", default="astar", help=f"one of {', '.join(PLANNER_NAMES)}")
     add_weight_args(p)
     p.add_argument("--db", help="wear store file to record into (default: in memory)")
     p.add_argument("--setting", action="append", metavar="PLANNER[:w1,w2,w3,w4][:LABEL]",
                    help="compare: a setting, repeatable (default: shortest, ga, astar, "
                    "optimal for combinations 1 and 3, and wear-spreading)")
+    p.add_argument("--baseline", metavar="LABEL",
+                   help="compare: the setting whose tasks to maintenance the others are "
+                   "divided by (default: the first shortest-path setting, i.e. optimal "
+                   "with distance-only weights)")
     p.set_defaults(func=cmd_lifetime)
 
 
 def _parse_setting(text: str) -> Any:
+    """``PLANNER[:w1,w2,w3,w4][:LABEL]`` (weights default to distance only)."""
+    from crplan.app.catalog import registered_planners
+    from crplan.app.weights import check_weights, distance_only_weights
     from crplan.experiments.lifetime import Setting
 
     parts = text.split(":")
     planner = parts[0]
-    if planner not in PLANNERS:
+    if planner not in registered_planners():
         raise ParameterError(f"setting {text!r}: planner {planner!r} is not one of "
-                             f"{', '.join(sorted(PLANNERS))}")
-    weights: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0)
+                             f"{', '.join(registered_planners())}")
+    weights = distance_only_weights()
     if len(parts) > 1 and parts[1]:
         try:
-            weights = tuple(float(x) for x in parts[1].split(","))
-        except ValueError:
-            raise ParameterError(f"setting {text!r}: weights must be four numbers") from None
-        if len(weights) != 4:
-            raise ParameterError(f"setting {text!r}: weights must be four numbers")
+            weights = tuple(check_weights([float(x) for x in parts[1].split(",")]))
+        except (ValueError, ParameterError) as exc:
+            raise ParameterError(f"setting {text!r}: {exc}") from None
     return Setting(planner, weights, parts[2] if len(parts) > 2 else "")
 
 
+def _baseline(settings: list[Any], label: str | None) -> int | None:
+    """The index of the setting the maintenance ratio divides by: the one named
+    ``label``, else the first that plans the shortest path (optimal, distance only)."""
+    from crplan.app.weights import is_distance_only
+
+    if label is not None:
+        names = [s.name for s in settings]
+        if label not in names:
+            raise ParameterError(f"baseline {label!r}: expected one of the settings' labels "
+                                 f"({', '.join(repr(n) for n in names)})")
+        return names.index(label)
+    return next((i for i, s in enumerate(settings)
+                 if s.planner == "optimal" and is_distance_only(s.weights)), None)
+
+
+def _settings(args: argparse.Namespace) -> list[Any]:
+    from crplan.app.catalog import check_planner
+    from crplan.experiments.lifetime import Setting, default_compare_settings
+
+    if args.mode == "run":
+        return [Setting(check_planner(args.planner), tuple(weights_from(args)))]
+    return ([_parse_setting(s) for s in args.setting] if args.setting
+            else default_compare_settings())
+
+
 def cmd_lifetime(args: argparse.Namespace) -> int:
-    from crplan.experiments.lifetime import Setting, default_compare_settings, simulate
+    import numpy as np
+
+    from crplan.app.session import EnvironmentSpec
+    from crplan.experiments.lifetime import simulate
     from crplan.experiments.simulation import random_goals
-    from crplan.geometry.environments import build_environment
-    from crplan.geometry.global_environment import GlobalEnvironment
 
     if args.tasks < 1:
         raise ParameterError(f"tasks {args.tasks}: expected a whole number >= 1")
@@ -80,17 +112,9 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
         raise ParameterError(f"sections {args.sections}: expected a whole number >= 1")
     if args.segment_limit is not None and args.segment_limit < 1:
         raise ParameterError(f"segment-limit {args.segment_limit}: expected >= 1")
-    if args.mode == "run":
-        if args.planner not in PLANNERS:
-            raise ParameterError(f"planner {args.planner!r}: expected one of "
-                                 f"{', '.join(sorted(PLANNERS))}")
-        settings = [Setting(args.planner, tuple(weights_from(args)))]
-    else:
-        settings = ([_parse_setting(s) for s in args.setting] if args.setting
-                    else default_compare_settings())
-    genv = GlobalEnvironment.uniform(build_environment(args.env), args.sections)
-    import numpy as np
-
+    settings = _settings(args)
+    base = _baseline(settings, args.baseline) if args.mode == "compare" else None
+    genv = EnvironmentSpec(args.env, args.sections).build()
     goals = random_goals(genv, args.tasks, np.random.default_rng([args.seed, 7]))
     results = []
     for s in settings:
@@ -100,11 +124,7 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
                                 db=db, goals=goals,
                                 history_every=max(1, args.tasks // 200) if args.out else 0,
                                 progress=not args.no_progress))
-    base = next((r for r in results if r["setting"].startswith("shortest")), None)
-    for r in results:
-        if base and base["tasks_to_maintenance"] and r["tasks_to_maintenance"]:
-            r["maintenance_ratio_vs_shortest"] = (r["tasks_to_maintenance"]
-                                                  / base["tasks_to_maintenance"])
+    _add_maintenance_ratio(results, base)
     if args.out:
         _write(Path(args.out), results, args)
     if args.mode == "run":
@@ -118,8 +138,16 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_maintenance_ratio(results: list[dict[str, Any]], base: int | None) -> None:
+    """Each result's tasks to maintenance over the baseline's (where both are known)."""
+    due = results[base]["tasks_to_maintenance"] if base is not None else None
+    for r in results:
+        if due and r["tasks_to_maintenance"]:
+            r["maintenance_ratio_vs_shortest"] = r["tasks_to_maintenance"] / due
+
+
 def _table(rows: list[dict[str, Any]]) -> str:
-    from crplan.experiments.bench import format_table
+    from crplan.app.tables import format_table
 
     return format_table(rows)
 

@@ -1,5 +1,9 @@
 """The ``crplan`` command. Every :class:`~crplan.errors.CrplanError` becomes one line on
-stderr and exit code 2."""
+stderr and exit code 2.
+
+Each command module registers its parser from cheap names and imports what the command
+needs when it runs, so that a call pays only for its own command.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +11,22 @@ import sys
 from collections.abc import Sequence
 
 from crplan import __version__
-from crplan.cli import ahp_cmd, env_cmd, plan_cmd, wear_cmd
+from crplan.cli import (
+    ahp_cmd,
+    bench_cmd,
+    env_cmd,
+    lifetime_cmd,
+    plan_cmd,
+    reproduce_cmd,
+    wear_cmd,
+    web_cmd,
+)
 from crplan.cli.common import OneLineParser
 from crplan.errors import CrplanError
 
-COMMAND_MODULES = [env_cmd, ahp_cmd, plan_cmd, wear_cmd]
+#: The commands, in the order ``crplan --help`` lists them.
+COMMAND_MODULES = [env_cmd, ahp_cmd, plan_cmd, wear_cmd, reproduce_cmd, lifetime_cmd,
+                   bench_cmd, web_cmd]
 
 
 def build_parser() -> OneLineParser:
@@ -23,20 +38,9 @@ def build_parser() -> OneLineParser:
     p.add_argument("--version", action="version", version=f"crplan {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
                            parser_class=OneLineParser)
-    for module in COMMAND_MODULES + _optional_modules():
+    for module in COMMAND_MODULES:
         module.register(sub)
     return p
-
-
-def _optional_modules() -> list:
-    mods = []
-    for name in ("reproduce_cmd", "lifetime_cmd", "bench_cmd", "web_cmd"):
-        try:
-            mods.append(__import__(f"crplan.cli.{name}", fromlist=["register"]))
-        except ModuleNotFoundError as exc:
-            if exc.name != f"crplan.cli.{name}":
-                raise
-    return mods
 
 
 def main(argv: Sequence[str] | None = None) -> int:

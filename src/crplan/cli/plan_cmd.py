@@ -6,18 +6,19 @@ import argparse
 import json
 import sys
 
+from crplan.app.catalog import PLANNER_NAMES
 from crplan.cli.common import (
     add_environment_args,
     add_weight_args,
+    criteria_names,
     emit,
-    global_environment_from,
+    environment_spec,
     int_list,
     point3,
     weights_from,
 )
+from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
-from crplan.planners import PLANNERS, make_planner
-from crplan.planners.robot_plan import plan_robot
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,7 +35,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--candidates", type=int, default=5,
                    help="alternative goal points tried for --goal-point (default 5)")
     add_weight_args(p)
-    p.add_argument("--planner", default="astar", help=f"one of {', '.join(sorted(PLANNERS))}")
+    p.add_argument("--criteria", type=criteria_names, default=DEFAULT_CRITERIA,
+                   help=f"criteria by name, one weight each (default {','.join(DEFAULT_CRITERIA)})")
+    p.add_argument("--planner", default="astar", help=f"one of {', '.join(PLANNER_NAMES)}")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="planner parameter, e.g. population=100 (repeatable)")
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
@@ -60,38 +63,19 @@ def parse_params(items: list[str]) -> dict[str, object]:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    planner = make_planner(args.planner, **parse_params(args.param))
-    weights = weights_from(args)
-    store = robot = None
-    if args.db or args.robot or args.execute:
-        if not (args.db and args.robot):
-            raise ParameterError("--db and --robot go together (and --execute needs both)")
-        from crplan.robot import Robot
-        from crplan.wear.store import WearStore
+    from crplan.app.session import PlanQuery, Session
 
-        store = WearStore.open(args.db)
-        robot = Robot(store, args.robot)
-        genv = robot.environment
-    else:
-        genv = global_environment_from(args)
-    try:
-        if robot is not None:
-            if args.start is not None and tuple(args.start) != robot.pose:
-                raise ParameterError(f"start {args.start} differs from robot {args.robot!r}'s "
-                                     f"pose {list(robot.pose)}; omit --start with --db")
-            result = robot.plan(planner, args.goal, weights, goal_point=args.goal_point,
-                                seed=args.seed, candidates=args.candidates)
-        else:
-            start = args.start or [genv.sections[0].straight_up] * genv.n_sections
-            result = plan_robot(genv, planner, start, args.goal, weights,
-                                goal_point=args.goal_point, seed=args.seed,
-                                candidates=args.candidates)
-        executed = None
-        if args.execute and robot is not None:
-            executed = robot.execute(result)
-    finally:
-        if store is not None:
-            store.close()
+    if (args.db or args.robot or args.execute) and not (args.db and args.robot):
+        raise ParameterError("--db and --robot go together (and --execute needs both)")
+    query = PlanQuery(planner=args.planner, params=parse_params(args.param), goal=args.goal,
+                      goal_point=args.goal_point, start=args.start,
+                      weights=weights_from(args, args.criteria), seed=args.seed,
+                      candidates=args.candidates, criteria=args.criteria)
+    spec = None if args.db else environment_spec(args)
+    with Session.open(args.db, args.robot, spec) as session:
+        result = session.plan(query)
+        executed = session.execute(result) if args.execute else None
+    genv = session.environment
     data = result.as_dict()
     data["environment"] = genv.sections[0].kind
     if executed is not None:

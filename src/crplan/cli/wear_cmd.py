@@ -6,9 +6,8 @@ import argparse
 import csv
 import io
 
-from crplan.cli.common import add_environment_args, emit, environment_from
+from crplan.cli.common import add_environment_args, emit, environment_spec
 from crplan.errors import ParameterError
-from crplan.wear.store import WearStore
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,14 +42,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_init(args: argparse.Namespace) -> int:
-    env = environment_from(args)
-    with WearStore.create(args.db) as store:
-        store.add_robot(args.robot, env, args.sections, args.composition)
+    from crplan.app.session import Fleet
+
+    Fleet(args.db).add_robot(args.robot, environment_spec(args))
     print(f"robot {args.robot!r} added to {args.db}")
     return 0
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    from crplan.wear.store import WearStore
+
     with WearStore.open(args.db) as store:
         r = store.robot(args.robot)
         steps = store.motor_steps(args.robot)
@@ -71,6 +72,8 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    from crplan.wear.store import WearStore
+
     with WearStore.open(args.db) as store:
         data = store.export()
     if args.format == "json":
@@ -92,6 +95,8 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_reset(args: argparse.Namespace) -> int:
     if not args.yes:
         raise ParameterError("reset forgets all of the robot's history: add --yes to confirm")
+    from crplan.wear.store import WearStore
+
     with WearStore.open(args.db) as store:
         store.reset(args.robot)
     print(f"robot {args.robot!r} reset")

@@ -40,15 +40,12 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.db or args.robot:
         if not (args.db and args.robot):
             raise ParameterError("--db and --robot go together")
-        from crplan.robot import Robot
-        from crplan.wear.store import WearStore
+        from crplan.app.session import Session
 
-        with WearStore.open(args.db) as store:
-            robot = Robot(store, args.robot)
-            genv = robot.environment
-            wear = [store.segment_traversals(args.robot, k, env)
-                    for k, env in enumerate(genv.sections)]
-            pose = pose or list(robot.pose)
+        with Session.of_robot(args.db, args.robot) as session:
+            genv = session.environment
+            wear = session.segment_traversals()
+            pose = pose or list(session.start)
     else:
         genv = global_environment_from(args)
     if pose is not None:

@@ -10,6 +10,9 @@ Suites:
   on the same graph and edge costs, in the same run.
 - ``resolution``: time per plan of every planner against points per arc, with the
   fitted growth exponent.
+- ``startup``: wall time of whole ``crplan`` processes (``--help``, ``env info``, a
+  paper-scale ``plan``) beside a bare ``python -c "import numpy"``, runs interleaved,
+  with each command's median as a ratio to the baseline's.
 """
 
 from __future__ import annotations
@@ -26,20 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from crplan.decision.ahp import preset_weights
-from crplan.decision.objective import MultiFitness
+from crplan.app.tables import format_table
 from crplan.errors import ParameterError
-from crplan.experiments.paper import paper_table5_average
-from crplan.geometry.cache import load_environment
-from crplan.geometry.environments import build_environment
-from crplan.geometry.global_environment import GlobalEnvironment
-from crplan.geometry.section import SectionParameters
-from crplan.planners import make_planner
-from crplan.planners.graph_search import prepare_search
-from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
-from crplan.planners.robot_plan import plan_robot
 
-SUITES = ("paper", "hardware", "resolution")
+# The suites import the planners when they run: ``crplan bench`` is registered with the
+# CLI's parser, which is built for every command and must stay cheap to import.
+
+SUITES = ("paper", "hardware", "resolution", "startup")
 PAPER_START = (50, 47, 30, 30)
 PAPER_GOAL = (3, 14, 60, 29)
 
@@ -54,6 +50,13 @@ def _median_time(fn: Callable[[], Any], repeat: int) -> float:
 
 
 def suite_paper(repeat: int = 100) -> list[dict[str, Any]]:
+    from crplan.decision.ahp import preset_weights
+    from crplan.experiments.paper import paper_table5_average
+    from crplan.geometry.environments import build_environment
+    from crplan.geometry.global_environment import GlobalEnvironment
+    from crplan.planners import make_planner
+    from crplan.planners.robot_plan import plan_robot
+
     rows = []
     paper = paper_table5_average()
     for env_kind in (1, 2):
@@ -143,6 +146,11 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 50
                    ) -> list[dict[str, Any]]:
     """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
     2-section nearest configurations."""
+    from crplan.geometry.cache import load_environment
+    from crplan.geometry.global_environment import GlobalEnvironment
+    from crplan.geometry.section import SectionParameters
+    from crplan.planners.graph_search import prepare_search
+
     rows: list[dict[str, Any]] = []
     base = _interpreter_baseline_mb()
     for kind in (1, 2):
@@ -195,24 +203,41 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
     points, so its path may differ). A second ratio counts the time networkx's
     heuristic array takes to build (over every point) in its time.
     """
-    import networkx as nx
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import dijkstra
+    from crplan.decision.ahp import preset_weights
+    from crplan.decision.objective import MultiFitness
 
-    rng = np.random.default_rng(env.kind)
-    w = preset_weights(15)
-    times: dict[str, list[float]] = {k: [] for k in (
-        "objective", "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper",
-        "nx_setup", "nx_paper_setup", "ga-waypoints")}
-    equal, within5, same_paper = 0, 0, 0
-    indptr, nbr, eid = env.adjacency
-    pts = env.points
-    done: list[tuple[int, int, float, list[int]]] = []  # start, goal, optimum, astar path
     # every pair has the same weights and no wear: F's edge costs are built once, as
     # networkx's graph and scipy's matrix are, and each pair only changes the goal (a
     # build's own time is measured apart, after the planners)
-    base = MultiFitness(env, w, env.points[0])
+    base = MultiFitness(env, preset_weights(15), env.points[0])
+    times: dict[str, list[float]] = {k: [] for k in (
+        "objective", "optimal", "astar", "scipy", "nx", "nx_euclid", "nx_paper",
+        "nx_setup", "nx_paper_setup", "ga-waypoints")}
+    done, agree = _time_ours(env, base, pairs, ga_pairs, times)
+    for _, gl, _, _ in done:
+        t = time.perf_counter()
+        MultiFitness(env, base.weights, env.points[gl])
+        times["objective"].append(time.perf_counter() - t)
+    # networkx last, on the same pairs: its graph holds millions of Python objects, which
+    # would otherwise sit in memory (and in the collector's way) while ours are timed
+    agree["same_paper"] = _time_networkx(env, base, done[:min(nx_pairs, pairs)], times)
+    return _peer_rows(env, times, pairs, ga_pairs, agree)
+
+
+def _time_ours(env: Any, base: Any, pairs: int, ga_pairs: int, times: dict[str, list[float]]
+               ) -> tuple[list[tuple[int, int, float, list[int]]], dict[str, int]]:
+    """Time optimal, astar, scipy's dijkstra and ga-waypoints on random start/goal pairs;
+    returns the pairs (start, goal, optimum, astar's path) and the agreement counts."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    from crplan.planners import make_planner
+
+    rng = np.random.default_rng(env.kind)
+    indptr, nbr, eid = env.adjacency
     mat = sp.csr_matrix((base.edge_weight[eid], nbr, indptr), shape=(env.n_points,) * 2)
+    agree = {"equal": 0, "within5": 0}
+    done: list[tuple[int, int, float, list[int]]] = []
     for k in range(max(pairs, ga_pairs)):
         s, gl = (int(x) for x in rng.integers(env.n_points, size=2))
         obj = base.with_goal(env.points[gl])
@@ -229,32 +254,39 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             t = time.perf_counter()
             d = dijkstra(mat, indices=s)
             times["scipy"].append(time.perf_counter() - t)
-            equal += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
+            agree["equal"] += abs(f_opt - d[gl]) <= 1e-6 * max(1.0, f_opt)
         if k < ga_pairs:
             t = time.perf_counter()
             p_ga = make_planner("ga-waypoints").plan_section(obj, s, gl, rng).path
             times["ga-waypoints"].append(time.perf_counter() - t)
-            within5 += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
+            agree["within5"] += obj.evaluate(p_ga).fitness <= 1.05 * f_opt + 1e-9
         done.append((s, gl, f_opt, p_astar))
-    for _, gl, _, _ in done:
-        t = time.perf_counter()
-        MultiFitness(env, w, env.points[gl])
-        times["objective"].append(time.perf_counter() - t)
-    # networkx last, on the same pairs: its graph holds millions of Python objects, which
-    # would otherwise sit in memory (and in the collector's way) while ours are timed
-    graph = env.to_networkx(base.edge_weight)
-    for s, gl, f_opt, p_astar in done[:min(nx_pairs, pairs)]:
-        obj = base.with_goal(env.points[gl])
+    return done, agree
 
+
+def _time_networkx(env: Any, base: Any, done: list[tuple[int, int, float, list[int]]],
+                   times: dict[str, list[float]]) -> int:
+    """Time networkx's ``astar_path`` with each heuristic on the pairs ``done``; returns
+    how often its paper-heuristic path equals our A*'s."""
+    import networkx as nx
+
+    from crplan.planners.graph_search import heuristic_values
+    from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
+
+    graph = env.to_networkx(base.edge_weight)
+    pts = env.points
+    same_paper = 0
+    for s, gl, f_opt, p_astar in done:
+        obj = base.with_goal(env.points[gl])
         # each peer's heuristic is prepared outside its timer: the search alone is timed
         # (the arrays' own time is kept apart, for the ratios that include it)
         t = time.perf_counter()
-        h_same = admissible_heuristic(obj, gl)
+        h_same = heuristic_values(env, admissible_heuristic(obj), gl)
         times["nx_setup"].append(time.perf_counter() - t)
         t = time.perf_counter()
         h_paper = obj.terminal(None)
         times["nx_paper_setup"].append(time.perf_counter() - t)
-        a_coef = heuristic_coefficients(obj)[0]
+        a_coef = heuristic_coefficients(obj).straight
         runs: tuple[tuple[str, Callable[[Any, Any], float]], ...] = (
             ("nx", lambda u, v: float(h_same[u])),
             ("nx_euclid", lambda u, v: a_coef * float(np.linalg.norm(pts[u] - pts[v]))),
@@ -267,7 +299,12 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
                 same_paper += list(p_nx) == list(p_astar)
             else:
                 assert abs(obj.evaluate(p_nx).fitness - f_opt) <= 1e-6 * max(1.0, f_opt)
-    graph = None  # free its objects before the next environment
+    return same_paper
+
+
+def _peer_rows(env: Any, times: dict[str, list[float]], pairs: int, ga_pairs: int,
+               agree: dict[str, int]) -> list[dict[str, Any]]:
+    """The hardware suite's rows for the timings of :func:`_peers`."""
     nx_pairs = len(times["nx"])
     med = {k: statistics.median(v) for k, v in times.items() if v}
     rows: list[dict[str, Any]] = [{
@@ -292,13 +329,13 @@ def _peers(env: Any, pairs: int, ga_pairs: int, nx_pairs: int) -> list[dict[str,
             "networkx_euclid_seconds": med["nx_euclid"],
             "ratio_vs_networkx_euclid": _paired_ratio(times["nx_euclid"], times[name]),
             "networkx_pairs": nx_pairs,
-            "agrees": (f"equal F with scipy {equal}/{pairs}, with networkx {nx_pairs}/{nx_pairs}"
-                       if name == "optimal" else
-                       f"same path as networkx {same_paper}/{nx_pairs}")})
+            "agrees": (f"equal F with scipy {agree['equal']}/{pairs}, with networkx "
+                       f"{nx_pairs}/{nx_pairs}" if name == "optimal" else
+                       f"same path as networkx {agree['same_paper']}/{nx_pairs}")})
     rows.append({"suite": "hardware", "environment": env.kind, "what": "ga-waypoints (m=1)",
                  "points": env.n_points, "seconds": med["ga-waypoints"],
                  "max_seconds": max(times["ga-waypoints"]), "pairs": ga_pairs,
-                 "within_5pct_of_optimum": f"{within5}/{ga_pairs}"})
+                 "within_5pct_of_optimum": f"{agree['within5']}/{ga_pairs}"})
     return rows
 
 
@@ -310,6 +347,13 @@ RESOLUTION_POINTS_PER_ARC = (11, 21, 51, 101, 141, 351, 701)
 def suite_resolution(pairs: int = 11, points_per_arc: tuple[int, ...] = RESOLUTION_POINTS_PER_ARC,
                      planners: tuple[str, ...] = ("ga", "astar", "optimal", "ga-waypoints")
                      ) -> list[dict[str, Any]]:
+    from crplan.decision.ahp import preset_weights
+    from crplan.decision.objective import MultiFitness
+    from crplan.geometry.cache import load_environment
+    from crplan.geometry.section import SectionParameters
+    from crplan.planners import make_planner
+    from crplan.planners.graph_search import prepare_search
+
     rows = []
     for kind in (1, 2):
         for name in planners:
@@ -340,6 +384,50 @@ def suite_resolution(pairs: int = 11, points_per_arc: tuple[int, ...] = RESOLUTI
     return rows
 
 
+#: The startup suite's commands: label and argv after the interpreter (``None``: the
+#: ``crplan`` command's own arguments follow).
+STARTUP_BASELINE = ("python -c 'import numpy'", ["-c", "import numpy"])
+STARTUP_COMMANDS: tuple[tuple[str, list[str]], ...] = (
+    ("crplan --help", ["--help"]),
+    ("crplan env info --env 1 --json", ["env", "info", "--env", "1", "--json"]),
+    ("crplan plan --env 1 --sections 2 --start 50,47 --goal 3,14 --preset 7 --planner astar "
+     "--json", ["plan", "--env", "1", "--sections", "2", "--start", "50,47", "--goal", "3,14",
+                "--preset", "7", "--planner", "astar", "--json"]),
+)
+
+
+def _crplan_argv() -> list[str]:
+    """The installed ``crplan`` console script next to this interpreter, else the same
+    entry point through ``-c``."""
+    script = Path(sys.executable).with_name("crplan")
+    if script.is_file():
+        return [str(script)]
+    return [sys.executable, "-c", "import sys; from crplan.cli.main import main; "
+            "sys.exit(main())"]
+
+
+def suite_startup(runs: int = 9) -> list[dict[str, Any]]:
+    """Whole-process wall time of CLI calls against ``python -c "import numpy"``.
+
+    One warm-up round, then ``runs`` rounds, each running every command once in the
+    same order (interleaved, so that a busy moment of the machine touches all of them).
+    """
+    commands = [(STARTUP_BASELINE[0], [sys.executable, *STARTUP_BASELINE[1]])]
+    commands += [(label, _crplan_argv() + args) for label, args in STARTUP_COMMANDS]
+    times: dict[str, list[float]] = {label: [] for label, _ in commands}
+    for r in range(runs + 1):
+        for label, argv in commands:
+            t = time.perf_counter()
+            subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
+            if r:
+                times[label].append(time.perf_counter() - t)
+    base = statistics.median(times[STARTUP_BASELINE[0]])
+    return [{"suite": "startup", "command": label, "runs": runs,
+             "median_seconds": statistics.median(v), "min_seconds": min(v),
+             "ratio_to_numpy_import": statistics.median(v) / base}
+            for label, v in times.items()]
+
+
 def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
     for s in suites:
@@ -352,6 +440,8 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             rows += suite_resolution(pairs=2 if quick else 11,
                                      points_per_arc=(11, 21, 51) if quick else
                                      RESOLUTION_POINTS_PER_ARC)
+        elif s == "startup":
+            rows += suite_startup(runs=7 if quick else 15)
     return rows
 
 
@@ -367,20 +457,6 @@ def format_tables(rows: list[dict[str, Any]]) -> str:
         out.append(f"### {suite}\n\n" + format_table([r for r in rows
                                                          if r.get("suite", "") == suite]))
     return "\n\n".join(out)
-
-
-def format_table(rows: list[dict[str, Any]]) -> str:
-    cols: list[str] = []
-    for r in rows:
-        cols += [k for k in r if k not in cols]
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    for r in rows:
-        cells = []
-        for c in cols:
-            v = r.get(c, "")
-            cells.append(f"{v:.4g}" if isinstance(v, float) else str(v if v is not None else ""))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
 
 
 def write(rows: list[dict[str, Any]], out: Path) -> None:

@@ -8,15 +8,9 @@ import html
 from pathlib import Path
 from typing import Any
 
+from crplan.app.tables import format_cell, format_table, table_columns
+
 Block = tuple[Any, ...]
-
-
-def _cell(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    if v is None:
-        return ""
-    return str(v)
 
 
 def to_markdown(blocks: list[Block]) -> str:
@@ -30,15 +24,8 @@ def to_markdown(blocks: list[Block]) -> str:
         elif kind == "p":
             out.append(f"{b[1]}\n")
         elif kind == "table":
-            rows: list[dict[str, Any]] = b[1]
-            if not rows:
-                continue
-            cols = list(rows[0])
-            out.append("| " + " | ".join(cols) + " |")
-            out.append("|" + "---|" * len(cols))
-            for r in rows:
-                out.append("| " + " | ".join(_cell(r.get(c)) for c in cols) + " |")
-            out.append("")
+            if b[1]:
+                out += [format_table(b[1]), ""]
         elif kind == "img":
             out.append(f"![{b[2]}]({Path(b[1]).name})\n")
     return "\n".join(out)
@@ -61,11 +48,11 @@ def to_html(blocks: list[Block], title: str) -> str:
             rows = b[1]
             if not rows:
                 continue
-            cols = list(rows[0])
+            cols = table_columns(rows)
             parts.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols)
                          + "</tr>")
             for r in rows:
-                parts.append("<tr>" + "".join(f"<td>{html.escape(_cell(r.get(c)))}</td>"
+                parts.append("<tr>" + "".join(f"<td>{html.escape(format_cell(r.get(c)))}</td>"
                                               for c in cols) + "</tr>")
             parts.append("</table>")
         elif kind == "img":

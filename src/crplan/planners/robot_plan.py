@@ -3,7 +3,8 @@
 Each section is planned in its own local environment from its start index to its goal
 index, and the sections' F values are added (SPEC §3). A spatial goal point becomes the
 ``k`` nearest index coordinates ("alternative goal points"); each is planned and the
-weighted criteria, accuracy included, pick one.
+weighted criteria, accuracy included, pick one. Criteria are given as objects or by
+their registry names (default: the paper's four).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from crplan.decision.criteria import Criterion, SectionWear
+from crplan.decision.criteria import Accuracy, Criterion, SectionWear, make_criteria, paper_criteria
 from crplan.decision.objective import MultiFitness, Weights
 from crplan.errors import ParameterError
 from crplan.geometry.global_environment import GlobalEnvironment
@@ -25,20 +26,31 @@ def section_objectives(
     goal: Sequence[int],
     weights: Weights,
     wear: Sequence[SectionWear] | None = None,
-    criteria: Sequence[Criterion] | None = None,
+    criteria: Sequence[Criterion | str] | None = None,
     reference: dict[str, float] | None = None,
 ) -> list[MultiFitness]:
     """One objective per section, aimed at that section's goal point."""
-    out = []
-    for k, env in enumerate(genv.sections):
-        section_wear = None if wear is None else wear[k]
-        if criteria is None:
-            out.append(MultiFitness(env, weights, env.points[goal[k]], wear=section_wear,
-                                    reference=reference))
-        else:
-            out.append(MultiFitness(env, weights, env.points[goal[k]], wear=section_wear,
-                                    criteria=tuple(criteria), reference=reference))
-    return out
+    crit = criterion_objects(criteria)
+    return [MultiFitness(env, weights, env.points[goal[k]],
+                         wear=None if wear is None else wear[k], criteria=crit,
+                         reference=reference)
+            for k, env in enumerate(genv.sections)]
+
+
+def criterion_objects(criteria: Sequence[Criterion | str] | None) -> tuple[Criterion, ...]:
+    """Criteria as objects: registry names are made (:func:`make_criteria`), objects kept;
+    ``None`` gives the paper's four.
+
+    Examples
+    --------
+    >>> [c.name for c in criterion_objects(["accuracy", "distance"])]
+    ['accuracy', 'distance']
+    """
+    if criteria is None:
+        return paper_criteria()
+    names = [c for c in criteria if isinstance(c, str)]
+    made = iter(make_criteria(names))
+    return tuple(next(made) if isinstance(c, str) else c for c in criteria)
 
 
 def plan_robot(
@@ -53,12 +65,14 @@ def plan_robot(
     seed: int | None = None,
     rng: np.random.Generator | None = None,
     candidates: int = 5,
-    criteria: Sequence[Criterion] | None = None,
+    criteria: Sequence[Criterion | str] | None = None,
     reference: dict[str, float] | None = None,
 ) -> PlanResult:
     """Plan every section of a robot (Algorithm 1) and add the sections' F.
 
     Give either ``goal`` (index coordinates) or ``goal_point`` (x, y, z in mm).
+    ``criteria`` are objects or registry names, one weight each (default: the paper's
+    four, Table 3's order).
 
     Examples
     --------
@@ -76,6 +90,7 @@ def plan_robot(
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal (index coordinates) or a goal point")
     w = [float(x) for x in weights]
+    criteria = criterion_objects(criteria)
     if goal is not None:
         goal_t = genv.check_index_coordinates(goal)
         sections = _plan_sections(genv, planner, start_t, goal_t, w, wear, rng, criteria,
@@ -102,14 +117,15 @@ def plan_robot(
 
 
 def _accuracy_weight(
-    w: list[float], criteria: Sequence[Criterion] | None, reference: dict[str, float] | None
+    w: list[float], criteria: Sequence[Criterion], reference: dict[str, float] | None
 ) -> float:
-    names = ["distance", "motor", "mechanical", "accuracy"] if criteria is None else [
-        c.name for c in criteria]
-    if "accuracy" not in names:
+    """The weight of the tip's distance to a spatial goal: the accuracy criterion's
+    (0 without one), divided by its reference value if normalised."""
+    names = [c.name for c in criteria]
+    if Accuracy.name not in names:
         return 0.0
-    ref = (reference or {}).get("accuracy", 1.0)
-    return w[names.index("accuracy")] / ref
+    ref = (reference or {}).get(Accuracy.name, 1.0)
+    return w[names.index(Accuracy.name)] / ref
 
 
 def _plan_sections(
@@ -120,7 +136,7 @@ def _plan_sections(
     weights: list[float],
     wear: Sequence[SectionWear] | None,
     rng: np.random.Generator,
-    criteria: Sequence[Criterion] | None,
+    criteria: Sequence[Criterion],
     reference: dict[str, float] | None,
 ) -> list[SectionResult]:
     out = []

@@ -1,0 +1,237 @@
+"""Where plans are made and recorded: a robot of a wear store, or a bare environment.
+
+A :class:`Session` is what ``crplan plan`` and the web app plan in: a robot (its
+environment, pose and wear from the store) or an environment built from parameters (no
+wear; the start defaults to straight up). A :class:`Fleet` is a wear store file with
+its robots, each opened once (the web server keeps them). Inputs are normalised here,
+once: planner names and parameters, criteria names, weights, workspace kinds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from crplan.app.catalog import parse_criteria
+from crplan.app.weights import check_weights, resolve_weights
+from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.errors import CrplanError, ParameterError
+from crplan.geometry.section import SectionParameters
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from crplan.geometry.environments import Environment
+    from crplan.geometry.global_environment import GlobalEnvironment
+    from crplan.planners.base import PlanResult
+    from crplan.robot import Robot
+    from crplan.wear.store import RobotRecord
+
+
+@dataclass(frozen=True)
+class EnvironmentSpec:
+    """A robot's environments by parameters: workspace kind (as registered, or text such
+    as ``"1"``), number of sections, how they stack, and the section model.
+
+    Examples
+    --------
+    >>> EnvironmentSpec("2", sections=2).build().sections[0].n_points
+    61
+    """
+
+    kind: int | str = 1
+    sections: int = 1
+    composition: str = "translate"
+    section: SectionParameters = field(default_factory=SectionParameters)
+
+    def local(self) -> Environment:
+        """One section's environment (from the on-disk cache when it is large)."""
+        from crplan.geometry.cache import load_environment
+        from crplan.geometry.environments import parse_kind
+
+        return load_environment(parse_kind(self.kind), self.section)
+
+    def build(self) -> GlobalEnvironment:
+        """The global environment: every section in the same local environment."""
+        from crplan.geometry.global_environment import GlobalEnvironment
+
+        return GlobalEnvironment.uniform(self.local(), self.sections, self.composition)
+
+
+@dataclass(frozen=True)
+class PlanQuery:
+    """One plan, in plain values: a planner by registry name with its parameters, a goal
+    (index coordinates) or a goal point (x, y, z in mm), an optional start, one weight
+    per criterion (``None``: every weight 1), a seed, and the criteria by name."""
+
+    planner: str = "astar"
+    params: Mapping[str, Any] = field(default_factory=dict)
+    goal: Sequence[int] | None = None
+    goal_point: Sequence[float] | None = None
+    start: Sequence[int] | None = None
+    weights: Sequence[float] | None = None
+    seed: int | None = 1
+    candidates: int = 5
+    criteria: Sequence[str] = DEFAULT_CRITERIA
+
+
+class Session:
+    """Plans in one place, a robot of a wear store or a bare environment.
+
+    Examples
+    --------
+    >>> with Session.open(environment=EnvironmentSpec(1, sections=2)) as s:
+    ...     r = s.plan(PlanQuery("optimal", start=(50, 47), goal=(3, 14)))
+    >>> r.reached, [sec.path[-1] for sec in r.sections]
+    (True, [3, 14])
+    """
+
+    def __init__(self, environment: GlobalEnvironment, robot: Robot | None = None) -> None:
+        self.environment = environment
+        self.robot = robot
+
+    @classmethod
+    def of_robot(cls, db: str | Path, name: str) -> Session:
+        """The robot ``name`` of wear store ``db`` (its store stays open until closed)."""
+        from crplan.robot import Robot
+        from crplan.wear.store import WearStore
+
+        store = WearStore.open(db)
+        try:
+            robot = Robot(store, name)
+        except CrplanError:
+            store.close()
+            raise
+        return cls(robot.environment, robot)
+
+    @classmethod
+    def open(cls, db: str | Path | None = None, robot: str | None = None,
+             environment: EnvironmentSpec | None = None) -> Session:
+        """A robot's session if ``db`` and ``robot`` are given, else one on the environment
+        built from ``environment`` (default: Environment 1, one section)."""
+        if (db is None) != (robot is None):
+            raise ParameterError(f"wear store {db!r} and robot {robot!r}: give both or neither")
+        if db is not None and robot is not None:
+            return cls.of_robot(db, robot)
+        return cls((environment or EnvironmentSpec()).build())
+
+    @property
+    def start(self) -> tuple[int, ...]:
+        """Where a plan starts by default: the robot's pose, else straight up."""
+        if self.robot is not None:
+            return self.robot.pose
+        return tuple(env.straight_up for env in self.environment.sections)
+
+    def plan(self, query: PlanQuery) -> PlanResult:
+        """Plan ``query`` here (with the robot's wear, if there is a robot)."""
+        from crplan.planners import make_planner
+        from crplan.planners.robot_plan import plan_robot
+
+        criteria = parse_criteria(query.criteria)
+        weights = (resolve_weights(criteria=criteria) if query.weights is None
+                   else check_weights(query.weights, criteria))
+        planner = make_planner(query.planner, **dict(query.params))
+        options: dict[str, Any] = {"goal_point": query.goal_point, "seed": query.seed,
+                                   "candidates": query.candidates, "criteria": criteria}
+        if self.robot is None:
+            start = self.start if query.start is None else query.start
+            return plan_robot(self.environment, planner, start, query.goal, weights, **options)
+        if query.start is not None and tuple(query.start) != self.robot.pose:
+            raise ParameterError(f"start {list(query.start)} differs from robot "
+                                 f"{self.robot.name!r}'s pose {list(self.robot.pose)}; plan "
+                                 f"from the pose (give no start)")
+        return self.robot.plan(planner, query.goal, weights, **options)
+
+    def execute(self, result: PlanResult) -> int:
+        """Record a planned result as executed; returns the move id."""
+        return self._require_robot().execute(result)
+
+    def record(self, planner: str, paths: Sequence[Sequence[int]], weights: Sequence[float],
+               fitness: float = 0.0) -> int:
+        """Record paths executed from the pose (checked against the environments and the
+        pose by the store); returns the move id."""
+        from crplan.wear.store import Move
+
+        robot = self._require_robot()
+        move = Move(paths=[[int(i) for i in p] for p in paths], planner=planner,
+                    weights=check_weights(weights), fitness=float(fitness))
+        return robot.store.execute(robot.name, robot.environment.sections, move)
+
+    def segment_traversals(self) -> list[np.ndarray]:
+        """How often each segment of each section has been traversed (the store's)."""
+        robot = self._require_robot()
+        return [robot.store.segment_traversals(robot.name, k, env)
+                for k, env in enumerate(self.environment.sections)]
+
+    def motor_steps(self) -> np.ndarray:
+        """Steps each motor has made, shape (sections, 2) (the store's)."""
+        robot = self._require_robot()
+        return robot.store.motor_steps(robot.name)
+
+    def _require_robot(self) -> Robot:
+        if self.robot is None:
+            raise ParameterError("a bare environment has no wear store to record into: "
+                                 "open a robot of a wear store")
+        return self.robot
+
+    def close(self) -> None:
+        if self.robot is not None:
+            self.robot.store.close()
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class Fleet:
+    """A wear store file and its robots; each robot's session is opened once and kept.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> fleet = Fleet.create(os.path.join(tempfile.mkdtemp(), "fleet.db"))
+    >>> fleet.add_robot("arm", EnvironmentSpec(2, sections=2))
+    >>> [(r.name, r.environment, r.pose) for r in fleet.robots()]
+    [('arm', 2, (30, 30))]
+    """
+
+    def __init__(self, db: str | Path) -> None:
+        self.db = db
+        self._sessions: dict[str, Session] = {}
+
+    @classmethod
+    def create(cls, db: str | Path) -> Fleet:
+        """The fleet of ``db``, creating an empty store if there is none."""
+        from crplan.wear.store import WearStore
+
+        WearStore.create(db).close()
+        return cls(db)
+
+    def robots(self) -> list[RobotRecord]:
+        from crplan.wear.store import WearStore
+
+        with WearStore.open(self.db) as store:
+            return store.robots()
+
+    def add_robot(self, name: str, spec: EnvironmentSpec) -> None:
+        """Add a robot at straight up (the store is created if missing; the environment
+        is built, and so checked, first)."""
+        from crplan.wear.store import WearStore
+
+        genv = spec.build()
+        with WearStore.create(self.db) as store:
+            store.add_robot(name, genv.sections[0], genv.n_sections, genv.composition)
+
+    def session(self, name: str) -> Session:
+        if name not in self._sessions:
+            self._sessions[name] = Session.of_robot(self.db, name)
+        return self._sessions[name]
+
+    def close(self) -> None:
+        for s in self._sessions.values():
+            s.close()
+        self._sessions.clear()

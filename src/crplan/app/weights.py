@@ -1,0 +1,180 @@
+"""Criteria weights from what a user gives: a Table 3 preset, AHP judgements or a weight
+vector. The one place that turns any of them into weights, for the CLI and the web app.
+
+Judgements come in three shapes, all meaning "A is V times as important as B":
+``["distance:motor=3", "motor:accuracy=1/5"]``, ``{"distance:motor": 3}`` and
+``{("distance", "motor"): 3}``. Pairs not judged count as equal (1) unless asked
+otherwise, and the AHP consistency check applies (CR > 0.1 is an error unless allowed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from fractions import Fraction
+from typing import TYPE_CHECKING
+
+from crplan.decision.criteria import DEFAULT_CRITERIA, Distance
+from crplan.errors import AHPError, ParameterError
+
+if TYPE_CHECKING:
+    from crplan.decision.ahp import AHPResult
+
+#: Judgements in any of the three accepted shapes.
+Judgements = Sequence[str] | Mapping[str, object] | Mapping[tuple[str, str], object]
+
+
+def normalise_judgements(
+    judgements: Judgements, criteria: Sequence[str] = DEFAULT_CRITERIA
+) -> dict[tuple[str, str], float]:
+    """Judgements as ``{(A, B): V}``, from any of the three accepted shapes.
+
+    Examples
+    --------
+    >>> normalise_judgements({"distance:motor": "1/3"})
+    {('distance', 'motor'): 0.3333333333333333}
+    >>> normalise_judgements(["distance:motor=3"]) == normalise_judgements(
+    ...     {("distance", "motor"): 3})
+    True
+    """
+    from crplan.decision.ahp import parse_judgements
+
+    if isinstance(judgements, str):
+        judgements = [judgements]
+    if not isinstance(judgements, Mapping):
+        return parse_judgements(list(judgements))
+    out: dict[tuple[str, str], float] = {}
+    for key, value in judgements.items():
+        pair = _pair(key, criteria)
+        if pair in out:
+            raise AHPError(f"judgement {pair[0]}:{pair[1]}: this pair is judged twice")
+        out[pair] = _value(pair, value)
+    return out
+
+
+def _pair(key: object, criteria: Sequence[str]) -> tuple[str, str]:
+    if isinstance(key, str) and key.count(":") == 1:
+        a, b = key.split(":")
+        return a.strip(), b.strip()
+    if isinstance(key, tuple) and len(key) == 2 and all(isinstance(k, str) for k in key):
+        return key[0].strip(), key[1].strip()
+    raise AHPError(f"judgement {key!r}: expected A:B with A, B among {', '.join(criteria)}")
+
+
+def _value(pair: tuple[str, str], value: object) -> float:
+    try:
+        if isinstance(value, str):
+            return float(Fraction(value.strip()))
+        if isinstance(value, bool):
+            raise TypeError
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, ZeroDivisionError):
+        raise AHPError(f"judgement {pair[0]}:{pair[1]}={value!r}: expected a positive "
+                       f"number, e.g. 3 or 1/5") from None
+
+
+def ahp_from_judgements(
+    judgements: Judgements,
+    criteria: Sequence[str] = DEFAULT_CRITERIA,
+    *,
+    fill_equal: bool = True,
+    allow_inconsistent: bool = False,
+    method: str = "eigenvector",
+    allow_outside_scale: bool = False,
+) -> AHPResult:
+    """AHP weights and consistency figures of judgements over ``criteria``.
+
+    Examples
+    --------
+    >>> r = ahp_from_judgements({"distance:motor": 3})
+    >>> [round(float(w), 3) for w in r.weights], r.consistent
+    ([0.331, 0.188, 0.241, 0.241], True)
+    """
+    from crplan.decision.ahp import ahp_weights, matrix_from_judgements
+
+    items = normalise_judgements(judgements, criteria)
+    matrix = matrix_from_judgements(items, criteria, fill_equal=fill_equal)
+    return ahp_weights(matrix, criteria, method=method, allow_inconsistent=allow_inconsistent,
+                       allow_outside_scale=allow_outside_scale)
+
+
+def check_weights(weights: Sequence[object], criteria: Sequence[str] = DEFAULT_CRITERIA
+                  ) -> list[float]:
+    """``weights`` as floats if there is one finite number >= 0 per criterion, else a
+    :class:`ParameterError` that names them and the criteria.
+
+    Examples
+    --------
+    >>> check_weights([1, 0, 0, 2])
+    [1.0, 0.0, 0.0, 2.0]
+    """
+    try:
+        out = [float(w) for w in weights]  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        out = []
+    if len(out) != len(criteria) or not all(math.isfinite(w) and w >= 0 for w in out):
+        raise ParameterError(f"weights {list(weights)}: expected {len(criteria)} finite numbers "
+                             f">= 0, one per criterion ({','.join(criteria)})")
+    return out
+
+
+def resolve_weights(
+    *,
+    preset: int | None = None,
+    judgements: Judgements | None = None,
+    weights: Sequence[object] | None = None,
+    criteria: Sequence[str] = DEFAULT_CRITERIA,
+    allow_inconsistent: bool = False,
+) -> list[float]:
+    """Weights for ``criteria`` from at most one of a Table 3 ``preset`` (the default
+    criteria only), ``judgements`` (unjudged pairs equal) or a ``weights`` vector; with
+    none of them, every weight is 1 (for the default criteria: Table 3's combination 15).
+
+    Examples
+    --------
+    >>> resolve_weights(preset=7)
+    [0.45, 0.05, 0.05, 0.45]
+    >>> [round(w, 3) for w in resolve_weights(judgements=[])]  # given, but empty: all equal
+    [0.25, 0.25, 0.25, 0.25]
+    """
+    criteria = tuple(criteria)
+    given = [k for k, v in (("preset", preset), ("judgements", judgements),
+                            ("weights", weights)) if v is not None]
+    if len(given) > 1:
+        raise ParameterError(f"{' and '.join(given)}: give at most one way to set the weights")
+    if weights is not None:
+        return check_weights(weights, criteria)
+    if judgements is not None:
+        result = ahp_from_judgements(judgements, criteria, allow_inconsistent=allow_inconsistent)
+        return [float(w) for w in result.weights]
+    if preset is not None:
+        from crplan.decision.ahp import preset_weights
+
+        if criteria != DEFAULT_CRITERIA:
+            raise ParameterError(f"preset {preset!r}: Table 3's presets weight "
+                                 f"{','.join(DEFAULT_CRITERIA)}, not {','.join(criteria)}; "
+                                 f"give judgements or weights")
+        return [float(w) for w in preset_weights(preset)]
+    return [1.0] * len(criteria)
+
+
+def distance_only_weights(criteria: Sequence[str] = DEFAULT_CRITERIA) -> tuple[float, ...]:
+    """Weight 1 on the distance criterion, 0 on the others: planning the shortest path.
+
+    Examples
+    --------
+    >>> distance_only_weights()
+    (1.0, 0.0, 0.0, 0.0)
+    """
+    if Distance.name not in criteria:
+        raise ParameterError(f"criteria {list(criteria)}: no {Distance.name!r} criterion to "
+                             f"weight")
+    return tuple(1.0 if c == Distance.name else 0.0 for c in criteria)
+
+
+def is_distance_only(weights: Sequence[float], criteria: Sequence[str] = DEFAULT_CRITERIA
+                     ) -> bool:
+    """Whether ``weights`` weight distance alone (any positive weight, the rest 0)."""
+    if Distance.name not in criteria or len(weights) != len(criteria):
+        return False
+    return all((w > 0) if c == Distance.name else (w == 0) for c, w in zip(criteria, weights))

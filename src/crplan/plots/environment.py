@@ -10,11 +10,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from crplan.geometry.environments import CLASS_NAMES, Environment
+from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import GlobalEnvironment
 
-CLASS_COLOURS = {0: "#d62728", 1: "#1f77b4", 2: "#2ca02c"}
-CLASS_LABELS = {0: "multi-path", 1: "single-path, motor 1 first", 2: "single-path, motor 2 first"}
+#: Point-class colours by class value (a workspace's ``class_names`` order).
+CLASS_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
 PATH_COLOURS = ["#ff7f0e", "#9467bd", "#17becf", "#8c564b", "#e377c2", "#7f7f7f"]
 MAX_DRAWN_POINTS = 20_000
 
@@ -45,11 +45,12 @@ def draw_environment(
     else:
         ax.add_collection3d(Line3DCollection(segs, colors=edge_colour, linewidths=0.6))
     step = max(1, env.n_points // MAX_DRAWN_POINTS)
-    for cls in CLASS_NAMES:
+    for cls, label in enumerate(env.class_labels):
         sel = np.flatnonzero(env.point_class[::step] == cls) * step
         if sel.size:
-            ax.scatter(*pts[sel].T, s=10 if env.n_points < 2000 else 1, c=CLASS_COLOURS[cls],
-                       label=f"{CLASS_LABELS[cls]} ({sel.size if step == 1 else '~'})",
+            ax.scatter(*pts[sel].T, s=10 if env.n_points < 2000 else 1,
+                       c=CLASS_COLOURS[cls % len(CLASS_COLOURS)],
+                       label=f"{label} ({sel.size if step == 1 else '~'})",
                        depthshade=False)
     if label_points and env.n_points <= 200:
         for i, p in enumerate(pts):
@@ -85,7 +86,7 @@ def plot_global_environment(genv: GlobalEnvironment, lower_index: int, out: str 
     else:
         tips = genv.tips(np.stack([np.full(upper.n_points, lower_index),
                                    np.arange(upper.n_points)], axis=1))
-        ax.scatter(*tips.T, s=6, c=[CLASS_COLOURS[c] for c in upper.point_class])
+        ax.scatter(*tips.T, s=6, c=[CLASS_COLOURS[c % len(CLASS_COLOURS)] for c in upper.point_class])
     ax.plot(*np.stack([np.zeros(3), base]).T, color="k", lw=3, label="lower section rod")
     r = lower.section.radius
     ax.set_xlim(-2 * r, 2 * r)

@@ -220,7 +220,7 @@ class WearStore:
             rid = cur.lastrowid
             self._conn.executemany(
                 "INSERT INTO motors (robot_id, section, motor, steps) VALUES (?,?,?,0)",
-                [(rid, k, m) for k in range(sections) for m in (1, 2)],
+                [(rid, k, m) for k in range(sections) for m in range(1, env.motors + 1)],
             )
 
     def robots(self) -> list[RobotRecord]:
@@ -240,11 +240,12 @@ class WearStore:
 
     # ------------------------------------------------------------- reading
     def motor_steps(self, name: str) -> np.ndarray:
-        """Lifetime steps, shape (sections, 2)."""
+        """Lifetime steps, shape (sections, motors per section)."""
         r = self.robot(name)
-        out = np.zeros((r.sections, 2), dtype=np.int64)
-        for sec, mot, steps in self._conn.execute(
-                "SELECT section, motor, steps FROM motors WHERE robot_id = ?", (r.id,)):
+        rows = self._conn.execute(
+            "SELECT section, motor, steps FROM motors WHERE robot_id = ?", (r.id,)).fetchall()
+        out = np.zeros((r.sections, max((m for _, m, _ in rows), default=2)), dtype=np.int64)
+        for sec, mot, steps in rows:
             out[sec, mot - 1] = steps
         return out
 
@@ -299,14 +300,17 @@ class WearStore:
         if len(move.paths) != r.sections or len(envs) != r.sections:
             raise ParameterError(f"move with {len(move.paths)} paths: robot {name!r} has "
                                  f"{r.sections} sections")
-        steps = np.zeros((r.sections, 2), dtype=np.int64)
+        steps = np.zeros((r.sections, envs[0].motors if envs else 2), dtype=np.int64)
         traversed: list[tuple[int, int, int]] = []
         for k, (env, path) in enumerate(zip(envs, move.paths)):
             bad = env.first_invalid_step(path)
             if bad is not None:
                 raise ParameterError(f"section {k + 1} path steps {bad[0]}->{bad[1]} between "
                                      f"points that are not neighbours; nothing recorded")
-            _check_motor_range(env, path, k)
+            if not env.within_motor_range(path):
+                raise MotorRangeError(f"section {k + 1} path would drive a motor beyond "
+                                      f"+-{env.section.motor_range // 2} steps; nothing "
+                                      f"recorded")
             p = np.asarray(path, dtype=np.int64)
             if len(p) > 1:
                 eid = env.edge_ids(p[:-1], p[1:])
@@ -324,8 +328,8 @@ class WearStore:
             self._conn.executemany(
                 "UPDATE motors SET steps = steps + ? WHERE robot_id = ? AND section = ? "
                 "AND motor = ?",
-                [(int(steps[k, m]), r.id, k, m + 1) for k in range(r.sections) for m in (0, 1)
-                 if steps[k, m]])
+                [(int(steps[k, m]), r.id, k, m + 1) for k in range(r.sections)
+                 for m in range(steps.shape[1]) if steps[k, m]])
             self._conn.executemany(
                 "INSERT INTO segments (robot_id, section, u, v, traversals) VALUES (?,?,?,?,1) "
                 "ON CONFLICT(robot_id, section, u, v) DO UPDATE SET traversals = traversals + 1",
@@ -373,18 +377,6 @@ class WearStore:
                 "moves": self.moves(r.name),
             })
         return out
-
-
-def _check_motor_range(env: Environment, path: Sequence[int], section: int) -> None:
-    """A motion never commands a motor beyond +-M/2 (SPEC §9)."""
-    half = env.section.motor_range // 2
-    m = env.section.steps_per_move
-    for fam in (env.motor1_first_coordinates, env.motor2_first_coordinates):
-        c = fam[np.asarray(path, dtype=np.int64)]
-        present = c[:, 0] != np.iinfo(np.int32).min
-        if np.any(np.abs(c[present]) * m > half):
-            raise MotorRangeError(f"section {section + 1} path would drive a motor beyond "
-                                  f"+-{half} steps; nothing recorded")
 
 
 def _connect(path: Path) -> sqlite3.Connection:

@@ -79,7 +79,7 @@ def arc_layout(monkeypatch):
 
 def test_arc_order_makes_arcs_contiguous():
     env = build_environment(1, SectionParameters(steps_per_move=14))
-    order = env.arc_order()
+    order = env.search_order()
     assert sorted(order.tolist()) == list(range(env.n_points))
     rank = np.empty(env.n_points, dtype=np.int64)
     rank[order] = np.arange(env.n_points)
@@ -212,6 +212,7 @@ def test_heuristic_bounds_hold_for_every_edge_and_path(key, seed, with_wear):
     true cost to the goal (checked against a full Dijkstra from the goal)."""
     from scipy.sparse.csgraph import dijkstra
 
+    from crplan.planners.graph_search import heuristic_values
     from crplan.planners.optimal import admissible_heuristic
 
     env = ENVS[key]
@@ -224,7 +225,7 @@ def test_heuristic_bounds_hold_for_every_edge_and_path(key, seed, with_wear):
     assert np.all(obj.edge_weight >= b * env.edge_lengths() + c - 1e-9)
     assert env.planar_edges
     true = dijkstra(env.to_scipy(obj.edge_weight + 1e-300), indices=g)
-    h = admissible_heuristic(obj, g)
+    h = heuristic_values(env, admissible_heuristic(obj), g)
     assert np.all(h <= true + 1e-9)
 
 
@@ -232,11 +233,11 @@ def test_heuristic_bounds_hold_for_every_edge_and_path(key, seed, with_wear):
 def test_kernel_heuristic_is_the_plain_array_in_environment_2(m):
     """The kernel's own heuristic (row-aware lengths included) and the plain-Python array
     of :func:`admissible_heuristic` give the very same search: same path, same count."""
-    from crplan.planners.graph_search import fast_best_first
+    from crplan.planners.graph_search import Heuristic, heuristic_values, search
     from crplan.planners.optimal import admissible_heuristic, heuristic_coefficients
 
     env = build_environment(2, SectionParameters(steps_per_move=m))
-    assert env.move_length_prefix is not None
+    assert env.hop_bound().move_lengths is not None
     rng = np.random.default_rng(m)
     gains = 0
     for k in range(12):
@@ -246,33 +247,32 @@ def test_kernel_heuristic_is_the_plain_array_in_environment_2(m):
         obj = MultiFitness(env, preset_weights(int(rng.integers(1, 16))), env.points[g],
                            wear=wear)
         bound = heuristic_coefficients(obj)
-        inline = fast_best_first(obj.edge_weight, env, s, g, bound=bound, planar=True)
-        h = admissible_heuristic(obj, g)
-        assert fast_best_first(obj.edge_weight, env, s, g, heuristic=h) == inline
+        inline = search(obj.edge_weight, env, s, g, admissible_heuristic(obj))
+        h = heuristic_values(env, admissible_heuristic(obj), g)
+        assert search(obj.edge_weight, env, s, g, Heuristic(values=h)) == inline
         # the row-aware term lifts h above the other terms somewhere
         d = env.points - env.points[g]
         dxy = np.abs(d[:, 0]) + np.abs(d[:, 1])
         e = np.sqrt(dxy * dxy + d[:, 2] * d[:, 2])
-        hops = np.abs(env.motor1_first_coordinates - env.motor1_first_coordinates[g]).sum(1)
-        rest = np.maximum(np.maximum(bound.a * e, bound.b * e + bound.c * hops),
-                          bound.d * hops)
+        hops = np.abs(env.grid_coordinates - env.grid_coordinates[g]).sum(1)
+        rest = np.maximum(np.maximum(bound.straight * e, bound.length * e + bound.move * hops),
+                          bound.least * hops)
         gains += bool(np.any(h > rest))
     assert gains >= 6
 
 
 def test_planar_heuristic_is_refused_where_edges_move_x_and_y_together():
     from crplan.errors import ParameterError
-    from crplan.geometry.environments import Environment
-    from crplan.planners.graph_search import fast_best_first
+    from dataclasses import replace
+
+    from crplan.planners.graph_search import Bound, Heuristic, search
 
     env = ENVS[(2, 70)]
-    tilted = Environment(env.kind, env.section, env.points @ np.array(
-        [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1.0]]), env.edges, env.edge_motor,
-        env.edge_steps, env.point_class, env.motor1_first_coordinates,
-        env.motor2_first_coordinates)
+    tilted = replace(env, points=env.points @ np.array(
+        [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1.0]]))
     assert env.planar_edges and not tilted.planar_edges
     with pytest.raises(ParameterError, match="planar"):
-        fast_best_first(tilted.edge_lengths(), tilted, 0, 5, planar=True)
+        search(tilted.edge_lengths(), tilted, 0, 5, Heuristic(Bound(1.0), planar=True))
 
 
 def test_heuristic_stays_admissible_with_a_negative_custom_cost():
@@ -301,13 +301,13 @@ def test_heuristic_stays_admissible_with_a_negative_custom_cost():
 
 def test_compiled_search_names_a_bad_index():
     from crplan.errors import IndexOutOfRange
-    from crplan.planners.graph_search import fast_best_first
+    from crplan.planners.graph_search import search
 
     env = ENVS[(2, 70)]
     with pytest.raises(IndexOutOfRange, match="goal 61"):
-        fast_best_first(env.edge_lengths(), env, 0, 61)
+        search(env.edge_lengths(), env, 0, 61)
     with pytest.raises(IndexOutOfRange, match="start -1"):
-        fast_best_first(env.edge_lengths(), env, -1, 3)
+        search(env.edge_lengths(), env, -1, 3)
 
 
 def _csr(n, edge_list):
@@ -324,13 +324,13 @@ def _csr(n, edge_list):
 def test_chain_decomposition_covers_every_point_once():
     """Junctions and chains, on a graph with a junction-free cycle (0-1-2-3-4-0), a
     dead end (7-8-9), a loop back to one junction (5-10-11-5) and a direct edge (5-6)."""
-    from crplan.planners.kernels import chain_decomposition
+    from crplan.planners.kernels import Graph, chain_decomposition
 
     edges = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (5, 6), (6, 7), (7, 8), (8, 9),
              (5, 10), (10, 11), (11, 5), (6, 12), (12, 5)]
     indptr, nbr, eid = _csr(13, edges)
     (junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr,
-     chain_edges) = chain_decomposition(indptr, nbr, eid)
+     chain_edges) = chain_decomposition(Graph(indptr, nbr, eid, np.zeros((13, 3))))
     degree = np.diff(indptr)
     assert np.all(junction[degree != 2])
     assert junction[[0, 1, 2, 3, 4]].sum() == 1  # the cycle got one junction
@@ -353,13 +353,13 @@ def test_chain_search_matches_the_point_by_point_search(m, seed, with_wear, plac
     """In Environment 1 the exact search runs on junctions and chains: the same optimum
     as the point-by-point kernel and the plain-Python search, start and goal anywhere
     (inside one chain, at junctions, equal)."""
-    from crplan.planners.graph_search import fast_best_first, search_graph
-    from crplan.planners.optimal import heuristic_coefficients
+    from crplan.planners.graph_search import search, search_graph
+    from crplan.planners.optimal import admissible_heuristic
 
     env = ENVS[(1, m)]
     graph = search_graph(env)
     assert graph.chains is not None and graph.order is None
-    junction, chain_of = graph.chains[0], graph.chains[1]
+    junction, chain_of = graph.chains.junction, graph.chains.chain_of
     rng = np.random.default_rng(seed)
     s, g = (int(x) for x in rng.integers(env.n_points, size=2))
     if place == "same chain":
@@ -370,13 +370,12 @@ def test_chain_search_matches_the_point_by_point_search(m, seed, with_wear, plac
     wear = (SectionWear.from_counts(rng.integers(0, 900, 2), 400.0,
                                     rng.integers(0, 40, env.n_edges)) if with_wear else None)
     obj = MultiFitness(env, preset_weights(int(rng.integers(1, 16))), env.points[g], wear=wear)
-    chain_path, chain_cost, _ = fast_best_first(obj.edge_weight, env, s, g,
-                                                bound=heuristic_coefficients(obj))
+    chain_path, chain_cost, _ = search(obj.edge_weight, env, s, g, admissible_heuristic(obj))
     # the point-by-point kernel: the same search without the chains
     graph.__dict__["chains"] = None
     try:
-        node_path, node_cost, _ = fast_best_first(obj.edge_weight, env, s, g,
-                                                  bound=heuristic_coefficients(obj))
+        node_path, node_cost, _ = search(obj.edge_weight, env, s, g,
+                                         admissible_heuristic(obj))
     finally:
         del graph.__dict__["chains"]
     slow = make_planner("optimal", compiled=False).plan_section(obj, s, g, rng).path

@@ -186,7 +186,7 @@ _NO_LANDMARKS = np.zeros((0, 0), dtype=np.int32)
 _NO_VALUES = np.zeros(0)
 _NO_ROWS = np.zeros((0, 1, 1))
 _NO_ROWS.flags.writeable = False  # the same array type as the tables: one compiled kernel
-_NO_GOAL = np.zeros(2, dtype=np.int64)
+_NO_GOAL = np.zeros(0, dtype=np.int64)
 
 
 def _hop_tables(env: Environment, reorder: Callable[[np.ndarray], np.ndarray]) -> _HopTables:
@@ -210,26 +210,26 @@ def _estimate(tables: _HopTables | None, heuristic: Heuristic, goal: int, target
     from crplan.planners import kernels
 
     b = heuristic.bound
-    target = np.ascontiguousarray(target, dtype=float)
-    if tables is None or not heuristic.uses_hops:
-        return kernels.Estimate(target, float(b.straight), float(b.length), float(b.move),
-                                float(b.least), heuristic.planar, values, kernels.NO_HOPS,
-                                _NO_COORDS, _NO_GOAL, _NO_LANDMARKS, _NO_GOAL[:0], _NO_ROWS, 0,
-                                np.zeros(2))
-    goal_coordinate, goal_landmarks = _NO_GOAL, _NO_GOAL[:0]
-    row_mid, axis = 0, np.zeros(2)
-    if tables.mode == kernels.COORDINATE_HOPS:
-        goal_coordinate = tables.coordinates[goal].astype(np.int64)
-        if tables.move_lengths.shape[0] > 0:
-            row_mid = (tables.move_lengths.shape[1] - 1) // 2
-            axis = np.array([tables.move_lengths[k, row_mid, goal_coordinate[k] + row_mid]
-                             for k in (0, 1)])
-    else:
-        goal_landmarks = tables.landmarks[:, goal].astype(np.int64)
-    return kernels.Estimate(target, float(b.straight), float(b.length), float(b.move),
-                            float(b.least), heuristic.planar, values, tables.mode,
-                            tables.coordinates, goal_coordinate, tables.landmarks,
-                            goal_landmarks, tables.move_lengths, row_mid, axis)
+    mode, table, goal_hops, rows = kernels.NO_HOPS, _NO_LANDMARKS, _NO_GOAL, _NO_ROWS
+    row_mid = 0
+    axis = (0.0, 0.0)
+    if tables is not None and heuristic.uses_hops:
+        mode, rows = tables.mode, tables.move_lengths
+        if mode == kernels.COORDINATE_HOPS:
+            table = tables.coordinates
+            goal_hops = table[goal].astype(np.int64)
+            if rows.shape[0] > 0:
+                row_mid = (rows.shape[1] - 1) // 2
+                axis = (float(rows[0, row_mid, goal_hops[0] + row_mid]),
+                        float(rows[1, row_mid, goal_hops[1] + row_mid]))
+        else:
+            table = tables.landmarks
+            goal_hops = table[:, goal].astype(np.int64)
+    co = kernels.Coefficients(float(target[0]), float(target[1]), float(target[2]),
+                              float(b.straight), float(b.length), float(b.move),
+                              float(b.least), bool(heuristic.planar), mode, row_mid, axis[0],
+                              axis[1])
+    return kernels.Estimate(co, values, table, goal_hops, rows)
 
 
 def heuristic_values(env: Environment, heuristic: Heuristic, goal: int) -> np.ndarray:
@@ -427,14 +427,6 @@ def search(
     if graph.order is not None:
         path = graph.order[path]
     return path.tolist(), float(cost), int(expansions)
-
-
-def fast_best_first(edge_weight: np.ndarray, env: Environment, start: int, goal: int, *,
-                    bound: Bound | None = None, planar: bool = False
-                    ) -> tuple[list[int], float, int]:
-    """TEMPORARY: the exact :func:`search` under its former name (callers move to it)."""
-    return search(edge_weight, env, start, goal, Heuristic(bound or Bound(0.0), planar=planar),
-                  exact=True)
 
 
 _WORKSPACES = threading.local()

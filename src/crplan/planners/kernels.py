@@ -45,34 +45,41 @@ class Graph(NamedTuple):
     points: np.ndarray
 
 
-class Estimate(NamedTuple):
-    """The heuristic of one search, as the kernels read it (see :func:`estimate`).
+class Coefficients(NamedTuple):
+    """The scalars of a search's heuristic (see :class:`Estimate`)."""
 
-    Every edge costs at least ``length * its length + move`` and at least ``least``; a
-    path costs at least ``straight`` per mm of the distance ``e`` from its start to
-    ``target``. ``values`` (length N, else empty) replaces all of it by an explicit
-    array. ``hop_mode`` says which hop bound the arrays hold: ``coordinates`` (N, 2)
-    with the goal's ``goal_coordinate``, or ``landmarks`` (L, N) with the goal's
-    ``goal_landmarks``. ``move_lengths`` (2, W, W; empty: none) are the row-aware move
-    lengths of coordinate hops, ``row_mid`` their axis row and ``axis_lengths`` the
-    goal's entries on the axis.
-    """
-
-    target: np.ndarray
+    tx: float
+    ty: float
+    tz: float
     straight: float
     length: float
     move: float
     least: float
     planar: bool
-    values: np.ndarray
     hop_mode: int
-    coordinates: np.ndarray
-    goal_coordinate: np.ndarray
-    landmarks: np.ndarray
-    goal_landmarks: np.ndarray
-    move_lengths: np.ndarray
     row_mid: int
-    axis_lengths: np.ndarray
+    axis_i: float
+    axis_j: float
+
+
+class Estimate(NamedTuple):
+    """The heuristic of one search, as the kernels read it (see :func:`estimate`).
+
+    In ``coefficients``: every edge costs at least ``length * its length + move`` and at
+    least ``least``; a path costs at least ``straight`` per mm of the distance ``e`` from
+    its start to the target ``(tx, ty, tz)``. ``values`` (length N, else empty)
+    replaces all of it by an explicit array. ``hop_mode`` says what ``hop_table`` holds:
+    coordinates (N, 2), with the goal's in ``goal_hops``, or landmark hop distances
+    (L, N), with the goal's in ``goal_hops``. ``move_lengths`` (2, W, W; empty: none) are
+    the row-aware move lengths of coordinate hops, ``row_mid`` their axis row and
+    ``axis_i``, ``axis_j`` the goal's entries on the axis.
+    """
+
+    coefficients: Coefficients
+    values: np.ndarray
+    hop_table: np.ndarray
+    goal_hops: np.ndarray
+    move_lengths: np.ndarray
 
 
 class Scratch(NamedTuple):
@@ -131,18 +138,11 @@ def _prefetch(typingctx, arr, index):  # type: ignore[no-untyped-def]
 
 # ------------------------------------------------------------------------- the heap
 @njit(cache=True, inline="always")
-def _heap_pop(keys, tags, size, pos):  # type: ignore[no-untyped-def]
-    """Remove the smallest entry; returns ``(its point, new size)``.
-
-    ``keys[size]`` is kept at +inf, so a missing right child never wins and the choice
-    of child needs no branch. With ``pos`` (length N) the heap is indexed: ``pos[v]`` is
-    the slot of point ``v``'s entry (-1: none); with an empty ``pos`` it is lazy (stale
-    entries stay, and are skipped by the caller when popped).
-    """
-    indexed = pos.shape[0] > 0
+def _heap_pop(keys, tags, size):  # type: ignore[no-untyped-def]
+    """Remove the smallest entry of a lazy heap; returns ``(its point, new size)``, with
+    ``keys[size]`` kept at +inf (a missing right child never wins, so the choice of child
+    needs no branch)."""
     u = tags[0] & _NODE_MASK
-    if indexed:
-        pos[u] = -1
     size -= 1
     key = keys[size]
     tag = tags[size]
@@ -162,114 +162,102 @@ def _heap_pop(keys, tags, size, pos):  # type: ignore[no-untyped-def]
             break
         keys[i] = kb
         tags[i] = tags[best]
-        if indexed:
-            pos[tags[i] & _NODE_MASK] = i
         i = best
     keys[i] = key
     tags[i] = tag
-    if indexed and size > 0:
-        pos[tag & _NODE_MASK] = i
     return u, size
 
 
 @njit(cache=True, inline="always")
-def _heap_push(keys, tags, size, key, tag, pos):  # type: ignore[no-untyped-def]
-    """Add ``(key, tag)``; returns the new size. Indexed (see :func:`_heap_pop`): a point
-    already in the heap has its entry moved up instead (its key only ever decreases), so
-    the entries, and the order of expansion, are those of the lazy heap."""
-    indexed = pos.shape[0] > 0
-    v = tag & _NODE_MASK
+def _heap_push(keys, tags, size, key, tag):  # type: ignore[no-untyped-def]
+    """Add ``(key, tag)`` to a lazy heap; returns the new size (``keys[size]`` +inf)."""
     i = size
-    if indexed and pos[v] >= 0:
-        i = pos[v]
     while i > 0:
         p = (i - 1) >> 1
         if keys[p] < key or (keys[p] == key and tags[p] < tag):
             break
         keys[i] = keys[p]
         tags[i] = tags[p]
-        if indexed:
-            pos[tags[i] & _NODE_MASK] = i
         i = p
     keys[i] = key
     tags[i] = tag
-    if indexed:
-        if pos[v] >= 0:
-            pos[v] = i
-            return size
-        pos[v] = i
     keys[size + 1] = np.inf
     return size + 1
 
 
 # ------------------------------------------------------------------------ the heuristic
 @njit(cache=True, inline="always")
-def estimate(est, points, v):  # type: ignore[no-untyped-def]
-    """The heuristic at point ``v`` (see the module's docstring); the one place it is
-    computed, for both kernels and for :func:`estimate_all`."""
-    if est.values.shape[0] > 0:
-        return est.values[v]
-    dx = points[v, 0] - est.target[0]
-    dy = points[v, 1] - est.target[1]
-    dz = points[v, 2] - est.target[2]
-    if est.planar:
+def estimate(v, points, target, coef, planar, hop_mode, hop_table, goal_hops, rows,  # type: ignore[no-untyped-def]
+             row_axis):
+    """The bound part of the heuristic at point ``v`` (see the module's docstring and
+    :class:`Estimate`): ``target`` is ``(tx, ty, tz)``, ``coef`` ``(straight, length,
+    move, least)``, ``row_axis`` ``(row_mid, axis_i, axis_j)``; explicit values are the
+    caller's. Used by the chain search and :func:`estimate_all`; :func:`astar` writes the
+    same terms out (see its docstring)."""
+    a, b, c, d = coef
+    dx = points[v, 0] - target[0]
+    dy = points[v, 1] - target[1]
+    dz = points[v, 2] - target[2]
+    if planar:
         dxy = abs(dx) + abs(dy)
         e = np.sqrt(dxy * dxy + dz * dz)
     else:
         e = np.sqrt(dx * dx + dy * dy + dz * dz)
-    h = est.straight * e
-    if est.hop_mode == NO_HOPS:
-        return h
-    if est.hop_mode == COORDINATE_HOPS:
-        hops = (abs(est.coordinates[v, 0] - est.goal_coordinate[0])
-                + abs(est.coordinates[v, 1] - est.goal_coordinate[1]))
-    else:  # landmarks: |hops(L, v) - hops(L, goal)| <= hops(v, goal)
-        hops = 0
-        for q in range(est.goal_landmarks.shape[0]):
-            dq = abs(est.landmarks[q, v] - est.goal_landmarks[q])
-            if dq > hops:
-                hops = dq
-    h2 = est.length * e + est.move * hops
-    if h2 > h:
-        h = h2
-    h3 = est.least * hops
-    if h3 > h:
-        h = h3
-    if est.move_lengths.shape[0] > 0:
-        h4 = est.move * hops + _row_lengths(est, v, 0) + _row_lengths(est, v, 1)
-        if h4 > h:
-            h = h4
+    h = a * e
+    if hop_mode != NO_HOPS:
+        if hop_mode == COORDINATE_HOPS:
+            hops = abs(hop_table[v, 0] - goal_hops[0]) + abs(hop_table[v, 1] - goal_hops[1])
+        else:  # landmarks: |hops(L, v) - hops(L, goal)| <= hops(v, goal)
+            hops = 0
+            for q in range(goal_hops.shape[0]):
+                dq = abs(hop_table[q, v] - goal_hops[q])
+                if dq > hops:
+                    hops = dq
+        h2 = b * e + c * hops
+        if h2 > h:
+            h = h2
+        h3 = d * hops
+        if h3 > h:
+            h = h3
+        if rows.shape[0] > 0:  # each motor's moves in the rows they must cross
+            h4 = (c * hops
+                  + _row_lengths(rows, row_axis[0], row_axis[1], b, d, hop_table[v, 0],
+                                 hop_table[v, 1], goal_hops[0], goal_hops[1], 0)
+                  + _row_lengths(rows, row_axis[0], row_axis[2], b, d, hop_table[v, 1],
+                                 hop_table[v, 0], goal_hops[1], goal_hops[0], 1))
+            if h4 > h:
+                h = h4
     return h
 
 
 @njit(cache=True, inline="always")
-def _row_lengths(est, v, axis):  # type: ignore[no-untyped-def]
-    """A bound on the cost of the moves of motor ``axis + 1`` from ``v`` to the goal: by
-    their lengths in the row nearest the axis between the point's row and the goal's,
-    unless the path leaves that range of rows -- two more moves (``2 least``), and then
-    the axis's lengths."""
-    rows = est.move_lengths
-    mid = est.row_mid
-    mine = est.coordinates[v, axis]
-    goal = est.goal_coordinate[axis]
-    other = est.coordinates[v, 1 - axis]
-    goal_other = est.goal_coordinate[1 - axis]
+def _row_lengths(rows, mid, axis_length, b, d, mine, other, goal, goal_other, axis):  # type: ignore[no-untyped-def]
+    """A bound on the cost of the moves of motor ``axis + 1`` to the goal: by their
+    lengths in the row nearest the axis between the point's row and the goal's, unless
+    the path leaves that range of rows -- two more moves (``2 least``), and then the
+    axis's lengths."""
     lo = min(other, goal_other)
     hi = max(other, goal_other)
     r = 0 if lo <= 0 <= hi else (lo if lo > 0 else hi)
     r += mid
-    box = est.length * abs(rows[axis, r, mine + mid] - rows[axis, r, goal + mid])
-    out = (est.length * abs(rows[axis, mid, mine + mid] - est.axis_lengths[axis])
-           + 2.0 * est.least)
+    box = b * abs(rows[axis, r, mine + mid] - rows[axis, r, goal + mid])
+    out = b * abs(rows[axis, mid, mine + mid] - axis_length) + 2.0 * d
     return box if box < out else out
 
 
 @njit(cache=True)
 def estimate_all(est, points):  # type: ignore[no-untyped-def]
-    """:func:`estimate` at every point (the plain-Python search's heuristic array)."""
+    """The heuristic at every point (the plain-Python search's array)."""
+    co, values, hop_table, goal_hops, rows = est
+    if values.shape[0] > 0:
+        return values.copy()
+    target = (co.tx, co.ty, co.tz)
+    coef = (co.straight, co.length, co.move, co.least)
+    row_axis = (co.row_mid, co.axis_i, co.axis_j)
     out = np.empty(points.shape[0])
     for v in range(points.shape[0]):
-        out[v] = estimate(est, points, v)
+        out[v] = estimate(v, points, target, coef, co.planar, co.hop_mode, hop_table,
+                          goal_hops, rows, row_axis)
     return out
 
 
@@ -280,31 +268,83 @@ def astar(graph, weight, start, goal, est, reopen, scratch):  # type: ignore[no-
 
     ``cost < 0`` when the goal is unreachable. ``reopen=False`` is the classic closed
     list that never reopens a point (the paper's A*). When the heap is full the search
-    stops with ``complete = False`` and the caller reruns it with a larger one. (Arrays
-    are never reallocated inside the loop: numba then keeps their data pointers in
-    registers.) The new top of the heap is almost always the next point expanded: its
-    arrays are prefetched while this one is expanded.
+    stops with ``complete = False`` and the caller reruns it with a larger one. With a
+    non-empty ``scratch.pos`` the heap is indexed: an improved point's entry moves up
+    instead of being pushed again, so no stale entry is ever popped (worth it where
+    points improve several times before they are expanded: grids); else stale entries
+    are skipped when popped. The entries, and so the order of expansion, are the same.
+
+    Why this long: the heap and :func:`estimate` are written out in this loop, and every
+    array and scalar is taken out of the structures before it, because numba's inlined
+    helpers -- even these -- made it 1.2-1.9x slower at m = 1 (each array handed to a
+    helper costs reference counting in the loop; measured: docs/decisions.md). The chain
+    search calls the same helpers, where its few hundred expansions make them cheap.
     """
     indptr, nbr, eid, points = graph
+    co, values, hop_table, goal_hops, rows = est
     g, parent, closed, touched, pos = (scratch.g, scratch.parent, scratch.closed,
                                        scratch.touched, scratch.pos)
     keys, tags = scratch.keys, scratch.tags
+    tx, ty, tz, planar = co.tx, co.ty, co.tz, co.planar
+    a, b, c, d = co.straight, co.length, co.move, co.least
+    use_values = values.shape[0] > 0
+    use_coords = co.hop_mode == COORDINATE_HOPS
+    use_hops = co.hop_mode != NO_HOPS
+    use_rows = use_coords and rows.shape[0] > 0
+    goal_i = goal_hops[0] if use_coords else 0
+    goal_j = goal_hops[1] if use_coords else 0
+    mid, axis_i, axis_j = co.row_mid, co.axis_i, co.axis_j
+    n_lm = goal_hops.shape[0] if use_hops and not use_coords else 0
+    leave = 2.0 * d  # two extra moves, to leave a row range and come back
+    indexed = pos.shape[0] > 0
     flat_points = points.reshape(-1)
     n_points = g.shape[0]
     cap = keys.shape[0]
     g[start] = 0.0
     touched[0] = start
     n_touched = 1
-    size = 0
+    keys[0] = 0.0
+    tags[0] = start
+    if indexed:
+        pos[start] = 0
+    size = 1
     seq = 1
     expansions = 0
     cost = -1.0
     complete = cap >= 2  # the root and the sentinel
     if complete:
-        keys[0] = np.inf
-        size = _heap_push(keys, tags, 0, 0.0, np.int64(start), pos)
+        keys[1] = np.inf
     while size > 0 and complete:
-        u, size = _heap_pop(keys, tags, size, pos)
+        # pop the smallest entry; sift the last one down from the root's hole
+        u = tags[0] & _NODE_MASK
+        if indexed:
+            pos[u] = -1
+        size -= 1
+        key = keys[size]
+        tag = tags[size]
+        keys[size] = np.inf  # the sentinel past the end: a missing right child never wins
+        i = 0
+        while True:
+            left = 2 * i + 1
+            if left >= size:
+                break
+            right = left + 1
+            kl = keys[left]
+            kr = keys[right]
+            rl = (kr < kl) | ((kr == kl) & (tags[right] < tags[left]))
+            best = left + np.int64(rl)
+            kb = keys[best]
+            if key < kb or (key == kb and tag < tags[best]):
+                break
+            keys[i] = kb
+            tags[i] = tags[best]
+            if indexed:
+                pos[tags[i] & _NODE_MASK] = i
+            i = best
+        keys[i] = key
+        tags[i] = tag
+        if indexed and size > 0:
+            pos[tag & _NODE_MASK] = i
         if closed[u]:
             continue
         if size > 0:  # fetch the next point's arrays while this one is expanded
@@ -335,14 +375,86 @@ def astar(graph, weight, start, goal, est, reopen, scratch):  # type: ignore[no-
                 g[v] = cand
                 parent[v] = u
                 closed[v] = False
+                # the heuristic: estimate(), written out
+                if use_values:
+                    h = values[v]
+                else:
+                    dx = points[v, 0] - tx
+                    dy = points[v, 1] - ty
+                    dz = points[v, 2] - tz
+                    if planar:
+                        dxy = abs(dx) + abs(dy)
+                        e = np.sqrt(dxy * dxy + dz * dz)
+                    else:
+                        e = np.sqrt(dx * dx + dy * dy + dz * dz)
+                    h = a * e
+                    if use_hops:
+                        if use_coords:
+                            hops = (abs(hop_table[v, 0] - goal_i)
+                                    + abs(hop_table[v, 1] - goal_j))
+                        else:  # landmarks: |hops(L, v) - hops(L, goal)| <= hops(v, goal)
+                            hops = 0
+                            for q in range(n_lm):
+                                dq = abs(hop_table[q, v] - goal_hops[q])
+                                if dq > hops:
+                                    hops = dq
+                        h2 = b * e + c * hops
+                        if h2 > h:
+                            h = h2
+                        h3 = d * hops
+                        if h3 > h:
+                            h = h3
+                        if use_rows:  # each motor's moves in the rows they must cross
+                            h4 = c * hops
+                            vi = hop_table[v, 0]
+                            vj = hop_table[v, 1]
+                            lo = min(vj, goal_j)
+                            hi = max(vj, goal_j)
+                            r = 0 if lo <= 0 <= hi else (lo if lo > 0 else hi)
+                            r += mid
+                            box = b * abs(rows[0, r, vi + mid] - rows[0, r, goal_i + mid])
+                            out = b * abs(rows[0, mid, vi + mid] - axis_i) + leave
+                            h4 += box if box < out else out
+                            lo = min(vi, goal_i)
+                            hi = max(vi, goal_i)
+                            r = 0 if lo <= 0 <= hi else (lo if lo > 0 else hi)
+                            r += mid
+                            box = b * abs(rows[1, r, vj + mid] - rows[1, r, goal_j + mid])
+                            out = b * abs(rows[1, mid, vj + mid] - axis_j) + leave
+                            h4 += box if box < out else out
+                            if h4 > h:
+                                h = h4
                 if size + 1 >= cap:
                     complete = False
                     break
-                size = _heap_push(keys, tags, size, cand + estimate(est, points, v),
-                                  (seq << _NODE_BITS) | v, pos)
+                # push: sift up from the new leaf (or, indexed, from the point's entry)
+                kk = cand + h
+                tg = (seq << _NODE_BITS) | v
                 seq += 1
+                i = size
+                if indexed and pos[v] >= 0:
+                    i = pos[v]
+                while i > 0:
+                    p = (i - 1) >> 1
+                    if keys[p] < kk or (keys[p] == kk and tags[p] < tg):
+                        break
+                    keys[i] = keys[p]
+                    tags[i] = tags[p]
+                    if indexed:
+                        pos[tags[i] & _NODE_MASK] = i
+                    i = p
+                keys[i] = kk
+                tags[i] = tg
+                if indexed:
+                    if pos[v] < 0:
+                        size += 1
+                        keys[size] = np.inf
+                    pos[v] = i
+                else:
+                    size += 1
+                    keys[size] = np.inf
     path = _tree_path(parent, start, goal, cost >= 0)
-    _restore(scratch, n_touched, pos.shape[0] > 0, False)
+    _restore(scratch, n_touched, indexed, False)
     return path, cost, expansions, complete
 
 
@@ -514,9 +626,14 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
     direction``, -1 for a direct edge). The heap is the lazy one.
     """
     indptr, nbr, eid, points = graph
+    co, values, hop_table, goal_hops, rows = est
+    use_values = values.shape[0] > 0
+    target = (co.tx, co.ty, co.tz)
+    coef = (co.straight, co.length, co.move, co.least)
+    row_axis = (co.row_mid, co.axis_i, co.axis_j)
+    planar, hop_mode = co.planar, co.hop_mode
     g, parent, via, closed = scratch.g, scratch.parent, scratch.via, scratch.closed
     keys, tags, touched = scratch.keys, scratch.tags, scratch.touched
-    lazy = scratch.pos[:0]
     cap = keys.shape[0]
     size = 0
     seq = 0
@@ -542,15 +659,16 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
         if size + 1 >= cap:
             complete = False
             break
-        size = _heap_push(keys, tags, size, cand + estimate(est, points, x),
-                          (seq << _NODE_BITS) | x, lazy)
+        h = values[x] if use_values else estimate(x, points, target, coef, planar, hop_mode,
+                                                  hop_table, goal_hops, rows, row_axis)
+        size = _heap_push(keys, tags, size, cand + h, (seq << _NODE_BITS) | x)
         seq += 1
     expansions = 0
     cost = -1.0
     goal_chain = chains.chain_of[goal]
     goal_pos = chains.chain_pos[goal]
     while size > 0 and complete:
-        u, size = _heap_pop(keys, tags, size, lazy)
+        u, size = _heap_pop(keys, tags, size)
         if closed[u]:
             continue
         if u == goal:
@@ -595,8 +713,10 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
                 if size + 1 >= cap:
                     complete = False
                     break
-                size = _heap_push(keys, tags, size, cand + estimate(est, points, x),
-                                  (seq << _NODE_BITS) | x, lazy)
+                h = values[x] if use_values else estimate(
+                    x, points, target, coef, planar, hop_mode, hop_table, goal_hops, rows,
+                    row_axis)
+                size = _heap_push(keys, tags, size, cand + h, (seq << _NODE_BITS) | x)
                 seq += 1
             if not complete:
                 break

@@ -19,14 +19,12 @@ the exact planner. The result is always a valid path to the goal.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import dijkstra
 
 from crplan.decision.objective import MultiFitness
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
-from crplan.planners.graph_search import fast_best_first, tree_path
+from crplan.planners.graph_search import search, tree_path
 from crplan.planners.operators import (
     Chromosome,
     CutAndSpliceCrossover,
@@ -34,7 +32,7 @@ from crplan.planners.operators import (
     RouletteSelection,
     mate,
 )
-from crplan.planners.optimal import heuristic_coefficients
+from crplan.planners.optimal import admissible_heuristic
 
 
 class WaypointGAPlanner(Planner):
@@ -133,12 +131,14 @@ class _Connections:
 
     def __init__(self, objective: MultiFitness, start: int, goal: int, slack: float,
                  max_legs: int) -> None:
+        import scipy.sparse as sp  # what only this planner needs: imported when it runs
+        from scipy.sparse.csgraph import dijkstra
+
         env = objective.env
         indptr, nbr, eid = env.adjacency
         self._env, self._w = env, objective.edge_weight
-        self._bound = heuristic_coefficients(objective)
-        self.best_path, self.f_best, _ = fast_best_first(
-            self._w, env, start, goal, bound=self._bound, planar=env.planar_edges)
+        self._heuristic = admissible_heuristic(objective)
+        self.best_path, self.f_best, _ = search(self._w, env, start, goal, self._heuristic)
         # via points worth trying lie within (1 + slack) of the optimum from both ends:
         # the trees need not reach further
         limit = self.f_best * (1 + slack) + 1e-9
@@ -153,8 +153,7 @@ class _Connections:
         if (u, v) not in self._legs:
             if len(self._legs) >= self._max_legs:
                 return [], np.inf
-            path, cost, _ = fast_best_first(self._w, self._env, u, v, bound=self._bound,
-                                            planar=self._env.planar_edges)
+            path, cost, _ = search(self._w, self._env, u, v, self._heuristic)
             self._legs[(u, v)] = (path, cost)
         return self._legs[(u, v)]
 

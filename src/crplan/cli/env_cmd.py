@@ -15,7 +15,6 @@ from crplan.cli.common import (
     point3,
 )
 from crplan.errors import ParameterError
-from crplan.geometry.environments import CLASS_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -84,7 +83,7 @@ def cmd_show(args: argparse.Namespace) -> int:
         "index": i,
         "point": [float(v) for v in env.points[i]],
         "motor_coordinates": env.motor_coordinates(i),
-        "class": CLASS_NAMES[int(env.point_class[i])],
+        "class": env.class_names[int(env.point_class[i])],
         "neighbours": [
             {"index": int(n), "motor": int(env.edge_motor[e]), "steps": int(env.edge_steps[e])}
             for n, e in zip(nbr[indptr[i]:indptr[i + 1]], eid[indptr[i]:indptr[i + 1]])

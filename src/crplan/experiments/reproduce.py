@@ -84,17 +84,68 @@ def _gap(f: float, best: float) -> float:
 
 def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
               progress: bool = True) -> dict[str, Any]:
+    """Run the paper's experiments and write their tables, figures, report and manifest
+    into ``out``; returns the manifest."""
     t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = jobs or os.cpu_count() or 1
     timings: dict[str, float] = {}
-
-    # ---------------------------------------------------------------- Table 4, Figs A1-A2
     t = time.perf_counter()
+    table4, paths_rows, raw4 = _table4(settings, n_jobs, progress)
+    diversity = _diversity(raw4, settings)
+    timings["table4"] = time.perf_counter() - t
+    t = time.perf_counter()
+    figs = _figs19_20(settings, n_jobs, progress)
+    timings["figs19_20"] = time.perf_counter() - t
+    t = time.perf_counter()
+    table5, t5_summary, resolution, exponents = _timings(settings, progress)
+    timings["table5_and_resolution"] = time.perf_counter() - t
+    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings)
+    for name, rows in (("table4.csv", table4), ("paths.csv", paths_rows),
+                       ("diversity.csv", diversity), ("figs19_20.csv", figs),
+                       ("table5.csv", table5), ("table5_summary.csv", t5_summary),
+                       ("resolution.csv", resolution +
+                        [{"environment": e, "planner": n, "points_per_arc": "fit",
+                          "growth_exponent": x} for (e, n), x in exponents.items()]),
+                       ("claims.csv", claims)):
+        _write_csv(out / name, rows)
+    from crplan.plots import experiments as F
+
+    F.plot_table4(table4, out / "table4.png")
+    F.plot_appendix_paths(raw4, 1, out / "figA1_env1.png")
+    F.plot_appendix_paths(raw4, 2, out / "figA2_env2.png")
+    F.plot_task_counts(figs, 1, out / "fig19_env1.png")
+    F.plot_task_counts(figs, 2, out / "fig20_env2.png")
+    F.plot_table5(t5_summary, out / "table5.png")
+    F.plot_resolution(resolution, out / "resolution.png")
+    manifest: dict[str, Any] = {
+        "crplan_version": __version__,
+        "settings": {"seeds": list(settings.seeds), "tasks": settings.tasks,
+                     "timing_runs": settings.timing_runs,
+                     "resolutions": list(settings.resolutions),
+                     "resolution_pairs": settings.resolution_pairs},
+        "start": list(P.START), "goal": list(P.GOAL), "jobs": n_jobs,
+        "platform": {"python": platform.python_version(), "system": platform.platform(),
+                     "machine": platform.machine(), "cpus": os.cpu_count()},
+        "timings_s": {**timings, "total": time.perf_counter() - t_start},
+        "files": list(EXPECTED_FILES),
+    }
+    blocks = _report_blocks(table4, diversity, figs, t5_summary, resolution, exponents, claims,
+                            settings, out)
+    (out / "report.md").write_text(to_markdown(blocks))
+    (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
+    manifest["timings_s"]["total"] = time.perf_counter() - t_start
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    return manifest
+
+
+def _table4(settings: P.Settings, n_jobs: int, progress: bool
+            ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
+    """Table 4 and Figs. A1-A2: its rows, the paths planned, and the raw units."""
     t4_units = _run_jobs([(P.unit_table4, (e, s, settings.seeds)) for e, s in P.ROBOTS],
                          n_jobs, "Table 4", progress)
-    timings["table4"] = time.perf_counter() - t
     paper4 = P.paper_table4()
+    pp = P.paper_paths()
     table4, paths_rows = [], []
     raw4 = [r for unit in t4_units for r in unit]
     for r in raw4:
@@ -114,7 +165,6 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
             "ga_gap_to_relaxed": float(np.mean([_gap(f, r["optimal_relaxed"])
                                                 for f in r["ga"]])),
         })
-        pp = P.paper_paths()
         for k, sec_path in enumerate(r["astar_paths"]):
             paths_rows.append({"environment": key[0], "sections": key[1], "combination": key[2],
                                "planner": "astar", "seed": "", "section": k + 1,
@@ -126,7 +176,11 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                                    "combination": key[2], "planner": "ga", "seed": seed,
                                    "section": k + 1, "path": " ".join(map(str, sec_path)),
                                    "paper_path": " ".join(map(str, pp[(*key, "ga")][k]))})
+    return table4, paths_rows, raw4
 
+
+def _diversity(raw4: list[dict[str, Any]], settings: P.Settings) -> list[dict[str, Any]]:
+    """Distinct paths per robot: ours (GA per seed, A*) beside the paper's."""
     diversity = []
     pp = P.paper_paths()
     for e, s in P.ROBOTS:
@@ -143,14 +197,16 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
             "paper_astar_distinct": len({tuple(map(tuple, pp[(e, s, c, "astar")]))
                                          for c in P.COMBINATIONS}),
         })
+    return diversity
 
-    # ---------------------------------------------------------------- Figs 19-20
-    t = time.perf_counter()
+
+def _figs19_20(settings: P.Settings, n_jobs: int, progress: bool) -> list[dict[str, Any]]:
+    """Figs. 19-20: per robot and combination, the tasks where A* is better, both are
+    equal, GA is better (mean, min, max over seeds)."""
     task_units = _run_jobs(
         [(P.unit_tasks, (e, s, c, seed, settings.tasks))
          for e, s in P.ROBOTS for c in P.COMBINATIONS for seed in settings.seeds],
         n_jobs, "Figs. 19-20", progress)
-    timings["figs19_20"] = time.perf_counter() - t
     figs = []
     for e, s in P.ROBOTS:
         for c in P.COMBINATIONS:
@@ -162,16 +218,20 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                 m, lo, hi = _spread([float(u[outcome]) for u in sel])
                 row.update({f"{outcome}_mean": m, f"{outcome}_min": lo, f"{outcome}_max": hi})
             figs.append(row)
+    return figs
 
-    # ---------------------------------------------------------------- Table 5, resolution
-    t = time.perf_counter()
-    # timings run one at a time so that parallel work does not distort them
+
+def _timings(settings: P.Settings, progress: bool) -> tuple[
+        list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]],
+        dict[tuple[int, str], float]]:
+    """Table 5 (rows and summary beside the paper's seconds) and the resolution suite
+    with its fitted growth exponents; run one at a time, so that parallel work does not
+    distort them."""
     t5_units = _run_jobs([(P.unit_timing, (e, s, settings.timing_runs)) for e, s in P.ROBOTS],
                          1, "Table 5", progress)
     res_units = _run_jobs([(P.unit_resolution, (e, ppa, settings.resolution_pairs))
                            for e in (1, 2) for ppa in settings.resolutions],
                           1, "Resolution", progress)
-    timings["table5_and_resolution"] = time.perf_counter() - t
     paper5 = P.paper_table5()
     table5 = []
     for r in (x for u in t5_units for x in u):
@@ -199,48 +259,7 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                 exponents[(e, name)] = float(np.polyfit(
                     np.log([r["points"] for r in sel]),
                     np.log([max(r["seconds"], 1e-9) for r in sel]), 1)[0])
-
-    # ---------------------------------------------------------------- claims
-    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings)
-
-    # ---------------------------------------------------------------- files
-    for name, rows in (("table4.csv", table4), ("paths.csv", paths_rows),
-                       ("diversity.csv", diversity), ("figs19_20.csv", figs),
-                       ("table5.csv", table5), ("table5_summary.csv", t5_summary),
-                       ("resolution.csv", resolution +
-                        [{"environment": e, "planner": n, "points_per_arc": "fit",
-                          "growth_exponent": x} for (e, n), x in exponents.items()]),
-                       ("claims.csv", claims)):
-        _write_csv(out / name, rows)
-    from crplan.plots import experiments as F
-
-    F.plot_table4(table4, out / "table4.png")
-    F.plot_appendix_paths(raw4, 1, out / "figA1_env1.png")
-    F.plot_appendix_paths(raw4, 2, out / "figA2_env2.png")
-    F.plot_task_counts(figs, 1, out / "fig19_env1.png")
-    F.plot_task_counts(figs, 2, out / "fig20_env2.png")
-    F.plot_table5(t5_summary, out / "table5.png")
-    F.plot_resolution(resolution, out / "resolution.png")
-
-    manifest: dict[str, Any] = {
-        "crplan_version": __version__,
-        "settings": {"seeds": list(settings.seeds), "tasks": settings.tasks,
-                     "timing_runs": settings.timing_runs,
-                     "resolutions": list(settings.resolutions),
-                     "resolution_pairs": settings.resolution_pairs},
-        "start": list(P.START), "goal": list(P.GOAL), "jobs": n_jobs,
-        "platform": {"python": platform.python_version(), "system": platform.platform(),
-                     "machine": platform.machine(), "cpus": os.cpu_count()},
-        "timings_s": {**timings, "total": time.perf_counter() - t_start},
-        "files": list(EXPECTED_FILES),
-    }
-    blocks = _report_blocks(table4, diversity, figs, t5_summary, resolution, exponents, claims,
-                            settings, out)
-    (out / "report.md").write_text(to_markdown(blocks))
-    (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
-    manifest["timings_s"]["total"] = time.perf_counter() - t_start
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
-    return manifest
+    return table5, t5_summary, resolution, exponents
 
 
 def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],

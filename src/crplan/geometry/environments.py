@@ -79,8 +79,5 @@ def build_environment(
     return workspace_type(kind).build(section or SectionParameters())
 
 
-#: Environment 1's point classes by value (kept for callers that name them).
-CLASS_NAMES = dict(enumerate(TwoStageEnvironment.class_names))
-
-__all__ = ["CLASS_NAMES", "WORKSPACES", "Environment", "build_environment", "parse_kind",
+__all__ = ["WORKSPACES", "Environment", "build_environment", "parse_kind",
            "register_workspace", "workspace_kinds", "workspace_name", "workspace_type"]

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
@@ -176,6 +175,8 @@ class GlobalEnvironment:
         an upper half B; for every partial sum a of A, the k nearest sums of B to
         ``target - a`` hold the answer. ``k + slack`` candidates are kept so ties at the
         k-th error are resolved by index order."""
+        from scipy.spatial import cKDTree  # only nearest() needs it: imported when used
+
         s = self.n_sections
         half = s // 2
         a_idx, a_sum = _enumerate_sums(self.sections[:half])

@@ -66,7 +66,7 @@ class PlanResult:
 
     planner: str
     params: dict[str, Any]
-    environment: int
+    environment: int | str
     weights: list[float]
     seed: int | None
     seconds: float

@@ -204,9 +204,9 @@ def _hop_tables(env: Environment, reorder: Callable[[np.ndarray], np.ndarray]) -
 
 
 def _estimate(tables: _HopTables | None, heuristic: Heuristic, goal: int, target: np.ndarray,
-              values: np.ndarray) -> kernels.Estimate:
+              values: np.ndarray) -> tuple[object, ...]:
     """The kernels' :class:`~crplan.planners.kernels.Estimate` of one search (``goal`` in
-    the tables' point order)."""
+    the tables' point order), as a plain tuple (see :attr:`SearchGraph.kernel_arrays`)."""
     from crplan.planners import kernels
 
     b = heuristic.bound
@@ -229,7 +229,8 @@ def _estimate(tables: _HopTables | None, heuristic: Heuristic, goal: int, target
                               float(b.straight), float(b.length), float(b.move),
                               float(b.least), bool(heuristic.planar), mode, row_mid, axis[0],
                               axis[1])
-    return kernels.Estimate(co, values, table, goal_hops, rows)
+    # plain tuples: numba types them several times faster than named ones, per call
+    return (tuple(co), values, table, goal_hops, rows)
 
 
 def heuristic_values(env: Environment, heuristic: Heuristic, goal: int) -> np.ndarray:
@@ -316,6 +317,12 @@ class SearchGraph:
         if n == 0 or np.mean(np.diff(self.arrays.indptr) == 2) < CHAIN_MIN_SHARE:
             return None
         return kernels.chain_decomposition(self.arrays)
+
+    @cached_property
+    def kernel_arrays(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...] | None]:
+        """:attr:`arrays` and :attr:`chains` as plain tuples, as the kernels are called
+        (numba types a plain tuple several times faster than a named one)."""
+        return tuple(self.arrays), None if self.chains is None else tuple(self.chains)
 
     @cached_property
     def hop_tables(self) -> _HopTables:
@@ -410,15 +417,17 @@ def search(
                     values)
     weight = np.ascontiguousarray(edge_weight, dtype=float)
     space = _workspace(env.n_points)
-    chains = graph.chains if exact else None
+    arrays, chains = graph.kernel_arrays
+    if not exact:
+        chains = None
     while True:
         scratch = space.scratch(indexed=graph.indexed_heap and chains is None)
         if chains is not None:
             path, cost, expansions, complete = kernels.chain_astar(
-                graph.arrays, chains, weight, s, t, est, scratch)
+                arrays, chains, weight, s, t, est, scratch)
         else:
             path, cost, expansions, complete = kernels.astar(
-                graph.arrays, weight, s, t, est, exact, scratch)
+                arrays, weight, s, t, est, exact, scratch)
         if complete:
             break
         space.grow_heap()
@@ -445,15 +454,15 @@ class _Workspace:
         self.closed = np.zeros(n, dtype=np.bool_)
         self.touched = np.empty(n, dtype=np.int32)
         self.pos = np.full(n, -1, dtype=np.int32)
+        self._no_pos = self.pos[:0]
         self.heap_keys = np.empty(HEAP_START)
         self.heap_tags = np.empty(HEAP_START, dtype=np.int64)
 
-    def scratch(self, indexed: bool) -> kernels.Scratch:
-        from crplan.planners import kernels
-
-        return kernels.Scratch(self.g, self.parent, self.via, self.closed, self.touched,
-                               self.pos if indexed else self.pos[:0], self.heap_keys,
-                               self.heap_tags)
+    def scratch(self, indexed: bool) -> tuple[np.ndarray, ...]:
+        """The :class:`kernels.Scratch` fields, as a plain tuple (see
+        :attr:`SearchGraph.kernel_arrays`)."""
+        return (self.g, self.parent, self.via, self.closed, self.touched,
+                self.pos if indexed else self._no_pos, self.heap_keys, self.heap_tags)
 
     def grow_heap(self) -> None:
         size = max(4 * self.heap_keys.size, 16)

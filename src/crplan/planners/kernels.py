@@ -251,13 +251,11 @@ def estimate_all(est, points):  # type: ignore[no-untyped-def]
     co, values, hop_table, goal_hops, rows = est
     if values.shape[0] > 0:
         return values.copy()
-    target = (co.tx, co.ty, co.tz)
-    coef = (co.straight, co.length, co.move, co.least)
-    row_axis = (co.row_mid, co.axis_i, co.axis_j)
+    tx, ty, tz, a, b, c, d, planar, hop_mode, row_mid, axis_i, axis_j = co
     out = np.empty(points.shape[0])
     for v in range(points.shape[0]):
-        out[v] = estimate(v, points, target, coef, co.planar, co.hop_mode, hop_table,
-                          goal_hops, rows, row_axis)
+        out[v] = estimate(v, points, (tx, ty, tz), (a, b, c, d), planar, hop_mode, hop_table,
+                          goal_hops, rows, (row_mid, axis_i, axis_j))
     return out
 
 
@@ -282,18 +280,14 @@ def astar(graph, weight, start, goal, est, reopen, scratch):  # type: ignore[no-
     """
     indptr, nbr, eid, points = graph
     co, values, hop_table, goal_hops, rows = est
-    g, parent, closed, touched, pos = (scratch.g, scratch.parent, scratch.closed,
-                                       scratch.touched, scratch.pos)
-    keys, tags = scratch.keys, scratch.tags
-    tx, ty, tz, planar = co.tx, co.ty, co.tz, co.planar
-    a, b, c, d = co.straight, co.length, co.move, co.least
+    g, parent, _, closed, touched, pos, keys, tags = scratch
+    tx, ty, tz, a, b, c, d, planar, hop_mode, mid, axis_i, axis_j = co
     use_values = values.shape[0] > 0
-    use_coords = co.hop_mode == COORDINATE_HOPS
-    use_hops = co.hop_mode != NO_HOPS
+    use_coords = hop_mode == COORDINATE_HOPS
+    use_hops = hop_mode != NO_HOPS
     use_rows = use_coords and rows.shape[0] > 0
     goal_i = goal_hops[0] if use_coords else 0
     goal_j = goal_hops[1] if use_coords else 0
-    mid, axis_i, axis_j = co.row_mid, co.axis_i, co.axis_j
     n_lm = goal_hops.shape[0] if use_hops and not use_coords else 0
     leave = 2.0 * d  # two extra moves, to leave a row range and come back
     indexed = pos.shape[0] > 0
@@ -480,15 +474,16 @@ def _tree_path(parent, start, goal, found):  # type: ignore[no-untyped-def]
 def _restore(scratch, n_touched, indexed, chained):  # type: ignore[no-untyped-def]
     """Put the work arrays back as they were for the points a search touched (``pos``
     where the heap was indexed, ``via`` after a chain search)."""
+    g, parent, via, closed, touched, pos, _, _ = scratch
     for k in range(n_touched):
-        t = scratch.touched[k]
-        scratch.g[t] = np.inf
-        scratch.parent[t] = -1
-        scratch.closed[t] = False
+        t = touched[k]
+        g[t] = np.inf
+        parent[t] = -1
+        closed[t] = False
         if chained:
-            scratch.via[t] = -1
+            via[t] = -1
         if indexed:
-            scratch.pos[t] = -1
+            pos[t] = -1
 
 
 # --------------------------------------------------------------------------- chains
@@ -580,30 +575,30 @@ def _chain_sum(weight, edges, first, last):  # type: ignore[no-untyped-def]
 def _start_seeds(chains, weight, start, goal):  # type: ignore[no-untyped-def]
     """The chain search's first relaxations: the start itself, or the two ends of its
     chain (and the goal, if it lies on the same chain). Rows: point, cost, parent, via."""
+    junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, edges = chains
     seeds = np.empty((3, 4), dtype=np.float64)
-    if chains.junction[start] or start == goal:
+    if junction[start] or start == goal:
         seeds[0, 0] = start
         seeds[0, 1] = 0.0
         seeds[0, 2] = -1
         seeds[0, 3] = -1
         return seeds[:1]
-    ch = chains.chain_of[start]
-    p = chains.chain_pos[start]
-    edges = chains.edges
-    e0 = chains.edge_ptr[ch]
-    e1 = chains.edge_ptr[ch + 1]
+    ch = chain_of[start]
+    p = chain_pos[start]
+    e0 = edge_ptr[ch]
+    e1 = edge_ptr[ch + 1]
     # backward: the edges before the start, reversed
-    seeds[0, 0] = chains.chain_a[ch]
+    seeds[0, 0] = chain_a[ch]
     seeds[0, 1] = _chain_sum(weight, edges, e0, e0 + p + 1)
     seeds[0, 2] = start
     seeds[0, 3] = 2 * ch + 1
-    seeds[1, 0] = chains.chain_b[ch]
+    seeds[1, 0] = chain_b[ch]
     seeds[1, 1] = _chain_sum(weight, edges, e0 + p + 1, e1)
     seeds[1, 2] = start
     seeds[1, 3] = 2 * ch
-    if chains.chain_of[goal] != ch:
+    if chain_of[goal] != ch:
         return seeds[:2]
-    goal_pos = chains.chain_pos[goal]
+    goal_pos = chain_pos[goal]
     seeds[2, 0] = goal
     if goal_pos > p:
         seeds[2, 1] = _chain_sum(weight, edges, e0 + p + 1, e0 + goal_pos + 1)
@@ -625,15 +620,13 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
     count junctions); ``scratch.via`` records how a point was reached (``2 * chain +
     direction``, -1 for a direct edge). The heap is the lazy one.
     """
+    junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, edges = chains
     indptr, nbr, eid, points = graph
     co, values, hop_table, goal_hops, rows = est
     use_values = values.shape[0] > 0
-    target = (co.tx, co.ty, co.tz)
-    coef = (co.straight, co.length, co.move, co.least)
-    row_axis = (co.row_mid, co.axis_i, co.axis_j)
-    planar, hop_mode = co.planar, co.hop_mode
-    g, parent, via, closed = scratch.g, scratch.parent, scratch.via, scratch.closed
-    keys, tags, touched = scratch.keys, scratch.tags, scratch.touched
+    tx, ty, tz, a, b, c, d, planar, hop_mode, row_mid, axis_i, axis_j = co
+    target, coef, row_axis = (tx, ty, tz), (a, b, c, d), (row_mid, axis_i, axis_j)
+    g, parent, via, closed, touched, _, keys, tags = scratch
     cap = keys.shape[0]
     size = 0
     seq = 0
@@ -665,8 +658,8 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
         seq += 1
     expansions = 0
     cost = -1.0
-    goal_chain = chains.chain_of[goal]
-    goal_pos = chains.chain_pos[goal]
+    goal_chain = chain_of[goal]
+    goal_pos = chain_pos[goal]
     while size > 0 and complete:
         u, size = _heap_pop(keys, tags, size)
         if closed[u]:
@@ -682,20 +675,20 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
             n_out = 1
             far, far_cost, far_via = v, gu + weight[eid[k]], -1
             goal_cost = np.inf
-            if not chains.junction[v]:
-                ch = chains.chain_of[v]
-                e0 = chains.edge_ptr[ch]
-                e1 = chains.edge_ptr[ch + 1]
-                forward = eid[k] == chains.edges[e0]
-                far = chains.chain_b[ch] if forward else chains.chain_a[ch]
-                far_cost = gu + _chain_sum(weight, chains.edges, e0, e1)
+            if not junction[v]:
+                ch = chain_of[v]
+                e0 = edge_ptr[ch]
+                e1 = edge_ptr[ch + 1]
+                forward = eid[k] == edges[e0]
+                far = chain_b[ch] if forward else chain_a[ch]
+                far_cost = gu + _chain_sum(weight, edges, e0, e1)
                 far_via = 2 * ch + (0 if forward else 1)
                 if goal_chain == ch:
                     if forward:
-                        goal_cost = gu + _chain_sum(weight, chains.edges, e0,
+                        goal_cost = gu + _chain_sum(weight, edges, e0,
                                                     e0 + goal_pos + 1)
                     else:
-                        goal_cost = gu + _chain_sum(weight, chains.edges, e0 + goal_pos + 1,
+                        goal_cost = gu + _chain_sum(weight, edges, e0 + goal_pos + 1,
                                                     e1)
                     n_out = 2
             for o in range(n_out):
@@ -729,6 +722,7 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
 def _chain_path(chains, parent, via, start, goal, found):  # type: ignore[no-untyped-def]
     """The chain search's path: each step back to a parent walks the chain it came along
     (two sweeps: count, then fill)."""
+    junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, edges = chains
     length = 0
     path = np.empty(0, dtype=np.int64)
     w = 0
@@ -747,14 +741,14 @@ def _chain_path(chains, parent, via, start, goal, found):  # type: ignore[no-unt
             if how >= 0:
                 ch = how >> 1
                 forward = (how & 1) == 0
-                count = chains.node_ptr[ch + 1] - chains.node_ptr[ch]
+                count = node_ptr[ch + 1] - node_ptr[ch]
                 # positions on the chain: its ends are -1 (chain_a) and count (chain_b)
-                if chains.chain_of[node] == ch:
-                    hi = chains.chain_pos[node]
+                if chain_of[node] == ch:
+                    hi = chain_pos[node]
                 else:
                     hi = count if forward else -1
-                if chains.chain_of[up] == ch:
-                    lo = chains.chain_pos[up]
+                if chain_of[up] == ch:
+                    lo = chain_pos[up]
                 else:
                     lo = -1 if forward else count
                 step = -1 if forward else 1
@@ -762,7 +756,7 @@ def _chain_path(chains, parent, via, start, goal, found):  # type: ignore[no-unt
                 while q != lo:
                     if sweep == 1:
                         w -= 1
-                        path[w] = chains.nodes[chains.node_ptr[ch] + q]
+                        path[w] = nodes[node_ptr[ch] + q]
                     length_here += 1
                     q += step
             if sweep == 1:

@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from crplan.geometry.environments import CLASS_NAMES, Environment
+from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import GlobalEnvironment
 
-CLASS_COLOURS = {0: "#d62728", 1: "#1f77b4", 2: "#2ca02c"}
+#: Point-class colours by class value (a workspace's ``class_names`` order).
+CLASS_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2")
 PATH_COLOURS = ["#ff7f0e", "#9467bd", "#17becf", "#8c564b", "#e377c2", "#bcbd22"]
 
 
@@ -32,7 +33,7 @@ def points_trace(env: Environment, scene: str, section: int,
     if wear is not None:
         np.add.at(point_wear, env.edges[:, 0], wear)
         np.add.at(point_wear, env.edges[:, 1], wear)
-    text = [f"index {i}<br>class {CLASS_NAMES[int(env.point_class[i])]}<br>"
+    text = [f"index {i}<br>class {env.class_names[int(env.point_class[i])]}<br>"
             f"{_coords_text(env, i)}<br>wear (incident traversals) {int(point_wear[i])}"
             for i in range(env.n_points)]
     return {
@@ -41,7 +42,7 @@ def points_trace(env: Environment, scene: str, section: int,
         "x": env.points[:, 0].tolist(), "y": env.points[:, 1].tolist(),
         "z": env.points[:, 2].tolist(),
         "marker": {"size": 3 if env.n_points < 2000 else 1.5,
-                   "color": [CLASS_COLOURS[int(c)] for c in env.point_class]},
+                   "color": [CLASS_COLOURS[int(c) % len(CLASS_COLOURS)] for c in env.point_class]},
         "text": text, "hoverinfo": "text",
         "customdata": [[section, i] for i in range(env.n_points)],
     }

@@ -72,14 +72,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", required=True, help="src folder of the other checkout")
     ap.add_argument("--pairs", type=int, default=50)
+    ap.add_argument("--envs", default="1,2", help="environments, e.g. 2")
     ap.add_argument("--out", default="results/bench/ab_search.json")
     args = ap.parse_args()
     here = str(Path(__file__).resolve().parent.parent / "src")
     rows = []
-    for kind, n_points in ((1, 977_205), (2, 245_701)):
+    sizes = {1: 977_205, 2: 245_701}
+    for kind in (int(k) for k in args.envs.split(",")):
+        n_points = sizes[kind]
         sides = {"baseline": _worker(str(Path(args.baseline).resolve()), kind),
                  "this": _worker(here, kind)}
-        rng = np.random.default_rng(kind)  # the hardware suite's pairs
+        rng = np.random.default_rng(kind)  # the hardware suite's pairs (its first 50)
         times: dict[str, dict[str, list[float]]] = {s: {"optimal": [], "astar": []}
                                                      for s in sides}
         same_f = 0

@@ -1,7 +1,9 @@
 """On-disk cache of built environments, keyed by their parameters.
 
-Environment 1 at the hardware limit (m = 1) has about a million points; building it takes
-about a second, loading it from the cache a fraction of that. A cache file is trusted
+Environment 1 at the hardware limit (m = 1) has about a million points; loading it from
+the cache is faster than building it (both timed in ``crplan bench --suite hardware``).
+The cache stores a workspace type's own arrays (:meth:`Environment.array_fields`) and what
+searches derive from them (adjacency, landmark hops). A cache file is trusted
 only if its parameters and its checksum match; anything else (a corrupted, truncated or
 foreign file) is rebuilt and rewritten, atomically.
 """

@@ -229,7 +229,7 @@ def _estimate(tables: _HopTables | None, heuristic: Heuristic, goal: int, target
                               float(b.straight), float(b.length), float(b.move),
                               float(b.least), bool(heuristic.planar), mode, row_mid, axis[0],
                               axis[1])
-    # plain tuples: numba types them several times faster than named ones, per call
+    # plain tuples: numba types them faster than named ones, on every call
     return (tuple(co), values, table, goal_hops, rows)
 
 
@@ -321,7 +321,7 @@ class SearchGraph:
     @cached_property
     def kernel_arrays(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...] | None]:
         """:attr:`arrays` and :attr:`chains` as plain tuples, as the kernels are called
-        (numba types a plain tuple several times faster than a named one)."""
+        (numba types a plain tuple faster than a named one: docs/decisions.md)."""
         return tuple(self.arrays), None if self.chains is None else tuple(self.chains)
 
     @cached_property

@@ -273,10 +273,10 @@ def astar(graph, weight, start, goal, est, reopen, scratch):  # type: ignore[no-
     are skipped when popped. The entries, and so the order of expansion, are the same.
 
     Why this long: the heap and :func:`estimate` are written out in this loop, and every
-    array and scalar is taken out of the structures before it, because numba's inlined
-    helpers -- even these -- made it 1.2-1.9x slower at m = 1 (each array handed to a
-    helper costs reference counting in the loop; measured: docs/decisions.md). The chain
-    search calls the same helpers, where its few hundred expansions make them cheap.
+    array and scalar is taken out of the structures before it, because calling numba
+    helpers from this loop -- even these, inlined -- made it markedly slower at m = 1
+    (the A/B measurements are in docs/decisions.md). The chain search calls the same
+    helpers, where few expansions make them cheap.
     """
     indptr, nbr, eid, points = graph
     co, values, hop_table, goal_hops, rows = est

@@ -619,6 +619,11 @@ def chain_astar(graph, chains, weight, start, goal, est, scratch):  # type: igno
     Start and goal may lie inside chains. Same return value as :func:`astar` (expansions
     count junctions); ``scratch.via`` records how a point was reached (``2 * chain +
     direction``, -1 for a direct edge). The heap is the lazy one.
+
+    Why this long: a chain's relaxation (its far end, and the goal when it lies on it)
+    stays in the loop, for the reason :func:`astar` gives: a helper there would be handed
+    the chain arrays on every neighbour; the seeding before the loop shares the loop's
+    heap and work arrays.
     """
     junction, chain_of, chain_pos, chain_a, chain_b, node_ptr, nodes, edge_ptr, edges = chains
     indptr, nbr, eid, points = graph

@@ -8,6 +8,7 @@ ones, never from a higher one (``tests/test_architecture.py`` checks every impor
 - :mod:`crplan.decision`    -- AHP weights, criteria, the multi-fitness function
 - :mod:`crplan.planners`    -- GA-AHP, A*-AHP, optimal, Pareto and beyond-the-paper planners
 - :mod:`crplan.wear`        -- the SQLite wear store
+- :mod:`crplan.hardware`    -- the board protocol, simulated boards, driver, execution
 - :mod:`crplan.robot`       -- a robot that plans, executes and records
 - :mod:`crplan.app`         -- the application layer: requests normalised once, for the
   CLI and the web server alike
@@ -30,6 +31,7 @@ LAYERS: tuple[str, ...] = (
     "decision",
     "planners",
     "wear",
+    "hardware",
     "robot",
     "app",
     "plots",

@@ -1,0 +1,27 @@
+"""The hardware layer's errors, all in :mod:`crplan.errors`' tree (CrplanError).
+
+They live here because this layer is new; each message names the value and what is
+accepted, like the rest of the tree.
+"""
+
+from crplan.errors import CrplanError, ParameterError
+
+
+class HardwareError(CrplanError):
+    """The board did not do what was asked, or could not be reached."""
+
+
+class ProtocolError(HardwareError):
+    """A frame or payload that does not follow :mod:`crplan.hardware.protocol`."""
+
+
+class LinkTimeout(HardwareError):
+    """No answer from the board within the time allowed."""
+
+
+class BoardReset(HardwareError):
+    """The board restarted (power, watchdog or reset line) during a session."""
+
+
+class FaultSpecError(ParameterError):
+    """A ``--fault`` specification that is not one of the accepted forms."""

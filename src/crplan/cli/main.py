@@ -16,6 +16,7 @@ from crplan.cli import (
     bench_cmd,
     env_cmd,
     lifetime_cmd,
+    paper_cmd,
     plan_cmd,
     reproduce_cmd,
     wear_cmd,
@@ -25,8 +26,8 @@ from crplan.cli.common import OneLineParser
 from crplan.errors import CrplanError
 
 #: The commands, in the order ``crplan --help`` lists them.
-COMMAND_MODULES = [env_cmd, ahp_cmd, plan_cmd, wear_cmd, reproduce_cmd, lifetime_cmd,
-                   bench_cmd, web_cmd]
+COMMAND_MODULES = [env_cmd, ahp_cmd, plan_cmd, wear_cmd, reproduce_cmd, paper_cmd,
+                   lifetime_cmd, bench_cmd, web_cmd]
 
 
 def build_parser() -> OneLineParser:

@@ -173,3 +173,112 @@ def unit_resolution(env_kind: int, points_per_arc: int, pairs: int) -> list[dict
                      "points": env.n_points, "planner": name,
                      "seconds": statistics.median(times)})
     return rows
+
+
+# ---------------------------------------------------------------------------- replay
+#: A replayed F within this relative error of the paper's counts as reproduced.
+REPLAY_TOLERANCE = 0.01
+
+
+def replay_table4(profile_name: str = "paper") -> dict[str, Any]:
+    """F of every published path (Table 4 row) under a criteria profile, beside the
+    paper's F.
+
+    Each row: environment, sections, combination, planner (``ga``/``astar``), the
+    paper's F, the replayed F (the sum of the sections' F by
+    :class:`~crplan.decision.objective.MultiFitness` plus the profile's robot
+    constant), the relative error, whether the published path is valid step by step
+    and reaches every section's goal. Under ``paper`` also ``held_out_fitness``: F with
+    the segment counts fitted on the A* rows only, so that a GA row's value there is a
+    prediction, not a fit; and ``tested``: whether the row's F tests the fitted
+    segment counts (its path's sums are fixed by other rows) rather than fixing them.
+
+    Examples
+    --------
+    >>> r = replay_table4("paper")
+    >>> r["summary"]["astar"]["within"], r["summary"]["astar"]["rows"]
+    (60, 60)
+    """
+    from dataclasses import replace
+
+    from crplan.decision.profiles import get_profile, paper_row_is_test
+
+    profile = get_profile(profile_name)
+    variants = {"replayed_fitness": profile}
+    if profile.segment_wear != "none":
+        variants["held_out_fitness"] = replace(profile, fit_planners=("astar",))
+    weights = {c: preset_weights(c) for c in COMBINATIONS}
+    paper4 = paper_table4()
+    rows = []
+    for (e, s, c, planner), paths in sorted(paper_paths().items()):
+        w = weights[c]
+        row: dict[str, Any] = {"environment": e, "sections": s, "combination": c,
+                               "planner": planner,
+                               "paper_fitness": paper4[(e, s, c)][planner]}
+        for field, prof in variants.items():
+            f, valid = _replay_path(prof, e, paths, w)
+            row[field] = f
+            row["path_valid"] = valid
+        row["relative_error"] = abs(row["replayed_fitness"] - row["paper_fitness"]) / abs(
+            row["paper_fitness"])
+        if "held_out_fitness" in row:
+            row["held_out_relative_error"] = abs(
+                row["held_out_fitness"] - row["paper_fitness"]) / abs(row["paper_fitness"])
+        row["reached"] = all(p[-1] == GOAL[k] for k, p in enumerate(paths))
+        if profile.segment_wear != "none":
+            row["tested"] = paper_row_is_test(e, (e, s, c, planner))
+        rows.append(row)
+    return {"profile": profile.name, "description": profile.description,
+            "tolerance": REPLAY_TOLERANCE, "rows": rows, "summary": replay_summary(rows)}
+
+
+def _replay_path(profile: Any, env_kind: int, paths: list[list[int]], w: np.ndarray
+                 ) -> tuple[float, bool]:
+    from crplan.decision.objective import MultiFitness
+
+    env = profile.environment(env_kind)
+    wear = profile.section_wear(env)
+    total, valid = profile.robot_constant(w), True
+    for k, path in enumerate(paths):
+        ev = MultiFitness(env, w, env.points[GOAL[k]], wear=wear,
+                          criteria=profile.criteria()).evaluate(path)
+        total += ev.fitness
+        valid &= ev.valid
+    return float(total), bool(valid)
+
+
+def replay_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Rows within :data:`REPLAY_TOLERANCE` per planner (GA: valid paths only) and per
+    environment, sections and planner; the worst errors."""
+    def count(sel: list[dict[str, Any]], key: str = "relative_error") -> dict[str, Any]:
+        errs = [r[key] for r in sel if key in r]
+        return {"rows": len(sel), "within": sum(x <= REPLAY_TOLERANCE for x in errs),
+                "worst": max(errs) if errs else None}
+
+    valid = [r for r in rows if r["path_valid"]]
+    out: dict[str, Any] = {
+        "astar": count([r for r in valid if r["planner"] == "astar"]),
+        "ga_valid": count([r for r in valid if r["planner"] == "ga"]),
+        "invalid_paths": [{k: r[k] for k in ("environment", "sections", "combination",
+                                              "planner")} for r in rows
+                          if not r["path_valid"]],
+        "by_group": [],
+    }
+    if any("tested" in r for r in rows):
+        for planner in ("astar", "ga"):
+            out[f"{planner}_tested"] = count([r for r in valid if r["planner"] == planner
+                                              and r["tested"]])
+    if any("held_out_relative_error" in r for r in rows):
+        out["ga_valid_held_out"] = count([r for r in valid if r["planner"] == "ga"],
+                                         "held_out_relative_error")
+    for e, s in ROBOTS:
+        for planner in ("astar", "ga"):
+            sel = [r for r in valid if (r["environment"], r["sections"], r["planner"])
+                   == (e, s, planner)]
+            out["by_group"].append({"environment": e, "sections": s, "planner": planner,
+                                    **count(sel)})
+    worst = sorted(valid, key=lambda r: -r["relative_error"])[:5]
+    out["worst"] = [{k: r[k] for k in ("environment", "sections", "combination", "planner",
+                                        "paper_fitness", "replayed_fitness",
+                                        "relative_error")} for r in worst]
+    return out

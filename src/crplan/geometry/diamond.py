@@ -120,6 +120,12 @@ class DiamondEnvironment(Environment):
     def motor_position_tables(self) -> tuple[np.ndarray, ...]:
         return (self.grid_coordinates * self.section.steps_per_move,)
 
+    def motor_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every point's motor positions with its tip. Here motor 2 positive moves toward
+        +y; the pairs follow the protocol's convention (toward -y), so its sign flips."""
+        steps = self.grid_coordinates.astype(np.int64) * self.section.steps_per_move
+        return steps * np.array([1, -1]), self.points
+
     def motor_coordinates(self, index: int) -> dict[str, list[int] | None]:
         """The point's motor coordinates ``(i, j)`` (the same whichever motor moves
         first)."""

@@ -12,6 +12,7 @@ line below (or a call at run time, as the tests' square grid does).
 from __future__ import annotations
 
 from crplan.errors import ParameterError
+from crplan.geometry.constant_curvature import ConstantCurvatureEnvironment
 from crplan.geometry.diamond import DiamondEnvironment
 from crplan.geometry.section import SectionParameters
 from crplan.geometry.two_stage import TwoStageEnvironment
@@ -31,6 +32,7 @@ def register_workspace(cls: type[Environment]) -> type[Environment]:
 
 register_workspace(TwoStageEnvironment)
 register_workspace(DiamondEnvironment)
+register_workspace(ConstantCurvatureEnvironment)
 
 
 def workspace_kinds() -> tuple[int | str, ...]:

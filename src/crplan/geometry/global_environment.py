@@ -14,45 +14,13 @@ import numpy as np
 
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
+from crplan.geometry.workspace import rotation_z_to  # noqa: F401 -- kept where it was
 
 COMPOSITIONS = ("translate", "rotate")
 
 #: Above this many configurations the rotating composition's exact nearest search,
 #: which cannot be split, refuses instead of running for minutes.
 ROTATE_BRUTE_FORCE_LIMIT = 30_000_000
-
-
-def rotation_z_to(direction: np.ndarray) -> np.ndarray:
-    """Smallest rotation(s) taking the z axis onto unit ``direction`` (Rodrigues).
-
-    ``direction`` has shape (3,) or (n, 3); returns (3, 3) or (n, 3, 3).
-
-    Examples
-    --------
-    >>> r = rotation_z_to(np.array([1.0, 0.0, 0.0]))
-    >>> np.allclose(r @ [0, 0, 1], [1, 0, 0])
-    True
-    """
-    d = np.asarray(direction, dtype=float)
-    single = d.ndim == 1
-    d = np.atleast_2d(d)
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    # axis = z x d = (-dy, dx, 0), cos = dz
-    kx, ky, cos = -d[:, 1], d[:, 0], d[:, 2]
-    if np.any(cos <= -1 + 1e-12):
-        raise ParameterError("a section pointing straight down has no unique smallest rotation")
-    f = 1.0 / (1.0 + cos)
-    r = np.empty((len(d), 3, 3))
-    r[:, 0, 0] = cos + kx * kx * f
-    r[:, 0, 1] = kx * ky * f
-    r[:, 0, 2] = ky
-    r[:, 1, 0] = kx * ky * f
-    r[:, 1, 1] = cos + ky * ky * f
-    r[:, 1, 2] = -kx
-    r[:, 2, 0] = -ky
-    r[:, 2, 1] = kx
-    r[:, 2, 2] = cos
-    return r[0] if single else r
 
 
 @dataclass(frozen=True)
@@ -111,7 +79,7 @@ class GlobalEnvironment:
             local = env.points[flat[:, k]]
             out[:, k + 1] = out[:, k] + np.einsum("nij,nj->ni", frame, local)
             if self.composition == "rotate" and k + 1 < self.n_sections:
-                frame = frame @ rotation_z_to(local)
+                frame = frame @ env.tip_rotations(flat[:, k])
         return out.reshape(idx.shape[:-1] + (self.n_sections + 1, 3))
 
     def tip(self, index_coordinates: Sequence[int]) -> np.ndarray:

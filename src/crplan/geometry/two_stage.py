@@ -57,14 +57,9 @@ class TwoStageEnvironment(Environment):
     @classmethod
     def build(cls, section: SectionParameters) -> TwoStageEnvironment:
         """Build Environment 1 of a section (edges in :meth:`search_order`)."""
-        k, s, c = section_trig(section)
         big_k = section.activations_to_quarter
-        r = section.radius
-        side = k.size
-        gi, gj = np.meshgrid(np.arange(side), np.arange(side), indexing="ij")
-        ii, jj = gi.ravel(), gj.ravel()
-        fam1 = np.stack([r * s[ii], -r * c[ii] * s[jj], r * c[ii] * c[jj]], axis=1)
-        fam2 = np.stack([r * c[jj] * s[ii], -r * s[jj], r * c[jj] * c[ii]], axis=1)
+        side = 2 * big_k + 1
+        ki, kj, fam1, fam2 = _families(section)
         points, ids = merge_points(np.concatenate([fam1, fam2]))
         n = len(points)
         g = side * side
@@ -85,7 +80,6 @@ class TwoStageEnvironment(Environment):
         in2 = np.zeros(n, dtype=bool)
         in2[ids[g:]] = True
         point_class = np.where(in1 & in2, MULTI_PATH, np.where(in1, MOTOR1_FIRST, MOTOR2_FIRST))
-        ki, kj = k[ii], k[jj]
         env = cls(
             section=section, points=points, edges=edges, edge_motor=motor,
             edge_steps=np.full(len(edges), section.steps_per_move, dtype=np.int32),
@@ -121,6 +115,13 @@ class TwoStageEnvironment(Environment):
         return tuple(np.where(c == NO_POSITION, NO_POSITION, c * m) for c in (
             self.motor1_first_coordinates, self.motor2_first_coordinates))
 
+    def motor_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Both families' motor-position pairs (``(2K + 1)^2`` each, before points that
+        coincide are merged) with their tips; motor 2 positive moves toward -y."""
+        ki, kj, fam1, fam2 = _families(self.section)
+        steps = np.stack([ki, kj], axis=1) * self.section.steps_per_move
+        return np.concatenate([steps, steps]), np.concatenate([fam1, fam2])
+
     def motor_coordinates(self, index: int) -> dict[str, list[int] | None]:
         """Motor coordinates ``(i, j)`` of a point in each family it belongs to."""
         i = self.check_index(index)
@@ -136,6 +137,20 @@ class TwoStageEnvironment(Environment):
         return {"multi_path": counts["multi_path"],
                 "single_path": {"motor1_first": counts["motor1_first"],
                                 "motor2_first": counts["motor2_first"]}}
+
+
+def _families(section: SectionParameters
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Motor coordinates ``i, j`` of the grid ``(2K + 1)^2`` (i major) and each family's
+    tips there: motor 1 first ``(R sin a, -R cos a sin b, R cos a cos b)``, motor 2 first
+    ``(R cos b sin a, -R sin b, R cos b cos a)``."""
+    k, s, c = section_trig(section)
+    r = section.radius
+    gi, gj = np.meshgrid(np.arange(k.size), np.arange(k.size), indexing="ij")
+    ii, jj = gi.ravel(), gj.ravel()
+    fam1 = np.stack([r * s[ii], -r * c[ii] * s[jj], r * c[ii] * c[jj]], axis=1)
+    fam2 = np.stack([r * c[jj] * s[ii], -r * s[jj], r * c[jj] * c[ii]], axis=1)
+    return k[ii], k[jj], fam1, fam2
 
 
 def _family_coordinates(n: int, ids: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:

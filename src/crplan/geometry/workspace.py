@@ -37,6 +37,39 @@ if TYPE_CHECKING:  # pragma: no cover
 NO_POSITION = np.iinfo(np.int32).min
 
 
+def rotation_z_to(direction: np.ndarray) -> np.ndarray:
+    """Smallest rotation(s) taking the z axis onto unit ``direction`` (Rodrigues).
+
+    ``direction`` has shape (3,) or (n, 3); returns (3, 3) or (n, 3, 3).
+
+    Examples
+    --------
+    >>> r = rotation_z_to(np.array([1.0, 0.0, 0.0]))
+    >>> np.allclose(r @ [0, 0, 1], [1, 0, 0])
+    True
+    """
+    d = np.asarray(direction, dtype=float)
+    single = d.ndim == 1
+    d = np.atleast_2d(d)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    # axis = z x d = (-dy, dx, 0), cos = dz
+    kx, ky, cos = -d[:, 1], d[:, 0], d[:, 2]
+    if np.any(cos <= -1 + 1e-12):
+        raise ParameterError("a section pointing straight down has no unique smallest rotation")
+    f = 1.0 / (1.0 + cos)
+    r = np.empty((len(d), 3, 3))
+    r[:, 0, 0] = cos + kx * kx * f
+    r[:, 0, 1] = kx * ky * f
+    r[:, 0, 2] = ky
+    r[:, 1, 0] = kx * ky * f
+    r[:, 1, 1] = cos + ky * ky * f
+    r[:, 1, 2] = -kx
+    r[:, 2, 0] = -ky
+    r[:, 2, 1] = kx
+    r[:, 2, 2] = cos
+    return r[0] if single else r
+
+
 @dataclass(frozen=True)
 class HopBound:
     """Lower bounds on the number of moves (edges) between two points.
@@ -202,6 +235,26 @@ class Environment:
         ``motors``) per way of reaching the points (:data:`NO_POSITION` where a point is
         not reached that way); none by default."""
         return ()
+
+    def tip_rotations(self, indices: np.ndarray) -> np.ndarray:
+        """The tip frame's rotation at each of ``indices``, shape (n, 3, 3): what the
+        next section's base is turned by in the rotating composition. Default: a rigid
+        rod's, the smallest rotation taking z onto the direction to the tip."""
+        return rotation_z_to(self.points[np.asarray(indices, dtype=np.int64)])
+
+    def motor_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every motor-position pair of the workspace's model with its tip: ``(steps (P,
+        2), tips (P, 3))``, motor 1 positive toward +x and motor 2 positive toward -y
+        (the convention models are compared in). Default: the points of
+        :meth:`motor_position_tables`."""
+        steps, tips = [], []
+        for table in self.motor_position_tables():
+            present = (table != NO_POSITION).all(axis=1)
+            steps.append(table[present])
+            tips.append(self.points[present])
+        if not steps:
+            return np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3))
+        return np.concatenate(steps), np.concatenate(tips)
 
     def motor_coordinates(self, index: int) -> dict[str, list[int] | None]:
         """A point's motor coordinates (activations), by the way it is reached."""

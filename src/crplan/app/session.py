@@ -15,6 +15,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from crplan.app.catalog import parse_criteria
+from crplan.app.validate import (
+    MAX_CANDIDATES,
+    check_count,
+    check_nearest,
+    check_planner_params,
+    check_point,
+    check_robot_name,
+    check_seed,
+)
 from crplan.app.weights import check_weights, resolve_weights
 from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import CrplanError, ParameterError
@@ -28,6 +37,15 @@ if TYPE_CHECKING:
     from crplan.planners.base import PlanResult
     from crplan.robot import Robot
     from crplan.wear.store import RobotRecord
+
+
+#: Sections a robot may have (the global environment holds one local one per section).
+MAX_SECTIONS = 16
+#: Moves across a motor's range (motor range / steps per move): 700 is the paper's motors
+#: at one step per move, Environment 1's 977,205 points; finer would not fit in memory.
+MAX_MOVES_PER_RANGE = 700
+#: Section length bound (mm): keeps every coordinate far inside the point bound.
+MAX_RADIUS_MM = 1e5
 
 
 @dataclass(frozen=True)
@@ -46,17 +64,36 @@ class EnvironmentSpec:
     composition: str = "translate"
     section: SectionParameters = field(default_factory=SectionParameters)
 
+    def check(self) -> None:
+        """Refuse sizes that would not fit (checked when built)."""
+        check_count("sections", self.sections, 1, MAX_SECTIONS)
+        if self.composition not in ("translate", "rotate"):
+            raise ParameterError(f"composition {self.composition!r}: expected translate or "
+                                 f"rotate")
+        moves = self.section.motor_range // self.section.steps_per_move
+        if moves > MAX_MOVES_PER_RANGE:
+            raise ParameterError(
+                f"motor range {self.section.motor_range} / steps per move "
+                f"{self.section.steps_per_move} = {moves} moves: expected at most "
+                f"{MAX_MOVES_PER_RANGE} (the paper's motors at one step per move; about a "
+                f"million points)")
+        if not self.section.radius <= MAX_RADIUS_MM:
+            raise ParameterError(f"radius {self.section.radius!r} mm: expected at most "
+                                 f"{MAX_RADIUS_MM:g}")
+
     def local(self) -> Environment:
         """One section's environment (from the on-disk cache when it is large)."""
         from crplan.geometry.cache import load_environment
         from crplan.geometry.environments import parse_kind
 
+        self.check()
         return load_environment(parse_kind(self.kind), self.section)
 
     def build(self) -> GlobalEnvironment:
         """The global environment: every section in the same local environment."""
         from crplan.geometry.global_environment import GlobalEnvironment
 
+        self.check()
         return GlobalEnvironment.uniform(self.local(), self.sections, self.composition)
 
 
@@ -93,12 +130,13 @@ class Session:
         self.robot = robot
 
     @classmethod
-    def of_robot(cls, db: str | Path, name: str) -> Session:
-        """The robot ``name`` of wear store ``db`` (its store stays open until closed)."""
+    def of_robot(cls, db: str | Path, name: str, readonly: bool = False) -> Session:
+        """The robot ``name`` of wear store ``db`` (its store stays open until closed;
+        ``readonly``: opened read-only, for sessions that plan but never execute)."""
         from crplan.robot import Robot
         from crplan.wear.store import WearStore
 
-        store = WearStore.open(db)
+        store = WearStore.open(db, readonly=readonly)
         try:
             robot = Robot(store, name)
         except CrplanError:
@@ -108,13 +146,13 @@ class Session:
 
     @classmethod
     def open(cls, db: str | Path | None = None, robot: str | None = None,
-             environment: EnvironmentSpec | None = None) -> Session:
+             environment: EnvironmentSpec | None = None, readonly: bool = False) -> Session:
         """A robot's session if ``db`` and ``robot`` are given, else one on the environment
         built from ``environment`` (default: Environment 1, one section)."""
         if (db is None) != (robot is None):
             raise ParameterError(f"wear store {db!r} and robot {robot!r}: give both or neither")
         if db is not None and robot is not None:
-            return cls.of_robot(db, robot)
+            return cls.of_robot(db, robot, readonly=readonly)
         return cls((environment or EnvironmentSpec()).build())
 
     @property
@@ -124,17 +162,41 @@ class Session:
             return self.robot.pose
         return tuple(env.straight_up for env in self.environment.sections)
 
-    def plan(self, query: PlanQuery) -> PlanResult:
-        """Plan ``query`` here (with the robot's wear, if there is a robot)."""
+    def check(self, query: PlanQuery) -> tuple[Any, list[float], dict[str, Any]]:
+        """Everything ``query`` asks checked, before anything runs: the planner and its
+        parameters (types and bounds), weights, seed, goal, goal point and candidates
+        (the nearest search's memory), start. Returns the planner, the weights and the
+        planning options."""
         from crplan.planners import make_planner
-        from crplan.planners.robot_plan import plan_robot
 
         criteria = parse_criteria(query.criteria)
         weights = (resolve_weights(criteria=criteria) if query.weights is None
                    else check_weights(query.weights, criteria))
-        planner = make_planner(query.planner, **dict(query.params))
-        options: dict[str, Any] = {"goal_point": query.goal_point, "seed": query.seed,
-                                   "candidates": query.candidates, "criteria": criteria}
+        params = check_planner_params(query.planner, dict(query.params))
+        planner = make_planner(query.planner, **params)
+        seed = check_seed(query.seed)
+        candidates = check_count("candidates", query.candidates, 1, MAX_CANDIDATES)
+        if (query.goal is None) == (query.goal_point is None):
+            raise ParameterError("give exactly one of a goal (index coordinates) or a goal "
+                                 "point")
+        goal_point = None
+        if query.goal_point is not None:
+            goal_point = check_point(query.goal_point, "goal point")
+            check_nearest(self.environment, candidates, "candidates")
+        else:
+            self.environment.check_index_coordinates(_whole("goal", query.goal))
+        if query.start is not None:
+            self.environment.check_index_coordinates(_whole("start", query.start))
+        options: dict[str, Any] = {"goal_point": goal_point, "seed": seed,
+                                   "candidates": candidates, "criteria": criteria}
+        return planner, weights, options
+
+    def plan(self, query: PlanQuery) -> PlanResult:
+        """Plan ``query`` here (with the robot's wear, if there is a robot); the query is
+        checked first (:meth:`check`)."""
+        from crplan.planners.robot_plan import plan_robot
+
+        planner, weights, options = self.check(query)
         if self.robot is None:
             start = self.start if query.start is None else query.start
             return plan_robot(self.environment, planner, start, query.goal, weights, **options)
@@ -143,6 +205,19 @@ class Session:
                                  f"{self.robot.name!r}'s pose {list(self.robot.pose)}; plan "
                                  f"from the pose (give no start)")
         return self.robot.plan(planner, query.goal, weights, **options)
+
+    def goal_report(self, result: PlanResult) -> dict[str, Any] | None:
+        """For a plan to a spatial goal: the tip error (mm), the robot's reach from its
+        base (the sections' lengths added) and whether the goal lies outside it (then no
+        configuration reaches it); ``None`` for a plan to index coordinates."""
+        if result.goal_point is None:
+            return None
+        import math
+
+        reach = float(sum(env.section.radius for env in self.environment.sections))
+        distance = math.dist(result.goal_point, (0.0, 0.0, 0.0))
+        return {"tip_error": result.tip_error, "reach": reach,
+                "outside_workspace": distance > reach * (1 + 1e-9)}
 
     def execute(self, result: PlanResult) -> int:
         """Record a planned result as executed; returns the move id."""
@@ -187,6 +262,17 @@ class Session:
         self.close()
 
 
+def _whole(label: str, values: Sequence[object]) -> list[int]:
+    """Index coordinates as ints: whole numbers only (no floats, booleans or text)."""
+    import numbers
+
+    if isinstance(values, (str, bytes)) or not all(
+            isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in values):
+        raise ParameterError(f"{label} {values!r}: expected whole numbers, one index per "
+                             f"section")
+    return [int(v) for v in values]  # type: ignore[call-overload]
+
+
 class Fleet:
     """A wear store file and its robots; each robot's session is opened once and kept.
 
@@ -214,14 +300,15 @@ class Fleet:
     def robots(self) -> list[RobotRecord]:
         from crplan.wear.store import WearStore
 
-        with WearStore.open(self.db) as store:
+        with WearStore.open(self.db, readonly=True) as store:
             return store.robots()
 
     def add_robot(self, name: str, spec: EnvironmentSpec) -> None:
-        """Add a robot at straight up (the store is created if missing; the environment
-        is built, and so checked, first)."""
+        """Add a robot at straight up (the store is created if missing; the name and the
+        environment are checked first: :data:`~crplan.app.validate.ROBOT_NAME_RULE`)."""
         from crplan.wear.store import WearStore
 
+        check_robot_name(name)
         genv = spec.build()
         with WearStore.create(self.db) as store:
             store.add_robot(name, genv.sections[0], genv.n_sections, genv.composition)

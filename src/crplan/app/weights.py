@@ -5,6 +5,8 @@ Judgements come in three shapes, all meaning "A is V times as important as B":
 ``["distance:motor=3", "motor:accuracy=1/5"]``, ``{"distance:motor": 3}`` and
 ``{("distance", "motor"): 3}``. Pairs not judged count as equal (1) unless asked
 otherwise, and the AHP consistency check applies (CR > 0.1 is an error unless allowed).
+Every judgement is a finite number > 0; weights are finite, in 0..:data:`MAX_WEIGHT`,
+and not all zero.
 """
 
 from __future__ import annotations
@@ -19,6 +21,12 @@ from crplan.errors import AHPError, ParameterError
 
 if TYPE_CHECKING:
     from crplan.decision.ahp import AHPResult
+
+#: The largest weight accepted: F adds weighted criteria of up to about 1e6 (mm, steps),
+#: so weights up to 1e9 keep every F far from overflowing a float.
+MAX_WEIGHT = 1e9
+#: The largest number of judgements or matrix rows read (the criteria registry is small).
+MAX_JUDGEMENTS = 1000
 
 #: Judgements in any of the three accepted shapes.
 Judgements = Sequence[str] | Mapping[str, object] | Mapping[tuple[str, str], object]
@@ -37,18 +45,62 @@ def normalise_judgements(
     ...     {("distance", "motor"): 3})
     True
     """
-    from crplan.decision.ahp import parse_judgements
-
     if isinstance(judgements, str):
         judgements = [judgements]
-    if not isinstance(judgements, Mapping):
-        return parse_judgements(list(judgements))
+    items = list(judgements.items()) if isinstance(judgements, Mapping) else [
+        _split(item) for item in judgements]
+    if len(items) > MAX_JUDGEMENTS:
+        raise AHPError(f"{len(items)} judgements: expected at most {MAX_JUDGEMENTS}")
     out: dict[tuple[str, str], float] = {}
-    for key, value in judgements.items():
+    for key, value in items:
         pair = _pair(key, criteria)
-        if pair in out:
+        if pair in out or pair[::-1] in out:
             raise AHPError(f"judgement {pair[0]}:{pair[1]}: this pair is judged twice")
         out[pair] = _value(pair, value)
+    return out
+
+
+def _split(item: object) -> tuple[str, str]:
+    if not isinstance(item, str) or item.count("=") != 1:
+        raise AHPError(f"judgement {item!r}: expected A:B=V, e.g. distance:motor=3 or "
+                       f"motor:accuracy=1/5")
+    key, value = item.split("=")
+    return key, value
+
+
+def parse_matrix(text: str) -> list[list[float]]:
+    """A pairwise comparison matrix from ``"1,3,5;1/3,1,9;1/5,1/9,1"``: every entry a
+    finite number > 0, rows of equal length (square and reciprocal: checked by AHP).
+
+    Examples
+    --------
+    >>> parse_matrix("1,3;1/3,1")
+    [[1.0, 3.0], [0.3333333333333333, 1.0]]
+    """
+    rows = text.strip().split(";")
+    if len(rows) > MAX_JUDGEMENTS:
+        raise AHPError(f"matrix with {len(rows)} rows: expected at most {MAX_JUDGEMENTS}")
+    out = [[_number(f"matrix entry {c.strip()!r}", c) for c in r.split(",")] for r in rows]
+    if len({len(r) for r in out}) != 1 or len(out[0]) != len(out):
+        raise AHPError(f"matrix {text!r}: rows have {[len(r) for r in out]} entries; "
+                       f"expected a square matrix")
+    return out
+
+
+def _number(label: str, value: object) -> float:
+    """A finite number > 0 from a number or text such as ``3``, ``1/5``, ``0.5``."""
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        if isinstance(value, str):
+            v = value.strip()
+            out = float(Fraction(v)) if "/" in v else float(v)
+        else:
+            out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        out = math.nan
+    if not (math.isfinite(out) and out > 0):
+        raise AHPError(f"{label}: expected a positive number (finite, > 0), e.g. 3 or 1/5")
     return out
 
 
@@ -58,19 +110,11 @@ def _pair(key: object, criteria: Sequence[str]) -> tuple[str, str]:
         return a.strip(), b.strip()
     if isinstance(key, tuple) and len(key) == 2 and all(isinstance(k, str) for k in key):
         return key[0].strip(), key[1].strip()
-    raise AHPError(f"judgement {key!r}: expected A:B with A, B among {', '.join(criteria)}")
+    raise AHPError(f"judgement {key!r}: expected A:B=V with A, B among {', '.join(criteria)}")
 
 
 def _value(pair: tuple[str, str], value: object) -> float:
-    try:
-        if isinstance(value, str):
-            return float(Fraction(value.strip()))
-        if isinstance(value, bool):
-            raise TypeError
-        return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError, ZeroDivisionError):
-        raise AHPError(f"judgement {pair[0]}:{pair[1]}={value!r}: expected a positive "
-                       f"number, e.g. 3 or 1/5") from None
+    return _number(f"judgement {pair[0]}:{pair[1]}={value!r}", value)
 
 
 def ahp_from_judgements(
@@ -100,7 +144,8 @@ def ahp_from_judgements(
 
 def check_weights(weights: Sequence[object], criteria: Sequence[str] = DEFAULT_CRITERIA
                   ) -> list[float]:
-    """``weights`` as floats if there is one finite number >= 0 per criterion, else a
+    """``weights`` as floats if there is one number in 0..:data:`MAX_WEIGHT` per
+    criterion, not all zero (F would be 0 for every path), else a
     :class:`ParameterError` that names them and the criteria.
 
     Examples
@@ -109,12 +154,20 @@ def check_weights(weights: Sequence[object], criteria: Sequence[str] = DEFAULT_C
     [1.0, 0.0, 0.0, 2.0]
     """
     try:
+        if isinstance(weights, (str, bytes)) or any(isinstance(w, bool) for w in weights):
+            raise TypeError
         out = [float(w) for w in weights]  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         out = []
-    if len(out) != len(criteria) or not all(math.isfinite(w) and w >= 0 for w in out):
-        raise ParameterError(f"weights {list(weights)}: expected {len(criteria)} finite numbers "
-                             f">= 0, one per criterion ({','.join(criteria)})")
+    if len(out) != len(criteria) or not all(math.isfinite(w) and 0 <= w <= MAX_WEIGHT
+                                            for w in out):
+        shown = list(weights) if not isinstance(weights, (str, bytes)) else weights
+        raise ParameterError(f"weights {shown}: expected {len(criteria)} finite numbers >= 0 "
+                             f"(at most {MAX_WEIGHT:g}), one per criterion "
+                             f"({','.join(criteria)})")
+    if not any(out):
+        raise ParameterError(f"weights {out}: all zero (every path would score F = 0); "
+                             f"give at least one weight > 0")
     return out
 
 

@@ -30,37 +30,88 @@ class OneLineParser(argparse.ArgumentParser):
     """argparse whose errors are one line on stderr and exit code 2."""
 
     def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        text = " ".join(message.split())
+        text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+        sys.stderr.write(f"{self.prog}: error: {text[:500]}\n")
         sys.exit(2)
 
 
-def int_list(text: str) -> list[int]:
-    try:
-        out = [int(x) for x in text.split(",") if x.strip() != ""]
-    except ValueError:
+#: The most items a comma-separated list on the command line may hold.
+MAX_LIST_ITEMS = 100_000
+
+
+def _items(text: str, example: str) -> list[str]:
+    items = [x.strip() for x in text.split(",")]
+    if len(items) > MAX_LIST_ITEMS:
+        raise argparse.ArgumentTypeError(f"{len(items)} items: expected at most "
+                                         f"{MAX_LIST_ITEMS}")
+    if any(x == "" for x in items):
         raise argparse.ArgumentTypeError(
-            f"{text!r}: expected comma-separated whole numbers, e.g. 50,47") from None
-    if not out:
+            f"{text[:80]!r}: an empty item; expected comma-separated values, e.g. {example}")
+    return items
+
+
+def int_list(text: str) -> list[int]:
+    """Whole numbers separated by commas (``50,47``); an empty item is an error."""
+    if text.strip() == "":
         raise argparse.ArgumentTypeError(f"{text!r}: expected at least one index")
+    try:
+        out = [int(x) for x in _items(text, "50,47") if len(x) <= 30]
+    except ValueError:
+        out = []
+    if len(out) != len(text.split(",")):
+        raise argparse.ArgumentTypeError(
+            f"{text[:80]!r}: expected comma-separated whole numbers, e.g. 50,47")
     return out
 
 
 def float_list(text: str) -> list[float]:
+    """Finite numbers separated by commas (``0.45,0.05,0.05,0.45``)."""
     try:
-        out = [float(x) for x in text.split(",")]
+        out = [float(x) for x in _items(text, "100,50,150")]
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"{text!r}: expected comma-separated numbers, e.g. 100,50,150") from None
+            f"{text[:80]!r}: expected comma-separated numbers, e.g. 100,50,150") from None
     if not all(math.isfinite(x) for x in out):
-        raise argparse.ArgumentTypeError(f"{text!r}: expected finite numbers")
+        raise argparse.ArgumentTypeError(f"{text[:80]!r}: expected finite numbers")
     return out
 
 
 def point3(text: str) -> list[float]:
+    """A spatial point ``X,Y,Z`` in mm (finite, within +-1e6 mm)."""
+    from crplan.app.validate import check_point
+
     out = float_list(text)
-    if len(out) != 3:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected three numbers X,Y,Z in mm")
-    return out
+    try:
+        return check_point(out)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(f"{text[:80]!r}: {exc}") from None
+
+
+def bounded_int(low: int, high: int | None = None) -> Any:
+    """An argparse type: a whole number in ``low..high`` (the bounds named in errors)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text[:80]!r}: expected a whole number") from None
+        if value < low or (high is not None and value > high):
+            accepted = f"{low}..{high}" if high is not None else f">= {low}"
+            raise argparse.ArgumentTypeError(f"{value}: expected a whole number {accepted}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+def robot_name(text: str) -> str:
+    """An argparse type for a robot's name (:data:`crplan.app.validate.ROBOT_NAME_RULE`)."""
+    from crplan.app.validate import check_robot_name
+
+    try:
+        return check_robot_name(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def workspace_kind(text: str) -> int | str:
@@ -88,12 +139,15 @@ def add_environment_args(p: argparse.ArgumentParser, sections: bool = False,
     p.add_argument("--env", type=workspace_kind, default=default_kind,
                    help=f"local environment: {kinds_help()} (default {default_kind})")
     p.add_argument("--steps-per-move", type=int, default=70,
-                   help="motor steps per activation; motor-range/(2*m) must be whole (default 70)")
+                   help="motor steps per activation; motor-range/(2*m) must be whole and "
+                   "motor-range/m at most 700 (default 70)")
     p.add_argument("--motor-range", type=int, default=700,
                    help="steps to pass a half-circle arc (default 700)")
-    p.add_argument("--radius", type=float, default=140.0, help="section length R in mm")
+    p.add_argument("--radius", type=float, default=140.0,
+                   help="section length R in mm, 0 < R <= 1e5 (default 140)")
     if sections:
-        p.add_argument("--sections", type=int, default=2, help="number of sections (default 2)")
+        p.add_argument("--sections", type=int, default=2,
+                       help="number of sections, 1..16 (default 2)")
         p.add_argument("--composition", default="translate",
                        help="how sections stack: translate (the paper's, default) or rotate")
 
@@ -137,12 +191,23 @@ def weights_from(args: argparse.Namespace,
 
 
 def emit(data: Any, as_json: bool, text: str | Sequence[str] | None = None) -> None:
-    if as_json:
-        print(json.dumps(data, indent=2, default=_jsonable))
-    elif text is not None:
-        print(text if isinstance(text, str) else "\n".join(text))
+    """Print ``data`` as JSON (strict: a number that is not finite is written null) or
+    ``text``."""
+    if as_json or text is None:
+        print(json.dumps(_finite(data), indent=2, default=_jsonable, allow_nan=False))
     else:
-        print(json.dumps(data, indent=2, default=_jsonable))
+        print(text if isinstance(text, str) else "\n".join(text))
+
+
+def _finite(o: Any) -> Any:
+    """``o`` with every float that is not finite replaced by ``None`` (JSON has no NaN)."""
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    return o
 
 
 def _jsonable(o: Any) -> Any:
@@ -153,5 +218,5 @@ def _jsonable(o: Any) -> Any:
     if isinstance(o, (np.integer,)):
         return int(o)
     if isinstance(o, (np.floating,)):
-        return float(o)
+        return float(o) if np.isfinite(o) else None
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")

@@ -6,8 +6,16 @@ import argparse
 import sys
 from typing import Any
 
+from crplan.app.validate import (
+    FIGURE_EXTENSIONS,
+    MAX_NEIGHBOURS,
+    NEAREST_MAX_BYTES,
+    check_nearest,
+    check_output_file,
+)
 from crplan.cli.common import (
     add_environment_args,
+    bounded_int,
     emit,
     environment_from,
     global_environment_from,
@@ -50,7 +58,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q = s.add_parser("nearest", help="index coordinates whose tips are nearest to a point")
     add_environment_args(q, sections=True)
     q.add_argument("--point", type=point3, required=True, help="X,Y,Z in mm")
-    q.add_argument("--k", type=int, default=5, help="how many candidates (default 5)")
+    q.add_argument("--k", type=bounded_int(1, MAX_NEIGHBOURS), default=5,
+                   help=f"how many candidates, 1..{MAX_NEIGHBOURS} (default 5); the search "
+                   f"is refused before it starts if it would need more than "
+                   f"{NEAREST_MAX_BYTES // 2**30} GiB")
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=cmd_nearest)
 
@@ -59,7 +70,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_environment_args(q, sections=True)
     q.set_defaults(sections=1)
     q.add_argument("--index", type=int, help="lower section's index for the global figure")
-    q.add_argument("--out", required=True, help="PNG file to write")
+    q.add_argument("--out", required=True,
+                   help=f"figure file to write: {', '.join(FIGURE_EXTENSIONS)}")
     q.set_defaults(func=cmd_plot)
 
 
@@ -116,6 +128,7 @@ def cmd_tip(args: argparse.Namespace) -> int:
 
 def cmd_nearest(args: argparse.Namespace) -> int:
     genv = global_environment_from(args)
+    check_nearest(genv, args.k)
     found = genv.nearest(args.point, args.k)
     data = {"candidates": [{"index": list(i), "tip": [float(v) for v in t], "error": e}
                            for i, t, e in found]}
@@ -126,6 +139,7 @@ def cmd_nearest(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from crplan.plots.environment import plot_environment, plot_global_environment
 
+    check_output_file(args.out, "out")
     if args.sections == 1 or args.index is None:
         if args.index is not None:
             raise ParameterError("--index needs --sections 2 (the Fig. 9 global view)")

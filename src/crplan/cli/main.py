@@ -7,6 +7,7 @@ needs when it runs, so that a call pays only for its own command.
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Sequence
 
@@ -45,16 +46,38 @@ def build_parser() -> OneLineParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``crplan`` on ``argv``: exit code 0 (done), 1 (a negative answer such as an
+    invalid path, or a bug: "internal error"), 2 (bad input, one line on stderr)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except CrplanError as exc:
-        print(f"crplan: error: {exc}", file=sys.stderr)
+        print(f"crplan: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file or folder the system refused: the user's to fix
+        print(f"crplan: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("crplan: error: out of memory; ask for less (fewer sections, a coarser "
+              "--steps-per-move)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("crplan: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: one line, and the traceback on request
+        if os.environ.get("CRPLAN_DEBUG"):
+            raise
+        print(f"crplan: internal error: {type(exc).__name__}: {_one_line(exc)} (a bug; "
+              f"CRPLAN_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message on one line, printable (no control characters), at most 500 chars."""
+    text = " ".join(str(exc).split())
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= 500 else text[:497] + "..."
 
 
 if __name__ == "__main__":  # pragma: no cover

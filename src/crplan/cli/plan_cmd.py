@@ -7,9 +7,17 @@ import json
 import sys
 
 from crplan.app.catalog import PLANNER_NAMES
+from crplan.app.validate import (
+    FIGURE_EXTENSIONS,
+    MAX_CANDIDATES,
+    MAX_SEED,
+    check_output_file,
+    describe_parameters,
+)
 from crplan.cli.common import (
     add_environment_args,
     add_weight_args,
+    bounded_int,
     criteria_names,
     emit,
     environment_spec,
@@ -32,33 +40,45 @@ def register(sub: argparse._SubParsersAction) -> None:
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--goal", type=int_list, help="goal index coordinates, e.g. 3,14")
     g.add_argument("--goal-point", type=point3, help="spatial goal X,Y,Z in mm")
-    p.add_argument("--candidates", type=int, default=5,
-                   help="alternative goal points tried for --goal-point (default 5)")
+    p.add_argument("--candidates", type=bounded_int(1, MAX_CANDIDATES), default=5,
+                   help=f"alternative goal points tried for --goal-point, 1..{MAX_CANDIDATES} "
+                   f"(default 5)")
     add_weight_args(p)
     p.add_argument("--criteria", type=criteria_names, default=DEFAULT_CRITERIA,
                    help=f"criteria by name, one weight each (default {','.join(DEFAULT_CRITERIA)})")
     p.add_argument("--planner", default="astar", help=f"one of {', '.join(PLANNER_NAMES)}")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="planner parameter, e.g. population=100 (repeatable)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+                   help="planner parameter, e.g. population=100 (repeatable); accepted: "
+                   + describe_parameters())
+    p.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=1,
+                   help=f"random seed 0..{MAX_SEED} (default 1)")
     p.add_argument("--db", help="wear store: plan with the robot's wear")
     p.add_argument("--robot", help="robot name in --db")
     p.add_argument("--execute", action="store_true", help="record the plan in --db")
-    p.add_argument("--plot", help="PNG of the sections' environments with the path (Fig. 18)")
+    p.add_argument("--plot", help="figure of the sections' environments with the path "
+                   f"(Fig. 18): {', '.join(FIGURE_EXTENSIONS)}")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_plan)
 
 
 def parse_params(items: list[str]) -> dict[str, object]:
+    """``NAME=VALUE`` items: values read as JSON (numbers, true/false, null), else kept as
+    text; types and bounds are checked by the application layer."""
     out: dict[str, object] = {}
     for item in items:
         if "=" not in item:
             raise ParameterError(f"planner parameter {item!r}: expected NAME=VALUE")
         k, v = item.split("=", 1)
+        key = k.strip().replace("-", "_")
+        if not key.isidentifier():
+            raise ParameterError(f"planner parameter {item!r}: expected NAME=VALUE with a "
+                                 f"name such as population")
+        if key in out:
+            raise ParameterError(f"planner parameter {key!r} is given twice")
         try:
-            out[k.strip().replace("-", "_")] = json.loads(v)
-        except json.JSONDecodeError:
-            out[k.strip().replace("-", "_")] = v
+            out[key] = json.loads(v)
+        except (json.JSONDecodeError, RecursionError):
+            out[key] = v
     return out
 
 
@@ -71,19 +91,27 @@ def cmd_plan(args: argparse.Namespace) -> int:
                       goal_point=args.goal_point, start=args.start,
                       weights=weights_from(args, args.criteria), seed=args.seed,
                       candidates=args.candidates, criteria=args.criteria)
+    plot = check_output_file(args.plot, "plot") if args.plot else None
     spec = None if args.db else environment_spec(args)
-    with Session.open(args.db, args.robot, spec) as session:
+    # everything is checked before the plan is executed or a file written: a failed
+    # command records nothing (and a retried one records once)
+    with Session.open(args.db, args.robot, spec, readonly=not args.execute) as session:
+        session.check(query)
         result = session.plan(query)
         executed = session.execute(result) if args.execute else None
+        report = session.goal_report(result)
     genv = session.environment
     data = result.as_dict()
     data["environment"] = genv.sections[0].kind
+    if report is not None:
+        data["reach"] = report["reach"]
+        data["goal_outside_workspace"] = report["outside_workspace"]
     if executed is not None:
         data["move_id"] = executed
-    if args.plot:
+    if plot is not None:
         from crplan.plots.environment import plot_paths
 
-        plot_paths(genv, [(result.planner, [s.path for s in result.sections])], args.plot,
+        plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
                    goals=[sec.goal for sec in result.sections])
     lines = [f"{result.planner}: F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms), "
@@ -92,6 +120,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         crit = ", ".join(f"{n} {v:.2f}" for n, v in s.criteria.items())
         path = " ".join(map(str, s.path))
         lines.append(f"  section {k + 1}: {path}  [{crit}; F {s.fitness:.3f}]")
+    if report is not None:
+        lines.append(f"  tip error {report['tip_error']:.3f} mm from the goal point "
+                     f"({', '.join(f'{v:g}' for v in result.goal_point or [])})")
+        if report["outside_workspace"]:
+            print(f"crplan: warning: goal point lies outside the workspace (farther than the "
+                  f"robot's reach, {report['reach']:g} mm, from its base); the nearest tip "
+                  f"is {report['tip_error']:.1f} mm away", file=sys.stderr)
     emit(data, args.json, lines)
     if executed is not None and not args.json:
         print(f"recorded as move {executed}", file=sys.stderr)

@@ -6,8 +6,12 @@ import argparse
 import csv
 import io
 
-from crplan.cli.common import add_environment_args, emit, environment_spec
+from crplan.app.validate import ROBOT_NAME_RULE
+from crplan.cli.common import add_environment_args, bounded_int, emit, environment_spec, robot_name
 from crplan.errors import ParameterError
+
+#: The most segments ``wear show --top`` lists.
+MAX_TOP = 100_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -16,16 +20,21 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "traversals and the log of executed moves.")
     s = p.add_subparsers(dest="wear_command", required=True, metavar="COMMAND")
 
-    q = s.add_parser("init", help="create the store (if needed) and add a robot")
+    q = s.add_parser("init", help="create the store (if needed) and add a robot",
+                     description="Create the wear store if the file does not exist (an "
+                     "existing file must be a crplan wear store; anything else is refused "
+                     "and left unchanged) and add a robot at straight up.")
     q.add_argument("--db", required=True)
-    q.add_argument("--robot", required=True)
+    q.add_argument("--robot", required=True, type=robot_name,
+                   help=f"the new robot's name: {ROBOT_NAME_RULE}")
     add_environment_args(q, sections=True)
     q.set_defaults(func=cmd_init)
 
     q = s.add_parser("show", help="a robot's motors, most-worn segments, moves and pose")
     q.add_argument("--db", required=True)
     q.add_argument("--robot", required=True)
-    q.add_argument("--top", type=int, default=10, help="how many segments (default 10)")
+    q.add_argument("--top", type=bounded_int(0, MAX_TOP), default=10,
+                   help=f"how many segments, 0..{MAX_TOP} (default 10)")
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=cmd_show)
 
@@ -52,7 +61,7 @@ def cmd_init(args: argparse.Namespace) -> int:
 def cmd_show(args: argparse.Namespace) -> int:
     from crplan.wear.store import WearStore
 
-    with WearStore.open(args.db) as store:
+    with WearStore.open(args.db, readonly=True) as store:
         r = store.robot(args.robot)
         steps = store.motor_steps(args.robot)
         data = {
@@ -74,7 +83,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from crplan.wear.store import WearStore
 
-    with WearStore.open(args.db) as store:
+    with WearStore.open(args.db, readonly=True) as store:
         data = store.export()
     if args.format == "json":
         emit(data, True)

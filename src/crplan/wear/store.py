@@ -5,11 +5,19 @@ parameters, pose), ``motors`` (lifetime steps), ``segments`` (traversal counts) 
 ``moves`` (an append-only log of executed plans). Executing a plan updates all of them
 in one ``BEGIN IMMEDIATE`` transaction, so a crash never leaves a half-recorded move and
 concurrent writers queue instead of losing updates (WAL, busy timeout).
+
+Files that are not crplan's are never changed: every file is first opened read-only and
+checked (application tag, schema version, tables) before a writing connection, which
+switches a crplan store to WAL, is made. Commands that only read open read-only
+(``WearStore.open(path, readonly=True)``) and never create a file. Numbers that are not
+finite never enter the store.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import os
 import sqlite3
 import time
 from collections.abc import Iterator, Sequence
@@ -29,6 +37,10 @@ SCHEMA_VERSION = 1
 BUSY_TIMEOUT_S = 60.0
 #: Path of a store kept in memory (simulations): same code, no file, no fsync.
 MEMORY = ":memory:"
+#: The largest count SQLite stores (a LIMIT beyond it is an error there).
+SQLITE_MAX_INT = 2**63 - 1
+#: Tables a store of this schema version has (more may be added by other modules).
+TABLES = ("meta", "robots", "motors", "segments", "moves")
 
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -73,6 +85,25 @@ CREATE TABLE moves (
 );
 CREATE INDEX moves_robot ON moves(robot_id);
 """
+
+
+def _finite(label: str, value: object) -> float:
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        out = math.nan
+    if isinstance(value, bool) or not math.isfinite(out):
+        raise ParameterError(f"{label} {value!r}: expected a finite number; nothing recorded")
+    return out
+
+
+def _finite_json(label: str, value: object) -> str:
+    """JSON of ``value``; NaN or infinity anywhere in it is refused."""
+    try:
+        return json.dumps(value, default=str, allow_nan=False)
+    except ValueError:
+        raise ParameterError(f"{label} {value!r}: holds a number that is not finite; "
+                             f"nothing recorded") from None
 
 
 @dataclass(frozen=True)
@@ -124,64 +155,91 @@ class WearStore:
     # ------------------------------------------------------------- opening
     @classmethod
     def create(cls, path: str | Path) -> WearStore:
-        """Open ``path``, creating an empty store if the file does not exist."""
+        """Open ``path``, creating an empty store if the file does not exist (or is
+        empty); an existing file that is not a crplan store of a version this crplan
+        reads is refused before anything is written to it."""
         if str(path) == MEMORY:
             conn = sqlite3.connect(MEMORY, isolation_level=None)
             _create_schema(conn)
             return cls(MEMORY, conn)
         p = Path(path)
+        if p.is_dir():
+            raise WearStoreError(f"wear store {str(p)!r} is a folder, not a file")
         if p.exists() and p.stat().st_size > 0:
             return cls.open(p)
-        if p.parent and not p.parent.exists():
+        if p.parent and not p.parent.is_dir():
             raise WearStoreError(f"database folder {str(p.parent)!r} does not exist")
-        conn = _connect(p)
+        conn = None
         try:
+            conn = _connect(p)
             with _transaction(conn):
                 if not _has_table(conn, "meta"):
                     _create_schema(conn)
-        except sqlite3.DatabaseError as exc:
-            conn.close()
-            raise WearStoreError(f"{str(p)!r} is not a crplan wear store: {exc}") from None
+        except (sqlite3.Error, OSError, WearStoreError) as exc:
+            if conn is not None:
+                conn.close()
+            raise WearStoreError(f"cannot create wear store {str(p)!r}: {exc}") from None
         store = cls(p, conn)
         store._check()
         return store
 
     @classmethod
-    def open(cls, path: str | Path) -> WearStore:
+    def open(cls, path: str | Path, readonly: bool = False) -> WearStore:
         """Open an existing store; clear errors for a missing file, a foreign database or
-        a newer schema, and nothing is changed."""
+        a newer schema, and nothing is changed. ``readonly=True``: nothing is ever
+        written (the file is opened read-only; the command only reads)."""
         p = Path(path)
         if not p.exists():
             raise WearStoreError(f"wear store {str(p)!r} does not exist (create it with "
                                  f"'crplan wear init')")
+        if not p.is_file():
+            raise WearStoreError(f"wear store {str(p)!r} is not a file")
+        probe = cls(p, _connect_readonly(p))
+        probe._check()
+        if readonly:
+            return probe
+        probe.close()
         try:
             conn = _connect(p)
-        except sqlite3.DatabaseError as exc:
-            raise WearStoreError(f"{str(p)!r} is not a crplan wear store: {exc}") from None
-        store = cls(p, conn)
-        store._check()
-        return store
+        except sqlite3.Error as exc:
+            raise WearStoreError(f"wear store {str(p)!r} cannot be written: {exc}") from None
+        return cls(p, conn)
 
     def _check(self) -> None:
+        """Refuse (and close) anything but a crplan store of a version this crplan reads."""
+        try:
+            self._check_meta()
+        except BaseException:
+            with _quiet():
+                self._conn.close()
+            raise
+
+    def _check_meta(self) -> None:
+        where = repr(str(self.path))
         try:
             if not _has_table(self._conn, "meta"):
-                raise WearStoreError(f"{str(self.path)!r} is not a crplan wear store "
-                                     f"(no meta table)")
+                raise WearStoreError(f"{where} is not a crplan wear store (no meta table)")
             meta = dict(self._conn.execute("SELECT key, value FROM meta").fetchall())
-        except sqlite3.DatabaseError as exc:
-            self._conn.close()
-            raise WearStoreError(f"{str(self.path)!r} is not a crplan wear store: {exc}") from None
+            missing = [t for t in TABLES if not _has_table(self._conn, t)]
+        except (sqlite3.Error, ValueError, TypeError) as exc:
+            raise WearStoreError(f"{where} is not a crplan wear store: {exc}") from None
         if meta.get("application") != APPLICATION:
-            self._conn.close()
-            raise WearStoreError(f"{str(self.path)!r} is not a crplan wear store "
+            raise WearStoreError(f"{where} is not a crplan wear store "
                                  f"(application {meta.get('application')!r})")
-        version = int(meta.get("schema_version", "0"))
+        raw = meta.get("schema_version", "0")
+        try:
+            version = int(str(raw))
+        except ValueError:
+            raise WearStoreError(f"{where} has schema version {raw!r}; expected a whole "
+                                 f"number up to {SCHEMA_VERSION}") from None
         if version > SCHEMA_VERSION:
-            self._conn.close()
             raise WearStoreError(
-                f"{str(self.path)!r} has schema version {version}; this crplan reads versions "
+                f"{where} has schema version {version}; this crplan reads versions "
                 f"up to {SCHEMA_VERSION}: upgrade crplan"
             )
+        if missing:
+            raise WearStoreError(f"{where} is a damaged crplan wear store: table(s) "
+                                 f"{', '.join(missing)} missing")
 
     def close(self) -> None:
         self._conn.close()
@@ -197,9 +255,13 @@ class WearStore:
         self, name: str, env: Environment, sections: int, composition: str = "translate",
         pose: Sequence[int] | None = None,
     ) -> None:
-        """Register a robot whose sections all use ``env``; pose defaults to straight up."""
-        if not name or not isinstance(name, str):
-            raise ParameterError(f"robot name {name!r}: expected a non-empty string")
+        """Register a robot whose sections all use ``env``; pose defaults to straight up.
+        Its name is 1..128 printable characters without leading or trailing blanks (user
+        input is held to the stricter ``crplan.app.validate.ROBOT_NAME_RULE``)."""
+        if (not isinstance(name, str) or not 0 < len(name) <= 128 or not name.isprintable()
+                or name.strip() != name):
+            raise ParameterError(f"robot name {name!r}: expected 1..128 printable characters, "
+                                 f"no leading or trailing blanks")
         if not isinstance(sections, int) or sections < 1:
             raise ParameterError(f"sections {sections!r}: expected a whole number >= 1")
         pose_t = [env.straight_up] * sections if pose is None else [int(x) for x in pose]
@@ -263,6 +325,8 @@ class WearStore:
         return out
 
     def top_segments(self, name: str, limit: int = 10) -> list[dict[str, int]]:
+        if isinstance(limit, bool) or not isinstance(limit, int) or not 0 <= limit <= SQLITE_MAX_INT:
+            raise ParameterError(f"limit {limit!r}: expected a whole number 0..{SQLITE_MAX_INT}")
         r = self.robot(name)
         rows = self._conn.execute(
             "SELECT section, u, v, traversals FROM segments WHERE robot_id = ? "
@@ -294,9 +358,18 @@ class WearStore:
     def execute(self, name: str, envs: Sequence[Environment], move: Move) -> int:
         """Record an executed plan in one transaction; returns the move's id.
 
-        Every check (pose, validity, motor range) happens before anything is written.
+        Every check (pose, validity, motor range, finite scores) happens before anything
+        is written.
         """
         r = self.robot(name)
+        fitness = _finite("fitness", move.fitness)
+        weights = [_finite("weight", w) for w in (move.weights or [])]
+        criteria = {str(k): _finite(f"criterion {k!r}", v)
+                    for k, v in (move.criteria or {}).items()}
+        params_json = _finite_json("planner parameters", move.params or {})
+        if not isinstance(move.planner, str) or not 0 < len(move.planner) <= 64:
+            raise ParameterError(f"planner {move.planner!r}: expected a name of 1..64 "
+                                 f"characters; nothing recorded")
         if len(move.paths) != r.sections or len(envs) != r.sections:
             raise ParameterError(f"move with {len(move.paths)} paths: robot {name!r} has "
                                  f"{r.sections} sections")
@@ -337,10 +410,9 @@ class WearStore:
             cur = self._conn.execute(
                 "INSERT INTO moves (robot_id, utc, planner, params, weights, paths, motor_steps, "
                 "criteria, fitness) VALUES (?,?,?,?,?,?,?,?,?)",
-                (r.id, _utc(), move.planner, json.dumps(move.params or {}, default=str),
-                 json.dumps(move.weights or []), json.dumps(move.paths),
-                 json.dumps(steps.tolist()), json.dumps(move.criteria or {}),
-                 float(move.fitness)))
+                (r.id, _utc(), move.planner, params_json, json.dumps(weights),
+                 json.dumps(move.paths), json.dumps(steps.tolist()), json.dumps(criteria),
+                 fitness))
             self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
                                (json.dumps([int(p[-1]) for p in move.paths]), r.id))
             return int(cur.lastrowid or 0)
@@ -379,6 +451,45 @@ class WearStore:
         return out
 
 
+def _connect_readonly(path: Path) -> sqlite3.Connection:
+    """A connection that never writes and leaves nothing behind.
+
+    A rollback-journal file is opened ``mode=ro``. A WAL file read ``mode=ro`` keeps its
+    ``-wal`` and ``-shm`` side files after closing, so a WAL file that may be written is
+    opened ``mode=rw`` with ``query_only`` (SQLite then removes its side files on close
+    and the database file is not touched).
+    """
+    try:
+        with path.open("rb") as f:
+            header = f.read(100)
+    except OSError as exc:
+        raise WearStoreError(f"wear store {str(path)!r} cannot be read: {exc}") from None
+    wal = len(header) == 100 and header[:16] == b"SQLite format 3\x00" and header[18] == 2
+    mode = "rw" if wal and os.access(path, os.W_OK) else "ro"
+    uri = "file:" + _uri_path(path) + f"?mode={mode}"
+    try:
+        conn = sqlite3.connect(uri, uri=True, timeout=BUSY_TIMEOUT_S, isolation_level=None,
+                               check_same_thread=False)
+        conn.execute("PRAGMA query_only = ON")
+    except sqlite3.Error as exc:
+        raise WearStoreError(f"{str(path)!r} is not a crplan wear store: {exc}") from None
+    return conn
+
+
+def _uri_path(path: Path) -> str:
+    from urllib.parse import quote
+
+    return quote(str(path.resolve()))
+
+
+@contextmanager
+def _quiet() -> Iterator[None]:
+    try:
+        yield
+    except sqlite3.Error:
+        pass
+
+
 def _connect(path: Path) -> sqlite3.Connection:
     # check_same_thread=False: a web server's worker threads share a store; callers
     # serialise access (one connection is not used by two threads at once)
@@ -415,16 +526,25 @@ def _transaction(conn: sqlite3.Connection) -> Iterator[None]:
             conn.execute("BEGIN IMMEDIATE")
             break
         except sqlite3.OperationalError as exc:  # pragma: no cover - heavy contention
-            if "locked" not in str(exc) or attempt == 49:
+            if "locked" not in str(exc) or attempt == 49:  # e.g. a read-only file
                 raise WearStoreError(f"wear store is locked: {exc}") from None
             time.sleep(0.05)
     try:
         yield
+    except sqlite3.Error as exc:
+        with _quiet():
+            conn.execute("ROLLBACK")
+        raise WearStoreError(f"wear store not changed: {exc}") from None
     except BaseException:
         conn.execute("ROLLBACK")
         raise
     else:
-        conn.execute("COMMIT")
+        try:
+            conn.execute("COMMIT")
+        except sqlite3.Error as exc:
+            with _quiet():
+                conn.execute("ROLLBACK")
+            raise WearStoreError(f"wear store not changed: {exc}") from None
 
 
 def _utc() -> str:

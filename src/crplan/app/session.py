@@ -224,15 +224,41 @@ class Session:
         return self._require_robot().execute(result)
 
     def record(self, planner: str, paths: Sequence[Sequence[int]], weights: Sequence[float],
-               fitness: float = 0.0) -> int:
-        """Record paths executed from the pose (checked against the environments and the
-        pose by the store); returns the move id."""
+               fitness: float | None = None) -> int:
+        """Record paths executed from the pose; returns the move id. Each path is checked
+        here (whole numbers, at most as many points as its section's environment) and by
+        the store (the environment's edges, the pose, the motor range); its criteria and
+        F are evaluated here, with the robot's wear, never taken from the caller
+        (``fitness`` is accepted for compatibility and ignored)."""
+        from crplan.planners.robot_plan import section_objectives
         from crplan.wear.store import Move
 
         robot = self._require_robot()
-        move = Move(paths=[[int(i) for i in p] for p in paths], planner=planner,
-                    weights=check_weights(weights), fitness=float(fitness))
-        return robot.store.execute(robot.name, robot.environment.sections, move)
+        w = check_weights(weights)
+        sections = robot.environment.sections
+        if isinstance(paths, (str, bytes)) or len(paths) != len(sections):
+            raise ParameterError(f"{len(paths)} paths: robot {robot.name!r} has "
+                                 f"{len(sections)} sections, one path each")
+        clean = []
+        for k, (env, path) in enumerate(zip(sections, paths)):
+            if not 0 < len(path) <= env.n_points:
+                raise ParameterError(f"section {k + 1} path of {len(path)} points: expected "
+                                     f"1..{env.n_points} (a path visits each point at most "
+                                     f"once); nothing recorded")
+            idx = _whole(f"section {k + 1} path", path)
+            for i in idx:
+                env.check_index(i, f"section {k + 1} path index")
+            clean.append(idx)
+        goal = [p[-1] for p in clean]
+        objectives = section_objectives(robot.environment, goal, w, robot.wear())
+        evals = [obj.evaluate(p) for obj, p in zip(objectives, clean)]
+        totals: dict[str, float] = {}
+        for e in evals:
+            for name, v in e.criteria.items():
+                totals[name] = totals.get(name, 0.0) + v
+        move = Move(paths=clean, planner=planner, weights=w, criteria=totals,
+                    fitness=float(sum(e.fitness for e in evals)))
+        return robot.store.execute(robot.name, sections, move)
 
     def segment_traversals(self) -> list[np.ndarray]:
         """How often each segment of each section has been traversed (the store's)."""

@@ -33,8 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_ahp(args: argparse.Namespace) -> int:
-    from crplan.app.weights import ahp_from_judgements
-    from crplan.decision.ahp import ahp_weights, check_criteria_names, parse_matrix, preset_weights
+    import numpy as np
+
+    from crplan.app.weights import ahp_from_judgements, parse_matrix
+    from crplan.decision.ahp import ahp_weights, check_criteria_names, preset_weights
+    from crplan.errors import AHPError
 
     if args.preset is not None:
         w = preset_weights(args.preset)
@@ -46,10 +49,13 @@ def cmd_ahp(args: argparse.Namespace) -> int:
     options = {"method": args.method, "allow_inconsistent": args.allow_inconsistent,
                "allow_outside_scale": args.allow_outside_scale}
     if args.matrix is not None:
-        a = parse_matrix(args.matrix)
-        crit = (args.criteria.split(",") if args.criteria else (
+        a = np.array(parse_matrix(args.matrix), dtype=float)
+        crit = ([c.strip() for c in args.criteria.split(",")] if args.criteria else (
             list(CRITERIA) if a.shape[0] == len(CRITERIA)
             else [f"c{i + 1}" for i in range(a.shape[0])]))
+        if len(crit) != a.shape[0] or len(set(crit)) != len(crit) or not all(crit):
+            raise AHPError(f"criteria {crit}: expected {a.shape[0]} distinct names, one per "
+                           f"matrix row")
         r = ahp_weights(a, crit, **options)
     else:
         crit = args.criteria.split(",") if args.criteria else list(CRITERIA)

@@ -21,8 +21,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    from crplan.app.validate import check_output_folder
     from crplan.experiments.bench import format_tables, machine, run_suites, write
 
+    check_output_folder(args.out, "out")
     suites = list(SUITES) if args.suite == "all" else [args.suite]
     rows = run_suites(suites, quick=args.quick)
     write(rows, Path(args.out))

@@ -9,8 +9,19 @@ from pathlib import Path
 from typing import Any
 
 from crplan.app.catalog import PLANNER_NAMES
-from crplan.cli.common import add_weight_args, emit, kinds_help, weights_from, workspace_kind
+from crplan.app.validate import MAX_SEED, check_output_folder
+from crplan.cli.common import (
+    add_weight_args,
+    bounded_int,
+    emit,
+    kinds_help,
+    weights_from,
+    workspace_kind,
+)
 from crplan.errors import ParameterError
+
+#: The most tasks one run simulates (each plans and records one move).
+MAX_TASKS = 10_000_000
 
 METRICS = ("tasks", "tasks_to_maintenance", "max_segment_wear", "mean_segment_wear",
            "segment_wear_gini", "motor_steps", "motor_balance", "distinct_path_ratio",
@@ -20,13 +31,14 @@ METRICS = ("tasks", "tasks_to_maintenance", "max_segment_wear", "mean_segment_we
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", type=workspace_kind, default=2,
                    help=f"local environment: {kinds_help()} (default 2)")
-    p.add_argument("--sections", type=int, default=2)
-    p.add_argument("--tasks", type=int, default=10_000)
-    p.add_argument("--segment-limit", type=int, default=500,
-                   help="maintenance when a segment reaches this many traversals")
-    p.add_argument("--motor-limit", type=int, default=None,
-                   help="maintenance when a motor reaches this many steps")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--sections", type=bounded_int(1, 16), default=2, help="1..16 (default 2)")
+    p.add_argument("--tasks", type=bounded_int(1, MAX_TASKS), default=10_000,
+                   help=f"random tasks, 1..{MAX_TASKS:,} (default 10,000)".replace("%", "%%"))
+    p.add_argument("--segment-limit", type=bounded_int(1), default=500,
+                   help="maintenance when a segment reaches this many traversals (>= 1)")
+    p.add_argument("--motor-limit", type=bounded_int(1), default=None,
+                   help="maintenance when a motor reaches this many steps (>= 1)")
+    p.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=1)
     p.add_argument("--out", help="folder for tables and figures")
     p.add_argument("--json", action="store_true")
     p.add_argument("--no-progress", action="store_true")
@@ -112,6 +124,8 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
         raise ParameterError(f"sections {args.sections}: expected a whole number >= 1")
     if args.segment_limit is not None and args.segment_limit < 1:
         raise ParameterError(f"segment-limit {args.segment_limit}: expected >= 1")
+    if args.out:
+        check_output_folder(args.out, "out")
     settings = _settings(args)
     base = _baseline(settings, args.baseline) if args.mode == "compare" else None
     genv = EnvironmentSpec(args.env, args.sections).build()

@@ -6,7 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-from crplan.errors import ParameterError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,7 +14,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Table 4, Figs. A1-A2, Figs. 19-20, Table 5 and the paper's claims, with "
         "CSV tables, PNG figures, report.md, report.html and manifest.json.")
     p.add_argument("--out", default="results", help="output folder (default results)")
-    p.add_argument("--seeds", type=int, default=5, help="seeds for the randomised parts")
+    p.add_argument("--seeds", type=int, default=5,
+                   help="seeds for the randomised parts, 1..1000 (default 5)")
     p.add_argument("--quick", action="store_true",
                    help="fewer tasks, runs and resolutions (about a minute)")
     p.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
@@ -27,10 +27,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from crplan.experiments.paper import Settings
     from crplan.experiments.reproduce import reproduce
 
-    if args.seeds < 1:
-        raise ParameterError(f"seeds {args.seeds}: expected a whole number >= 1")
-    if args.jobs is not None and args.jobs < 1:
-        raise ParameterError(f"jobs {args.jobs}: expected a whole number >= 1")
+    from crplan.app.validate import check_count, check_output_folder
+
+    check_count("seeds", args.seeds, 1, 1000)
+    if args.jobs is not None:
+        check_count("jobs", args.jobs, 1, 1024)
+    check_output_folder(args.out, "out")
     settings = Settings.quick(min(args.seeds, 2)) if args.quick else Settings(
         seeds=tuple(range(args.seeds)))
     manifest = reproduce(Path(args.out), settings, jobs=args.jobs,

@@ -20,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="a plan from 'crplan plan --json' (repeatable)")
     p.add_argument("--db", help="wear store: use a robot's environment, pose and wear")
     p.add_argument("--robot", help="robot name in --db")
-    p.add_argument("--out", required=True, help="HTML file to write")
+    p.add_argument("--out", required=True, help="HTML file to write (.html)")
     p.set_defaults(func=cmd_view)
 
     q = sub.add_parser("serve", help="local web app: judgements, plans, execute",
@@ -33,8 +33,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    from crplan.app.validate import check_output_file
     from crplan.web.static import load_plans, write_view
 
+    check_output_file(args.out, "out", (".html", ".htm"))
     wear = None
     pose = args.index
     if args.db or args.robot:
@@ -42,7 +44,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             raise ParameterError("--db and --robot go together")
         from crplan.app.session import Session
 
-        with Session.of_robot(args.db, args.robot) as session:
+        with Session.of_robot(args.db, args.robot, readonly=True) as session:
             genv = session.environment
             wear = session.segment_traversals()
             pose = pose or list(session.start)
@@ -50,7 +52,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         genv = global_environment_from(args)
     if pose is not None:
         genv.check_index_coordinates(pose)
-    plans = load_plans(args.plan, genv.n_sections)
+    plans = load_plans(args.plan, genv)
     out = write_view(args.out, genv, pose, plans, wear,
                      f"Environment {genv.sections[0].kind}, {genv.n_sections} sections")
     print(out, file=sys.stderr)
@@ -60,8 +62,11 @@ def cmd_view(args: argparse.Namespace) -> int:
 def cmd_serve(args: argparse.Namespace) -> int:
     from crplan.web.server import serve
 
+    from crplan.app.session import Fleet
+
     if not 0 < args.port < 65536:
         raise ParameterError(f"port {args.port}: expected 1..65535")
+    Fleet.create(args.db).close()  # a foreign or newer file is refused here, unchanged
     print(f"crplan serving on http://{args.host}:{args.port}/ (wear store {args.db})",
           file=sys.stderr)
     serve(args.db, args.host, args.port)

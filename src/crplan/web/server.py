@@ -2,25 +2,32 @@
 
 Pick a robot, set AHP judgements (live weights and CR), click a goal point, compare the
 paths of ga, astar and optimal, and execute one: the wear store records it and the wear
-colours update. Every request is validated: bad input is a 4xx with a message.
+colours update. Every request is validated (pydantic models, then the application
+layer): bad input is a 4xx with a one-line message, never a 500. ``/api/execute``
+records a plan this server issued (by its ``plan_id``), or client paths that the
+session checks against the robot's environment, pose and motor range and scores
+itself.
 """
 
 from __future__ import annotations
 
 import json
+import secrets
 import threading
+from collections import OrderedDict
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from crplan.app.session import EnvironmentSpec, Fleet, PlanQuery
-from crplan.app.weights import ahp_from_judgements, resolve_weights
+from crplan.app.validate import MAX_PATH_POINTS, MAX_SEED, ROBOT_NAME_PATTERN, ROBOT_NAME_RULE
+from crplan.app.weights import MAX_JUDGEMENTS, MAX_WEIGHT, ahp_from_judgements, resolve_weights
 from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import CrplanError
 from crplan.geometry.environments import parse_kind
@@ -29,49 +36,78 @@ from crplan.web.figure import robot_figure
 APP_PLANNERS = ("ga", "astar", "optimal")
 
 
+#: Plans kept for ``/api/execute`` by id (the oldest are forgotten first).
+MAX_ISSUED_PLANS = 256
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT, allow_inf_nan=False)]
+Index = Annotated[int, Field(ge=0, le=2**31)]
+#: Robot names in requests: the fleet's rule (new robots) or any printable name of at
+#: most 128 characters (robots made by other programs); unknown names are a 400.
+RobotName = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[^\x00-\x1f\x7f]+$")]
+
+
 class Judgements(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    judgements: dict[str, float] = Field(
-        description='pairs "A:B" -> V (A is V times as important as B); missing pairs = 1')
+    judgements: dict[str, Finite] = Field(
+        description='pairs "A:B" -> V (A is V times as important as B); missing pairs = 1',
+        max_length=MAX_JUDGEMENTS)
     allow_inconsistent: bool = False
 
 
 class PlanRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    robot: str
-    goal: list[int]
-    judgements: dict[str, float] | None = None
-    weights: list[float] | None = None
-    planners: list[str] = list(APP_PLANNERS)
-    seed: int = 1
+    robot: RobotName
+    goal: list[Index] = Field(min_length=1, max_length=64)
+    judgements: dict[str, Finite] | None = Field(None, max_length=MAX_JUDGEMENTS)
+    weights: list[Weight] | None = Field(None, max_length=64)
+    planners: list[str] = Field(list(APP_PLANNERS), max_length=len(APP_PLANNERS))
+    seed: int = Field(1, ge=0, le=MAX_SEED)
 
 
 class ExecuteRequest(BaseModel):
+    """A plan this server issued (``plan_id``), or ``planner``, ``paths`` and ``weights``
+    (checked against the robot and scored by the server; ``fitness`` is ignored)."""
+
     model_config = ConfigDict(extra="forbid")
-    robot: str
-    planner: str
-    paths: list[list[int]]
-    weights: list[float]
-    fitness: float = 0.0
+    robot: RobotName
+    plan_id: str | None = Field(None, max_length=64)
+    planner: str | None = Field(None, max_length=64)
+    paths: list[Annotated[list[Index], Field(min_length=1, max_length=MAX_PATH_POINTS)]] | None = (
+        Field(None, min_length=1, max_length=64))
+    weights: list[Weight] | None = None
+    fitness: Finite = 0.0
 
     @field_validator("weights")
     @classmethod
-    def one_per_criterion(cls, v: list[float]) -> list[float]:
-        if len(v) != len(DEFAULT_CRITERIA):
+    def one_per_criterion(cls, v: list[float] | None) -> list[float] | None:
+        if v is not None and len(v) != len(DEFAULT_CRITERIA):
             raise ValueError(f"expected {len(DEFAULT_CRITERIA)} weights, one per criterion "
                              f"({', '.join(DEFAULT_CRITERIA)})")
         return v
 
+    @model_validator(mode="after")
+    def plan_or_paths(self) -> ExecuteRequest:
+        given = [self.planner, self.paths, self.weights]
+        if self.plan_id is None and any(v is None for v in given):
+            raise ValueError("give a plan_id from /api/plan, or planner, paths and weights")
+        if self.plan_id is not None and any(v is not None for v in given):
+            raise ValueError("give a plan_id or planner, paths and weights, not both")
+        return self
+
 
 class NewRobot(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=64)
+    name: str = Field(min_length=1, max_length=64, pattern=f"^{ROBOT_NAME_PATTERN}$",
+                      description=ROBOT_NAME_RULE)
     env: int | str
     sections: int = Field(ge=1, le=4)
 
     @field_validator("env")
     @classmethod
     def registered_kind(cls, v: int | str) -> int | str:
+        if isinstance(v, str) and len(v) > 64:
+            raise ValueError("expected a registered workspace kind")
         return parse_kind(v)  # its ParameterError is a ValueError: a 422 naming the kinds
 
 
@@ -86,6 +122,7 @@ def create_app(db: str | Path) -> FastAPI:
     app = FastAPI(title="crplan", docs_url=None, redoc_url=None)
     lock = threading.RLock()  # worker threads share the stores: one request at a time
     fleet = Fleet.create(db)
+    issued: OrderedDict[str, tuple[str, Any]] = OrderedDict()  # plan id -> (robot, plan)
     if not fleet.robots():
         fleet.add_robot("demo", EnvironmentSpec(1, sections=2))
     _add_error_handlers(app)
@@ -105,6 +142,9 @@ def create_app(db: str | Path) -> FastAPI:
 
     @app.get("/api/view")
     def view(robot_name: str = "demo") -> dict[str, Any]:
+        if not 0 < len(robot_name) <= 128 or not robot_name.isprintable():
+            raise CrplanError(f"robot name {robot_name[:80]!r}: expected 1..128 printable "
+                              f"characters")
         with lock:
             session = fleet.session(robot_name)
             wear = session.segment_traversals()
@@ -122,16 +162,32 @@ def create_app(db: str | Path) -> FastAPI:
     @app.post("/api/plan")
     def plan(req: PlanRequest) -> dict[str, Any]:
         with lock:
-            return _plan(fleet, req)
+            out, results = _plan(fleet, req)
+            for entry, result in zip(out["plans"], results):
+                plan_id = secrets.token_hex(8)
+                issued[plan_id] = (req.robot, result)
+                entry["plan_id"] = plan_id
+            while len(issued) > MAX_ISSUED_PLANS:
+                issued.popitem(last=False)
+            return out
 
     @app.post("/api/execute")
     def execute(req: ExecuteRequest) -> dict[str, Any]:
         with lock:
             session = fleet.session(req.robot)
-            if req.planner not in APP_PLANNERS:
-                raise CrplanError(f"planner {req.planner!r}: expected one of "
-                                  f"{', '.join(APP_PLANNERS)}")
-            move_id = session.record(req.planner, req.paths, req.weights, req.fitness)
+            if req.plan_id is not None:
+                robot, result = issued.get(req.plan_id, (None, None))
+                if robot != req.robot:
+                    raise CrplanError(f"plan_id {req.plan_id!r}: not a plan this server "
+                                      f"issued for robot {req.robot!r} (plan again)")
+                move_id = session.execute(result)
+                for key in [k for k, (r, _) in issued.items() if r == req.robot]:
+                    del issued[key]  # the pose moved: the robot's other plans are stale
+            else:
+                if req.planner not in APP_PLANNERS:
+                    raise CrplanError(f"planner {req.planner!r}: expected one of "
+                                      f"{', '.join(APP_PLANNERS)}")
+                move_id = session.record(req.planner, req.paths or [], req.weights or [])
             return {"move_id": move_id, "pose": list(session.start),
                     "motor_steps": session.motor_steps().tolist()}
 
@@ -145,12 +201,13 @@ def _add_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def bad_request(_: Request, exc: RequestValidationError) -> JSONResponse:
-        first = exc.errors()[0] if exc.errors() else {}
-        where = ".".join(str(x) for x in first.get("loc", ()))
-        # a validator's ValueError sits in the details' context: sent as its message
-        detail = jsonable_encoder(exc.errors(), custom_encoder={Exception: str})
-        return JSONResponse({"error": f"{where}: {first.get('msg', 'invalid request')}",
-                             "detail": detail}, status_code=422)
+        errors = exc.errors()
+        detail = [{"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg", "")),
+                   "type": str(e.get("type", ""))} for e in errors[:20]]
+        first = detail[0] if detail else {"loc": [], "msg": "invalid request"}
+        where = ".".join(first["loc"])
+        return JSONResponse({"error": f"{where}: {first['msg']}"[:500], "detail": detail},
+                            status_code=422)
 
 
 def _add_pages(app: FastAPI) -> None:
@@ -168,7 +225,7 @@ def _add_pages(app: FastAPI) -> None:
         return Response(js, media_type="application/javascript")
 
 
-def _plan(fleet: Fleet, req: PlanRequest) -> dict[str, Any]:
+def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
     """Each of the request's planners from the robot's pose to its goal, same weights
     (the request's, else from its judgements; none given: all pairs equal)."""
     session = fleet.session(req.robot)
@@ -178,13 +235,19 @@ def _plan(fleet: Fleet, req: PlanRequest) -> dict[str, Any]:
         weights = resolve_weights(judgements=req.judgements or {})
     if not req.planners or any(p not in APP_PLANNERS for p in req.planners):
         raise CrplanError(f"planners {req.planners}: expected some of {', '.join(APP_PLANNERS)}")
-    out = []
-    for name in req.planners:
-        res = session.plan(PlanQuery(name, goal=req.goal, weights=weights, seed=req.seed))
-        out.append({"planner": name, "fitness": res.fitness, "reached": res.reached,
+    queries = [PlanQuery(name, goal=req.goal, weights=weights, seed=req.seed)
+               for name in req.planners]
+    for q in queries:
+        session.check(q)
+    out, results = [], []
+    for q in queries:
+        res = session.plan(q)
+        results.append(res)
+        out.append({"planner": q.planner, "fitness": res.fitness, "reached": res.reached,
                     "criteria": res.criteria_totals(), "seconds": res.seconds,
                     "paths": [s.path for s in res.sections]})
-    return {"weights": weights, "start": list(session.start), "goal": req.goal, "plans": out}
+    return ({"weights": weights, "start": list(session.start), "goal": req.goal,
+             "plans": out}, results)
 
 
 def serve(db: str | Path, host: str = "127.0.0.1", port: int = 8765) -> None:

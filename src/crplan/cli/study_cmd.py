@@ -1,0 +1,64 @@
+"""``crplan study``: grids of lifetime simulations on Dask (``run``), their progress
+(``status``) and their statistics (``report``)."""
+
+from __future__ import annotations
+
+import argparse
+
+from crplan.cli.common import bounded_int, emit
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "study", help="studies on Dask: many lifetimes, resumable, local or on a cluster",
+        description="A study is a grid of cells declared in TOML ([study] kind, [grid], "
+        "[fixed], [quick]; see studies/ and docs/decisions.md), each cell one lifetime "
+        "simulation. Results are written cell by cell into the --out folder, so a killed "
+        "study resumes where it stopped.")
+    ssub = p.add_subparsers(dest="study_command", required=True, metavar="SUBCOMMAND")
+    r = ssub.add_parser(
+        "run", help="run the cells not yet done",
+        description="Run a study's cells on a local Dask cluster (--workers processes, "
+        "default the machine's cores) or on the cluster at --scheduler; each finished "
+        "cell becomes DIR/cells/<id>.parquet. Rerun on the same DIR to resume.")
+    r.add_argument("spec", help="the study's TOML file")
+    r.add_argument("--out", required=True, metavar="DIR", help="the study's folder")
+    where = r.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=bounded_int(1), metavar="N",
+                       help="local cluster of N worker processes (default: the cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a running scheduler, e.g. tcp://10.0.0.5:8786")
+    r.add_argument("--quick", action="store_true",
+                   help="apply the spec's [quick] table (a small version of the study)")
+    r.add_argument("--no-progress", action="store_true")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(func=cmd_run)
+    s = ssub.add_parser("status", help="cells declared, done and duplicated",
+                        description="How far a study's folder is: cells_total, "
+                        "cells_done, duplicates (rows beyond a cell's first).")
+    s.add_argument("dir", metavar="DIR")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(func=cmd_status)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from crplan.experiments.study.runner import run_study
+    from crplan.experiments.study.spec import load_spec
+
+    spec = load_spec(args.spec, quick=args.quick)  # every error before anything runs
+    result = run_study(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.no_progress)
+    lines = [f"{spec.name}: {result['cells_done']} of {result['cells_total']} cells done "
+             f"({result['cells_run']} run now, {result['duplicates']} duplicates) in "
+             f"{result['out']}"]
+    lines += [f"cell {cid} failed: {msg}" for cid, msg in result["failures"].items()]
+    emit(result, args.json, lines)
+    return 1 if result["cells_failed"] else 0
+
+
+def cmd_status(args: argparse.Namespace) -> int:
+    from crplan.experiments.study.store import StudyFolder
+
+    status = StudyFolder.open(args.dir).status()
+    emit(status, args.json, [f"{k}: {v}" for k, v in status.items()])
+    return 0

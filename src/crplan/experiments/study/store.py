@@ -1,0 +1,151 @@
+"""A study's folder: ``study.json`` (the spec and its cells) and ``cells/<id>.parquet``.
+
+Each finished cell is one Parquet file of one row, written to a hidden temporary name
+and renamed into place, so a file is either whole or absent whatever moment the writer
+is killed at; a cell is done when its file exists, and a rerun skips it. The files share
+one schema (:func:`row_schema`), so ``pyarrow.parquet.read_table(DIR / "cells")`` reads
+the whole study as one table (pyarrow skips names that start with a dot).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from crplan.errors import ParameterError
+from crplan.experiments.study.spec import Cell, StudySpec
+
+#: Columns that record how a cell ran rather than what it found: left out when two runs'
+#: results are compared.
+TIMING_COLUMNS = ("seconds_per_task", "cell_seconds", "worker", "finished_at")
+
+
+def row_schema() -> Any:
+    """The Arrow schema of a lifetime cell's row: its parameters, the package version,
+    its metrics and how it ran."""
+    import pyarrow as pa
+
+    ints = pa.list_(pa.list_(pa.int64()))
+    return pa.schema([
+        ("cell_id", pa.string()), ("study", pa.string()), ("kind", pa.string()),
+        ("env", pa.string()), ("sections", pa.int64()), ("planner", pa.string()),
+        ("combination", pa.int64()), ("weights", pa.list_(pa.float64())),
+        ("seed", pa.int64()), ("tasks", pa.int64()), ("segment_limit", pa.int64()),
+        ("motor_limit", pa.int64()), ("planner_params", pa.string()),
+        ("crplan_version", pa.string()),
+        ("tasks_to_maintenance", pa.int64()), ("max_segment_wear", pa.int64()),
+        ("mean_segment_wear", pa.float64()), ("segment_wear_gini", pa.float64()),
+        ("motor_balance", pa.float64()), ("distinct_path_ratio", pa.float64()),
+        ("mean_extra_distance", pa.float64()), ("motor_steps", ints), ("traversals", ints),
+        ("seconds_per_task", pa.float64()), ("cell_seconds", pa.float64()),
+        ("worker", pa.string()), ("finished_at", pa.string()),
+    ])
+
+
+@dataclass
+class StudyFolder:
+    """The folder of one study: its cells as declared, and the files of those done."""
+
+    path: Path
+    cells: list[dict[str, Any]]
+
+    @property
+    def cells_dir(self) -> Path:
+        return self.path / "cells"
+
+    @classmethod
+    def create_or_resume(cls, path: str | Path, spec: StudySpec) -> StudyFolder:
+        """The folder for ``spec``: made if new, resumed if it holds the same cells, else
+        a :class:`ParameterError` (another study's results are never mixed in)."""
+        p = Path(path)
+        cells = [{"cell_id": c.cell_id, "params": c.params} for c in spec.cells()]
+        manifest = p / "study.json"
+        if manifest.exists():
+            old = cls.open(p)
+            if [c["cell_id"] for c in old.cells] != [c["cell_id"] for c in cells]:
+                raise ParameterError(
+                    f"--out {str(p)!r} holds another study ({len(old.cells)} cells, not these "
+                    f"{len(cells)}); give a new folder, or the spec it was run with")
+        else:
+            p.mkdir(parents=True, exist_ok=True)
+            _write_atomic(manifest, json.dumps(
+                {"spec": spec.to_json(), "cells": cells}, indent=1).encode())
+        folder = cls(p, cells)
+        folder.cells_dir.mkdir(exist_ok=True)
+        for stale in folder.cells_dir.glob(".*.tmp"):  # left by a killed writer
+            stale.unlink(missing_ok=True)
+        return folder
+
+    @classmethod
+    def open(cls, path: str | Path) -> StudyFolder:
+        p = Path(path)
+        try:
+            manifest = json.loads((p / "study.json").read_text())
+        except FileNotFoundError:
+            raise ParameterError(f"study folder {str(p)!r}: no study.json; expected the "
+                                 f"--out folder of 'crplan study run'") from None
+        except json.JSONDecodeError as exc:
+            raise ParameterError(f"study folder {str(p)!r}: study.json is not JSON "
+                                 f"({exc})") from None
+        return cls(p, manifest["cells"])
+
+    def cell_file(self, cell_id: str) -> Path:
+        return self.cells_dir / f"{cell_id}.parquet"
+
+    def done_ids(self) -> set[str]:
+        """Ids of the cells whose file exists (names, not contents: cheap at any size)."""
+        if not self.cells_dir.exists():
+            return set()
+        return {f.stem for f in self.cells_dir.glob("*.parquet")}
+
+    def write(self, row: dict[str, Any]) -> Path:
+        """Write one cell's row as its file, atomically."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        schema = row_schema()
+        table = pa.Table.from_pylist([{k: row.get(k) for k in schema.names}], schema=schema)
+        final = self.cell_file(row["cell_id"])
+        tmp = self.cells_dir / f".{row['cell_id']}.{os.getpid()}.tmp"
+        pq.write_table(table, tmp)
+        os.replace(tmp, final)
+        return final
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every row of every cell file, in the study's cell order (then file order)."""
+        import pyarrow.parquet as pq
+
+        order = {c["cell_id"]: i for i, c in enumerate(self.cells)}
+        files = sorted(self.cells_dir.glob("*.parquet"))
+        rows = [r for f in files for r in pq.read_table(f).to_pylist()]
+        return sorted(rows, key=lambda r: order.get(r["cell_id"], len(order)))
+
+    def status(self) -> dict[str, int]:
+        """``cells_total`` (declared), ``cells_done`` (declared cells with a row) and
+        ``duplicates`` (rows beyond the first of a cell), read from the files' rows."""
+        import pyarrow.parquet as pq
+
+        ids: list[str] = []
+        for f in self.cells_dir.glob("*.parquet") if self.cells_dir.exists() else []:
+            ids.extend(pq.read_table(f, columns=["cell_id"]).column("cell_id").to_pylist())
+        declared = {c["cell_id"] for c in self.cells}
+        return {"cells_total": len(self.cells),
+                "cells_done": len(declared & set(ids)),
+                "duplicates": len(ids) - len(set(ids))}
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def comparable(row: dict[str, Any]) -> dict[str, Any]:
+    """A row without its :data:`TIMING_COLUMNS`: what must be equal between two runs."""
+    return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+
+
+__all__ = ["Cell", "StudyFolder", "TIMING_COLUMNS", "comparable", "row_schema"]

@@ -1,0 +1,175 @@
+"""Studies on Dask: a small study on a LocalCluster of 2 workers on loopback, the same
+results with 1 worker, resume after the client is killed, one-line errors for bad specs.
+
+The cluster is started once for the module and stopped at its end; cells are tiny
+(30 tasks in Environment 2), so the module takes seconds.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from crplan.cli.main import main
+from crplan.errors import ParameterError
+from crplan.experiments.study.runner import run_study
+from crplan.experiments.study.spec import parse_spec
+from crplan.experiments.study.store import StudyFolder, comparable
+
+distributed = pytest.importorskip("distributed")
+
+SPEC = """
+[study]
+kind = "lifetime"
+name = "tiny"
+[grid]
+planner = ["astar", "ga", "wear-spreading"]
+combination = [1, 3]
+seed = [0, 1]
+[fixed]
+env = 2
+sections = 2
+tasks = 30
+segment_limit = 6
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=":0",
+                                  silence_logs=logging.ERROR) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def reference(cluster, tmp_path_factory):
+    """The study run once, uninterrupted, on the 2 workers: its folder and rows."""
+    out = tmp_path_factory.mktemp("study") / "reference"
+    result = run_study(parse_spec(SPEC), out, scheduler=cluster.scheduler_address,
+                       progress=False)
+    return result, StudyFolder.open(out).rows()
+
+
+def test_two_workers_run_every_cell_once(reference):
+    result, rows = reference
+    assert result["cells_total"] == result["cells_done"] == result["cells_run"] == 12
+    assert result["duplicates"] == 0 and result["cells_failed"] == 0
+    assert len({r["cell_id"] for r in rows}) == 12
+    assert len({r["worker"] for r in rows}) == 2  # both workers took cells
+    r = rows[0]
+    assert (r["planner"], r["combination"], r["seed"], r["env"]) == ("astar", 1, 0, "2")
+    assert r["crplan_version"] and r["weights"] == pytest.approx([0.75, 0.083, 0.083, 0.083])
+    assert {row["planner"] for row in rows} == {"astar", "ga", "wear-spreading"}
+
+
+def test_same_results_with_one_worker(reference, tmp_path):
+    _, rows = reference
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=":0", silence_logs=logging.ERROR) as one:
+        run_study(parse_spec(SPEC), tmp_path, scheduler=one.scheduler_address,
+                  progress=False)
+    again = StudyFolder.open(tmp_path).rows()
+    assert [comparable(r) for r in again] == [comparable(r) for r in rows]
+    # the cells differ among themselves: the comparison above can fail
+    assert len({r["tasks_to_maintenance"] for r in rows}) > 1
+
+
+def test_resume_after_the_client_is_killed(cluster, reference, tmp_path):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "out"
+    client = subprocess.Popen(
+        [sys.executable, "-m", "crplan.cli.main", "study", "run", str(spec), "--out", str(out),
+         "--scheduler", cluster.scheduler_address, "--no-progress"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not list((out / "cells").glob("*.parquet")):  # wait for the first cell's file
+        assert client.poll() is None, client.stderr.read().decode()
+        assert time.monotonic() < deadline, "no cell finished in 120 s"
+        time.sleep(0.005)
+    os.kill(client.pid, signal.SIGKILL)
+    client.wait()
+    client.stderr.close()
+    killed = StudyFolder.open(out).status()
+    assert 0 < killed["cells_done"] < killed["cells_total"] == 12
+    assert killed["duplicates"] == 0
+
+    result = run_study(parse_spec(SPEC), out, scheduler=cluster.scheduler_address,
+                       progress=False)
+    assert result["cells_run"] == 12 - killed["cells_done"]
+    assert (result["cells_done"], result["duplicates"]) == (12, 0)
+    assert not list((out / "cells").glob(".*"))  # no temporary file left behind
+    _, rows = reference
+    assert [comparable(r) for r in StudyFolder.open(out).rows()] == [
+        comparable(r) for r in rows]
+
+
+def test_status_json(reference, capsys):
+    result, _ = reference
+    assert main(["study", "status", result["out"], "--json"]) == 0
+    import json
+
+    assert json.loads(capsys.readouterr().out) == {
+        "cells_total": 12, "cells_done": 12, "duplicates": 0}
+
+
+def test_another_spec_on_the_same_folder_is_refused(reference):
+    result, _ = reference
+    with pytest.raises(ParameterError, match="holds another study"):
+        run_study(parse_spec(SPEC.replace("seed = [0, 1]", "seed = [0, 1, 2]")),
+                  result["out"], workers=1)
+
+
+@pytest.mark.parametrize("change, message", [
+    (("planner =", "planer ="), "[grid] planer: unknown key"),
+    (("combination = [1, 3]", "combination = [1, 16]"),
+     "[grid] combination = 16: expected a whole number 1..15"),
+    (("tasks = 30", "tasks = 0"), "[fixed] tasks = 0: expected a whole number >= 1"),
+    (("[fixed]", "[fixed]\nga.population = 1"), "ga.population = 1: population 1"),
+    (("kind = \"lifetime\"", "kind = \"lifetime\"\nworkers = 3"), "[study] workers: unknown"),
+])
+def test_a_bad_spec_is_one_line_and_nothing_runs(tmp_path, capsys, change, message):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(SPEC.replace(*change))
+    out = tmp_path / "out"
+    assert main(["study", "run", str(spec), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err and err.startswith("crplan: error: bad.toml")
+    assert not out.exists()
+
+
+def test_cells_carry_a_planners_parameters_only_on_its_cells():
+    spec = parse_spec('[study]\nkind = "lifetime"\n[grid]\nplanner = ["astar", "ga"]\n'
+                      'ga.population = [10, 20]\nseed = [0]\n[fixed]\ncombination = 2\n')
+    cells = spec.cells()
+    assert [(c.params["planner"], c.params["planner_params"]) for c in cells] == [
+        ("astar", {}), ("ga", {"population": 10}), ("ga", {"population": 20})]
+    # an id depends on the cell's values, not on how the spec is written
+    other = parse_spec('[study]\nkind = "lifetime"\n[fixed]\ncombination = 2\n[grid]\n'
+                       'seed = [0]\nga.population = [20]\nplanner = ["ga"]\n')
+    assert other.cells()[0].cell_id == cells[2].cell_id
+
+
+def test_quick_replaces_keys_of_the_grid_and_the_fixed_table():
+    text = SPEC + "[quick]\ntasks = 5\nseed = [0]\n"
+    assert len(parse_spec(text).cells()) == 12
+    quick = parse_spec(text, quick=True)
+    assert len(quick.cells()) == 6 and {c.params["tasks"] for c in quick.cells()} == {5}
+    with pytest.raises(ParameterError, match=r"\[quick\].*tasks = -1"):
+        parse_spec(SPEC + "[quick]\ntasks = -1\n")
+
+
+def test_the_folder_reads_as_one_parquet_table(reference):
+    import pyarrow.parquet as pq
+
+    result, _ = reference
+    table = pq.read_table(Path(result["out"]) / "cells")
+    assert table.num_rows == 12 and "tasks_to_maintenance" in table.column_names

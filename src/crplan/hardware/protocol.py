@@ -299,9 +299,14 @@ class Link:
         elif self.unacked and ack == self.unacked[0][0]:
             self._resend(rate_limited=True)  # the receiver asks for this frame again
 
+    @property
+    def resend_due(self) -> float:
+        """When the unacknowledged frames will be resent if nothing arrives."""
+        return self.last_progress + self.resend_timeout if self.unacked else float("inf")
+
     def poll(self) -> None:
         """Resend what has waited too long; call whenever time has passed."""
-        if self.unacked and self.clock() - self.last_progress >= self.resend_timeout:
+        if self.unacked and self.clock() >= self.resend_due:
             self._resend(rate_limited=False)
 
     def _resend(self, rate_limited: bool) -> None:

@@ -1,0 +1,111 @@
+"""Faults a simulated board injects on request (``--fault SPEC``, repeatable).
+
+======================================  =================================================
+spec                                    effect
+======================================  =================================================
+``uart-corrupt=P``                      each byte, both directions, has one bit flipped
+                                        with probability P
+``uart-drop=P``                         each byte, both directions, is lost with
+                                        probability P
+``lost-steps=SECTION:MOTOR:K:N``        the last N STEP pulses of that motor's K-th
+                                        activation (from 1) do not turn it
+``reset=K``                             the board resets halfway through the K-th motor
+                                        activation (all motors, from 1)
+``encoder-misread=SECTION:MOTOR:K``     the encoder read after that motor's K-th
+                                        activation has a flipped bit (check bits fail)
+``host-kill=K``                         the *host* process is killed (SIGKILL) halfway
+                                        through the K-th activation (``sim://`` only: its
+                                        board lives on in its state file)
+======================================  =================================================
+
+>>> parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
+Faults(uart_corrupt=0.0, uart_drop=0.02, lost_steps=((1, 3, 20),), reset=None, encoder_misread=(), host_kill=None)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, replace
+
+from crplan.hardware.errors import FaultSpecError
+
+FORMS = ("uart-corrupt=P", "uart-drop=P", "lost-steps=SECTION:MOTOR:K:N", "reset=K",
+         "encoder-misread=SECTION:MOTOR:K", "host-kill=K")
+#: Sections on the board (4 motors, two per section).
+SECTIONS = 2
+
+
+@dataclass(frozen=True)
+class Faults:
+    uart_corrupt: float = 0.0
+    uart_drop: float = 0.0
+    lost_steps: tuple[tuple[int, int, int], ...] = ()  # (board motor, K, N)
+    reset: int | None = None
+    encoder_misread: tuple[tuple[int, int], ...] = ()  # (board motor, K)
+    host_kill: int | None = None
+
+    def specs(self) -> list[str]:
+        """The specs that give these faults back (``parse_faults(f.specs()) == f``)."""
+        out = []
+        if self.uart_corrupt:
+            out.append(f"uart-corrupt={self.uart_corrupt}")
+        if self.uart_drop:
+            out.append(f"uart-drop={self.uart_drop}")
+        out += [f"lost-steps={m // 2 + 1}:{m % 2 + 1}:{k}:{n}" for m, k, n in self.lost_steps]
+        if self.reset is not None:
+            out.append(f"reset={self.reset}")
+        out += [f"encoder-misread={m // 2 + 1}:{m % 2 + 1}:{k}" for m, k in self.encoder_misread]
+        if self.host_kill is not None:
+            out.append(f"host-kill={self.host_kill}")
+        return out
+
+
+def _numbers(spec: str, text: str, count: int) -> list[int]:
+    parts = text.split(":")
+    try:
+        values = [int(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) != count or any(v < 1 for v in values):
+        raise FaultSpecError(f"fault {spec!r}: expected {count} whole numbers >= 1 separated "
+                             f"by ':'; accepted forms: {', '.join(FORMS)}")
+    return values
+
+
+def _motor(spec: str, section: int, motor: int) -> int:
+    if section > SECTIONS or motor > 2:
+        raise FaultSpecError(f"fault {spec!r}: section {section}, motor {motor}: the board "
+                             f"has sections 1..{SECTIONS} with motors 1..2")
+    return 2 * (section - 1) + (motor - 1)
+
+
+def parse_fault(spec: str, faults: Faults = Faults()) -> Faults:
+    name, sep, value = spec.strip().partition("=")
+    if not sep:
+        raise FaultSpecError(f"fault {spec!r}: expected NAME=VALUE, one of {', '.join(FORMS)}")
+    if name in ("uart-corrupt", "uart-drop"):
+        try:
+            p = float(value)
+        except ValueError:
+            p = -1.0
+        if not 0.0 <= p < 1.0:
+            raise FaultSpecError(f"fault {spec!r}: expected a probability 0 <= P < 1")
+        return replace(faults, **{name.replace("-", "_"): p})
+    if name == "lost-steps":
+        s, m, k, n = _numbers(spec, value, 4)
+        return replace(faults, lost_steps=(*faults.lost_steps, (_motor(spec, s, m), k, n)))
+    if name == "encoder-misread":
+        s, m, k = _numbers(spec, value, 3)
+        return replace(faults, encoder_misread=(*faults.encoder_misread, (_motor(spec, s, m), k)))
+    if name in ("reset", "host-kill"):
+        (k,) = _numbers(spec, value, 1)
+        return replace(faults, **{name.replace("-", "_"): k})
+    raise FaultSpecError(f"fault {spec!r}: unknown fault {name!r}; accepted forms: "
+                         f"{', '.join(FORMS)}")
+
+
+def parse_faults(specs: Iterable[str]) -> Faults:
+    faults = Faults()
+    for spec in specs:
+        faults = parse_fault(spec, faults)
+    return faults

@@ -1,0 +1,447 @@
+"""The pure-Python board: the firmware's behaviour in Python, a simulated machine under it
+(four steppers, AMT22 encoders, a UART with faults) and a ``sim://`` port onto it.
+
+Everything runs in simulated time, in the caller's thread: the host's ``read(timeout)``
+advances the board until bytes reach the host or the timeout passes, so a run is the same
+run every time (faults drawn from a seeded generator), and nothing waits on a wall clock.
+
+Two parts, kept apart as on the real board:
+
+- :class:`Machine` (the harness: what is physically there) counts STEP pulses per motor,
+  turns the shafts (less the pulses a ``lost-steps`` fault swallows), answers encoder
+  reads with AMT22 words, carries bytes over the UART with faults, resets the board.
+  Its counts are independent of the firmware's own.
+- :class:`Firmware` (what the ATmega2560 runs; ``firmware/main.c`` is its C twin): the
+  protocol's board side, the motion queue (one motor at a time), the +-350-step range, the
+  encoder check after every activation with a latched alarm, stop, clear, homing.
+
+Port URL: ``sim://[NAME][?state=FILE&seed=S&start=P0,P1,P2,P3&FAULT=VALUE...]`` (faults as
+in :mod:`crplan.hardware.faults`); with ``state`` the machine and the firmware are kept
+in FILE between connections, so a host that dies finds the board where it left it.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import signal
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from urllib.parse import parse_qsl, urlsplit
+
+import numpy as np
+
+from crplan.hardware import amt22
+from crplan.hardware import protocol as P
+from crplan.hardware.errors import HardwareError
+from crplan.hardware.faults import Faults, parse_faults
+
+#: 115200 baud, 8N1: ten bit times per byte.
+BYTE_TIME_S = 10 / 115200
+#: Step rate and acceleration of the activations (steps/s, steps/s^2).
+MAX_RATE = 1000.0
+ACCELERATION = 5000.0
+#: Encoder and commanded position may differ by this many steps before the alarm.
+TOLERANCE = 2
+QUEUE = 8
+HALF_RANGE = 350
+UNREADABLE = -32768
+
+
+def step_times(n: int, rate: float = MAX_RATE, accel: float = ACCELERATION) -> np.ndarray:
+    """When each of ``n`` steps happens (s from the start): a trapezoidal velocity profile
+    (a triangle when ``n`` is too short to reach ``rate``).
+
+    >>> [round(float(t), 4) for t in step_times(4)]
+    [0.02, 0.0283, 0.0366, 0.0566]
+    """
+    x = np.arange(1, n + 1, dtype=float)
+    x_acc = min(rate * rate / (2 * accel), n / 2)
+    v_peak = math.sqrt(2 * accel * x_acc) if x_acc > 0 else rate
+    t_acc = v_peak / accel
+    total = 2 * t_acc + (n - 2 * x_acc) / v_peak
+    return np.where(
+        x <= x_acc, np.sqrt(2 * x / accel),
+        np.where(x <= n - x_acc, t_acc + (x - x_acc) / v_peak,
+                 total - np.sqrt(np.maximum(2 * (n - x), 0.0) / accel)))
+
+
+@dataclass
+class Activation:
+    act: int
+    motor: int
+    steps: int  # signed
+    times: np.ndarray
+    start: float
+    done: int = 0
+    lost_from: int = 1 << 30  # pulses from this count on do not turn the shaft
+    fault_at: int = 0  # pulse count at which a reset or host kill happens (0: none)
+
+
+@dataclass
+class Firmware:
+    """The board's program (its C twin: ``firmware/main.c``)."""
+
+    machine: Machine
+    boot: int
+    link: P.Link = field(init=False)
+    session: int | None = None
+    pos: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
+    homed: bool = False
+    alarm: int = P.A_NONE
+    rehomed: bool = False
+    stopped: bool = False
+    queue: deque[tuple[int, int, int]] = field(default_factory=deque)
+    current: Activation | None = None
+    last_act: int = 0
+
+    def __post_init__(self) -> None:
+        self.link = P.Link(self.machine.to_host, self.machine.now, self.on_command,
+                           self.on_control)
+
+    # ------------------------------------------------------------- link
+    def on_control(self, frame: P.Frame) -> None:
+        name, values = P.decode(frame)
+        if name != "CONNECT":
+            return
+        if values["nonce"] != self.session:
+            self.session = values["nonce"]
+            self.link.reset(send_seq=0, expected=frame.seq)
+        self.link.send_control("HELLO", 0, nonce=values["nonce"], boot=self.boot,
+                               version=P.PROTOCOL_VERSION, window=P.WINDOW, queue=QUEUE)
+
+    def receive(self, data: bytes) -> None:
+        if self.session is None:
+            for frame in self.link.parser.feed(data):
+                if frame.type == P.MSG["CONNECT"].type:
+                    self.on_control(frame)
+                    if self.session is not None:  # the rest belongs to the session
+                        rest = bytes(self.link.parser.buffer)
+                        self.link.parser.buffer.clear()
+                        self.link.receive(rest)
+                        return
+                elif P.MSG_BY_TYPE[frame.type].sequenced:
+                    self.link.send_control("NOSESSION", 0, boot=self.boot)
+            return
+        self.link.receive(data)
+
+    def on_command(self, frame: P.Frame) -> None:
+        name, values = P.decode(frame)
+        seq = frame.seq
+        if name == "STATUS":
+            self.send_state(seq)
+            return
+        handler = {"HOME": self.home, "MOVE": self.move, "STOP": self.stop,
+                   "CLEAR": self.clear, "MANUAL_MODE": lambda **_: P.OK}.get(name)
+        code = handler(**values) if handler else P.E_BAD
+        self.link.send("REPLY", cmd=seq, code=code)
+        self.start_next()
+
+    def send_state(self, seq: int) -> None:
+        enc = self.read_encoders()
+        flags = ((P.F_MOVING if self.current or self.queue else 0)
+                 | (P.F_ALARM if self.alarm else 0) | (P.F_HOMED if self.homed else 0)
+                 | (P.F_STOPPED if self.stopped else 0))
+        self.link.send("STATE", cmd=seq, flags=flags, alarm=self.alarm,
+                       free=QUEUE - len(self.queue), boot=self.boot, last_act=self.last_act,
+                       **{f"pos{i}": p for i, p in enumerate(self.pos)},
+                       **{f"enc{i}": UNREADABLE if e is None else e
+                          for i, e in enumerate(enc)})
+
+    # ------------------------------------------------------------- commands
+    def read_encoders(self) -> list[int | None]:
+        out: list[int | None] = []
+        for m in range(P.MOTORS):
+            counts = amt22.decode_word(self.machine.read_encoder(m))
+            out.append(None if counts is None else amt22.steps_of_counts(counts))
+        return out
+
+    def home(self) -> int:
+        """Absolute encoders: homing is reading them (no motion)."""
+        if self.current or self.queue:
+            return P.E_BAD
+        enc = self.read_encoders()
+        if any(e is None for e in enc):
+            self.raise_alarm(P.A_CHECK_BITS)
+            return P.E_ALARM
+        self.pos = [int(e) for e in enc if e is not None]
+        self.homed = True
+        self.rehomed = bool(self.alarm)
+        return P.OK
+
+    def move(self, act: int, motor: int, steps: int) -> int:
+        if not 0 <= motor < P.MOTORS or steps == 0:
+            return P.E_BAD
+        if self.alarm:
+            return P.E_ALARM
+        if self.stopped:
+            return P.E_STOPPED
+        if not self.homed:
+            return P.E_NOT_HOMED
+        if len(self.queue) >= QUEUE:
+            return P.E_QUEUE_FULL
+        target = self.pos[motor] + sum(s for _, m, s in self.queue if m == motor)
+        if self.current and self.current.motor == motor:
+            c = self.current
+            target += c.steps - (c.done if c.steps > 0 else -c.done)
+        if abs(target + steps) > HALF_RANGE:
+            return P.E_RANGE
+        self.queue.append((act, motor, steps))
+        return P.OK
+
+    def stop(self) -> int:
+        """Emergency stop: the moving motor halts now, the queue is dropped."""
+        if self.current:
+            self.finish(P.DONE_STOPPED)
+        self.flush_queue()
+        self.stopped = True
+        return P.OK
+
+    def clear(self) -> int:
+        if self.alarm and not self.rehomed:
+            return P.E_NOT_HOMED
+        self.alarm, self.stopped, self.rehomed = P.A_NONE, False, False
+        return P.OK
+
+    # ------------------------------------------------------------- motion
+    def start_next(self) -> None:
+        if self.current or not self.queue or self.alarm or self.stopped:
+            return
+        act, motor, steps = self.queue.popleft()
+        self.current = self.machine.begin_activation(act, motor, steps)
+
+    def next_step_time(self) -> float:
+        c = self.current
+        return math.inf if c is None else c.start + float(c.times[c.done])
+
+    def step(self) -> None:
+        c = self.current
+        assert c is not None
+        direction = 1 if c.steps > 0 else -1
+        c.done += 1
+        self.machine.pulse(c.motor, direction, turns=c.done < c.lost_from)
+        self.pos[c.motor] += direction
+        if c.done == c.fault_at:
+            self.machine.fault_now()
+            return
+        if c.done == abs(c.steps):
+            self.finish(P.DONE_OK)
+            self.start_next()
+
+    def finish(self, result: int) -> None:
+        c = self.current
+        assert c is not None
+        self.current = None
+        self.last_act = c.act
+        enc = self.read_encoders()
+        if result == P.DONE_OK:
+            if any(e is None for e in enc):
+                result = P.DONE_ALARM
+                self.raise_alarm(P.A_CHECK_BITS)
+            elif abs(int(enc[c.motor] or 0) - self.pos[c.motor]) > TOLERANCE:
+                result = P.DONE_ALARM
+                self.raise_alarm(P.A_ENCODER_DISAGREES)
+        done = c.done if c.steps > 0 else -c.done
+        self.link.send("DONE", act=c.act, result=result, steps=done,
+                       **{f"enc{i}": UNREADABLE if e is None else e for i, e in enumerate(enc)})
+        if result == P.DONE_ALARM:
+            self.flush_queue()
+
+    def raise_alarm(self, code: int) -> None:
+        self.alarm, self.rehomed = code, False
+
+    def flush_queue(self) -> None:
+        enc = [UNREADABLE] * P.MOTORS
+        while self.queue:
+            act, _, _ = self.queue.popleft()
+            self.link.send("DONE", act=act, result=P.DONE_CANCELLED, steps=0,
+                           **{f"enc{i}": e for i, e in enumerate(enc)})
+
+
+@dataclass
+class Machine:
+    """The simulated machine under the firmware: shafts, STEP pulse counters, encoders, the
+    UART with its faults, the reset line. Counts here are the harness's, not the
+    firmware's."""
+
+    faults: Faults = Faults()
+    seed: int = 0
+    shaft: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
+    time: float = 0.0
+    pulses: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
+    activations: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
+    total_activations: int = 0
+    executions: dict[int, int] = field(default_factory=dict)  # act id -> times started
+    boots: int = 0
+    host_killed: bool = False
+    misread_next: set[int] = field(default_factory=set)
+    to_board: deque[tuple[float, bytes]] = field(default_factory=deque)
+    to_host_q: deque[tuple[float, bytes]] = field(default_factory=deque)
+    rng: np.random.Generator = field(init=False)
+    firmware: Firmware = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+        self.power_on()
+
+    def power_on(self) -> None:
+        self.boots += 1
+        self.firmware = Firmware(self, self.boots)
+        self.to_host(P.encode_frame(0, P.MSG["NOSESSION"].type,
+                                    P.MSG["NOSESSION"].pack(boot=self.boots)))
+
+    def now(self) -> float:
+        return self.time
+
+    # ------------------------------------------------------------- the UART
+    def _wire(self, data: bytes, queue: deque[tuple[float, bytes]]) -> None:
+        out = bytearray()
+        for byte in data:
+            r = self.rng.random() if (self.faults.uart_drop or self.faults.uart_corrupt) else 1.0
+            if r < self.faults.uart_drop:
+                continue
+            if r < self.faults.uart_drop + self.faults.uart_corrupt:
+                byte ^= 1 << int(self.rng.integers(8))
+            out.append(byte)
+        last = queue[-1][0] if queue else self.time
+        queue.append((max(last, self.time) + len(data) * BYTE_TIME_S, bytes(out)))
+
+    def to_host(self, data: bytes) -> None:
+        self._wire(data, self.to_host_q)
+
+    def from_host(self, data: bytes) -> None:
+        self._wire(data, self.to_board)
+
+    # ------------------------------------------------------------- the motors
+    def begin_activation(self, act: int, motor: int, steps: int) -> Activation:
+        self.activations[motor] += 1
+        self.total_activations += 1
+        self.executions[act] = self.executions.get(act, 0) + 1
+        n = abs(steps)
+        a = Activation(act, motor, steps, step_times(n), self.time)
+        for m, k, lost in self.faults.lost_steps:
+            if m == motor and k == self.activations[motor]:
+                a.lost_from = max(n - lost, 0) + 1
+        for m, k in self.faults.encoder_misread:
+            if m == motor and k == self.activations[motor]:
+                self.misread_next.add(motor)
+        if self.total_activations in (self.faults.reset, self.faults.host_kill):
+            a.fault_at = max(n // 2, 1)
+        return a
+
+    def pulse(self, motor: int, direction: int, turns: bool) -> None:
+        self.pulses[motor] += 1
+        if turns:
+            self.shaft[motor] += direction
+
+    def read_encoder(self, motor: int) -> int:
+        word = amt22.encode_word(amt22.counts_of_steps(self.shaft[motor]))
+        if motor in self.misread_next:
+            self.misread_next.discard(motor)
+            word ^= 1 << 7
+        return word
+
+    def fault_now(self) -> None:
+        if self.total_activations == self.faults.reset:
+            self.power_on()  # the reset line: the firmware starts again, shafts stay
+        else:
+            self.host_killed = True
+
+    # ------------------------------------------------------------- time
+    def run_until_host_data(self, until: float) -> bytes:
+        """Advance to the first bytes reaching the host (returned) or to ``until``."""
+        while not self.host_killed:
+            fw = self.firmware
+            t_host = self.to_host_q[0][0] if self.to_host_q else math.inf
+            t_board = self.to_board[0][0] if self.to_board else math.inf
+            t_step = fw.next_step_time()
+            t_resend = fw.link.resend_due
+            t = min(t_host, t_board, t_step, t_resend)
+            if t > until:
+                break
+            self.time = max(self.time, t)
+            if t == t_host:
+                return self.to_host_q.popleft()[1]
+            if t == t_board:
+                fw.receive(self.to_board.popleft()[1])
+            elif t == t_step:
+                fw.step()
+            else:
+                fw.link.poll()
+        self.time = max(self.time, until)
+        return b""
+
+
+class SimPort:
+    """A ``sim://`` port: the host's end of the simulated UART."""
+
+    def __init__(self, machine: Machine, state: Path | None = None) -> None:
+        self.machine = machine
+        self.state = state
+        self.url = "sim://"
+
+    @classmethod
+    def open(cls, url: str, start: Sequence[int] | None = None) -> SimPort:
+        """A port onto the machine ``url`` names (see the module docstring); ``start``:
+        where the shafts are on a new machine (steps from straight up, four motors)."""
+        parts = urlsplit(url)
+        if parts.scheme != "sim":
+            raise HardwareError(f"port {url!r}: expected sim://...")
+        query = dict(parse_qsl(parts.query))
+        state = Path(query.pop("state")) if "state" in query else None
+        seed = int(query.pop("seed", "0"))
+        if "start" in query:
+            start = [int(x) for x in query.pop("start").split(",")]
+        faults = parse_faults(f"{k}={v}" for k, v in query.items())
+        if state is not None and state.exists() and state.stat().st_size:
+            with state.open("rb") as f:
+                machine = pickle.load(f)
+            machine.faults = faults
+            machine.host_killed = False
+            machine.to_board.clear()
+            machine.to_host_q.clear()
+        else:
+            machine = Machine(faults=faults, seed=seed)
+            if start is not None:
+                if len(start) != P.MOTORS or any(abs(s) > HALF_RANGE for s in start):
+                    raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "
+                                        f"in -{HALF_RANGE}..{HALF_RANGE} steps")
+                machine.shaft = [int(s) for s in start]
+        port = cls(machine, state)
+        port.url = url
+        return port
+
+    def write(self, data: bytes) -> None:
+        self.machine.from_host(data)
+
+    def read(self, timeout: float) -> bytes:
+        data = self.machine.run_until_host_data(self.machine.time + timeout)
+        if self.machine.host_killed:
+            self.save()
+            self.kill_host()
+        return data
+
+    def now(self) -> float:
+        return self.machine.time
+
+    def new_nonce(self) -> int:
+        """Deterministic (a run is the same run every time), never the last session's."""
+        last = self.machine.firmware.session or 0
+        return (last * 31 + 7) % 0xFFFF + 1
+
+    def kill_host(self) -> None:
+        """The ``host-kill`` fault: this process dies as a SIGKILLed host would."""
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    def save(self) -> None:
+        if self.state is not None:
+            tmp = self.state.with_suffix(self.state.suffix + ".tmp")
+            with tmp.open("wb") as f:
+                pickle.dump(self.machine, f)
+            os.replace(tmp, self.state)
+
+    def close(self) -> None:
+        self.save()

@@ -39,6 +39,8 @@ from crplan.cli.main import main
 
 #: Hostile inputs run, by area (cli, api, http), printed at the end of the session.
 COUNTS: Counter[str] = Counter()
+#: Fuzzed calls by (command, exit code): how many got past validation (exit 0).
+OUTCOMES: Counter[tuple[str, int]] = Counter()
 #: Seconds one case may take (each is milliseconds to a second; a hang fails).
 CASE_LIMIT_S = 30
 

@@ -81,3 +81,28 @@ def test_cli_json(capsys):
                                    "paper_fitness", "replayed_fitness", "relative_error",
                                    "path_valid"}
     assert main(["paper", "replay", "--profile", "nope"]) == 2
+
+
+@pytest.mark.parametrize("wins,losses", [(9, 1), (5, 5), (0, 7), (30, 12), (3000, 2900),
+                                         (1, 0), (0, 0)])
+def test_sign_test_against_scipy(wins, losses):
+    from scipy.stats import binomtest
+
+    from crplan.experiments.paper import sign_test
+
+    expected = 1.0 if wins + losses == 0 else binomtest(wins, wins + losses, 0.5).pvalue
+    assert sign_test(wins, losses) == pytest.approx(expected, rel=1e-9)
+
+
+def test_bootstrap_interval_against_scipy():
+    from scipy.stats import bootstrap
+
+    from crplan.experiments.paper import bootstrap_interval
+
+    values = np.array([1580.0, 1602.5, 1559.5, 1640.0, 1611.0])
+    lo, hi = bootstrap_interval(values, np.random.default_rng(1), resamples=20000)
+    ref = bootstrap((values,), np.mean, confidence_level=0.95, n_resamples=20000,
+                    method="percentile", random_state=np.random.default_rng(2))
+    assert lo == pytest.approx(ref.confidence_interval.low, abs=3.0)
+    assert hi == pytest.approx(ref.confidence_interval.high, abs=3.0)
+    assert bootstrap_interval([2.0, 2.0, 2.0], np.random.default_rng(0)) == (2.0, 2.0)

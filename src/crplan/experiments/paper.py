@@ -85,26 +85,40 @@ def paper_table5_average() -> dict[tuple[int, int, str], float]:
 
 
 # ---------------------------------------------------------------------------- units
-def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
-    """Algorithm 1 for every combination: GA per seed, A*, optimal, relaxed optimal."""
-    g = GlobalEnvironment.uniform(build_environment(env_kind), sections)
+def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...],
+                profile: str = "default") -> list[dict[str, Any]]:
+    """Algorithm 1 for every combination: GA per seed, A*, optimal, relaxed optimal,
+    under a criteria profile (``paper``: the paper's decoded criteria and fitted wear,
+    F including the profile's robot constant)."""
+    from crplan.decision.profiles import get_profile
+
+    prof = get_profile(profile)
+    env = prof.environment(env_kind)
+    g = GlobalEnvironment.uniform(env, sections)
+    wear = prof.section_wear(env)
+    kw: dict[str, Any] = {"criteria": prof.criteria(),
+                          "wear": None if wear is None else [wear] * sections}
     start, goal = START[:sections], GOAL[:sections]
     rows = []
     for c in COMBINATIONS:
         w = preset_weights(c)
-        det = {name: plan_robot(g, make_planner(name), start, goal, w, seed=0)
+        extra = prof.robot_constant(w)
+        det = {name: plan_robot(g, make_planner(name), start, goal, w, seed=0, **kw)
                for name in ("astar", "optimal", "optimal-relaxed")}
         ga = [plan_robot(g, make_planner("ga"), start, goal, w, rng=_rng(s, env_kind,
-                                                                         sections, c), seed=s)
+                                                                         sections, c),
+                         seed=s, **kw)
               for s in seeds]
         rows.append({
             "environment": env_kind, "sections": sections, "combination": c,
-            "ga": [r.fitness for r in ga], "ga_reached": [r.reached for r in ga],
+            "profile": profile,
+            "ga": [r.fitness + extra for r in ga], "ga_reached": [r.reached for r in ga],
             "ga_paths": [[sec.path for sec in r.sections] for r in ga],
-            "astar": det["astar"].fitness,
+            "astar": det["astar"].fitness + extra,
+            "astar_reached": det["astar"].reached,
             "astar_paths": [sec.path for sec in det["astar"].sections],
-            "optimal": det["optimal"].fitness,
-            "optimal_relaxed": det["optimal-relaxed"].fitness,
+            "optimal": det["optimal"].fitness + extra,
+            "optimal_relaxed": det["optimal-relaxed"].fitness + extra,
         })
     return rows
 
@@ -136,7 +150,10 @@ def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks:
 
 
 def unit_timing(env_kind: int, sections: int, runs: int) -> list[dict[str, Any]]:
-    """Table 5: mean planning time of ``runs`` plans per planner and combination."""
+    """Table 5: planning time of ``runs`` plans per planner and combination, after one
+    untimed warm-up plan of each (the first call pays for compiled kernels and caches:
+    timed, it made one cell 10x the others). Mean, median and the 10th-90th percentile
+    spread."""
     g = GlobalEnvironment.uniform(build_environment(env_kind), sections)
     start, goal = START[:sections], GOAL[:sections]
     rows = []
@@ -144,13 +161,17 @@ def unit_timing(env_kind: int, sections: int, runs: int) -> list[dict[str, Any]]
         planner = make_planner(name)
         for c in COMBINATIONS:
             w = preset_weights(c)
+            plan_robot(g, planner, start, goal, w, seed=runs)  # warm-up, not timed
             times = []
             for k in range(runs):
                 t = time.perf_counter()
                 plan_robot(g, planner, start, goal, w, seed=k)
                 times.append(time.perf_counter() - t)
+            p10, p90 = np.percentile(times, [10, 90])
             rows.append({"environment": env_kind, "sections": sections, "planner": name,
-                         "combination": c, "seconds": statistics.mean(times)})
+                         "combination": c, "seconds": statistics.mean(times),
+                         "median_seconds": statistics.median(times),
+                         "p10_seconds": float(p10), "p90_seconds": float(p90)})
     return rows
 
 
@@ -282,3 +303,43 @@ def replay_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
                                         "paper_fitness", "replayed_fitness",
                                         "relative_error")} for r in worst]
     return out
+
+
+# ---------------------------------------------------------------------------- statistics
+def sign_test(wins: int, losses: int) -> float:
+    """Two-sided exact sign test: the p-value of ``wins`` against ``losses`` (ties
+    dropped) under "either is equally likely" (a binomial test at 1/2).
+
+    Examples
+    --------
+    >>> round(sign_test(9, 1), 4)
+    0.0215
+    """
+    import math
+
+    n = wins + losses
+    if n == 0:
+        return 1.0
+    k = min(wins, losses)
+    tail = sum(math.comb(n, i) for i in range(k + 1))
+    # integer true division: exact and correctly rounded for any n (2.0 ** n overflows)
+    return min(1.0, (2 * tail) / (1 << n)) if wins != losses else 1.0
+
+
+def bootstrap_interval(values: list[float] | np.ndarray, rng: np.random.Generator,
+                       resamples: int = 2000, level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``values`` (e.g. over seeds).
+
+    Examples
+    --------
+    >>> lo, hi = bootstrap_interval([1.0, 2.0, 3.0, 4.0], np.random.default_rng(0))
+    >>> 1.0 <= lo <= 2.5 <= hi <= 4.0
+    True
+    """
+    x = np.asarray(values, dtype=float)
+    if x.size < 2 or np.all(x == x[0]):
+        return float(x.mean()), float(x.mean())
+    means = x[rng.integers(0, x.size, size=(resamples, x.size))].mean(axis=1)
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(means, [alpha, 1.0 - alpha])
+    return float(lo), float(hi)

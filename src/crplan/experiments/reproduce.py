@@ -25,7 +25,8 @@ from crplan.experiments import paper as P
 from crplan.experiments.report import to_html, to_markdown
 
 EXPECTED_FILES = (
-    "table4.csv", "paths.csv", "diversity.csv", "figs19_20.csv", "table5.csv",
+    "table4.csv", "table4_paper.csv", "replay.csv", "paths.csv", "diversity.csv",
+    "figs19_20.csv", "table5.csv",
     "table5_summary.csv", "resolution.csv", "claims.csv",
     "table4.png", "figA1_env1.png", "figA2_env2.png", "fig19_env1.png", "fig20_env2.png",
     "table5.png", "resolution.png", "report.md", "report.html", "manifest.json",
@@ -95,13 +96,18 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     diversity = _diversity(raw4, settings)
     timings["table4"] = time.perf_counter() - t
     t = time.perf_counter()
+    table4_paper, replay = _paper_profile(settings, n_jobs, progress)
+    timings["paper_profile"] = time.perf_counter() - t
+    t = time.perf_counter()
     figs = _figs19_20(settings, n_jobs, progress)
     timings["figs19_20"] = time.perf_counter() - t
     t = time.perf_counter()
     table5, t5_summary, resolution, exponents = _timings(settings, progress)
     timings["table5_and_resolution"] = time.perf_counter() - t
-    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings)
-    for name, rows in (("table4.csv", table4), ("paths.csv", paths_rows),
+    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings, table4_paper)
+    for name, rows in (("table4.csv", table4), ("table4_paper.csv", table4_paper),
+                       ("replay.csv", replay["paper"]["rows"] + replay["default"]["rows"]),
+                       ("paths.csv", paths_rows),
                        ("diversity.csv", diversity), ("figs19_20.csv", figs),
                        ("table5.csv", table5), ("table5_summary.csv", t5_summary),
                        ("resolution.csv", resolution +
@@ -131,7 +137,7 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
         "files": list(EXPECTED_FILES),
     }
     blocks = _report_blocks(table4, diversity, figs, t5_summary, resolution, exponents, claims,
-                            settings, out)
+                            settings, out, table4_paper, replay)
     (out / "report.md").write_text(to_markdown(blocks))
     (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
     manifest["timings_s"]["total"] = time.perf_counter() - t_start
@@ -152,10 +158,14 @@ def _table4(settings: P.Settings, n_jobs: int, progress: bool
         key = (r["environment"], r["sections"], r["combination"])
         ga_mean, ga_min, ga_max = _spread(r["ga"])
         pa = paper4[key]
+        lo, hi = P.bootstrap_interval(r["ga"], P._rng(0, *key))
+        reached_f = [f for f, ok in zip(r["ga"], r["ga_reached"]) if ok]
         table4.append({
             "environment": key[0], "sections": key[1], "combination": key[2],
             "ga_mean": ga_mean, "ga_min": ga_min, "ga_max": ga_max,
+            "ga_ci95_low": lo, "ga_ci95_high": hi,
             "ga_reached_share": float(np.mean(r["ga_reached"])),
+            "ga_mean_reached": float(np.mean(reached_f)) if reached_f else None,
             "astar": r["astar"], "optimal": r["optimal"], "optimal_relaxed": r["optimal_relaxed"],
             "paper_ga": pa["ga"], "paper_astar": pa["astar"],
             "winner_ours": _winner(r["astar"], ga_mean),
@@ -177,6 +187,44 @@ def _table4(settings: P.Settings, n_jobs: int, progress: bool
                                    "section": k + 1, "path": " ".join(map(str, sec_path)),
                                    "paper_path": " ".join(map(str, pp[(*key, "ga")][k]))})
     return table4, paths_rows, raw4
+
+
+def _paper_profile(settings: P.Settings, n_jobs: int, progress: bool
+                   ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Any]]]:
+    """Table 4 re-run under the ``paper`` profile (the paper's decoded criteria and
+    fitted wear), beside the paper's F and paths; and the replay of the published paths
+    under both profiles."""
+    units = _run_jobs([(P.unit_table4, (e, s, settings.seeds, "paper")) for e, s in P.ROBOTS],
+                      n_jobs, "Table 4 (paper profile)", progress)
+    paper4 = P.paper_table4()
+    pp = P.paper_paths()
+    rows = []
+    for r in (x for u in units for x in u):
+        key = (r["environment"], r["sections"], r["combination"])
+        pa = paper4[key]
+        ga_mean = float(np.mean(r["ga"]))
+        lo, hi = P.bootstrap_interval(r["ga"], P._rng(1, *key))
+        published_ga = pp[(*key, "ga")]
+        rows.append({
+            "environment": key[0], "sections": key[1], "combination": key[2],
+            "ga_mean": ga_mean, "ga_ci95_low": lo, "ga_ci95_high": hi,
+            "ga_reached_share": float(np.mean(r["ga_reached"])),
+            "paper_ga": pa["ga"],
+            "paper_ga_reached": all(p[-1] == P.GOAL[k] for k, p in enumerate(published_ga)),
+            "astar": r["astar"], "paper_astar": pa["astar"],
+            "astar_relative_error": abs(r["astar"] - pa["astar"]) / pa["astar"],
+            "astar_same_path_as_paper": r["astar_paths"] == pp[(*key, "astar")],
+            "optimal": r["optimal"],
+            "ga_over_astar": ga_mean / r["astar"],
+            "paper_ga_over_astar": pa["ga"] / pa["astar"],
+            "winner_ours": _winner(r["astar"], ga_mean),
+            "winner_paper": _winner(pa["astar"], pa["ga"]),
+        })
+    replay = {name: P.replay_table4(name) for name in ("paper", "default")}
+    for name, res in replay.items():
+        for row in res["rows"]:
+            row["profile"] = name
+    return rows, replay
 
 
 def _diversity(raw4: list[dict[str, Any]], settings: P.Settings) -> list[dict[str, Any]]:
@@ -244,10 +292,16 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
             sel = [r for r in table5 if (r["environment"], r["sections"], r["planner"])
                    == (e, s, name)]
             ours = statistics.mean(r["seconds"] for r in sel)
+            medians = [r["median_seconds"] for r in sel]
             theirs_l = [r["paper_seconds"] for r in sel if r["paper_seconds"] is not None]
             theirs = statistics.mean(theirs_l) if theirs_l else None
             t5_summary.append({"environment": e, "sections": s, "planner": name,
-                               "seconds": ours, "paper_seconds": theirs,
+                               "seconds": ours, "median_seconds": statistics.median(medians),
+                               "fastest_combination_median": min(medians),
+                               "slowest_combination_median": max(medians),
+                               "paper_seconds": theirs,
+                               "paper_fastest_combination": min(theirs_l) if theirs_l else None,
+                               "paper_slowest_combination": max(theirs_l) if theirs_l else None,
                                "speedup": theirs / ours if theirs else None})
     resolution = [x for u in res_units for x in u]
     exponents = {}
@@ -264,18 +318,38 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
 
 def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
             diversity: list[dict[str, Any]], t5: list[dict[str, Any]],
-            exponents: dict[tuple[int, str], float], settings: P.Settings
-            ) -> list[dict[str, Any]]:
-    a = sum(r["astar_better_mean"] for r in figs)
-    g = sum(r["ga_better_mean"] for r in figs)
-    e = sum(r["equal_mean"] for r in figs)
+            exponents: dict[tuple[int, str], float], settings: P.Settings,
+            table4_paper: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:
+    """The paper's three claims, each with its numbers; claim 1 by a sign test over the
+    paired tasks of Figs. 19-20 (same goal, twin robots; ties dropped)."""
+    a = sum(round(r["astar_better_mean"] * r["seeds"]) for r in figs)
+    g = sum(round(r["ga_better_mean"] * r["seeds"]) for r in figs)
+    e = sum(round(r["equal_mean"] * r["seeds"]) for r in figs)
+    p_value = P.sign_test(a, g)
     wins_a = sum(r["winner_ours"] == "A*" for r in table4)
     wins_g = sum(r["winner_ours"] == "GA" for r in table4)
+    per_env = []
+    for env in (1, 2):
+        ae = sum(round(r["astar_better_mean"] * r["seeds"]) for r in figs
+                 if r["environment"] == env)
+        ge = sum(round(r["ga_better_mean"] * r["seeds"]) for r in figs
+                 if r["environment"] == env)
+        per_env.append(f"E{env}: {ae} vs {ge}, p = {P.sign_test(ae, ge):.2g}")
+    paper_part = ""
+    if table4_paper:
+        pa = sum(r["winner_ours"] == "A*" for r in table4_paper)
+        pg = sum(r["winner_ours"] == "GA" for r in table4_paper)
+        paper_part = (f"; Table 4 task under the paper profile: A* wins {pa}, GA wins {pg} "
+                      f"of 60 (sign test p = {P.sign_test(pa, pg):.2g})")
+    significant = p_value < 0.05
     c1 = {"claim": "1: A* finds better F more often than GA",
-          "verdict": "holds" if a > g else "does not hold",
-          "numbers": f"sequential tasks (mean over {len(settings.seeds)} seeds, all robots and "
-                     f"combinations): A* better {a:.0f}, equal {e:.0f}, GA better {g:.0f}; "
-                     f"Table 4 task: A* wins {wins_a}, GA wins {wins_g} of 60"}
+          "verdict": ("holds" if a > g else "does not hold") if significant
+          else "not shown (sign test p >= 0.05)",
+          "numbers": f"paired sequential tasks ({settings.tasks} per robot, combination and "
+                     f"seed; {len(settings.seeds)} seeds; crplan's criteria): A* better {a}, "
+                     f"equal {e}, GA better {g}; two-sided sign test p = {p_value:.2g} "
+                     f"({'; '.join(per_env)}); Table 4 task: A* wins {wins_a}, GA wins "
+                     f"{wins_g} of 60 (p = {P.sign_test(wins_a, wins_g):.2g})" + paper_part}
     more = sum(d["ga_distinct_mean"] > d["astar_distinct"] for d in diversity)
     c2 = {"claim": "2: GA gives more diverse paths",
           "verdict": "holds" if more > len(diversity) / 2 else "does not hold",
@@ -283,7 +357,10 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
               f"E{d['environment']} S{d['sections']}: GA {d['ga_distinct_mean']:.1f} "
               f"(min {d['ga_distinct_min']:.0f}) vs A* {d['astar_distinct']} distinct paths "
               f"over 15 combinations (paper: {d['paper_ga_distinct']} vs "
-              f"{d['paper_astar_distinct']})" for d in diversity)}
+              f"{d['paper_astar_distinct']})" for d in diversity)
+          + ". The paper's text says A* tends to generate the same path; its own appendix "
+            "shows " + ", ".join(f"{d['paper_astar_distinct']}" for d in diversity)
+          + " distinct A* paths (E1 S2, E1 S4, E2 S2, E2 S4) over the 15 combinations"}
     parts = []
     holds = True
     for env in (1, 2):
@@ -292,13 +369,15 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
             continue
         parts.append(f"E{env}: growth exponent of time vs points GA {xg:.2f}, A* {xa:.2f}")
         holds &= xg < xa
-    ratio = {name: (next(r["seconds"] for r in t5 if (r["environment"], r["sections"],
-                                                      r["planner"]) == (1, 2, name))
-                    / next(r["seconds"] for r in t5 if (r["environment"], r["sections"],
-                                                        r["planner"]) == (2, 2, name)))
-             for name in ("ga", "astar")}
-    parts.append(f"Table 5 time ratio Environment 1 (165 pts) / Environment 2 (61 pts), "
-                 f"2 sections: GA {ratio['ga']:.2f}, A* {ratio['astar']:.2f}")
+
+    def median(env: int, name: str) -> float:
+        return float(next(r["median_seconds"] for r in t5 if (
+            r["environment"], r["sections"], r["planner"]) == (env, 2, name)))
+
+    ratio = {name: median(1, name) / median(2, name) for name in ("ga", "astar")}
+    parts.append(f"Table 5 ratio of median times (warmed up; median over combinations of "
+                 f"each combination's median) Environment 1 (165 pts) / Environment 2 "
+                 f"(61 pts), 2 sections: GA {ratio['ga']:.2f}, A* {ratio['astar']:.2f}")
     c3 = {"claim": "3: GA time hardly depends on the environment's size, A*'s grows with it",
           "verdict": "holds" if holds else "does not hold",
           "numbers": "; ".join(parts) + f" (resolutions {list(settings.resolutions)} points "
@@ -309,7 +388,9 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
 def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]],
                    figs: list[dict[str, Any]], t5: list[dict[str, Any]],
                    resolution: list[dict[str, Any]], exponents: dict[tuple[int, str], float],
-                   claims: list[dict[str, Any]], settings: P.Settings, out: Path) -> list:
+                   claims: list[dict[str, Any]], settings: P.Settings, out: Path,
+                   table4_paper: list[dict[str, Any]] | None = None,
+                   replay: dict[str, dict[str, Any]] | None = None) -> list:
     gaps = {
         "A* gap to optimal (mean)": statistics.mean(r["astar_gap_to_optimal"] for r in table4),
         "GA gap to optimal (mean; negative where GA stops short)":
@@ -320,18 +401,23 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
                                                                for r in table4),
     }
     agree = sum(r["winner_ours"] == r["winner_paper"] for r in table4)
-    short = [{k: r[k] for k in ("environment", "sections", "combination", "ga_mean", "astar",
-                                "optimal", "optimal_relaxed", "paper_ga", "paper_astar",
-                                "winner_ours", "winner_paper")} for r in table4]
+    short = [{k: r[k] for k in ("environment", "sections", "combination", "ga_mean",
+                                "ga_ci95_low", "ga_ci95_high", "ga_reached_share",
+                                "ga_mean_reached", "astar", "optimal", "optimal_relaxed",
+                                "paper_ga", "paper_astar", "winner_ours", "winner_paper")}
+             for r in table4]
     return [
         ("h1", "crplan: reproduction of Shamilyan et al., section 5"),
         ("p", f"crplan {__version__}; seeds {list(settings.seeds)}; {settings.tasks} sequential "
               f"tasks per robot, combination and seed; {settings.timing_runs} timing runs. "
-              "Paper values come from its Tables 4-5 and appendix. F magnitudes differ from "
-              "the paper's, whose criteria scaling is not published; rankings, winners and "
-              "diversity are the comparable quantities."),
+              "Paper values come from its Tables 4-5 and appendix. Under crplan's own "
+              "criteria (profile default) F magnitudes are not the paper's: its criteria "
+              "are decoded from its own tables (docs/decisions.md, 'The paper's own "
+              "numbers') as the profile paper, under which Table 4 is re-run below. GA F "
+              "is shown beside the share of GA runs that reached every section's goal."),
         ("h2", "The paper's claims"),
         ("table", claims),
+        *_paper_blocks(table4_paper, replay),
         ("h2", "Optimality gaps (Table 4 task)"),
         ("table", [{"quantity": k, "value": v} for k, v in gaps.items()]),
         ("p", "Gaps are (F - F_best) / F_best. The exact optimum reaches the goal; the GA "
@@ -361,4 +447,62 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
         ("table", resolution),
         ("table", [{"environment": e, "planner": n, "growth_exponent": x}
                    for (e, n), x in exponents.items()]),
+    ]
+
+
+def _paper_blocks(table4_paper: list[dict[str, Any]] | None,
+                  replay: dict[str, dict[str, Any]] | None) -> list:
+    """The report's sections on the paper's own numbers: the replay of its published
+    paths under both profiles, and Table 4 re-run under the ``paper`` profile."""
+    if not table4_paper or not replay:
+        return []
+    s = replay["paper"]["summary"]
+    summary = [{"profile": name, "A* within 1 %": f"{r['summary']['astar']['within']}/"
+                f"{r['summary']['astar']['rows']}",
+                "GA (valid path) within 1 %": f"{r['summary']['ga_valid']['within']}/"
+                f"{r['summary']['ga_valid']['rows']}",
+                "worst A*": r["summary"]["astar"]["worst"],
+                "worst GA": r["summary"]["ga_valid"]["worst"]} for name, r in replay.items()]
+    misses = [r for r in replay["paper"]["rows"] if r["path_valid"]
+              and r["relative_error"] > replay["paper"]["tolerance"]]
+    held = s.get("ga_valid_held_out", {})
+    tested = s.get("ga_tested", {})
+    reach = []
+    for e, sec in P.ROBOTS:
+        sel = [r for r in table4_paper if (r["environment"], r["sections"]) == (e, sec)]
+        reach.append({"environment": e, "sections": sec,
+                      "GA runs reaching every goal (paper profile)":
+                          statistics.mean(r["ga_reached_share"] for r in sel),
+                      "published GA paths reaching every goal":
+                          f"{sum(r['paper_ga_reached'] for r in sel)}/15",
+                      "A* same path as published": f"{sum(r['astar_same_path_as_paper'] for r in sel)}/15",
+                      "A* F within 1 % of the paper's": f"{sum(r['astar_relative_error'] <= 0.01 for r in sel)}/15",
+                      "winner agrees with the paper": f"{sum(r['winner_ours'] == r['winner_paper'] for r in sel)}/15"})
+    cols = ("environment", "sections", "combination", "ga_mean", "ga_reached_share",
+            "paper_ga", "astar", "paper_astar", "astar_same_path_as_paper", "ga_over_astar",
+            "paper_ga_over_astar", "winner_ours", "winner_paper")
+    return [
+        ("h2", "The paper's own numbers: its published paths replayed"),
+        ("p", "F of every published path (appendix) under each criteria profile, beside "
+              "the paper's Table 4 (crplan paper replay). Under paper, the segment counts "
+              f"are fitted to the published rows: only {tested.get('rows', 0)} GA rows "
+              "test the fit (their paths occur in other rows too) and "
+              f"{tested.get('within', 0)} of them are within 1 %; with counts fitted on the "
+              f"A* rows only, {held.get('within', 0)} of {held.get('rows', 0)} GA rows are "
+              "predicted within 1 %. Paths with a jump between non-neighbours "
+              f"({len(s['invalid_paths'])}) are left out."),
+        ("table", summary),
+        ("table", s["by_group"]),
+        ("p", "Rows off by more than 1 % under paper: " + ("; ".join(
+            f"E{r['environment']} S{r['sections']} {r['planner']} combination "
+            f"{r['combination']}: {r['relative_error']:.1%} (no non-negative segment "
+            "counts fit its F together with the other rows: its F was not computed for "
+            "the published path)" for r in misses) or "none") + "."),
+        ("h2", "Table 4 under the paper profile"),
+        ("p", "Algorithm 1 re-run with the paper's decoded criteria and fitted wear: like "
+              "with like. Environment 2's fitted counts leave segments that no published "
+              "path crosses, or that only GA rows fix, cheaper than the paper's planner "
+              "found them, so crplan's A* takes other paths there."),
+        ("table", reach),
+        ("table", [{k: r[k] for k in cols} for r in table4_paper]),
     ]

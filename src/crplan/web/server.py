@@ -20,10 +20,10 @@ from pathlib import Path
 from typing import Annotated, Any
 
 from fastapi import FastAPI, Request
-from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from starlette.exceptions import HTTPException
 
 from crplan.app.session import EnvironmentSpec, Fleet, PlanQuery
 from crplan.app.validate import MAX_PATH_POINTS, MAX_SEED, ROBOT_NAME_PATTERN, ROBOT_NAME_RULE
@@ -198,6 +198,13 @@ def _add_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(CrplanError)
     async def crplan_error(_: Request, exc: CrplanError) -> JSONResponse:
         return JSONResponse({"error": str(exc)}, status_code=400)
+
+    @app.exception_handler(HTTPException)
+    async def http_error(_: Request, exc: HTTPException) -> JSONResponse:
+        # FastAPI's own refusals (a body it cannot parse, an unknown route): the same
+        # one-line JSON error as the app's
+        return JSONResponse({"error": " ".join(str(exc.detail).split())[:500]},
+                            status_code=exc.status_code, headers=exc.headers)
 
     @app.exception_handler(RequestValidationError)
     async def bad_request(_: Request, exc: RequestValidationError) -> JSONResponse:

@@ -20,6 +20,7 @@ from crplan.cli import (
     paper_cmd,
     plan_cmd,
     reproduce_cmd,
+    robot_cmd,
     study_cmd,
     wear_cmd,
     web_cmd,
@@ -29,7 +30,7 @@ from crplan.errors import CrplanError
 
 #: The commands, in the order ``crplan --help`` lists them.
 COMMAND_MODULES = [env_cmd, ahp_cmd, plan_cmd, wear_cmd, reproduce_cmd, paper_cmd,
-                   lifetime_cmd, study_cmd, bench_cmd, web_cmd]
+                   lifetime_cmd, study_cmd, bench_cmd, web_cmd, robot_cmd]
 
 
 def build_parser() -> OneLineParser:

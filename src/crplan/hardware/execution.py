@@ -206,19 +206,29 @@ class Executor:
                 return m
         return None
 
+    def edges_of(self, plan: dict[str, Any]) -> list[Edge]:
+        """An intent's edges: its paths' (a plan), or one off the grid (a jog)."""
+        if "jog" in plan:
+            m, steps = plan["jog"]
+            return [Edge(m // 2, -1, m % 2 + 1, int(steps))]
+        return plan_edges(self.envs, plan["paths"])
+
     def record(self, intent: dict[str, Any], progress: Progress, encoders: Sequence[int],
                reason: str | None) -> None:
         """Record what the encoders measured of an intent (see the module docstring)."""
         plan = intent["plan"]
         paths = plan["paths"]
-        edges = plan_edges(self.envs, paths)
+        edges = self.edges_of(plan)
         aborted = progress.completed < len(edges) or progress.partial != 0
         if self._stored_move(intent["id"]) is None:
             reached = [0] * len(paths)
             for e in edges[:progress.completed]:
-                reached[e.section] = e.index + 1
+                if e.index >= 0:
+                    reached[e.section] = e.index + 1
             params = {**plan.get("params", {}), "intent": intent["id"],
                       "measured": True, "aborted": aborted}
+            if "jog" in plan:
+                params["jog"] = plan["jog"]
             if aborted:
                 params.update(reason=reason, completed_edges=progress.completed,
                               partial_steps=progress.partial)
@@ -227,14 +237,18 @@ class Executor:
                 planner=plan.get("planner", "manual"), params=params,
                 weights=plan.get("weights"), criteria=None if aborted else plan.get("criteria"),
                 fitness=0.0 if aborted else float(plan.get("fitness", 0.0))))
-        extra = []
+        # steps the store cannot count from grid paths: a jog's, an activation cut short
+        extra = [(e.section, e.motor, e.steps) for e in edges[:progress.completed]
+                 if e.index < 0]
         if progress.partial:
             e = edges[progress.completed]
             extra.append((e.section, e.motor, progress.partial))
+        grid = (intent.get("grid") if "jog" in plan
+                else positions_along(intent["start"], edges)[progress.completed])
         intent_log.close_intent(
             self.store, self.robot, intent["id"], "aborted" if aborted else "done",
             {"completed_edges": progress.completed, "partial_steps": progress.partial,
-             "reason": reason, "encoders": list(encoders)},
+             "reason": reason, "encoders": list(encoders), "grid": grid},
             encoders, extra)
 
     def reconcile(self) -> list[int]:
@@ -244,43 +258,78 @@ class Executor:
         closed = []
         for intent in intent_log.open_intents(self.store, self.robot):
             status = self.driver.wait_idle()
-            edges = plan_edges(self.envs, intent["plan"]["paths"])
-            progress = measure(intent["start"], edges, status["encoders"])
+            progress = measure(intent["start"], self.edges_of(intent["plan"]),
+                               status["encoders"])
+            intent["grid"] = intent["plan"].get("grid")
             self.record(intent, progress, status["encoders"], "reconciled after reconnect")
             closed.append(intent["id"])
         return closed
 
     # ------------------------------------------------------------- executing
-    def check_position(self, encoders: Sequence[int]) -> None:
-        """The encoders agree with the store: the last measured positions, or (never
-        measured) a way of holding the store's pose."""
+    def grid(self, encoders: Sequence[int]) -> list[int]:
+        """Where the motors hold the store's pose (steps), after checking that the
+        encoders agree with the store: the last measured positions must be theirs."""
         recorded = intent_log.positions(self.store, self.robot)
         pose = self.store.robot(self.robot).pose
-        if recorded is not None:
-            if list(encoders) != recorded:
-                raise HardwareError(f"encoders {list(encoders)} differ from the positions "
-                                    f"recorded for robot {self.robot!r} ({recorded}): "
-                                    f"it moved unrecorded; reconcile first")
-        elif list(encoders) not in grid_positions(self.envs, pose):
+        if recorded is not None and list(encoders) != recorded:
+            raise HardwareError(f"encoders {list(encoders)} differ from the positions "
+                                f"recorded for robot {self.robot!r} ({recorded}): "
+                                f"it moved unrecorded; reconcile first")
+        last = intent_log.last_result(self.store, self.robot)
+        if last is not None and last.get("grid") is not None:
+            return [int(x) for x in last["grid"]]
+        if list(encoders) not in grid_positions(self.envs, pose):
             raise HardwareError(f"encoders {list(encoders)} do not hold robot "
                                 f"{self.robot!r}'s pose {list(pose)} (motor positions "
                                 f"{grid_positions(self.envs, pose)})")
+        return list(encoders)
+
+    def ready(self) -> list[int]:
+        """The encoders, once the board may move: no alarm, no stop, on the pose's grid
+        point (an activation cut short is first driven back to it, and recorded)."""
+        status = self.driver.status()
+        if status["alarm"] or status["stopped"]:
+            what = f"in alarm ({status['alarm']})" if status["alarm"] else "stopped"
+            raise HardwareError(f"board is {what}: home and clear it first "
+                                f"('crplan robot clear')")
+        encoders = status["encoders"]
+        grid = self.grid(encoders)
+        off = [m for m in range(len(grid)) if grid[m] != encoders[m]]
+        if len(off) > 1:
+            raise HardwareError(f"encoders {encoders} are off the pose's grid point {grid} "
+                                f"on {len(off)} motors: jog them back first")
+        if off:
+            m = off[0]
+            out = self.jog(m, grid[m] - encoders[m], grid=grid, reason="back to the grid")
+            if out.aborted:
+                raise HardwareError(f"could not return to the grid point: {out.reason}")
+            encoders = out.encoders
+        return encoders
+
+    def jog(self, board_motor: int, steps: int, grid: Sequence[int] | None = None,
+            reason: str = "jog") -> Outcome:
+        """Turn one motor off the grid (recorded as a manual move with its steps)."""
+        status = self.driver.status()
+        grid = list(grid) if grid is not None else self.grid(status["encoders"])
+        pose = self.store.robot(self.robot).pose
+        plan = {"planner": "jog", "params": {"reason": reason},
+                "paths": [[int(p)] for p in pose], "jog": [int(board_motor), int(steps)],
+                "grid": grid}
+        return self._run(plan, status["encoders"])
 
     def execute(self, paths: Sequence[Sequence[int]], plan: dict[str, Any]) -> Outcome:
         """Drive the board along ``paths`` and record what happened (see the module
-        docstring). ``plan``: planner, params, weights, criteria, fitness (recorded).
+        docstring). ``plan``: planner, params, weights, criteria, fitness (recorded)."""
+        start = self.ready()
+        plan = {**plan, "paths": [[int(i) for i in p] for p in paths]}
+        return self._run(plan, start)
 
-        Why this long: the send/receive loop, the abort paths (refusal, alarm, stop,
+    def _run(self, plan: dict[str, Any], start: list[int]) -> Outcome:
+        """Why this long: the send/receive loop, the abort paths (refusal, alarm, stop,
         reset) and the recording share the same local state; split, they would pass it
         all around.
         """
-        status = self.driver.status()
-        if status["alarm"] or status["stopped"]:
-            raise HardwareError(f"board is {'in alarm (' + status['alarm'] + ')' if status['alarm'] else 'stopped'}: "
-                                f"home and clear it first ('crplan robot home', then clear)")
-        start = status["encoders"]
-        self.check_position(start)
-        edges = plan_edges(self.envs, paths)
+        edges = self.edges_of(plan)
         along = positions_along(start, edges)
         worst = max((abs(x) for p in along for x in p), default=0)
         if worst > HALF_RANGE:
@@ -288,8 +337,7 @@ class Executor:
                                   f"up (at most {HALF_RANGE}); nothing sent")
         acts = activations(edges)
         intent_id = intent_log.open_intent(
-            self.store, self.robot, {**plan, "paths": [list(map(int, p)) for p in paths]},
-            [(e.board_motor, e.steps) for e in edges], start)
+            self.store, self.robot, plan, [(e.board_motor, e.steps) for e in edges], start)
         driver = self.driver
         driver.done.clear()
         sent = done = edges_done = 0
@@ -340,8 +388,7 @@ class Executor:
             for a in self.alarms:
                 a.setdefault("alarm", status["alarm"])
         progress = measure(start, edges, status["encoders"], at_least=edges_done)
-        intent = {"id": intent_id, "plan": {**plan, "paths": [list(p) for p in paths]},
-                  "start": start}
+        intent = {"id": intent_id, "plan": plan, "start": start, "grid": plan.get("grid")}
         self.record(intent, progress, status["encoders"], reason)
         sections = len(self.envs)
         return Outcome(

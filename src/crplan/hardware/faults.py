@@ -18,8 +18,9 @@ spec                                    effect
                                         board lives on in its state file)
 ======================================  =================================================
 
->>> parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
-Faults(uart_corrupt=0.0, uart_drop=0.02, lost_steps=((1, 3, 20),), reset=None, encoder_misread=(), host_kill=None)
+>>> f = parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
+>>> f.uart_drop, f.lost_steps, f.specs()
+(0.02, ((1, 3, 20),), ['uart-drop=0.02', 'lost-steps=1:2:3:20'])
 """
 
 from __future__ import annotations
@@ -90,7 +91,9 @@ def parse_fault(spec: str, faults: Faults = Faults()) -> Faults:
             p = -1.0
         if not 0.0 <= p < 1.0:
             raise FaultSpecError(f"fault {spec!r}: expected a probability 0 <= P < 1")
-        return replace(faults, **{name.replace("-", "_"): p})
+        if name == "uart-drop":
+            return replace(faults, uart_drop=p)
+        return replace(faults, uart_corrupt=p)
     if name == "lost-steps":
         s, m, k, n = _numbers(spec, value, 4)
         return replace(faults, lost_steps=(*faults.lost_steps, (_motor(spec, s, m), k, n)))
@@ -99,7 +102,7 @@ def parse_fault(spec: str, faults: Faults = Faults()) -> Faults:
         return replace(faults, encoder_misread=(*faults.encoder_misread, (_motor(spec, s, m), k)))
     if name in ("reset", "host-kill"):
         (k,) = _numbers(spec, value, 1)
-        return replace(faults, **{name.replace("-", "_"): k})
+        return replace(faults, reset=k) if name == "reset" else replace(faults, host_kill=k)
     raise FaultSpecError(f"fault {spec!r}: unknown fault {name!r}; accepted forms: "
                          f"{', '.join(FORMS)}")
 

@@ -27,7 +27,7 @@ import os
 import pickle
 import signal
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import parse_qsl, urlsplit
@@ -134,8 +134,10 @@ class Firmware:
         if name == "STATUS":
             self.send_state(seq)
             return
-        handler = {"HOME": self.home, "MOVE": self.move, "STOP": self.stop,
-                   "CLEAR": self.clear, "MANUAL_MODE": lambda **_: P.OK}.get(name)
+        handlers: dict[str, Callable[..., int]] = {
+            "HOME": self.home, "MOVE": self.move, "STOP": self.stop, "CLEAR": self.clear,
+            "MANUAL_MODE": lambda **_: P.OK}
+        handler = handlers.get(name)
         code = handler(**values) if handler else P.E_BAD
         self.link.send("REPLY", cmd=seq, code=code)
         self.start_next()

@@ -138,6 +138,13 @@ def intents(store: WearStore, robot: str) -> list[dict[str, Any]]:
             for i, s, r in rows]
 
 
+def last_result(store: WearStore, robot: str) -> dict[str, Any] | None:
+    """The result of the robot's last closed intent (``None`` if there is none)."""
+    rows = _reading(store, "SELECT result FROM hw_intents WHERE robot = ? AND state != "
+                    "'open' ORDER BY id DESC LIMIT 1", (robot,))
+    return json.loads(rows[0][0]) if rows and rows[0][0] else None
+
+
 def close_intent(store: WearStore, robot: str, intent: int, state: str,
                  result: dict[str, Any], measured_positions: Sequence[int],
                  extra_steps: Sequence[tuple[int, int, int]] = ()) -> None:

@@ -1,0 +1,239 @@
+"""``crplan robot``: drive a board (a real one on a serial port, or a simulated one) and
+record in the wear store what its encoders measured.
+
+``crplan robot demo --board python ...`` boots the Python board, homes, plans, executes,
+records, shuts the board down and prints what happened (see README, "Driving the robot").
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING, Any
+
+from crplan.app.catalog import PLANNER_NAMES
+from crplan.cli.common import (
+    add_environment_args,
+    add_weight_args,
+    emit,
+    environment_spec,
+    int_list,
+    weights_from,
+)
+from crplan.errors import ParameterError
+
+if TYPE_CHECKING:
+    from crplan.hardware.driver import BoardDriver
+    from crplan.hardware.execution import Executor
+    from crplan.wear.store import WearStore
+
+BOARDS = ("python", "firmware")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("robot", help="drive a board: status, home, clear, stop, execute, demo",
+                       description="Drive the robot's board over its port and record what "
+                       "the encoders measured in the wear store.")
+    rsub = p.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
+    for name, helptext in (("status", "connect, reconcile open intents, print the status"),
+                           ("home", "read the absolute encoders into the board's counts"),
+                           ("clear", "home, then clear a latched alarm or a stop"),
+                           ("stop", "emergency stop: halt now, drop the queue")):
+        q = rsub.add_parser(name, help=helptext, description=helptext)
+        _port_args(q, port_required=True)
+        q.set_defaults(func=cmd_board)
+    q = rsub.add_parser("jog", help="turn one motor by some steps (recorded as a manual move)",
+                        description="Turn one motor by some steps, off the grid; recorded with "
+                        "its steps as the encoders measured them.")
+    _port_args(q, port_required=True)
+    q.add_argument("--section", type=int, required=True, help="section, from 1")
+    q.add_argument("--motor", type=int, required=True, choices=(1, 2), help="motor, 1 or 2")
+    q.add_argument("--steps", type=int, required=True, help="signed steps")
+    q.set_defaults(func=cmd_jog)
+    q = rsub.add_parser("execute", help="plan from the robot's pose, drive the board, record",
+                        description="Plan from the robot's pose, drive the board along the "
+                        "plan and record the move as the encoders measured it.")
+    _port_args(q, port_required=True)
+    _plan_args(q)
+    q.set_defaults(func=cmd_execute)
+    q = rsub.add_parser("demo", help="boot a simulated board, plan, execute, record, report",
+                        description="Boot a simulated board (python: in this process), home, "
+                        "plan, execute, record, shut the board down, print the outcome.")
+    q.add_argument("--board", choices=BOARDS, default="python")
+    _port_args(q, port_required=False)
+    add_environment_args(q, sections=True)
+    q.add_argument("--start", type=int_list, required=True, help="start indices, e.g. 50,47")
+    _plan_args(q)
+    q.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                   help="uart-corrupt=P, uart-drop=P, lost-steps=SECTION:MOTOR:K:N, reset=K, "
+                   "encoder-misread=SECTION:MOTOR:K, host-kill=K (repeatable)")
+    q.set_defaults(func=cmd_demo)
+
+
+def _port_args(p: argparse.ArgumentParser, port_required: bool) -> None:
+    p.add_argument("--port", required=port_required,
+                   help="/dev/ttyACM0, sim://[?state=FILE&seed=S&FAULT=V] (Python board)")
+    p.add_argument("--db", required=True, help="wear store")
+    p.add_argument("--robot", required=True, help="robot name in --db")
+    p.add_argument("--json", action="store_true")
+
+
+def _plan_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--goal", type=int_list, required=True, help="goal indices, e.g. 3,14")
+    add_weight_args(p)
+    p.add_argument("--planner", default="astar", help=f"one of {', '.join(PLANNER_NAMES)}")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+
+
+def _connect(url: str, store: WearStore, robot: str, start: list[int] | None = None
+             ) -> tuple[BoardDriver, Executor]:
+    from crplan.hardware.driver import BoardDriver
+    from crplan.hardware.execution import Executor
+    from crplan.robot import Robot
+
+    envs = Robot(store, robot).environment.sections
+    from crplan.hardware.ports import open_port
+
+    driver = BoardDriver(open_port(url, start)).connect()
+    return driver, Executor(driver, store, robot, envs)
+
+
+def _split(values: list[int], sections: int) -> list[list[int]]:
+    return [values[2 * k:2 * k + 2] for k in range(sections)]
+
+
+def cmd_board(args: argparse.Namespace) -> int:
+    from crplan.wear import intent_log
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(args.db) as store:
+        driver, executor = _connect(args.port, store, args.robot)
+        try:
+            if args.robot_command in ("home", "clear"):
+                driver.home()
+            if args.robot_command == "clear":
+                driver.clear()
+            if args.robot_command == "stop":
+                driver.stop()
+            reconciled = executor.reconcile() if args.robot_command != "stop" else []
+            status = driver.status()
+        finally:
+            driver.close()
+        sections = store.robot(args.robot).sections
+        data = {"robot": args.robot, "reconciled": reconciled,
+                "pose": list(store.robot(args.robot).pose),
+                "positions": intent_log.positions(store, args.robot),
+                "motor_steps": store.motor_steps(args.robot).tolist(), **status,
+                "encoders": _split(status["encoders"], sections)}
+    emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
+    return 0
+
+
+def _plan_and_execute(args: argparse.Namespace, executor: Executor) -> dict[str, Any]:
+    """Plan from the robot's pose (with its wear), then execute and record."""
+    from crplan.app.session import PlanQuery, Session
+
+    with Session.of_robot(args.db, args.robot) as session:
+        result = session.plan(PlanQuery(planner=args.planner, goal=args.goal,
+                                        weights=weights_from(args), seed=args.seed))
+    paths = [s.path for s in result.sections]
+    plan = {"planner": result.planner, "params": result.params, "weights": result.weights,
+            "criteria": result.criteria_totals(), "fitness": result.fitness}
+    outcome = executor.execute(paths, plan)
+    return {"paths": paths, "reached": result.reached, "outcome": outcome}
+
+
+def cmd_jog(args: argparse.Namespace) -> int:
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(args.db) as store:
+        sections = store.robot(args.robot).sections
+        if not 1 <= args.section <= sections:
+            raise ParameterError(f"--section {args.section}: robot {args.robot!r} has "
+                                 f"sections 1..{sections}")
+        driver, executor = _connect(args.port, store, args.robot)
+        try:
+            executor.reconcile()
+            outcome = executor.jog(2 * (args.section - 1) + args.motor - 1, args.steps)
+        finally:
+            driver.close()
+    emit(outcome.as_dict(), args.json, [f"{k}: {v}" for k, v in outcome.as_dict().items()])
+    return 0 if not outcome.aborted else 1
+
+
+def cmd_execute(args: argparse.Namespace) -> int:
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(args.db) as store:
+        driver, executor = _connect(args.port, store, args.robot)
+        try:
+            executor.reconcile()
+            done = _plan_and_execute(args, executor)
+        finally:
+            driver.close()
+    data = {"paths": done["paths"], **done["outcome"].as_dict()}
+    emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
+    return 0 if not done["outcome"].aborted else 1
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Why this long: the demo's contract is one JSON object assembled from the store,
+    the plan, the board and the simulated machine; each field is one or two lines."""
+    from crplan.hardware.execution import Progress, grid_positions, plan_edges
+    from crplan.hardware.faults import parse_faults
+    from crplan.wear.store import WearStore
+
+    if args.board == "firmware":
+        raise ParameterError("board 'firmware' (the C firmware in simavr) is not built in "
+                             "this version: use --board python")
+    faults = parse_faults(args.fault)  # checked before anything is created
+    spec = environment_spec(args)
+    if spec.sections > 2:
+        raise ParameterError(f"--sections {spec.sections}: the board drives 4 motors, "
+                             f"at most 2 sections")
+    genv = spec.build()
+    with WearStore.create(args.db) as store:
+        if args.robot not in [r.name for r in store.robots()]:
+            store.add_robot(args.robot, genv.sections[0], genv.n_sections, genv.composition,
+                            pose=args.start)
+        pose = store.robot(args.robot).pose
+        if list(pose) != list(args.start):
+            raise ParameterError(f"--start {args.start}: robot {args.robot!r} is at "
+                                 f"{list(pose)} in {args.db!r}")
+        envs = genv.sections
+        url = args.port or f"sim://demo?seed={args.seed}"
+        url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
+        driver, executor = _connect(url, store, args.robot,
+                                    start=grid_positions(envs, pose)[0] + [0, 0] * (2 - len(envs)))
+        machine = getattr(driver.port, "machine", None)
+        try:
+            driver.home()
+            executor.reconcile()
+            pulses0 = list(machine.pulses) if machine else None
+            if machine:
+                machine.executions.clear()
+            before = store.motor_steps(args.robot)
+            done = _plan_and_execute(args, executor)
+            final = driver.status()
+        finally:
+            driver.close()
+        outcome = done["outcome"]
+        edges = plan_edges(envs, done["paths"])
+        n = len(envs)
+        data = {
+            "board": args.board,
+            "moves_planned": outcome.activations,
+            "moves_executed": outcome.completed_activations,
+            "moves_aborted": int(outcome.aborted),
+            "planned_steps": Progress(len(edges)).steps(edges, n).tolist(),
+            "pulses": None if machine is None else _split(
+                [a - b for a, b in zip(machine.pulses, pulses0 or [])], n),
+            "encoders": _split(final["encoders"], n),
+            "recorded_steps": (store.motor_steps(args.robot) - before).tolist(),
+            "alarms": outcome.alarms,
+            "resends": driver.link.resends + (machine.firmware.link.resends if machine else 0),
+            "duplicates": driver.duplicates + (sum(c - 1 for c in machine.executions.values())
+                                               if machine else 0),
+            "paths": done["paths"], "reason": outcome.reason,
+        }
+    emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
+    return 0

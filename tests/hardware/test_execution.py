@@ -1,0 +1,245 @@
+"""Execution with the intent log, and ``crplan robot demo``'s contract (issue 16)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from crplan.cli.main import main
+from crplan.errors import MotorRangeError
+from crplan.hardware.driver import BoardDriver
+from crplan.hardware.errors import HardwareError
+from crplan.hardware.execution import (
+    Edge,
+    Executor,
+    Progress,
+    grid_positions,
+    measure,
+    plan_edges,
+    positions_along,
+)
+from crplan.hardware.ports import open_port
+from crplan.wear import intent_log
+from crplan.wear.store import WearStore
+
+DEMO = ["robot", "demo", "--board", "python", "--robot", "R", "--env", "1", "--sections", "2",
+        "--start", "50,47", "--goal", "3,14", "--preset", "7", "--planner", "astar", "--json"]
+#: The plan the demo makes (astar, preset 7), section by section, and where its
+#: activations leave the motors (steps; Environment 1's point 1 is held two ways, the
+#: path arrives one way and leaves the other, so section 1 ends at (70, 350)).
+PATHS = [[50, 72, 79, 80, 81, 64, 43, 26, 12, 1, 2, 3], [47, 29, 25, 14]]
+GOAL_STEPS = [[70, 350], [-140, 350]]
+PLANNED = [[280, 490], [0, 210]]
+
+
+def demo(tmp_path, capsys, *extra: str, db: str = "f.db") -> tuple[int, dict]:
+    code = main([*DEMO, "--db", str(tmp_path / db), *extra])
+    out = capsys.readouterr().out
+    return code, json.loads(out) if out.strip() else {}
+
+
+# ------------------------------------------------------------------ measuring
+EDGES = [Edge(0, 0, 1, 70), Edge(0, 1, 1, 70), Edge(0, 2, 2, -70), Edge(1, 0, 1, 70)]
+
+
+@pytest.mark.parametrize("encoders, expected", [
+    ([0, 0, 0, 0], Progress(0)),
+    ([30, 0, 0, 0], Progress(0, 30)),
+    ([70, 0, 0, 0], Progress(1)),
+    ([140, -69, 0, 0], Progress(2, -69)),
+    ([140, -70, 70, 0], Progress(4)),
+])
+def test_measure_by_hand(encoders, expected):
+    assert measure([0, 0, 0, 0], EDGES, encoders) == expected
+
+
+def test_measure_refuses_positions_off_the_path():
+    with pytest.raises(HardwareError, match="not on the path"):
+        measure([0, 0, 0, 0], EDGES, [70, 10, 0, 0])  # motor 2 turned before motor 1 ended
+    with pytest.raises(HardwareError, match="not on the path"):
+        measure([0, 0, 0, 0], EDGES, [-10, 0, 0, 0])  # the wrong way
+
+
+def test_progress_steps_per_section_and_motor():
+    assert Progress(2, -30).steps(EDGES, 2).tolist() == [[140, 30], [0, 0]]
+    assert Progress(4).steps(EDGES, 2).tolist() == [[140, 70], [70, 0]]
+
+
+def test_plan_edges_follow_the_motor_tables(env1):
+    edges = plan_edges([env1, env1], PATHS)
+    assert len(edges) == 14 and all(abs(e.steps) == 70 for e in edges)
+    along = positions_along(grid_positions([env1, env1], [50, 47])[0], edges)
+    assert along[-1] == GOAL_STEPS[0] + GOAL_STEPS[1]
+    # away from the point held two ways, every state is a table position of its point
+    tables = env1.motor_position_tables()
+    for e, before in zip(edges[:9], along):
+        index = PATHS[e.section][e.index]
+        assert any(t[index].tolist() == before[2 * e.section:2 * e.section + 2]
+                   for t in tables) or e.section == 1
+
+
+# ------------------------------------------------------------------ the demo
+def test_demo_without_faults(tmp_path, capsys):
+    code, d = demo(tmp_path, capsys)
+    assert code == 0 and d["board"] == "python"
+    assert d["planned_steps"] == d["pulses"] == d["recorded_steps"] == PLANNED
+    assert d["encoders"] == GOAL_STEPS and d["paths"] == PATHS
+    assert d["alarms"] == [] and d["duplicates"] == 0 and d["resends"] == 0
+    assert d["moves_planned"] == d["moves_executed"] == 5 and d["moves_aborted"] == 0
+    with WearStore.open(tmp_path / "f.db") as store:
+        assert store.robot("R").pose == (3, 14)
+        assert intent_log.positions(store, "R") == [70, 350, -140, 350]
+        assert [i["state"] for i in intent_log.intents(store, "R")] == ["done"]
+        (move,) = store.moves("R")
+        assert move["params"]["intent"] == 1 and move["paths"] == PATHS
+
+
+@pytest.mark.parametrize("faults", [["uart-corrupt=0.02"], ["uart-drop=0.02"],
+                                    ["uart-corrupt=0.02", "uart-drop=0.02"]])
+def test_demo_over_a_bad_line(tmp_path, capsys, faults):
+    code, d = demo(tmp_path, capsys, *[x for f in faults for x in ("--fault", f)])
+    assert code == 0
+    assert d["planned_steps"] == d["pulses"] == d["recorded_steps"] == PLANNED
+    assert d["encoders"] == GOAL_STEPS and d["alarms"] == []
+    assert d["duplicates"] == 0 and d["resends"] > 0
+
+
+def test_demo_lost_steps_alarm_and_abort(tmp_path, capsys):
+    code, d = demo(tmp_path, capsys, "--fault", "lost-steps=1:2:2:20")
+    assert code == 0 and d["moves_aborted"] == 1 and d["moves_executed"] == 2
+    (alarm,) = d["alarms"]
+    assert (alarm["section"], alarm["motor"], alarm["activation"]) == (1, 2, 3)
+    # activation 3 is section 1's motor 2, +350 steps: 20 of them lost
+    assert d["pulses"] == [[140, 490], [0, 0]]
+    assert d["encoders"] == [[-70, 330], [-140, 140]]
+    assert d["recorded_steps"] == [[140, 140 + 330], [0, 0]] != d["planned_steps"]
+    with WearStore.open(tmp_path / "f.db") as store:
+        (intent,) = intent_log.intents(store, "R")
+        assert intent["state"] == "aborted"
+        assert intent_log.positions(store, "R") == [-70, 330, -140, 140]
+        assert store.moves("R")[0]["params"]["aborted"] is True
+
+
+def test_no_move_after_an_alarm_until_cleared(tmp_path, capsys):
+    db = str(tmp_path / "f.db")
+    port = f"sim://?state={tmp_path / 'board.pkl'}"
+    code, d = demo(tmp_path, capsys, "--port", port, "--fault", "lost-steps=1:2:2:20")
+    assert d["alarms"]
+    args = ["--port", port, "--db", db, "--robot", "R", "--json"]
+    assert main(["robot", "execute", *args, "--goal", "3,14", "--preset", "7"]) == 2
+    assert "alarm" in capsys.readouterr().err
+    assert main(["robot", "clear", *args]) == 0
+    status = json.loads(capsys.readouterr().out)
+    assert status["alarm"] is None and status["encoders"] == [[-70, 330], [-140, 140]]
+    with WearStore.open(db) as store:
+        before = store.motor_steps("R")
+    assert main(["robot", "execute", *args, "--goal", "3,14", "--preset", "7"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert not out["aborted"]
+    with WearStore.open(db) as store:
+        gained = store.motor_steps("R") - before
+        # first the 50 steps back to the grid point (a jog), then the plan
+        assert gained.tolist() == (np.array(out["steps"]) + [[0, 50], [0, 0]]).tolist()
+        assert [m["planner"] for m in store.moves("R")] == ["astar", "jog", "astar"]
+        assert intent_log.positions(store, "R") == out["encoders"]
+
+
+def test_demo_board_reset_mid_move(tmp_path, capsys):
+    code, d = demo(tmp_path, capsys, "--fault", "reset=3")
+    assert code == 0 and d["moves_aborted"] == 1 and d["alarms"] == []
+    # the reset came halfway through activation 3 (motor 2 of section 1, +350 steps)
+    assert d["pulses"] == [[140, 140 + 175], [0, 0]]
+    assert d["recorded_steps"] == d["pulses"]
+    assert d["encoders"] == [[-70, 175], [-140, 140]]
+    with WearStore.open(tmp_path / "f.db") as store:
+        assert intent_log.positions(store, "R") == [-70, 175, -140, 140]
+        assert store.motor_steps("R").tolist() == d["recorded_steps"]
+
+
+def test_host_killed_mid_move_then_reconciled(tmp_path):
+    """A real SIGKILL of the host process in activation 3; the board (its state file)
+    goes on with what it was sent; the next connection records it, once."""
+    db, state = str(tmp_path / "f.db"), tmp_path / "board.pkl"
+    port = f"sim://?state={state}"
+    cli = [sys.executable, "-m", "crplan.cli.main"]
+    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    killed = subprocess.run([*cli, *DEMO, "--db", db, "--port", port, "--fault", "host-kill=3"],
+                            capture_output=True, text=True, env=env, timeout=120)
+    assert killed.returncode == -9, killed.stderr
+    with WearStore.open(db) as store:
+        assert [i["state"] for i in intent_log.intents(store, "R")] == ["open"]
+        assert store.motor_steps("R").sum() == 0
+    status = [*cli, "robot", "status", "--port", port, "--db", db, "--robot", "R", "--json"]
+    first = json.loads(subprocess.run(status, capture_output=True, text=True, env=env,
+                                      check=True, timeout=120).stdout)
+    assert first["reconciled"] == [1]
+    assert first["encoders"] == GOAL_STEPS  # all five activations had been sent
+    assert first["motor_steps"] == PLANNED and first["pose"] == [3, 14]
+    again = json.loads(subprocess.run(status, capture_output=True, text=True, env=env,
+                                      check=True, timeout=120).stdout)
+    assert again["reconciled"] == [] and again["motor_steps"] == PLANNED
+
+
+# ------------------------------------------------------------------ crashes in the host
+@pytest.fixture
+def robot(tmp_path, env1):
+    db = tmp_path / "f.db"
+    with WearStore.create(db) as store:
+        store.add_robot("R", env1, 2, pose=[50, 47])
+    store = WearStore.open(db)
+    port = open_port("sim://?seed=5", start=grid_positions([env1, env1], [50, 47])[0])
+    driver = BoardDriver(port).connect()
+    driver.home()
+    yield store, driver, Executor(driver, store, "R", [env1, env1])
+    store.close()
+
+
+def test_crash_between_the_move_and_closing_its_intent(robot, monkeypatch):
+    store, driver, executor = robot
+
+    def crash(*args, **kwargs):
+        raise KeyboardInterrupt("host dies here")
+
+    monkeypatch.setattr(intent_log, "close_intent", crash)
+    with pytest.raises(KeyboardInterrupt):
+        executor.execute(PATHS, {"planner": "astar"})
+    monkeypatch.undo()
+    assert store.motor_steps("R").tolist() == PLANNED  # the move is in the store
+    assert [i["id"] for i in intent_log.open_intents(store, "R")] == [1]
+    assert executor.reconcile() == [1]
+    assert executor.reconcile() == []
+    assert store.motor_steps("R").tolist() == PLANNED and store.move_count("R") == 1
+    assert intent_log.positions(store, "R") == GOAL_STEPS[0] + GOAL_STEPS[1]
+
+
+def test_nothing_sent_beyond_the_range(robot):
+    store, driver, executor = robot
+    with pytest.raises(MotorRangeError, match="nothing sent"):
+        executor.jog(0, -141)  # section 1's motor 1 is at -210
+    assert driver.port.machine.pulses == [0, 0, 0, 0]
+    assert intent_log.intents(store, "R") == []
+
+
+def test_jog_is_recorded_with_its_steps(robot):
+    store, driver, executor = robot
+    out = executor.jog(1, -30)
+    assert not out.aborted and out.encoders == [-210, 110, -140, 140]
+    assert store.motor_steps("R").tolist() == [[0, 30], [0, 0]]
+    assert store.robot("R").pose == (50, 47)  # off the grid: the pose stays
+    assert intent_log.positions(store, "R") == out.encoders
+    # the next plan first goes back to the grid point (30 steps more), then moves
+    result = executor.execute(PATHS, {"planner": "astar"})
+    assert not result.aborted
+    assert store.motor_steps("R").tolist() == [[280, 490 + 60], [0, 210]]
+
+
+def test_refuses_a_robot_that_moved_unrecorded(robot):
+    store, driver, executor = robot
+    intent_log.set_positions(store, "R", [0, 0, 0, 0])
+    with pytest.raises(HardwareError, match="moved unrecorded"):
+        executor.execute(PATHS, {"planner": "astar"})

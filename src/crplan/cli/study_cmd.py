@@ -39,6 +39,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("dir", metavar="DIR")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_status)
+    rep = ssub.add_parser(
+        "report", help="means over seeds with bootstrap intervals, paired tests",
+        description="Per group of cells (every grid value but the seed): tasks to "
+        "maintenance, extra distance, wear Gini and distinct-path ratio, each the mean "
+        "over seeds with a bootstrap 95 %% interval; paired comparisons of the planners "
+        "(else the first grid key) on the same seeds with Wilcoxon signed-rank p-values. "
+        "Writes report.md, report.json and a figure into --out (default DIR/report).")
+    rep.add_argument("dir", metavar="DIR")
+    rep.add_argument("--out", metavar="FOLDER", help="where to write (default DIR/report)")
+    rep.add_argument("--json", action="store_true")
+    rep.set_defaults(func=cmd_report)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -61,4 +72,15 @@ def cmd_status(args: argparse.Namespace) -> int:
 
     status = StudyFolder.open(args.dir).status()
     emit(status, args.json, [f"{k}: {v}" for k, v in status.items()])
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from crplan.experiments.study.report import report_lines, study_report, write_report
+
+    report = study_report(args.dir)
+    write_report(report, args.out or Path(args.dir) / "report")
+    emit(report, args.json, report_lines(report))
     return 0

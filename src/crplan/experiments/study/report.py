@@ -1,0 +1,216 @@
+"""A study's statistics: per group of cells (every grid value but the seed), the mean of
+each metric over seeds with a bootstrap 95 % interval; paired comparisons between the
+values of the compared key (the planner, when the grid has several) on the same seeds,
+with a bootstrap interval of the mean difference and a Wilcoxon signed-rank p-value.
+
+A lifetime that never reached maintenance counts at its length (``tasks``): a lower
+bound, said in the table by the ``censored`` count.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from crplan.experiments.study.store import StudyFolder
+
+#: The metrics the report summarises, in its column order.
+METRICS = ("tasks_to_maintenance", "mean_extra_distance", "segment_wear_gini",
+           "distinct_path_ratio", "max_segment_wear", "seconds_per_task")
+
+#: Bootstrap resamples (of seeds) per interval, drawn from a fixed seed: a report is
+#: the same every time it is made.
+RESAMPLES = 4000
+
+
+def bootstrap_interval(values: np.ndarray, rng: np.random.Generator,
+                       level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``values`` (resampled with
+    replacement); a single value gives ``(value, value)``.
+
+    Examples
+    --------
+    >>> low, high = bootstrap_interval(np.array([1.0, 2.0, 3.0, 4.0]),
+    ...                                np.random.default_rng(0))
+    >>> 1.0 <= low < 2.5 < high <= 4.0
+    True
+    """
+    v = np.asarray(values, dtype=float)
+    if v.size < 2:
+        return (float(v[0]), float(v[0])) if v.size else (float("nan"), float("nan"))
+    means = v[rng.integers(0, v.size, size=(RESAMPLES, v.size))].mean(axis=1)
+    alpha = (1 - level) / 2
+    return float(np.quantile(means, alpha)), float(np.quantile(means, 1 - alpha))
+
+
+def paired_p_value(differences: np.ndarray) -> float:
+    """Two-sided Wilcoxon signed-rank p-value of paired differences (1.0 when every
+    difference is zero: no evidence of any)."""
+    from scipy.stats import wilcoxon
+
+    d = np.asarray(differences, dtype=float)
+    if d.size == 0 or np.all(d == 0):
+        return 1.0
+    return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+
+
+def _value(row: dict[str, Any], key: str) -> Any:
+    """A row's value of a grid key (``ga.population`` from its planner parameters)."""
+    if "." in key:
+        planner, param = key.split(".", 1)
+        return (json.loads(row["planner_params"]).get(param)
+                if row["planner"] == planner else None)
+    return row[key]
+
+
+def _metric(row: dict[str, Any], metric: str) -> float | None:
+    if metric == "tasks_to_maintenance" and row[metric] is None:
+        return float(row["tasks"])  # never due: censored at the run's length
+    value = row[metric]
+    return None if value is None else float(value)
+
+
+def study_report(path: str | Path) -> dict[str, Any]:
+    """Groups and paired comparisons of a study's folder (see the module's docstring).
+
+    Returns ``{"study", "cells_done", "group_keys", "compared", "groups", "paired"}``;
+    each group has its keys' values, ``seeds``, ``censored`` and per metric ``mean``,
+    ``low``, ``high`` (``None`` where no cell of the group has the metric).
+    """
+    folder = StudyFolder.open(path)
+    manifest = json.loads((Path(path) / "study.json").read_text())
+    grid_keys = [k for k in manifest["spec"]["grid"] if k != "seed"]
+    rows = folder.rows()
+    rng = np.random.default_rng(0)
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        groups[tuple(_json_key(_value(row, k)) for k in grid_keys)].append(row)
+    table = [_group_summary(dict(zip(grid_keys, key)), members, rng)
+             for key, members in groups.items()]
+    compared = "planner" if "planner" in grid_keys else (grid_keys[0] if grid_keys else None)
+    paired = _paired(rows, grid_keys, compared, rng) if compared else []
+    return {"study": manifest["spec"]["name"], "cells_done": len(rows),
+            "group_keys": grid_keys, "compared": compared, "groups": table,
+            "paired": paired}
+
+
+def _json_key(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _group_summary(keys: dict[str, Any], members: list[dict[str, Any]],
+                   rng: np.random.Generator) -> dict[str, Any]:
+    out: dict[str, Any] = {**keys, "seeds": len(members),
+                           "censored": sum(r["tasks_to_maintenance"] is None
+                                           for r in members)}
+    for metric in METRICS:
+        values = np.array([v for r in members if (v := _metric(r, metric)) is not None])
+        if values.size:
+            low, high = bootstrap_interval(values, rng)
+            out[metric] = {"mean": float(values.mean()), "low": low, "high": high}
+        else:
+            out[metric] = None
+    return out
+
+
+def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
+            rng: np.random.Generator) -> list[dict[str, Any]]:
+    """Every pair of values of ``compared``, within each setting of the other grid keys
+    (planner parameters left out when comparing planners), paired on the seed."""
+    others = [k for k in grid_keys if k != compared
+              and not (compared == "planner" and "." in k)]
+    by_setting: dict[tuple[Any, ...], dict[Any, dict[int, float]]] = defaultdict(
+        lambda: defaultdict(dict))
+    for row in rows:
+        setting = tuple(_json_key(_value(row, k)) for k in others)
+        by_setting[setting][_json_key(_value(row, compared))][row["seed"]] = _metric(
+            row, "tasks_to_maintenance")
+    out = []
+    for setting, by_value in by_setting.items():
+        for a, b in itertools.combinations(by_value, 2):
+            seeds = sorted(set(by_value[a]) & set(by_value[b]))
+            if not seeds:
+                continue
+            d = np.array([by_value[a][s] - by_value[b][s] for s in seeds])
+            low, high = bootstrap_interval(d, rng)
+            out.append({**dict(zip(others, setting)), "a": a, "b": b, "pairs": len(seeds),
+                        "mean_difference": float(d.mean()), "low": low, "high": high,
+                        "a_longer": int((d > 0).sum()), "b_longer": int((d < 0).sum()),
+                        "p_value": paired_p_value(d)})
+    return out
+
+
+def report_lines(report: dict[str, Any]) -> list[str]:
+    """The report as text: a table of groups (mean [low, high]) and one of pairs."""
+    from crplan.app.tables import format_table
+
+    def cell(m: dict[str, Any] | None, digits: int) -> str:
+        return "-" if m is None else (f"{m['mean']:.{digits}f} "
+                                      f"[{m['low']:.{digits}f}, {m['high']:.{digits}f}]")
+
+    groups = [{**{k: g[k] for k in report["group_keys"]}, "seeds": g["seeds"],
+               "censored": g["censored"],
+               "tasks to maintenance": cell(g["tasks_to_maintenance"], 1),
+               "extra distance": cell(g["mean_extra_distance"], 3),
+               "wear gini": cell(g["segment_wear_gini"], 3),
+               "distinct paths": cell(g["distinct_path_ratio"], 3),
+               "ms per task": cell(_scaled(g["seconds_per_task"], 1000), 2)}
+              for g in report["groups"]]
+    lines = [f"study {report['study']}: {report['cells_done']} cells; mean over seeds "
+             f"[bootstrap 95 % interval]", format_table(groups) if groups else "(no cells)"]
+    if report["paired"]:
+        pairs = [{**{k: v for k, v in p.items() if k not in (
+                      "low", "high", "mean_difference", "a_longer", "b_longer", "p_value")},
+                  "a - b tasks to maintenance": f"{p['mean_difference']:.1f} "
+                  f"[{p['low']:.1f}, {p['high']:.1f}]",
+                  "a longer": p["a_longer"], "b longer": p["b_longer"],
+                  "p": f"{p['p_value']:.3g}"} for p in report["paired"]]
+        lines += ["", f"paired on seeds, by {report['compared']} (Wilcoxon signed-rank)",
+                  format_table(pairs)]
+    return lines
+
+
+def _scaled(m: dict[str, Any] | None, factor: float) -> dict[str, Any] | None:
+    return None if m is None else {k: v * factor for k, v in m.items()}
+
+
+def write_report(report: dict[str, Any], out: str | Path) -> list[Path]:
+    """``report.md``, ``report.json`` and ``tasks_to_maintenance.png`` into ``out``."""
+    o = Path(out)
+    o.mkdir(parents=True, exist_ok=True)
+    (o / "report.json").write_text(json.dumps(report, indent=1, default=str))
+    (o / "report.md").write_text("```\n" + "\n".join(report_lines(report)) + "\n```\n")
+    written = [o / "report.json", o / "report.md"]
+    if report["groups"]:
+        written.append(_plot(report, o / "tasks_to_maintenance.png"))
+    return written
+
+
+def _plot(report: dict[str, Any], out: Path) -> Path:
+    """Tasks to maintenance per group with its interval (the study's one figure, drawn
+    here rather than in :mod:`crplan.plots` to keep it beside the numbers it shows)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = [g for g in report["groups"] if g["tasks_to_maintenance"] is not None]
+    labels = [" ".join(f"{k}={g[k]}" for k in report["group_keys"]) for g in groups]
+    means = [g["tasks_to_maintenance"]["mean"] for g in groups]
+    err = [[m - g["tasks_to_maintenance"]["low"] for m, g in zip(means, groups)],
+           [g["tasks_to_maintenance"]["high"] - m for m, g in zip(means, groups)]]
+    fig, ax = plt.subplots(figsize=(8, 0.35 * len(groups) + 1.5))
+    ax.barh(range(len(groups)), means, xerr=err, color="#4c78a8", capsize=3)
+    ax.set_yticks(range(len(groups)), labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("tasks to maintenance (mean over seeds, bootstrap 95 % interval)")
+    ax.set_title(f"study {report['study']}")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -173,3 +173,34 @@ def test_the_folder_reads_as_one_parquet_table(reference):
     result, _ = reference
     table = pq.read_table(Path(result["out"]) / "cells")
     assert table.num_rows == 12 and "tasks_to_maintenance" in table.column_names
+
+
+def test_report_groups_over_seeds_and_pairs_planners(reference, tmp_path, capsys):
+    import json
+
+    result, rows = reference
+    assert main(["study", "report", result["out"], "--out", str(tmp_path), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["group_keys"] == ["planner", "combination"]
+    assert len(report["groups"]) == 6 and {g["seeds"] for g in report["groups"]} == {2}
+    first = report["groups"][0]
+    due = [r["tasks_to_maintenance"] or r["tasks"] for r in rows
+           if (r["planner"], r["combination"]) == ("astar", 1)]
+    m = first["tasks_to_maintenance"]
+    assert m["mean"] == pytest.approx(sum(due) / 2) and m["low"] <= m["mean"] <= m["high"]
+    # 3 planner pairs within each of the 2 combinations, each paired on both seeds
+    assert len(report["paired"]) == 6 and {p["pairs"] for p in report["paired"]} == {2}
+    assert all(0 <= p["p_value"] <= 1 for p in report["paired"])
+    assert {f.name for f in tmp_path.iterdir()} == {
+        "report.json", "report.md", "tasks_to_maintenance.png"}
+
+
+def test_paired_p_value_and_bootstrap_by_hand():
+    import numpy as np
+
+    from crplan.experiments.study.report import bootstrap_interval, paired_p_value
+
+    # six positive differences: the exact two-sided signed-rank p is 2 / 2**6
+    assert paired_p_value(np.arange(1.0, 7.0)) == pytest.approx(2 / 64)
+    assert paired_p_value(np.zeros(4)) == 1.0
+    assert bootstrap_interval(np.full(5, 3.0), np.random.default_rng(0)) == (3.0, 3.0)

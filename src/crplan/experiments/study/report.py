@@ -128,8 +128,9 @@ def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
         lambda: defaultdict(dict))
     for row in rows:
         setting = tuple(_json_key(_value(row, k)) for k in others)
-        by_setting[setting][_json_key(_value(row, compared))][row["seed"]] = _metric(
-            row, "tasks_to_maintenance")
+        due = row["tasks_to_maintenance"]
+        by_setting[setting][_json_key(_value(row, compared))][row["seed"]] = float(
+            row["tasks"] if due is None else due)  # censored at the run's length
     out = []
     for setting, by_value in by_setting.items():
         for a, b in itertools.combinations(by_value, 2):

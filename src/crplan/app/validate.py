@@ -205,6 +205,9 @@ def check_planner_params(planner: str, params: Mapping[str, Any]) -> dict[str, A
     >>> check_planner_params("ga", {"generations": 10, "repair_to_goal": "true"})
     {'generations': 10, 'repair_to_goal': True}
     """
+    if not isinstance(planner, str) or not isinstance(params, Mapping):
+        raise ParameterError(f"planner {planner!r} with parameters {params!r}: expected a "
+                             f"planner name and a mapping of parameters")
     spec = PLANNER_PARAMETERS.get(planner)
     out: dict[str, Any] = {}
     for key, value in params.items():

@@ -47,6 +47,9 @@ def normalise_judgements(
     """
     if isinstance(judgements, str):
         judgements = [judgements]
+    if not isinstance(judgements, (Mapping, list, tuple)):
+        raise AHPError(f"judgements {judgements!r}: expected a list of A:B=V or a mapping "
+                       f"of A:B to V")
     items = list(judgements.items()) if isinstance(judgements, Mapping) else [
         _split(item) for item in judgements]
     if len(items) > MAX_JUDGEMENTS:
@@ -161,7 +164,7 @@ def check_weights(weights: Sequence[object], criteria: Sequence[str] = DEFAULT_C
         out = []
     if len(out) != len(criteria) or not all(math.isfinite(w) and 0 <= w <= MAX_WEIGHT
                                             for w in out):
-        shown = list(weights) if not isinstance(weights, (str, bytes)) else weights
+        shown = (list(weights) if isinstance(weights, (list, tuple)) else repr(weights)[:80])
         raise ParameterError(f"weights {shown}: expected {len(criteria)} finite numbers >= 0 "
                              f"(at most {MAX_WEIGHT:g}), one per criterion "
                              f"({','.join(criteria)})")
@@ -203,6 +206,8 @@ def resolve_weights(
     if preset is not None:
         from crplan.decision.ahp import preset_weights
 
+        if isinstance(preset, bool) or not isinstance(preset, int):
+            raise AHPError(f"preset {preset!r}: expected a Table 3 combination 1..15")
         if criteria != DEFAULT_CRITERIA:
             raise ParameterError(f"preset {preset!r}: Table 3's presets weight "
                                  f"{','.join(DEFAULT_CRITERIA)}, not {','.join(criteria)}; "

@@ -51,7 +51,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``crplan`` on ``argv``: exit code 0 (done), 1 (a negative answer such as an
     invalid path, or a bug: "internal error"), 2 (bad input, one line on stderr)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) or a usage error (2, one line)
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args) or 0)
     except CrplanError as exc:

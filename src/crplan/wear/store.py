@@ -362,8 +362,21 @@ class WearStore:
         is written.
         """
         r = self.robot(name)
+        if not isinstance(move.paths, (list, tuple)) or not all(
+                isinstance(p, (list, tuple)) and p and all(
+                    isinstance(i, (int, np.integer)) and not isinstance(i, bool) for i in p)
+                for p in move.paths):
+            raise ParameterError(f"move paths {str(move.paths)[:80]}: expected one non-empty "
+                                 f"list of point indices per section; nothing recorded")
         fitness = _finite("fitness", move.fitness)
-        weights = [_finite("weight", w) for w in (move.weights or [])]
+        if not isinstance(move.weights, (list, tuple, np.ndarray, type(None))):
+            raise ParameterError(f"weights {move.weights!r}: expected a list of numbers; "
+                                 f"nothing recorded")
+        if not isinstance(move.criteria, (dict, type(None))) or not isinstance(
+                move.params, (dict, type(None))):
+            raise ParameterError("criteria and params: expected mappings; nothing recorded")
+        weights = [_finite("weight", w) for w in (move.weights if move.weights is not None
+                                                  else [])]
         criteria = {str(k): _finite(f"criterion {k!r}", v)
                     for k, v in (move.criteria or {}).items()}
         params_json = _finite_json("planner parameters", move.params or {})

@@ -31,8 +31,9 @@ def script_json(data: Any) -> str:
 
     Examples
     --------
-    >>> script_json({"name": "</script>"})
-    '{"name": "\\u003c/script\\u003e"}'
+    >>> text = script_json({"name": "</script>"})
+    >>> "<" in text, json.loads(text)["name"]
+    (False, '</script>')
     """
     text = json.dumps(data, allow_nan=False)
     for c, e in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"),

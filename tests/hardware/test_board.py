@@ -137,7 +137,7 @@ def test_reset_is_seen_and_the_session_reopened():
     b.driver.connect()
     st = b.driver.status()
     assert st["boot"] == 2 and not st["homed"] and not st["moving"]
-    assert st["encoders"][2] == -140 + 70 == b.machine.shaft[2]
+    assert st["encoders"][2] == -140 + 35 == b.machine.shaft[2]  # reset after 35 pulses
 
 
 @pytest.mark.parametrize("faults", ["uart-corrupt=0.03", "uart-drop=0.03",

@@ -152,12 +152,12 @@ def test_no_move_after_an_alarm_until_cleared(tmp_path, capsys):
 def test_demo_board_reset_mid_move(tmp_path, capsys):
     code, d = demo(tmp_path, capsys, "--fault", "reset=3")
     assert code == 0 and d["moves_aborted"] == 1 and d["alarms"] == []
-    # the reset came halfway through activation 3 (motor 2 of section 1, +350 steps)
-    assert d["pulses"] == [[140, 140 + 175], [0, 0]]
+    # the reset came after 35 pulses of activation 3 (motor 2 of section 1, +350 steps)
+    assert d["pulses"] == [[140, 140 + 35], [0, 0]]
     assert d["recorded_steps"] == d["pulses"]
-    assert d["encoders"] == [[-70, 175], [-140, 140]]
+    assert d["encoders"] == [[-70, 35], [-140, 140]]
     with WearStore.open(tmp_path / "f.db") as store:
-        assert intent_log.positions(store, "R") == [-70, 175, -140, 140]
+        assert intent_log.positions(store, "R") == [-70, 35, -140, 140]
         assert store.motor_steps("R").tolist() == d["recorded_steps"]
 
 

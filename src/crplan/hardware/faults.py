@@ -7,14 +7,15 @@ spec                                    effect
                                         with probability P
 ``uart-drop=P``                         each byte, both directions, is lost with
                                         probability P
-``lost-steps=SECTION:MOTOR:K:N``        the last N STEP pulses of that motor's K-th
+``lost-steps=SECTION:MOTOR:K:N``        the first N STEP pulses of that motor's K-th
                                         activation (from 1) do not turn it
-``reset=K``                             the board resets halfway through the K-th motor
-                                        activation (all motors, from 1)
+``reset=K``                             the board resets after 35 pulses of the K-th
+                                        motor activation (all motors, from 1; at its
+                                        last pulse if it is shorter)
 ``encoder-misread=SECTION:MOTOR:K``     the encoder read after that motor's K-th
                                         activation has a flipped bit (check bits fail)
-``host-kill=K``                         the *host* process is killed (SIGKILL) halfway
-                                        through the K-th activation (``sim://`` only: its
+``host-kill=K``                         the *host* process is killed (SIGKILL) after 35
+                                        pulses of the K-th activation (``sim://`` only: its
                                         board lives on in its state file)
 ======================================  =================================================
 

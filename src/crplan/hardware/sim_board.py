@@ -49,6 +49,9 @@ TOLERANCE = 2
 QUEUE = 8
 HALF_RANGE = 350
 UNREADABLE = -32768
+#: A ``reset`` or ``host-kill`` fault strikes after this many pulses of its activation
+#: (or at its last pulse, if it is shorter): the same moment on both boards.
+FAULT_AFTER_PULSES = 35
 
 
 def step_times(n: int, rate: float = MAX_RATE, accel: float = ACCELERATION) -> np.ndarray:
@@ -77,7 +80,7 @@ class Activation:
     times: np.ndarray
     start: float
     done: int = 0
-    lost_from: int = 1 << 30  # pulses from this count on do not turn the shaft
+    lost: int = 0  # the first this many pulses do not turn the shaft
     fault_at: int = 0  # pulse count at which a reset or host kill happens (0: none)
 
 
@@ -224,7 +227,7 @@ class Firmware:
         assert c is not None
         direction = 1 if c.steps > 0 else -1
         c.done += 1
-        self.machine.pulse(c.motor, direction, turns=c.done < c.lost_from)
+        self.machine.pulse(c.motor, direction, turns=c.done > c.lost)
         self.pos[c.motor] += direction
         if c.done == c.fault_at:
             self.machine.fault_now()
@@ -326,12 +329,12 @@ class Machine:
         a = Activation(act, motor, steps, step_times(n), self.time)
         for m, k, lost in self.faults.lost_steps:
             if m == motor and k == self.activations[motor]:
-                a.lost_from = max(n - lost, 0) + 1
+                a.lost = lost
         for m, k in self.faults.encoder_misread:
             if m == motor and k == self.activations[motor]:
                 self.misread_next.add(motor)
         if self.total_activations in (self.faults.reset, self.faults.host_kill):
-            a.fault_at = max(n // 2, 1)
+            a.fault_at = min(FAULT_AFTER_PULSES, n)
         return a
 
     def pulse(self, motor: int, direction: int, turns: bool) -> None:

@@ -10,6 +10,9 @@ from crplan.decision.criteria import SectionWear
 from crplan.decision.objective import MultiFitness
 from crplan.geometry.environments import build_environment
 from crplan.geometry.section import SectionParameters
+# loaded, so that even small workspaces search compiled (graph_search.kernels_pay_off):
+# the twins compared here are really the compiled and the plain-Python ones
+from crplan.planners import kernels  # noqa: F401
 from crplan.planners import make_planner
 from tests.conftest import validate_path
 
@@ -77,7 +80,7 @@ def arc_layout(monkeypatch):
     return graph_search
 
 
-def test_arc_order_makes_arcs_contiguous():
+def test_search_order_makes_arcs_contiguous():
     env = build_environment(1, SectionParameters(steps_per_move=14))
     order = env.search_order()
     assert sorted(order.tolist()) == list(range(env.n_points))
@@ -92,7 +95,7 @@ def test_arc_order_makes_arcs_contiguous():
 @settings(max_examples=40, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])  # it only configures
 @given(seed=st.integers(0, 2**31 - 1), with_wear=st.booleans(), custom=st.booleans())
-def test_searches_in_arc_order_match_plain_python(arc_layout, seed, with_wear, custom):
+def test_searches_in_search_order_match_plain_python(arc_layout, seed, with_wear, custom):
     """Same paths in the arc-order layout, with the accuracy term computed in the kernel
     or (a custom terminal criterion besides it) passed as an array."""
     from crplan.decision.criteria import CustomCriterion, paper_criteria

@@ -11,7 +11,8 @@ from tests.planners.golden import GOLDEN, run_cases
 _KEYS = ("path", "expansions", "evaluations", "alternatives")
 #: Planners whose search changed on purpose: ``wear-spreading`` runs the exact engine on
 #: its criterion (an admissible heuristic) instead of a plain Dijkstra, so it expands
-#: fewer points; its paths must not change.
+#: fewer points. Its paths are the same on these cases; where two paths tie exactly it
+#: may take the other one (seen in long lifetimes: docs/decisions.md).
 _NEW_SEARCH = {"wear-spreading": ("expansions",)}
 
 

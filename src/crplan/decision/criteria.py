@@ -263,6 +263,8 @@ def register_criterion(cls: type) -> type:
     name = getattr(cls, "name", None)
     if not isinstance(name, str) or not name:
         raise ParameterError(f"criterion class {cls!r}: expected a non-empty 'name'")
+    if CRITERION_TYPES.get(name, cls) is not cls:
+        raise ParameterError(f"criterion {name!r} is taken by {CRITERION_TYPES[name].__name__}")
     CRITERION_TYPES[name] = cls
     return cls
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
+from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.experiments.simulation import random_goals, run_task, twin_robot
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners import make_planner
@@ -27,12 +28,16 @@ from crplan.wear.store import MEMORY
 
 @dataclass(frozen=True)
 class Setting:
-    """One planner with its weights and parameters, as compared in ``lifetime compare``."""
+    """One planner with its weights, parameters and criteria (registry names, one weight
+    each), as compared in ``lifetime compare``; ``baseline`` marks the setting the others'
+    time to maintenance is compared with."""
 
     planner: str
     weights: tuple[float, ...]
     label: str = ""
     params: dict[str, Any] = field(default_factory=dict)
+    criteria: tuple[str, ...] = DEFAULT_CRITERIA
+    baseline: bool = False
 
     @property
     def name(self) -> str:
@@ -80,7 +85,7 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
     history: list[dict[str, Any]] = []
     for t, goal in enumerate(tqdm(goals, disable=not progress, desc=setting.name), start=1):
         t0 = time.perf_counter()
-        run_task(robot, planner, goal, setting.weights, rng)
+        run_task(robot, planner, goal, setting.weights, rng, criteria=setting.criteria)
         plan_seconds += time.perf_counter() - t0
         if due is None and _maintenance_due(robot, segment_limit, motor_limit):
             due = t
@@ -183,7 +188,7 @@ def default_compare_settings() -> list[Setting]:
     w1 = tuple(float(x) for x in preset_weights(1))
     w3 = tuple(float(x) for x in preset_weights(3))
     return [
-        Setting("optimal", (1.0, 0.0, 0.0, 0.0), "shortest (distance only)"),
+        Setting("optimal", (1.0, 0.0, 0.0, 0.0), "shortest (distance only)", baseline=True),
         Setting("ga", w1, "ga, combination 1"),
         Setting("ga", w3, "ga, combination 3"),
         Setting("astar", w1, "astar, combination 1"),

@@ -8,12 +8,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crplan.decision.criteria import Criterion
 from crplan.decision.objective import MultiFitness, Weights
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.base import Planner, PlanResult
 from crplan.planners.graph_search import dijkstra_path
-from crplan.planners.robot_plan import plan_robot
+from crplan.planners.robot_plan import criterion_objects, plan_robot
 from crplan.robot import Robot
 from crplan.wear.store import MEMORY, Move, WearStore
 
@@ -53,8 +54,10 @@ def twin_robot(env_kind: int, sections: int, steps_per_move: int = 70,
 
 
 def run_task(robot: Robot, planner: Planner, goal: Sequence[int], weights: Weights,
-             rng: np.random.Generator, use_wear: bool = True) -> TaskRecord:
-    """Plan from the robot's pose to ``goal`` and execute it.
+             rng: np.random.Generator, use_wear: bool = True,
+             criteria: Sequence[Criterion | str] | None = None) -> TaskRecord:
+    """Plan from the robot's pose to ``goal`` under ``criteria`` (default: the paper's
+    four; names or objects, one weight each) and execute it.
 
     A plan that stops short of the goal (the paper's GA may) is completed on execution by
     the cheapest connection under the same objective, so that each next task starts at
@@ -62,14 +65,16 @@ def run_task(robot: Robot, planner: Planner, goal: Sequence[int], weights: Weigh
     """
     start = robot.pose
     wear = robot.wear() if use_wear else None  # read once: the plan and its completion
-    result = plan_robot(robot.environment, planner, start, goal, weights, wear=wear, rng=rng)
+    crit = criterion_objects(criteria)
+    result = plan_robot(robot.environment, planner, start, goal, weights, wear=wear, rng=rng,
+                        criteria=crit)
     executed = []
     for k, sec in enumerate(result.sections):
         path = list(sec.path)
         if path[-1] != goal[k]:
             env = robot.environment.sections[k]
             obj = MultiFitness(env, weights, env.points[goal[k]],
-                               wear=None if wear is None else wear[k])
+                               wear=None if wear is None else wear[k], criteria=crit)
             path += dijkstra_path(obj.edge_weight, env, path[-1], int(goal[k]))[1:]
         executed.append(path)
     robot.store.execute(robot.name, robot.environment.sections, Move(

@@ -36,12 +36,19 @@ def cache_dir() -> Path:
 
 
 def _params(kind: int | str, section: SectionParameters) -> dict[str, object]:
-    return {"kind": kind, **section.as_dict(), "format": FORMAT_VERSION}
+    """What a cache file must have been built from: the kind, the workspace type (its
+    module, name and ``format_version``, which its author bumps when ``build`` changes)
+    and the section parameters."""
+    cls = workspace_type(kind)
+    return {"kind": kind, **section.as_dict(), "format": FORMAT_VERSION,
+            "type": f"{cls.__module__}.{cls.__qualname__}",
+            "type_format": cls.format_version}
 
 
 def cache_path(kind: int | str, section: SectionParameters, folder: Path | None = None) -> Path:
     key = hashlib.sha256(json.dumps(_params(kind, section), sort_keys=True).encode())
-    return (folder or cache_dir()) / f"environment-{kind}-{key.hexdigest()[:16]}.npz"
+    safe = "".join(ch if ch.isalnum() else "_" for ch in str(kind))[:32]
+    return (folder or cache_dir()) / f"environment-{safe}-{key.hexdigest()[:16]}.npz"
 
 
 def _digest(arrays: dict[str, np.ndarray]) -> str:
@@ -83,10 +90,31 @@ def _load(kind: int | str, section: SectionParameters, path: Path) -> Environmen
     cls = workspace_type(kind)
     if set(arrays) != set(cls.array_fields()) | set(_DERIVED):
         return None
+    if not _consistent(arrays):
+        return None
     env = cls.from_arrays(section, arrays)
     env._csr = (arrays["indptr"], arrays["neighbours"], arrays["edge_ids"])
     env.__dict__["hop_landmarks"] = arrays["hop_landmarks"]
     return env
+
+
+def _consistent(a: dict[str, np.ndarray]) -> bool:
+    """Cheap checks that the arrays the compiled searches index without bounds checks
+    fit together (a file can carry a matching digest and still be wrong)."""
+    try:
+        n, e = a["points"].shape[0], a["edges"].shape[0]
+        indptr, nbr, eid = a["indptr"], a["neighbours"], a["edge_ids"]
+        return bool(
+            a["points"].shape == (n, 3) and a["edges"].shape == (e, 2)
+            and indptr.shape == (n + 1,) and indptr[0] == 0 and np.all(np.diff(indptr) >= 0)
+            and indptr[-1] == nbr.shape[0] == eid.shape[0] == 2 * e
+            and (e == 0 or (0 <= a["edges"].min() and a["edges"].max() < n))
+            and (nbr.size == 0 or (0 <= nbr.min() and nbr.max() < n
+                                   and 0 <= eid.min() and eid.max() < e))
+            and a["edge_motor"].shape == (e,) and a["edge_steps"].shape == (e,)
+            and a["point_class"].shape == (n,) and a["hop_landmarks"].shape[-1] == n)
+    except (KeyError, ValueError, IndexError, AttributeError):
+        return False
 
 
 def load_environment(

@@ -23,10 +23,19 @@ WORKSPACES: dict[int | str, type[Environment]] = {}
 
 
 def register_workspace(cls: type[Environment]) -> type[Environment]:
-    """Add a workspace type under its ``kind``: it must provide ``build(section)``."""
-    if not hasattr(cls, "kind") or not callable(getattr(cls, "build", None)):
-        raise ParameterError(f"workspace {cls!r}: expected a 'kind' and a build(section)")
-    WORKSPACES[cls.kind] = cls
+    """Add a workspace type under its ``kind``: it must have a ``kind``, a ``name`` and a
+    ``build(section)``; a kind already taken by another type (``"1"`` and ``1`` are one
+    kind) is refused."""
+    kind = getattr(cls, "kind", None)
+    if (not isinstance(kind, (int, str)) or not str(kind).strip()
+            or not isinstance(getattr(cls, "name", None), str)
+            or not callable(getattr(cls, "build", None))):
+        raise ParameterError(f"workspace {cls!r}: expected a 'kind', a 'name' and a "
+                             f"build(section)")
+    for other_kind, other in WORKSPACES.items():
+        if str(other_kind) == str(kind) and other is not cls:
+            raise ParameterError(f"workspace kind {kind!r} is taken by {other.__name__}")
+    WORKSPACES[kind] = cls
     return cls
 
 

@@ -130,6 +130,9 @@ class Environment:
     name: ClassVar[str]
     #: Motors per section.
     motors: ClassVar[int] = 2
+    #: Bump when ``build`` changes what it makes: cache files of other versions are
+    #: rebuilt.
+    format_version: ClassVar[int] = 1
     #: Names and human labels of the point classes, indexed by ``point_class``.
     class_names: ClassVar[tuple[str, ...]] = ("point",)
     class_labels: ClassVar[tuple[str, ...]] = ("point",)
@@ -140,7 +143,8 @@ class Environment:
     edge_motor: np.ndarray
     edge_steps: np.ndarray
     point_class: np.ndarray
-    _csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    _csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = field(default=None, repr=False,
+                                                                     init=False)
 
     # ----------------------------------------------------------------- sizes
     @property
@@ -233,8 +237,10 @@ class Environment:
     def motor_position_tables(self) -> tuple[np.ndarray, ...]:
         """Motor positions in steps from straight up of every point, one table (N,
         ``motors``) per way of reaching the points (:data:`NO_POSITION` where a point is
-        not reached that way); none by default."""
-        return ()
+        not reached that way). Required: the wear store checks every recorded path
+        against the motor range with it."""
+        raise NotImplementedError(f"workspace {type(self).__name__} must provide "
+                                  f"motor_position_tables()")
 
     def tip_rotations(self, indices: np.ndarray) -> np.ndarray:
         """The tip frame's rotation at each of ``indices``, shape (n, 3, 3): what the

@@ -36,6 +36,8 @@ class PaperAStarPlanner(Planner):
 
     name = "astar"
 
+    #: ``compiled=True`` allows the compiled kernel (used where it pays; the twin gives the
+    #: very same path and expansions); ``compiled=False`` always runs the twin.
     def __init__(self, *, compiled: bool = True) -> None:
         self.compiled = compiled
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import heapq
 import sys
 import threading
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -338,16 +337,16 @@ class SearchGraph:
         return np.ascontiguousarray(arr)
 
 
-_SEARCH_GRAPHS: weakref.WeakKeyDictionary[Environment, SearchGraph] = weakref.WeakKeyDictionary()
 _LOCK = threading.Lock()
 
 
 def search_graph(env: Environment) -> SearchGraph:
-    """The environment's :class:`SearchGraph`, built on first use."""
+    """The environment's :class:`SearchGraph`, built on first use and kept on the
+    environment itself (so it goes when the environment goes)."""
     with _LOCK:
-        graph = _SEARCH_GRAPHS.get(env)
+        graph = env.__dict__.get("_search_graph")
         if graph is None:
-            graph = _SEARCH_GRAPHS[env] = SearchGraph.of(env)
+            graph = env.__dict__["_search_graph"] = SearchGraph.of(env)
         return graph
 
 

@@ -16,8 +16,8 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from crplan.web.server import create_app
 from crplan.wear.store import WearStore
+from crplan.web.server import create_app
 from tests.hostile.harness import COUNTS, assert_wear_invariants, time_limit
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=None,

@@ -288,11 +288,11 @@ class Session:
         self.close()
 
 
-def _whole(label: str, values: Sequence[object]) -> list[int]:
+def _whole(label: str, values: Sequence[object] | None) -> list[int]:
     """Index coordinates as ints: whole numbers only (no floats, booleans or text)."""
     import numbers
 
-    if isinstance(values, (str, bytes)) or not all(
+    if values is None or isinstance(values, (str, bytes)) or not all(
             isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in values):
         raise ParameterError(f"{label} {values!r}: expected whole numbers, one index per "
                              f"section")

@@ -81,12 +81,11 @@ def check_count(label: str, value: object, low: int, high: int | None = None) ->
     >>> check_count("tasks", 10, 1, 1000)
     10
     """
-    ok = isinstance(value, int) and not isinstance(value, bool) and value >= low and (
-        high is None or value <= high)
-    if not ok:
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= low and (
+            high is None or value <= high)):
         accepted = f"{low}..{high}" if high is not None else f">= {low}"
         raise ParameterError(f"{label} {value!r}: expected a whole number {accepted}")
-    return int(value)  # type: ignore[arg-type]
+    return int(value)
 
 
 def check_seed(seed: object) -> int | None:
@@ -154,11 +153,12 @@ class Param:
             return parse_bool(label, value)
         if self.kind == "int":
             return check_count(label, value, int(self.low), int(self.high))
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if not ok or not (math.isfinite(value) and self.low <= value <= self.high):  # type: ignore[arg-type]
-            raise ParameterError(f"{label} {value!r}: expected a number {self.low:g}..{self.high:g}"
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                and math.isfinite(value) and self.low <= value <= self.high):
+            raise ParameterError(f"{label} {value!r}: expected a number "
+                                 f"{self.low:g}..{self.high:g}"
                                  + (" or null" if self.optional else ""))
-        return float(value)  # type: ignore[arg-type]
+        return float(value)
 
 
 _PROB = Param("float", 0.0, 1.0)

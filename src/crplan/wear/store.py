@@ -159,9 +159,9 @@ class WearStore:
         empty); an existing file that is not a crplan store of a version this crplan
         reads is refused before anything is written to it."""
         if str(path) == MEMORY:
-            conn = sqlite3.connect(MEMORY, isolation_level=None)
-            _create_schema(conn)
-            return cls(MEMORY, conn)
+            memory = sqlite3.connect(MEMORY, isolation_level=None)
+            _create_schema(memory)
+            return cls(MEMORY, memory)
         p = Path(path)
         if p.is_dir():
             raise WearStoreError(f"wear store {str(p)!r} is a folder, not a file")
@@ -325,7 +325,8 @@ class WearStore:
         return out
 
     def top_segments(self, name: str, limit: int = 10) -> list[dict[str, int]]:
-        if isinstance(limit, bool) or not isinstance(limit, int) or not 0 <= limit <= SQLITE_MAX_INT:
+        if (isinstance(limit, bool) or not isinstance(limit, int)
+                or not 0 <= limit <= SQLITE_MAX_INT):
             raise ParameterError(f"limit {limit!r}: expected a whole number 0..{SQLITE_MAX_INT}")
         r = self.robot(name)
         rows = self._conn.execute(

@@ -177,7 +177,7 @@ def create_app(db: str | Path) -> FastAPI:
             session = fleet.session(req.robot)
             if req.plan_id is not None:
                 robot, result = issued.get(req.plan_id, (None, None))
-                if robot != req.robot:
+                if robot != req.robot or result is None:
                     raise CrplanError(f"plan_id {req.plan_id!r}: not a plan this server "
                                       f"issued for robot {req.robot!r} (plan again)")
                 move_id = session.execute(result)

@@ -7,7 +7,6 @@ import json
 from pathlib import Path
 
 
-
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce", help="run every experiment of the paper's section 5 into a folder",
@@ -24,10 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from crplan.app.validate import check_count, check_output_folder
     from crplan.experiments.paper import Settings
     from crplan.experiments.reproduce import reproduce
-
-    from crplan.app.validate import check_count, check_output_folder
 
     check_count("seeds", args.seeds, 1, 1000)
     if args.jobs is not None:

@@ -60,9 +60,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
-    from crplan.web.server import serve
-
     from crplan.app.session import Fleet
+    from crplan.web.server import serve
 
     if not 0 < args.port < 65536:
         raise ParameterError(f"port {args.port}: expected 1..65535")

@@ -204,3 +204,17 @@ def test_paired_p_value_and_bootstrap_by_hand():
     assert paired_p_value(np.arange(1.0, 7.0)) == pytest.approx(2 / 64)
     assert paired_p_value(np.zeros(4)) == 1.0
     assert bootstrap_interval(np.full(5, 3.0), np.random.default_rng(0)) == (3.0, 3.0)
+
+
+def test_a_plan_study_times_plans_and_describes_the_environment(cluster, tmp_path):
+    spec = parse_spec('[study]\nkind = "plan"\n[grid]\nsteps_per_move = [70, 35]\n'
+                      'planner = ["astar", "optimal"]\nseed = [0]\n[fixed]\nenv = 1\n'
+                      'combination = 3\nqueries = 3\n')
+    result = run_study(spec, tmp_path, scheduler=cluster.scheduler_address, progress=False)
+    assert (result["cells_done"], result["cells_failed"]) == (4, 0)
+    rows = {(r["steps_per_move"], r["planner"]): r for r in StudyFolder.open(tmp_path).rows()}
+    assert rows[70, "astar"]["n_points"] == 165 and rows[35, "astar"]["n_points"] == 725
+    assert rows[70, "astar"]["multi_path_share"] == pytest.approx(37 / 165)
+    for m in (70, 35):  # the exact planner's F is a lower bound of the paper's A*'s
+        assert rows[m, "optimal"]["fitness_mean"] <= rows[m, "astar"]["fitness_mean"] + 1e-9
+        assert rows[m, "optimal"]["reached_share"] == 1.0

@@ -1,7 +1,8 @@
 """A study's statistics: per group of cells (every grid value but the seed), the mean of
 each metric over seeds with a bootstrap 95 % interval; paired comparisons between the
 values of the compared key (the planner, when the grid has several) on the same seeds,
-with a bootstrap interval of the mean difference and a Wilcoxon signed-rank p-value.
+with a bootstrap interval of the mean difference and a Wilcoxon signed-rank p-value, of
+tasks to maintenance (lifetime studies) or seconds per plan (plan studies).
 
 A lifetime that never reached maintenance counts at its length (``tasks``): a lower
 bound, said in the table by the ``censored`` count.
@@ -19,9 +20,16 @@ import numpy as np
 
 from crplan.experiments.study.store import StudyFolder
 
-#: The metrics the report summarises, in its column order.
-METRICS = ("tasks_to_maintenance", "mean_extra_distance", "segment_wear_gini",
-           "distinct_path_ratio", "max_segment_wear", "seconds_per_task")
+#: The metrics the report summarises per kind of study, in its column order.
+METRICS = {
+    "lifetime": ("tasks_to_maintenance", "mean_extra_distance", "segment_wear_gini",
+                 "distinct_path_ratio", "max_segment_wear", "seconds_per_task"),
+    "plan": ("plan_seconds_mean", "plan_seconds_median", "fitness_mean", "reached_share",
+             "expansions_mean", "evaluations_mean", "n_points", "multi_path_share"),
+}
+
+#: The metric compared pair by pair, per kind of study.
+PAIRED_METRIC = {"lifetime": "tasks_to_maintenance", "plan": "plan_seconds_mean"}
 
 #: Bootstrap resamples (of seeds) per interval, drawn from a fixed seed: a report is
 #: the same every time it is made.
@@ -84,17 +92,19 @@ def study_report(path: str | Path) -> dict[str, Any]:
     """
     folder = StudyFolder.open(path)
     manifest = json.loads((Path(path) / "study.json").read_text())
+    kind = manifest["spec"]["kind"]
     grid_keys = [k for k in manifest["spec"]["grid"] if k != "seed"]
     rows = folder.rows()
     rng = np.random.default_rng(0)
     groups: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         groups[tuple(_json_key(_value(row, k)) for k in grid_keys)].append(row)
-    table = [_group_summary(dict(zip(grid_keys, key)), members, rng)
+    table = [_group_summary(dict(zip(grid_keys, key)), members, METRICS[kind], rng)
              for key, members in groups.items()]
     compared = "planner" if "planner" in grid_keys else (grid_keys[0] if grid_keys else None)
-    paired = _paired(rows, grid_keys, compared, rng) if compared else []
-    return {"study": manifest["spec"]["name"], "cells_done": len(rows),
+    paired = (_paired(rows, grid_keys, compared, PAIRED_METRIC[kind], rng)
+              if compared else [])
+    return {"study": manifest["spec"]["name"], "kind": kind, "cells_done": len(rows),
             "group_keys": grid_keys, "compared": compared, "groups": table,
             "paired": paired}
 
@@ -104,11 +114,11 @@ def _json_key(value: Any) -> Any:
 
 
 def _group_summary(keys: dict[str, Any], members: list[dict[str, Any]],
-                   rng: np.random.Generator) -> dict[str, Any]:
+                   metrics: tuple[str, ...], rng: np.random.Generator) -> dict[str, Any]:
     out: dict[str, Any] = {**keys, "seeds": len(members),
-                           "censored": sum(r["tasks_to_maintenance"] is None
+                           "censored": sum(r.get("tasks_to_maintenance", 0) is None
                                            for r in members)}
-    for metric in METRICS:
+    for metric in metrics:
         values = np.array([v for r in members if (v := _metric(r, metric)) is not None])
         if values.size:
             low, high = bootstrap_interval(values, rng)
@@ -119,7 +129,7 @@ def _group_summary(keys: dict[str, Any], members: list[dict[str, Any]],
 
 
 def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
-            rng: np.random.Generator) -> list[dict[str, Any]]:
+            metric: str, rng: np.random.Generator) -> list[dict[str, Any]]:
     """Every pair of values of ``compared``, within each setting of the other grid keys
     (planner parameters left out when comparing planners), paired on the seed."""
     others = [k for k in grid_keys if k != compared
@@ -128,9 +138,10 @@ def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
         lambda: defaultdict(dict))
     for row in rows:
         setting = tuple(_json_key(_value(row, k)) for k in others)
-        due = row["tasks_to_maintenance"]
-        by_setting[setting][_json_key(_value(row, compared))][row["seed"]] = float(
-            row["tasks"] if due is None else due)  # censored at the run's length
+        value = row[metric]
+        if metric == "tasks_to_maintenance" and value is None:
+            value = row["tasks"]  # censored at the run's length
+        by_setting[setting][_json_key(_value(row, compared))][row["seed"]] = float(value)
     out = []
     for setting, by_value in by_setting.items():
         for a, b in itertools.combinations(by_value, 2):
@@ -141,35 +152,51 @@ def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
             low, high = bootstrap_interval(d, rng)
             out.append({**dict(zip(others, setting)), "a": a, "b": b, "pairs": len(seeds),
                         "mean_difference": float(d.mean()), "low": low, "high": high,
-                        "a_longer": int((d > 0).sum()), "b_longer": int((d < 0).sum()),
+                        "a_higher": int((d > 0).sum()), "b_higher": int((d < 0).sum()),
                         "p_value": paired_p_value(d)})
     return out
+
+
+#: The report's columns per kind: (header, metric, scale, digits).
+COLUMNS = {
+    "lifetime": (("tasks to maintenance", "tasks_to_maintenance", 1, 1),
+                 ("extra distance", "mean_extra_distance", 1, 3),
+                 ("wear gini", "segment_wear_gini", 1, 3),
+                 ("distinct paths", "distinct_path_ratio", 1, 3),
+                 ("ms per task", "seconds_per_task", 1000, 2)),
+    "plan": (("ms per plan", "plan_seconds_mean", 1000, 3),
+             ("median ms", "plan_seconds_median", 1000, 3),
+             ("F", "fitness_mean", 1, 2), ("reached", "reached_share", 1, 2),
+             ("expansions", "expansions_mean", 1, 0), ("points", "n_points", 1, 0),
+             ("multi-path share", "multi_path_share", 1, 3)),
+}
 
 
 def report_lines(report: dict[str, Any]) -> list[str]:
     """The report as text: a table of groups (mean [low, high]) and one of pairs."""
     from crplan.app.tables import format_table
 
-    def cell(m: dict[str, Any] | None, digits: int) -> str:
-        return "-" if m is None else (f"{m['mean']:.{digits}f} "
-                                      f"[{m['low']:.{digits}f}, {m['high']:.{digits}f}]")
+    def cell(m: dict[str, Any] | None, scale: float, digits: int) -> str:
+        return "-" if m is None else (f"{m['mean'] * scale:.{digits}f} "
+                                      f"[{m['low'] * scale:.{digits}f}, "
+                                      f"{m['high'] * scale:.{digits}f}]")
 
+    columns = COLUMNS[report["kind"]]
     groups = [{**{k: g[k] for k in report["group_keys"]}, "seeds": g["seeds"],
-               "censored": g["censored"],
-               "tasks to maintenance": cell(g["tasks_to_maintenance"], 1),
-               "extra distance": cell(g["mean_extra_distance"], 3),
-               "wear gini": cell(g["segment_wear_gini"], 3),
-               "distinct paths": cell(g["distinct_path_ratio"], 3),
-               "ms per task": cell(_scaled(g["seconds_per_task"], 1000), 2)}
+               **({"censored": g["censored"]} if report["kind"] == "lifetime" else {}),
+               **{head: cell(g[metric], scale, digits)
+                  for head, metric, scale, digits in columns}}
               for g in report["groups"]]
     lines = [f"study {report['study']}: {report['cells_done']} cells; mean over seeds "
              f"[bootstrap 95 % interval]", format_table(groups) if groups else "(no cells)"]
     if report["paired"]:
+        head, _, scale, digits = next(c for c in columns
+                                      if c[1] == PAIRED_METRIC[report["kind"]])
         pairs = [{**{k: v for k, v in p.items() if k not in (
-                      "low", "high", "mean_difference", "a_longer", "b_longer", "p_value")},
-                  "a - b tasks to maintenance": f"{p['mean_difference']:.1f} "
-                  f"[{p['low']:.1f}, {p['high']:.1f}]",
-                  "a longer": p["a_longer"], "b longer": p["b_longer"],
+                      "low", "high", "mean_difference", "a_higher", "b_higher", "p_value")},
+                  f"a - b {head}": cell({"mean": p["mean_difference"], "low": p["low"],
+                                         "high": p["high"]}, scale, digits),
+                  "a higher": p["a_higher"], "b higher": p["b_higher"],
                   "p": f"{p['p_value']:.3g}"} for p in report["paired"]]
         lines += ["", f"paired on seeds, by {report['compared']} (Wilcoxon signed-rank)",
                   format_table(pairs)]
@@ -181,35 +208,37 @@ def _scaled(m: dict[str, Any] | None, factor: float) -> dict[str, Any] | None:
 
 
 def write_report(report: dict[str, Any], out: str | Path) -> list[Path]:
-    """``report.md``, ``report.json`` and ``tasks_to_maintenance.png`` into ``out``."""
+    """``report.md``, ``report.json`` and a figure of the paired metric
+    (``tasks_to_maintenance.png`` or ``plan_seconds_mean.png``) into ``out``."""
     o = Path(out)
     o.mkdir(parents=True, exist_ok=True)
     (o / "report.json").write_text(json.dumps(report, indent=1, default=str))
     (o / "report.md").write_text("```\n" + "\n".join(report_lines(report)) + "\n```\n")
     written = [o / "report.json", o / "report.md"]
     if report["groups"]:
-        written.append(_plot(report, o / "tasks_to_maintenance.png"))
+        metric = PAIRED_METRIC[report["kind"]]
+        written.append(_plot(report, metric, o / f"{metric}.png"))
     return written
 
 
-def _plot(report: dict[str, Any], out: Path) -> Path:
-    """Tasks to maintenance per group with its interval (the study's one figure, drawn
+def _plot(report: dict[str, Any], metric: str, out: Path) -> Path:
+    """``metric`` per group with its interval (the study's one figure, drawn
     here rather than in :mod:`crplan.plots` to keep it beside the numbers it shows)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    groups = [g for g in report["groups"] if g["tasks_to_maintenance"] is not None]
+    groups = [g for g in report["groups"] if g[metric] is not None]
     labels = [" ".join(f"{k}={g[k]}" for k in report["group_keys"]) for g in groups]
-    means = [g["tasks_to_maintenance"]["mean"] for g in groups]
-    err = [[m - g["tasks_to_maintenance"]["low"] for m, g in zip(means, groups)],
-           [g["tasks_to_maintenance"]["high"] - m for m, g in zip(means, groups)]]
+    means = [g[metric]["mean"] for g in groups]
+    err = [[m - g[metric]["low"] for m, g in zip(means, groups)],
+           [g[metric]["high"] - m for m, g in zip(means, groups)]]
     fig, ax = plt.subplots(figsize=(8, 0.35 * len(groups) + 1.5))
     ax.barh(range(len(groups)), means, xerr=err, color="#4c78a8", capsize=3)
     ax.set_yticks(range(len(groups)), labels, fontsize=8)
     ax.invert_yaxis()
-    ax.set_xlabel("tasks to maintenance (mean over seeds, bootstrap 95 % interval)")
+    ax.set_xlabel(f"{metric} (mean over seeds, bootstrap 95 % interval)")
     ax.set_title(f"study {report['study']}")
     fig.tight_layout()
     fig.savefig(out, dpi=110)

@@ -24,35 +24,85 @@ from crplan.experiments.study.spec import StudySpec
 from crplan.experiments.study.store import StudyFolder
 
 
-def run_cell(cell_id: str, params: dict[str, Any], study: str = "") -> dict[str, Any]:
-    """Simulate one lifetime cell and return its row (parameters, version, metrics).
+def run_cell(kind: str, cell_id: str, params: dict[str, Any], study: str = ""
+             ) -> dict[str, Any]:
+    """Run one cell of a study of ``kind`` and return its row (parameters, the package
+    version, metrics, and how it ran).
 
     Runs wherever Dask puts it; depends on ``params`` alone (the seed is one of them).
     """
+    t0 = time.perf_counter()
+    row = (run_lifetime_cell if kind == "lifetime" else run_plan_cell)(params)
+    return {"cell_id": cell_id, "study": study, "kind": kind, "env": str(params["env"]),
+            **{k: v for k, v in params.items() if k not in ("env", "planner_params")},
+            "planner_params": json.dumps(params["planner_params"], sort_keys=True),
+            "crplan_version": _version(), **row,
+            "cell_seconds": time.perf_counter() - t0, "worker": _worker_name(),
+            "finished_at": datetime.now(UTC).isoformat(timespec="seconds")}
+
+
+def _version() -> str:
     from crplan import __version__
+
+    return __version__
+
+
+def run_lifetime_cell(params: dict[str, Any]) -> dict[str, Any]:
+    """A lifetime simulation's metrics (``lifetime.simulate``)."""
     from crplan.experiments.lifetime import Setting, simulate
 
-    t0 = time.perf_counter()
     setting = Setting(params["planner"], tuple(params["weights"]),
                       params=dict(params["planner_params"]))
     result = simulate(params["env"], params["sections"], setting, params["tasks"],
                       seed=params["seed"], segment_limit=params["segment_limit"],
                       motor_limit=params["motor_limit"])
-    row = {
-        "cell_id": cell_id, "study": study, "kind": "lifetime", "env": str(params["env"]),
-        **{k: params[k] for k in ("sections", "planner", "combination", "weights", "seed",
-                                  "tasks", "segment_limit", "motor_limit")},
-        "planner_params": json.dumps(params["planner_params"], sort_keys=True),
-        "crplan_version": __version__,
-        **{k: result[k] for k in ("tasks_to_maintenance", "max_segment_wear",
-                                  "mean_segment_wear", "segment_wear_gini", "motor_balance",
-                                  "distinct_path_ratio", "mean_extra_distance", "motor_steps",
-                                  "traversals", "seconds_per_task")},
-        "cell_seconds": time.perf_counter() - t0,
-        "worker": _worker_name(),
-        "finished_at": datetime.now(UTC).isoformat(timespec="seconds"),
-    }
-    return row
+    return {k: result[k] for k in ("tasks_to_maintenance", "max_segment_wear",
+                                    "mean_segment_wear", "segment_wear_gini",
+                                    "motor_balance", "distinct_path_ratio",
+                                    "mean_extra_distance", "motor_steps", "traversals",
+                                    "seconds_per_task")}
+
+
+def run_plan_cell(params: dict[str, Any]) -> dict[str, Any]:
+    """Plan ``queries`` random start-goal pairs (index coordinates, drawn from
+    ``[seed, 13]``) without wear on a robot of ``sections`` sections; the environment's
+    size and share of multi-path points, and per plan: seconds (the first apart: it
+    pays the one-off set-up), F, whether the goal was reached, evaluations (GA) and
+    expansions (searches)."""
+    import numpy as np
+
+    from crplan.geometry.cache import load_environment
+    from crplan.geometry.global_environment import GlobalEnvironment
+    from crplan.geometry.section import SectionParameters
+    from crplan.planners import make_planner
+    from crplan.planners.robot_plan import plan_robot
+
+    env = load_environment(params["env"],
+                           SectionParameters(steps_per_move=params["steps_per_move"]))
+    genv = GlobalEnvironment.uniform(env, params["sections"])
+    planner = make_planner(params["planner"], **params["planner_params"])
+    rng = np.random.default_rng([params["seed"], 13])
+    seconds, fitness, reached, evaluations, expansions = [], [], [], [], []
+    for _ in range(params["queries"] + 1):  # the first plan is the warm-up
+        start = [int(rng.integers(env.n_points)) for _ in range(params["sections"])]
+        goal = [int(rng.integers(env.n_points)) for _ in range(params["sections"])]
+        t0 = time.perf_counter()
+        result = plan_robot(genv, planner, start, goal, params["weights"], rng=rng)
+        seconds.append(time.perf_counter() - t0)
+        fitness.append(result.fitness)
+        reached.append(result.reached)
+        evaluations.append(result.evaluations)
+        expansions.append(sum(s.expansions for s in result.sections))
+    counts = env.class_counts()
+    return {"n_points": int(env.n_points), "n_edges": int(env.n_edges),
+            "multi_path_share": counts.get("multi_path", 0) / env.n_points,
+            "first_plan_seconds": seconds[0],
+            "plan_seconds_mean": float(np.mean(seconds[1:])),
+            "plan_seconds_median": float(np.median(seconds[1:])),
+            "fitness_mean": float(np.mean(fitness[1:])),
+            "reached_share": float(np.mean(reached[1:])),
+            "evaluations_mean": float(np.mean(evaluations[1:])),
+            "expansions_mean": float(np.mean(expansions[1:]))}
 
 
 def _worker_name() -> str:
@@ -111,7 +161,8 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
         from distributed import as_completed
 
         with dask_client(workers, scheduler) as client:
-            futures = [client.submit(run_cell, c["cell_id"], c["params"], spec.name,
+            futures = [client.submit(run_cell, spec.kind, c["cell_id"], c["params"],
+                                     spec.name,
                                      key=f"crplan-study-cell-{c['cell_id']}", pure=False)
                        for c in todo]
             bar = tqdm(total=len(folder.cells), initial=len(folder.cells) - len(todo),

@@ -39,8 +39,9 @@ from typing import Any
 
 from crplan.errors import CrplanError, ParameterError
 
-#: Study kinds this module expands.
-KINDS = ("lifetime",)
+#: Study kinds this module expands: ``lifetime`` (one lifetime simulation a cell) and
+#: ``plan`` (a cell plans ``queries`` random start-goal pairs on a fresh robot).
+KINDS = ("lifetime", "plan")
 
 #: Keys of ``[study]``.
 STUDY_KEYS = ("kind", "name", "description")
@@ -51,6 +52,15 @@ LIFETIME_DEFAULTS: dict[str, Any] = {
     "seed": 1, "tasks": 10_000, "segment_limit": 500, "motor_limit": None,
 }
 
+#: A planning cell's parameters and their defaults.
+PLAN_DEFAULTS: dict[str, Any] = {
+    "env": 2, "sections": 1, "steps_per_move": 70, "planner": None, "combination": None,
+    "weights": None, "seed": 1, "queries": 20,
+}
+
+#: Each kind's parameters.
+DEFAULTS: dict[str, dict[str, Any]] = {"lifetime": LIFETIME_DEFAULTS, "plan": PLAN_DEFAULTS}
+
 #: Most sections a cell may ask for (a global environment of S sections has n^S points).
 MAX_SECTIONS = 8
 
@@ -59,7 +69,7 @@ MAX_SECTIONS = 8
 class Cell:
     """One simulation of a study: its parameters (JSON values) and its id, a hash of them.
 
-    ``params`` holds every key of :data:`LIFETIME_DEFAULTS` plus ``planner_params`` (a
+    ``params`` holds every key of its kind's :data:`DEFAULTS` plus ``planner_params`` (a
     dict); ``weights`` is resolved from ``combination`` when that is given.
     """
 
@@ -85,7 +95,7 @@ class StudySpec:
         seen: dict[str, Cell] = {}
         for values in itertools.product(*(self.grid[k] for k in keys)):
             raw = {**self.fixed, **dict(zip(keys, values))}
-            cell = _make_cell(raw)
+            cell = _make_cell(raw, DEFAULTS[self.kind])
             seen.setdefault(cell.cell_id, cell)
         return list(seen.values())
 
@@ -139,9 +149,10 @@ planner's table (e.g. ga.population)
     if kind not in KINDS:
         raise ParameterError(f"{source}: [study] kind = {kind!r}: expected one of "
                              f"{', '.join(repr(k) for k in KINDS)}")
-    grid = _flatten(_table(doc, "grid", source), "grid", source)
-    fixed = _flatten(_table(doc, "fixed", source), "fixed", source)
-    overrides = _flatten(_table(doc, "quick", source), "quick", source)
+    keys = DEFAULTS[kind]
+    grid = _flatten(_table(doc, "grid", source), "grid", source, keys)
+    fixed = _flatten(_table(doc, "fixed", source), "fixed", source, keys)
+    overrides = _flatten(_table(doc, "quick", source), "quick", source, keys)
     spec = _checked(kind, str(study.get("name", Path(source).stem)), grid, fixed, source)
     if overrides:
         quick_spec = _with_overrides(spec, overrides)
@@ -157,13 +168,14 @@ def _table(doc: dict[str, Any], name: str, source: str) -> dict[str, Any]:
     return table
 
 
-def _flatten(table: dict[str, Any], name: str, source: str) -> dict[str, Any]:
+def _flatten(table: dict[str, Any], name: str, source: str, keys: dict[str, Any]
+             ) -> dict[str, Any]:
     """Top-level keys as they are, a planner's table as ``planner.param`` keys."""
     from crplan.app.catalog import registered_planners
 
     out: dict[str, Any] = {}
     for key, value in table.items():
-        if key in LIFETIME_DEFAULTS:
+        if key in keys:
             out[key] = value
         elif isinstance(value, dict) and key in registered_planners():
             for param, v in value.items():
@@ -171,7 +183,7 @@ def _flatten(table: dict[str, Any], name: str, source: str) -> dict[str, Any]:
         else:
             raise ParameterError(
                 f"{source}: [{name}] {key}: unknown key; expected one of "
-                f"{', '.join(LIFETIME_DEFAULTS)} or a planner's table (e.g. ga.population)")
+                f"{', '.join(keys)} or a planner's table (e.g. ga.population)")
     return out
 
 
@@ -270,6 +282,13 @@ def _check_weights(value: Any) -> None:
     check_weights(value)
 
 
+def _check_steps_per_move(value: Any) -> None:
+    from crplan.geometry.section import SectionParameters
+
+    _whole("steps_per_move", 1)(value)
+    SectionParameters(steps_per_move=value)  # the motor range must split into moves
+
+
 CHECKS: dict[str, Callable[[Any], None]] = {
     "env": _check_env,
     "sections": _whole("sections", 1, MAX_SECTIONS),
@@ -280,7 +299,10 @@ CHECKS: dict[str, Callable[[Any], None]] = {
     "tasks": _whole("tasks", 1),
     "segment_limit": _whole("segment_limit", 1),
     "motor_limit": _whole("motor_limit", 1),
+    "queries": _whole("queries", 1),
+    "steps_per_move": _check_steps_per_move,
 }
+
 
 
 def _with_overrides(spec: StudySpec, overrides: dict[str, Any]) -> StudySpec:
@@ -288,19 +310,22 @@ def _with_overrides(spec: StudySpec, overrides: dict[str, Any]) -> StudySpec:
     into the fixed table (a weights list of lists into the grid), checked again."""
     grid, fixed = dict(spec.grid), dict(spec.fixed)
     for key, value in overrides.items():
-        grid.pop(key, None)
-        fixed.pop(key, None)
         to_grid = isinstance(value, list) and (key != "weights" or
                                                all(isinstance(v, list) for v in value))
+        if to_grid and key in grid:
+            grid[key] = value  # in its place: the grid's order is the cells' order
+            continue
+        grid.pop(key, None)
+        fixed.pop(key, None)
         (grid if to_grid else fixed)[key] = value
     return _checked(spec.kind, spec.name, grid, fixed, f"{spec.source} [quick]")
 
 
-def _make_cell(raw: dict[str, Any]) -> Cell:
+def _make_cell(raw: dict[str, Any], defaults: dict[str, Any]) -> Cell:
     """A cell from one combination: defaults filled, the planner's own parameters kept
     (others dropped), weights resolved from the combination, the id hashed from the
     declared values (so it does not change with the order of keys or of cells)."""
-    params = {k: raw.get(k, d) for k, d in LIFETIME_DEFAULTS.items()}
+    params = {k: raw.get(k, d) for k, d in defaults.items()}
     params["env"] = _kind(params["env"])
     prefix = f"{params['planner']}."
     planner_params = {k[len(prefix):]: v for k, v in sorted(raw.items())

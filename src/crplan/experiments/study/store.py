@@ -20,29 +20,39 @@ from crplan.experiments.study.spec import Cell, StudySpec
 
 #: Columns that record how a cell ran rather than what it found: left out when two runs'
 #: results are compared.
-TIMING_COLUMNS = ("seconds_per_task", "cell_seconds", "worker", "finished_at")
+TIMING_COLUMNS = ("seconds_per_task", "first_plan_seconds", "plan_seconds_mean",
+                  "plan_seconds_median", "cell_seconds", "worker", "finished_at")
 
 
-def row_schema() -> Any:
-    """The Arrow schema of a lifetime cell's row: its parameters, the package version,
-    its metrics and how it ran."""
+def row_schema(kind: str) -> Any:
+    """The Arrow schema of a cell's row of a study of ``kind``: its parameters, the
+    package version, its metrics and how it ran."""
     import pyarrow as pa
 
-    ints = pa.list_(pa.list_(pa.int64()))
-    return pa.schema([
-        ("cell_id", pa.string()), ("study", pa.string()), ("kind", pa.string()),
-        ("env", pa.string()), ("sections", pa.int64()), ("planner", pa.string()),
-        ("combination", pa.int64()), ("weights", pa.list_(pa.float64())),
-        ("seed", pa.int64()), ("tasks", pa.int64()), ("segment_limit", pa.int64()),
-        ("motor_limit", pa.int64()), ("planner_params", pa.string()),
-        ("crplan_version", pa.string()),
+    ints, floats = pa.list_(pa.list_(pa.int64())), pa.float64()
+    head = [("cell_id", pa.string()), ("study", pa.string()), ("kind", pa.string()),
+            ("env", pa.string()), ("sections", pa.int64()), ("planner", pa.string()),
+            ("combination", pa.int64()), ("weights", pa.list_(floats)),
+            ("seed", pa.int64())]
+    tail = [("cell_seconds", floats), ("worker", pa.string()), ("finished_at", pa.string())]
+    if kind == "plan":
+        return pa.schema(head + [
+            ("steps_per_move", pa.int64()), ("queries", pa.int64()),
+            ("planner_params", pa.string()), ("crplan_version", pa.string()),
+            ("n_points", pa.int64()), ("n_edges", pa.int64()),
+            ("multi_path_share", floats), ("fitness_mean", floats),
+            ("reached_share", floats), ("evaluations_mean", floats),
+            ("expansions_mean", floats),
+            ("first_plan_seconds", floats), ("plan_seconds_mean", floats),
+            ("plan_seconds_median", floats)] + tail)
+    return pa.schema(head + [
+        ("tasks", pa.int64()), ("segment_limit", pa.int64()), ("motor_limit", pa.int64()),
+        ("planner_params", pa.string()), ("crplan_version", pa.string()),
         ("tasks_to_maintenance", pa.int64()), ("max_segment_wear", pa.int64()),
-        ("mean_segment_wear", pa.float64()), ("segment_wear_gini", pa.float64()),
-        ("motor_balance", pa.float64()), ("distinct_path_ratio", pa.float64()),
-        ("mean_extra_distance", pa.float64()), ("motor_steps", ints), ("traversals", ints),
-        ("seconds_per_task", pa.float64()), ("cell_seconds", pa.float64()),
-        ("worker", pa.string()), ("finished_at", pa.string()),
-    ])
+        ("mean_segment_wear", floats), ("segment_wear_gini", floats),
+        ("motor_balance", floats), ("distinct_path_ratio", floats),
+        ("mean_extra_distance", floats), ("motor_steps", ints), ("traversals", ints),
+        ("seconds_per_task", floats)] + tail)
 
 
 @dataclass
@@ -106,7 +116,7 @@ class StudyFolder:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        schema = row_schema()
+        schema = row_schema(row["kind"])
         table = pa.Table.from_pylist([{k: row.get(k) for k in schema.names}], schema=schema)
         final = self.cell_file(row["cell_id"])
         tmp = self.cells_dir / f".{row['cell_id']}.{os.getpid()}.tmp"

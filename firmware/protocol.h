@@ -1,0 +1,58 @@
+/* The board side of crplan's protocol: src/crplan/hardware/protocol.py is the one
+ * description of the frame format (SYNC 0x7E, LEN, SEQ, TYPE, PAYLOAD, CRC-16/CCITT-FALSE
+ * big-endian over LEN..PAYLOAD); this file mirrors its constants. */
+#ifndef CRPLAN_PROTOCOL_H
+#define CRPLAN_PROTOCOL_H
+
+#include <stdint.h>
+
+#define SYNC 0x7E
+#define MIN_FRAME 6
+#define MAX_PAYLOAD 32
+#define MAX_FRAME (MIN_FRAME + MAX_PAYLOAD)
+#define WINDOW 4
+#define RESEND_MS 50
+#define PROTOCOL_VERSION 1
+
+enum {
+    T_ACK = 0x00, T_CONNECT = 0x01, T_HELLO = 0x02, T_NOSESSION = 0x03,
+    T_STATUS = 0x10, T_HOME = 0x11, T_MOVE = 0x12, T_STOP = 0x13, T_CLEAR = 0x14,
+    T_MANUAL_MODE = 0x15,
+    T_REPLY = 0x20, T_STATE = 0x21, T_DONE = 0x22, T_MANUAL = 0x23
+};
+enum { OK, E_ALARM, E_RANGE, E_BAD, E_QUEUE_FULL, E_NOT_HOMED, E_STOPPED };
+enum { DONE_OK, DONE_ALARM, DONE_STOPPED, DONE_CANCELLED, DONE_RANGE };
+enum { F_MOVING = 1, F_ALARM = 2, F_HOMED = 4, F_STOPPED = 8, F_MANUAL = 16 };
+enum { A_NONE, A_ENCODER_DISAGREES, A_CHECK_BITS };
+
+uint16_t crc16(const uint8_t *data, uint8_t n);
+
+/* The frame parser: feed bytes one by one; returns 1 when a checked frame is in
+ * *frame (frame[2] = SEQ, frame[3] = TYPE, payload from frame[4], length frame[1]). */
+typedef struct {
+    uint8_t buf[MAX_FRAME];
+    uint8_t n;
+} parser_t;
+uint8_t parser_feed(parser_t *p, uint8_t byte, uint8_t *frame);
+
+/* The reliable link's sender and receiver state. */
+typedef struct {
+    uint8_t next_seq, expected;
+    uint8_t unacked_n;                      /* frames in flight, oldest first */
+    uint8_t unacked[WINDOW][MAX_FRAME];
+    uint8_t pending_n, pending_head;        /* queued, waiting for window room */
+    uint8_t pending[12][MAX_PAYLOAD + 2];   /* [0] = type, [1] = payload length */
+    uint32_t last_progress, last_resend;
+    uint16_t resends;
+} link_t;
+
+void link_reset(link_t *l, uint8_t send_seq, uint8_t expected, uint32_t now);
+uint8_t link_send(link_t *l, uint8_t type, const uint8_t *payload, uint8_t n, uint32_t now);
+void link_control(uint8_t seq, uint8_t type, const uint8_t *payload, uint8_t n);
+void link_on_ack(link_t *l, uint8_t ack, uint32_t now);
+void link_poll(link_t *l, uint32_t now);
+
+/* Provided by main.c: write bytes to the UART. */
+void uart_write(const uint8_t *data, uint8_t n);
+
+#endif

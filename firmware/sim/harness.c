@@ -1,0 +1,364 @@
+/* The simulated board for crplan's firmware: the firmware's own .elf in simavr's
+ * ATmega2560, with the machine around it, counted independently of the firmware:
+ *
+ * - STEP pulses per motor from PORTA's pin changes (PA0..3, direction from PA4..7);
+ *   shafts turn with them, less the pulses a lost-steps fault swallows;
+ * - activations from the moving LED (PB7) rising, their motor from the next pulse;
+ * - the AMT22 encoders' SPI words (with their check bits) for the shaft positions,
+ *   selected by PORTC's chip selects (PC0..3);
+ * - the UART bridged to a pseudo-terminal, with byte faults (flip, drop) both ways;
+ * - a reset of the AVR after 35 pulses of the K-th activation.
+ *
+ * Usage: harness FIRMWARE.elf [--start a,b,c,d] [--seed S] [--uart-corrupt P]
+ *        [--uart-drop P] [--lost-steps MOTOR:K:N] [--reset K]
+ *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..3; X = 0: flat out)
+ * Prints "pty /dev/pts/N" on stdout; then answers "stats" on stdin with one JSON line,
+ * and exits on "quit" or end of input.
+ */
+#define _GNU_SOURCE
+#include <fcntl.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "avr_ioport.h"
+#include "avr_spi.h"
+#include "avr_uart.h"
+#include "sim_avr.h"
+#include "sim_elf.h"
+
+#define MOTORS 4
+#define FAULT_AFTER_PULSES 35
+
+static avr_t *avr;
+static int pty_master;
+static unsigned long long rng_state = 88172645463325252ULL;
+static double p_corrupt, p_drop, speed = 1.0;
+static int lost_motor = -1, lost_k, lost_n, reset_k, misread_motor = -1, misread_k;
+
+static long pulses[MOTORS], shaft[MOTORS], activations[MOTORS], total_activations, boots = 1;
+static int dir[MOTORS], step_level[MOTORS];
+static int new_activation, act_pulses, lost_left, reset_pending, fault_armed, misread_next[MOTORS];
+static int cs_motor = -1, spi_index;
+static unsigned spi_word;
+
+static unsigned char to_avr[4096];
+static int to_avr_n, xon = 1;
+static avr_irq_t *uart_in, *spi_in;
+
+static double uniform(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (rng_state >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* A byte on the wire: dropped (-1), maybe with one bit flipped. */
+static int wire(int byte)
+{
+    if (p_drop == 0 && p_corrupt == 0)
+        return byte;
+    double r = uniform();
+    if (r < p_drop)
+        return -1;
+    if (r < p_drop + p_corrupt)
+        byte ^= 1 << (int)(uniform() * 8);
+    return byte;
+}
+
+/* ------------------------------------------------------------------ AMT22 */
+static int parity(unsigned w, int start)
+{
+    int p = 0;
+    for (int bit = start; bit < 14; bit += 2)
+        p ^= (w >> bit) & 1;
+    return p;
+}
+
+static unsigned amt22_word(long steps)
+{
+    long counts = (long)floor(steps * 4096.0 / 800.0 + 0.5);
+    counts = ((counts % 4096) + 4096) % 4096;
+    unsigned body = (unsigned)counts << 2;
+    return ((1u ^ parity(body, 1)) << 15) | ((1u ^ parity(body, 0)) << 14) | body;
+}
+
+/* ------------------------------------------------------------------ pins */
+static void on_step(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    int m = (int)(long)param;
+    int rising = value && !step_level[m];
+    step_level[m] = value != 0;
+    if (!rising)
+        return;
+    if (new_activation) {
+        new_activation = 0;
+        activations[m]++;
+        total_activations++;
+        act_pulses = 0;
+        lost_left = (m == lost_motor && activations[m] == lost_k) ? lost_n : 0;
+        fault_armed = total_activations == reset_k;
+        if (m == misread_motor && activations[m] == misread_k)
+            misread_next[m] = 1;
+    }
+    pulses[m]++;
+    act_pulses++;
+    if (lost_left > 0)
+        lost_left--;
+    else
+        shaft[m] += dir[m];
+    if (fault_armed && act_pulses == FAULT_AFTER_PULSES)
+        reset_pending = 1;
+}
+
+static void on_dir(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    dir[(int)(long)param] = value ? 1 : -1;
+}
+
+static void on_led(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)param;
+    if (value)
+        new_activation = 1;
+    else if (fault_armed && act_pulses < FAULT_AFTER_PULSES)
+        reset_pending = 1; /* shorter than 35 pulses: at its last one */
+    if (!value)
+        fault_armed = fault_armed && !reset_pending ? 0 : fault_armed;
+}
+
+static void on_cs(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    int m = (int)(long)param;
+    if (!value) {
+        cs_motor = m;
+        spi_index = 0;
+        spi_word = amt22_word(shaft[m]);
+        if (misread_next[m]) {
+            misread_next[m] = 0;
+            spi_word ^= 1 << 7;
+        }
+    } else if (cs_motor == m) {
+        cs_motor = -1;
+    }
+}
+
+static void on_spi(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)value;
+    (void)param;
+    unsigned reply = 0xFF;
+    if (cs_motor >= 0)
+        reply = spi_index++ == 0 ? spi_word >> 8 : spi_word & 0xFF;
+    avr_raise_irq(spi_in, reply);
+}
+
+/* ------------------------------------------------------------------ UART */
+static void on_uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)param;
+    int b = wire((int)value);
+    if (b >= 0) {
+        unsigned char c = (unsigned char)b;
+        if (write(pty_master, &c, 1) < 0) { /* the host is not there: the byte is lost */ }
+    }
+}
+
+static void on_xon(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq; (void)value; (void)param;
+    xon = 1;
+}
+
+static void on_xoff(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq; (void)value; (void)param;
+    xon = 0;
+}
+
+static void feed_avr(void)
+{
+    int i = 0;
+    while (xon && i < to_avr_n)
+        avr_raise_irq(uart_in, to_avr[i++]);
+    memmove(to_avr, to_avr + i, to_avr_n - i);
+    to_avr_n -= i;
+}
+
+/* ------------------------------------------------------------------ set-up */
+static void connect_pins(void)
+{
+    for (long m = 0; m < MOTORS; m++) {
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'),
+                                              IOPORT_IRQ_PIN0 + m), on_step, (void *)m);
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'),
+                                              IOPORT_IRQ_PIN0 + 4 + m), on_dir, (void *)m);
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('C'),
+                                              IOPORT_IRQ_PIN0 + m), on_cs, (void *)m);
+    }
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), IOPORT_IRQ_PIN0 + 7),
+                            on_led, NULL);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_SPI_GETIRQ(0), SPI_IRQ_OUTPUT),
+                            on_spi, NULL);
+    spi_in = avr_io_getirq(avr, AVR_IOCTL_SPI_GETIRQ(0), SPI_IRQ_INPUT);
+    uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
+                            on_uart_out, NULL);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON),
+                            on_xon, NULL);
+    avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
+                            on_xoff, NULL);
+    uint32_t flags = 0;
+    avr_ioctl(avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+    flags &= ~(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
+    avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+}
+
+static int open_pty(void)
+{
+    int fd = posix_openpt(O_RDWR | O_NOCTTY);
+    if (fd < 0 || grantpt(fd) || unlockpt(fd))
+        return -1;
+    struct termios t;
+    int slave = open(ptsname(fd), O_RDWR | O_NOCTTY);
+    tcgetattr(slave, &t);
+    cfmakeraw(&t);
+    tcsetattr(slave, TCSANOW, &t);
+    /* keep the slave open: the master never sees a hang-up between host connections */
+    fcntl(fd, F_SETFL, O_NONBLOCK);
+    printf("pty %s\n", ptsname(fd));
+    fflush(stdout);
+    return fd;
+}
+
+static void parse_args(int argc, char **argv)
+{
+    for (int i = 2; i + 1 < argc; i += 2) {
+        const char *k = argv[i], *v = argv[i + 1];
+        if (!strcmp(k, "--start"))
+            sscanf(v, "%ld,%ld,%ld,%ld", &shaft[0], &shaft[1], &shaft[2], &shaft[3]);
+        else if (!strcmp(k, "--seed"))
+            rng_state ^= strtoull(v, NULL, 10) * 0x9E3779B97F4A7C15ULL;
+        else if (!strcmp(k, "--uart-corrupt"))
+            p_corrupt = atof(v);
+        else if (!strcmp(k, "--uart-drop"))
+            p_drop = atof(v);
+        else if (!strcmp(k, "--lost-steps"))
+            sscanf(v, "%d:%d:%d", &lost_motor, &lost_k, &lost_n);
+        else if (!strcmp(k, "--reset"))
+            reset_k = atoi(v);
+        else if (!strcmp(k, "--encoder-misread"))
+            sscanf(v, "%d:%d", &misread_motor, &misread_k);
+        else if (!strcmp(k, "--speed"))
+            speed = atof(v);
+    }
+    if (!rng_state)
+        rng_state = 1;
+}
+
+static void stats(void)
+{
+    printf("{\"pulses\": [%ld, %ld, %ld, %ld], \"shaft\": [%ld, %ld, %ld, %ld], "
+           "\"activations\": [%ld, %ld, %ld, %ld], \"boots\": %ld, \"seconds\": %.6f}\n",
+           pulses[0], pulses[1], pulses[2], pulses[3], shaft[0], shaft[1], shaft[2], shaft[3],
+           activations[0], activations[1], activations[2], activations[3], boots,
+           (double)avr->cycle / avr->frequency);
+    fflush(stdout);
+}
+
+static double wall(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: harness FIRMWARE.elf [options]\n");
+        return 2;
+    }
+    elf_firmware_t fw;
+    memset(&fw, 0, sizeof fw);
+    if (elf_read_firmware(argv[1], &fw)) {
+        fprintf(stderr, "harness: cannot read %s\n", argv[1]);
+        return 2;
+    }
+    parse_args(argc, argv);
+    avr = avr_make_mcu_by_name("atmega2560");
+    if (!avr) {
+        fprintf(stderr, "harness: simavr has no atmega2560\n");
+        return 2;
+    }
+    avr_init(avr);
+    avr_load_firmware(avr, &fw);
+    avr->frequency = 16000000;
+    connect_pins();
+    pty_master = open_pty();
+    if (pty_master < 0)
+        return 2;
+    fcntl(0, F_SETFL, O_NONBLOCK);
+    double t0 = wall();
+    char line[64];
+    int line_n = 0;
+    for (;;) {
+        for (int i = 0; i < 2000; i++) {
+            int state = avr_run(avr);
+            if (state == cpu_Done || state == cpu_Crashed) {
+                fprintf(stderr, "harness: the AVR stopped (state %d)\n", state);
+                return 1;
+            }
+            if (reset_pending) {
+                reset_pending = fault_armed = 0;
+                avr_reset(avr);
+                boots++;
+                to_avr_n = 0;
+                xon = 1;
+            }
+        }
+        unsigned char buf[256];
+        ssize_t n = read(pty_master, buf, sizeof buf);
+        for (ssize_t i = 0; i < n && to_avr_n < (int)sizeof to_avr; i++) {
+            int b = wire(buf[i]);
+            if (b >= 0)
+                to_avr[to_avr_n++] = (unsigned char)b;
+        }
+        feed_avr();
+        char c;
+        ssize_t got;
+        while ((got = read(0, &c, 1)) == 1) {
+            if (c != '\n' && line_n < (int)sizeof line - 1) {
+                line[line_n++] = c;
+                continue;
+            }
+            line[line_n] = 0;
+            line_n = 0;
+            if (!strcmp(line, "stats"))
+                stats();
+            else if (!strcmp(line, "quit"))
+                return 0;
+        }
+        if (got == 0)
+            return 0; /* the host closed our stdin: it is gone */
+        if (speed > 0) {
+            double ahead = (double)avr->cycle / avr->frequency / speed - (wall() - t0);
+            if (ahead > 0.002) {
+                struct timespec ts = {0, (long)(ahead * 1e9)};
+                nanosleep(&ts, NULL);
+            }
+        }
+    }
+}

@@ -342,7 +342,7 @@ static uint8_t cmd_clear(void)
 
 static void send_state(uint8_t seq)
 {
-    uint8_t p[24];
+    uint8_t p[26];
     int16_t enc[MOTORS];
     read_all(enc);
     p[0] = seq;
@@ -358,6 +358,7 @@ static void send_state(uint8_t seq)
     sei();
     for (uint8_t m = 0; m < MOTORS; m++)
         put16(p + 16 + 2 * m, (uint16_t)enc[m]);
+    put16(p + 24, link.resends);
     send(T_STATE, p, sizeof p);
 }
 

@@ -1,9 +1,9 @@
 """The board's behaviour through the protocol: a conformance suite.
 
 Every test drives a board only through :class:`BoardDriver` (the protocol), and reads the
-harness's independent counts (STEP pulses, shafts, activations started) from
-``board.machine``. It runs against each board in ``BOARDS``; the Python board is always
-there (the firmware in simavr is not built yet).
+harness's independent counts (STEP pulses, shafts, activations started). It runs against
+each board in ``BOARDS``: the Python board, and the firmware in simavr (skipped, with the
+reason, where ``make firmware`` could not build it).
 """
 
 from __future__ import annotations
@@ -14,22 +14,33 @@ from crplan.hardware import protocol as P
 from crplan.hardware.driver import BoardDriver
 from crplan.hardware.errors import BoardReset, HardwareError
 from crplan.hardware.ports import open_port
+from crplan.hardware.simavr_board import unavailable
 
-BOARDS = ["python"]
+BOARDS = ["python", "firmware"]
 START = [0, 70, -140, 350]
+URLS = {"python": "sim://?seed=3&", "firmware": "simavr://?seed=3&"}
 
 
 class Board:
-    """A driver on a fresh board, plus the board's harness counts."""
+    """A driver on a fresh board, plus the harness's counts (not the firmware's)."""
 
     def __init__(self, kind: str, faults: str = "") -> None:
+        if kind == "firmware" and unavailable():
+            pytest.skip(f"the simavr board cannot run here: {unavailable()}")
         self.kind = kind
-        self.port = open_port(f"sim://?seed=3&{faults}", start=START)
+        self.port = open_port(URLS[kind] + faults, start=START)
         self.driver = BoardDriver(self.port).connect()
 
+    def counts(self) -> dict:
+        return self.port.harness_counts()
+
     @property
-    def machine(self):
-        return self.port.machine
+    def pulses(self) -> list[int]:
+        return self.counts()["pulses"]
+
+    @property
+    def shaft(self) -> list[int]:
+        return self.counts()["shaft"]
 
     def move(self, act: int, motor: int, steps: int) -> int:
         return self.driver.command("MOVE", act=act, motor=motor, steps=steps)
@@ -38,16 +49,33 @@ class Board:
         self.driver.wait_for(lambda: act in self.driver.done, f"DONE {act}", timeout=30)
         return self.driver.done[act]
 
+    def close(self) -> None:
+        self.driver.close()
+
 
 @pytest.fixture(params=BOARDS)
-def board(request):
-    b = Board(request.param)
+def kind(request):
+    return request.param
+
+
+@pytest.fixture
+def board(kind):
+    b = Board(kind)
     yield b
-    b.driver.close()
+    b.close()
 
 
-def make(kind: str, faults: str) -> Board:
-    return Board(kind, faults)
+@pytest.fixture
+def make(kind):
+    made = []
+
+    def _make(faults: str) -> Board:
+        made.append(Board(kind, faults))
+        return made[-1]
+
+    yield _make
+    for b in made:
+        b.close()
 
 
 def test_status_reads_the_encoders(board):
@@ -64,8 +92,8 @@ def test_moves_need_homing_then_report_encoders(board):
     report = board.finish(2)
     assert report["result"] == P.DONE_OK and report["steps"] == 70
     assert [report[f"enc{i}"] for i in range(4)] == [70, 70, -140, 350]
-    assert board.machine.pulses == [70, 0, 0, 0]
-    assert board.machine.shaft == [70, 70, -140, 350]
+    assert board.pulses == [70, 0, 0, 0]
+    assert board.shaft == [70, 70, -140, 350]
 
 
 def test_range_enforced_on_the_queued_target(board):
@@ -75,7 +103,7 @@ def test_range_enforced_on_the_queued_target(board):
     assert board.move(3, 1, 100) == P.E_RANGE  # 270 + 100 queued beyond +350
     assert board.move(4, 1, 80) == P.OK  # exactly 350
     board.finish(4)
-    assert board.machine.shaft[1] == 350 and board.machine.pulses[1] == 280
+    assert board.shaft[1] == 350 and board.pulses[1] == 280
 
 
 def test_one_motor_at_a_time_in_order(board):
@@ -88,14 +116,14 @@ def test_one_motor_at_a_time_in_order(board):
     assert [done[a]["enc1"] for a in (1, 2, 3)] == [70, 35, 35]
 
 
-def test_lost_steps_latch_an_alarm_cleared_only_after_homing():
-    b = make("python", "lost-steps=1:1:1:20")
+def test_lost_steps_latch_an_alarm_cleared_only_after_homing(make):
+    b = make("lost-steps=1:1:1:20")
     b.driver.home()
     assert b.move(1, 0, 70) == P.OK and b.move(2, 1, 70) == P.OK
     report = b.finish(1)
     assert report["result"] == P.DONE_ALARM and report["enc0"] == 50
     assert b.finish(2)["result"] == P.DONE_CANCELLED  # the queue is dropped
-    assert b.machine.pulses == [70, 0, 0, 0]
+    assert b.pulses == [70, 0, 0, 0]
     assert b.driver.status()["alarm"] == P.ALARMS[P.A_ENCODER_DISAGREES]
     assert b.move(3, 0, 10) == P.E_ALARM
     assert b.driver.command("CLEAR") == P.E_NOT_HOMED
@@ -105,8 +133,8 @@ def test_lost_steps_latch_an_alarm_cleared_only_after_homing():
     assert b.move(4, 0, 10) == P.OK and b.finish(4)["result"] == P.DONE_OK
 
 
-def test_encoder_check_bits():
-    b = make("python", "encoder-misread=1:2:1")
+def test_encoder_check_bits(make):
+    b = make("encoder-misread=1:2:1")
     b.driver.home()
     b.move(1, 1, 35)
     assert b.finish(1)["result"] == P.DONE_ALARM
@@ -117,19 +145,19 @@ def test_stop_halts_now_and_drops_the_queue(board):
     board.driver.home()
     for act in (1, 2, 3):
         board.move(act, 0, 100 if act == 1 else -10)
-    board.driver.wait_for(lambda: board.machine.pulses[0] >= 20, "motion", timeout=5)
+    board.driver.wait_for(lambda: board.pulses[0] >= 20, "motion", timeout=10)
     board.driver.stop()
     first = board.finish(1)
     assert first["result"] == P.DONE_STOPPED and 20 <= first["steps"] < 100
     assert board.finish(3)["result"] == P.DONE_CANCELLED
-    assert board.machine.shaft[0] == first["steps"] == board.machine.pulses[0]
+    assert board.shaft[0] == first["steps"] == board.pulses[0]
     assert board.move(4, 0, 5) == P.E_STOPPED
     board.driver.clear()
     assert board.move(5, 0, 5) == P.OK
 
 
-def test_reset_is_seen_and_the_session_reopened():
-    b = make("python", "reset=1")
+def test_reset_is_seen_and_the_session_reopened(make):
+    b = make("reset=1")
     b.driver.home()
     b.move(1, 2, 140)
     with pytest.raises(BoardReset):
@@ -137,21 +165,24 @@ def test_reset_is_seen_and_the_session_reopened():
     b.driver.connect()
     st = b.driver.status()
     assert st["boot"] == 2 and not st["homed"] and not st["moving"]
-    assert st["encoders"][2] == -140 + 35 == b.machine.shaft[2]  # reset after 35 pulses
+    assert st["encoders"][2] == -140 + 35 == b.shaft[2]  # reset after 35 pulses
 
 
 @pytest.mark.parametrize("faults", ["uart-corrupt=0.03", "uart-drop=0.03",
                                     "uart-corrupt=0.03&uart-drop=0.03"])
-def test_each_command_runs_once_over_a_bad_line(faults):
-    b = make("python", faults)
+def test_each_command_runs_once_over_a_bad_line(make, kind, faults):
+    b = make(faults)
     b.driver.home()
     for act in range(1, 13):
         assert b.move(act, (act - 1) // 2 % 4, -10 if act % 2 else 10) == P.OK
     b.finish(12)
-    assert b.machine.executions == {act: 1 for act in range(1, 13)}
+    counts = b.counts()
+    if kind == "python":  # the Python board counts activations per id
+        assert counts["executions"] == {act: 1 for act in range(1, 13)}
+    assert sum(counts["activations"]) == 12 and sum(counts["pulses"]) == 120
     assert b.driver.duplicates == 0 and sorted(b.driver.done) == list(range(1, 13))
-    assert b.machine.shaft == START and b.driver.status()["encoders"] == START
-    assert b.driver.link.resends + b.machine.firmware.link.resends > 0
+    assert counts["shaft"] == START and b.driver.status()["encoders"] == START
+    assert b.driver.link.resends > 0
 
 
 def test_refuses_bad_commands(board):

@@ -24,6 +24,7 @@ from crplan.hardware.execution import (
     positions_along,
 )
 from crplan.hardware.ports import open_port
+from crplan.hardware.simavr_board import unavailable
 from crplan.wear import intent_log
 from crplan.wear.store import WearStore
 
@@ -37,8 +38,22 @@ GOAL_STEPS = [[70, 350], [-140, 350]]
 PLANNED = [[280, 490], [0, 210]]
 
 
-def demo(tmp_path, capsys, *extra: str, db: str = "f.db") -> tuple[int, dict]:
-    code = main([*DEMO, "--db", str(tmp_path / db), *extra])
+@pytest.fixture(params=["python", "firmware"])
+def board(request):
+    """The board a demo runs on (the firmware's skipped, with the reason, where it could
+    not be built)."""
+    if request.param == "firmware" and unavailable():
+        pytest.skip(f"the simavr board cannot run here: {unavailable()}")
+    return request.param
+
+
+def demo(tmp_path, capsys, *extra: str, db: str = "f.db", board: str = "python"
+         ) -> tuple[int, dict]:
+    args = [*DEMO, "--db", str(tmp_path / db), *extra]
+    if board == "firmware":
+        args = [a if a != "python" else "firmware" for a in args]
+        args += ["--port", "simavr://?seed=1&speed=2"]
+    code = main(args)
     out = capsys.readouterr().out
     return code, json.loads(out) if out.strip() else {}
 
@@ -84,9 +99,9 @@ def test_plan_edges_follow_the_motor_tables(env1):
 
 
 # ------------------------------------------------------------------ the demo
-def test_demo_without_faults(tmp_path, capsys):
-    code, d = demo(tmp_path, capsys)
-    assert code == 0 and d["board"] == "python"
+def test_demo_without_faults(tmp_path, capsys, board):
+    code, d = demo(tmp_path, capsys, board=board)
+    assert code == 0 and d["board"] == board
     assert d["planned_steps"] == d["pulses"] == d["recorded_steps"] == PLANNED
     assert d["encoders"] == GOAL_STEPS and d["paths"] == PATHS
     assert d["alarms"] == [] and d["duplicates"] == 0 and d["resends"] == 0
@@ -101,16 +116,17 @@ def test_demo_without_faults(tmp_path, capsys):
 
 @pytest.mark.parametrize("faults", [["uart-corrupt=0.02"], ["uart-drop=0.02"],
                                     ["uart-corrupt=0.02", "uart-drop=0.02"]])
-def test_demo_over_a_bad_line(tmp_path, capsys, faults):
-    code, d = demo(tmp_path, capsys, *[x for f in faults for x in ("--fault", f)])
+def test_demo_over_a_bad_line(tmp_path, capsys, faults, board):
+    code, d = demo(tmp_path, capsys, *[x for f in faults for x in ("--fault", f)],
+                   board=board)
     assert code == 0
     assert d["planned_steps"] == d["pulses"] == d["recorded_steps"] == PLANNED
     assert d["encoders"] == GOAL_STEPS and d["alarms"] == []
     assert d["duplicates"] == 0 and d["resends"] > 0
 
 
-def test_demo_lost_steps_alarm_and_abort(tmp_path, capsys):
-    code, d = demo(tmp_path, capsys, "--fault", "lost-steps=1:2:2:20")
+def test_demo_lost_steps_alarm_and_abort(tmp_path, capsys, board):
+    code, d = demo(tmp_path, capsys, "--fault", "lost-steps=1:2:2:20", board=board)
     assert code == 0 and d["moves_aborted"] == 1 and d["moves_executed"] == 2
     (alarm,) = d["alarms"]
     assert (alarm["section"], alarm["motor"], alarm["activation"]) == (1, 2, 3)
@@ -149,8 +165,8 @@ def test_no_move_after_an_alarm_until_cleared(tmp_path, capsys):
         assert intent_log.positions(store, "R") == out["encoders"]
 
 
-def test_demo_board_reset_mid_move(tmp_path, capsys):
-    code, d = demo(tmp_path, capsys, "--fault", "reset=3")
+def test_demo_board_reset_mid_move(tmp_path, capsys, board):
+    code, d = demo(tmp_path, capsys, "--fault", "reset=3", board=board)
     assert code == 0 and d["moves_aborted"] == 1 and d["alarms"] == []
     # the reset came after 35 pulses of activation 3 (motor 2 of section 1, +350 steps)
     assert d["pulses"] == [[140, 140 + 35], [0, 0]]
@@ -159,6 +175,14 @@ def test_demo_board_reset_mid_move(tmp_path, capsys):
     with WearStore.open(tmp_path / "f.db") as store:
         assert intent_log.positions(store, "R") == [-70, 35, -140, 140]
         assert store.motor_steps("R").tolist() == d["recorded_steps"]
+
+
+def test_demo_encoder_check_bits(tmp_path, capsys, board):
+    code, d = demo(tmp_path, capsys, "--fault", "encoder-misread=1:1:1", board=board)
+    assert code == 0 and d["moves_aborted"] == 1
+    (alarm,) = d["alarms"]
+    assert alarm["alarm"] == "encoder check bits failed" and alarm["activation"] == 2
+    assert d["recorded_steps"] == d["pulses"] == [[140, 140], [0, 0]]
 
 
 def test_host_killed_mid_move_then_reconciled(tmp_path):

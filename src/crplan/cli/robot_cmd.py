@@ -97,6 +97,15 @@ def _connect(url: str, store: WearStore, robot: str, start: list[int] | None = N
     return driver, Executor(driver, store, robot, envs)
 
 
+def _executed_twice(first: dict[str, Any] | None, last: dict[str, Any] | None) -> int:
+    """Activations the board started more than once between two harness counts (the
+    Python board counts them per activation id; the simavr harness cannot)."""
+    if not first or not last or "executions" not in last:
+        return 0
+    return sum(max(0, c - first["executions"].get(act, 0) - 1)
+               for act, c in last["executions"].items())
+
+
 def _split(values: list[int], sections: int) -> list[list[int]]:
     return [values[2 * k:2 * k + 2] for k in range(sections)]
 
@@ -182,9 +191,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from crplan.hardware.faults import parse_faults
     from crplan.wear.store import WearStore
 
-    if args.board == "firmware":
-        raise ParameterError("board 'firmware' (the C firmware in simavr) is not built in "
-                             "this version: use --board python")
     faults = parse_faults(args.fault)  # checked before anything is created
     spec = environment_spec(args)
     if spec.sections > 2:
@@ -200,20 +206,20 @@ def cmd_demo(args: argparse.Namespace) -> int:
             raise ParameterError(f"--start {args.start}: robot {args.robot!r} is at "
                                  f"{list(pose)} in {args.db!r}")
         envs = genv.sections
-        url = args.port or f"sim://demo?seed={args.seed}"
+        url = args.port or (f"sim://demo?seed={args.seed}" if args.board == "python"
+                            else f"simavr://?seed={args.seed}")
         url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
         driver, executor = _connect(url, store, args.robot,
                                     start=grid_positions(envs, pose)[0] + [0, 0] * (2 - len(envs)))
-        machine = getattr(driver.port, "machine", None)
+        counts = getattr(driver.port, "harness_counts", None)
         try:
             driver.home()
             executor.reconcile()
-            pulses0 = list(machine.pulses) if machine else None
-            if machine:
-                machine.executions.clear()
+            first = counts() if counts else None
             before = store.motor_steps(args.robot)
             done = _plan_and_execute(args, executor)
             final = driver.status()
+            last = counts() if counts else None
         finally:
             driver.close()
         outcome = done["outcome"]
@@ -225,14 +231,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
             "moves_executed": outcome.completed_activations,
             "moves_aborted": int(outcome.aborted),
             "planned_steps": Progress(len(edges)).steps(edges, n).tolist(),
-            "pulses": None if machine is None else _split(
-                [a - b for a, b in zip(machine.pulses, pulses0 or [])], n),
+            "pulses": None if not (first and last) else _split(
+                [a - b for a, b in zip(last["pulses"], first["pulses"])], n),
             "encoders": _split(final["encoders"], n),
             "recorded_steps": (store.motor_steps(args.robot) - before).tolist(),
             "alarms": outcome.alarms,
-            "resends": driver.link.resends + (machine.firmware.link.resends if machine else 0),
-            "duplicates": driver.duplicates + (sum(c - 1 for c in machine.executions.values())
-                                               if machine else 0),
+            "resends": driver.link.resends + final["board_resends"],
+            "duplicates": driver.duplicates + _executed_twice(first, last),
             "paths": done["paths"], "reason": outcome.reason,
         }
     emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])

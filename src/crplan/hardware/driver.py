@@ -42,7 +42,6 @@ class BoardDriver:
         self.done: dict[int, dict[str, int]] = {}
         self.duplicates = 0
         self.manual: list[dict[str, int]] = []
-        self.board_resends = 0  # not visible from here; the Python board's own count
 
     # ------------------------------------------------------------- link
     def _control(self, frame: P.Frame) -> None:
@@ -154,6 +153,7 @@ class BoardDriver:
             "boot": v["boot"], "last_act": v["last_act"],
             "positions": [v[f"pos{i}"] for i in range(P.MOTORS)],
             "encoders": [v[f"enc{i}"] for i in range(P.MOTORS)],
+            "board_resends": v["resends"],
         }
 
     def wait_idle(self, timeout: float = 60.0) -> dict[str, Any]:

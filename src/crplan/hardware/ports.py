@@ -1,6 +1,6 @@
 """Ports by URL: ``sim://...`` (the Python board, :mod:`crplan.hardware.sim_board`),
-``simavr://...`` (the firmware in simavr; not built yet), anything else a serial device
-or a pyserial URL (``/dev/ttyACM0``, ``COM3``, ``socket://host:port``, ``loop://``).
+``simavr://...`` (the firmware in simavr, :mod:`crplan.hardware.simavr_board`), anything
+else a serial device or a pyserial URL (``/dev/ttyACM0``, ``COM3``, ``socket://host:port``, ``loop://``).
 
 A port offers ``write(bytes)``, ``read(timeout) -> bytes`` (returns as soon as bytes
 arrive), ``now()`` (its clock: simulated for ``sim://``), ``new_nonce()`` and ``close()``.
@@ -72,6 +72,7 @@ def open_port(url: str, start: Sequence[int] | None = None) -> Port:
 
         return SimPort.open(url, start)
     if url.startswith("simavr:"):
-        raise HardwareError(f"port {url!r}: the simavr board is not built in this version "
-                            f"(use sim:// or a serial device)")
+        from crplan.hardware.simavr_board import SimavrPort  # noqa: PLC0415
+
+        return SimavrPort(url, start)
     return SerialPort(url)

@@ -124,7 +124,8 @@ MESSAGES: tuple[Message, ...] = (
     Message(0x03, "NOSESSION", (("boot", "H"),), sequenced=False),
     Message(0x20, "REPLY", (("cmd", "B"), ("code", "B"))),
     Message(0x21, "STATE", (("cmd", "B"), ("flags", "B"), ("alarm", "B"), ("free", "B"),
-                            ("boot", "H"), ("last_act", "H"), *_COMMANDED, *_POSITIONS)),
+                            ("boot", "H"), ("last_act", "H"), *_COMMANDED, *_POSITIONS,
+                            ("resends", "H"))),
     Message(0x22, "DONE", (("act", "H"), ("result", "B"), ("steps", "h"), *_POSITIONS)),
     Message(0x23, "MANUAL", (("motor", "B"), ("steps", "h"), *_POSITIONS)),
 )

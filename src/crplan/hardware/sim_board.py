@@ -30,6 +30,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 from urllib.parse import parse_qsl, urlsplit
 
 import numpy as np
@@ -154,7 +155,7 @@ class Firmware:
                        free=QUEUE - len(self.queue), boot=self.boot, last_act=self.last_act,
                        **{f"pos{i}": p for i, p in enumerate(self.pos)},
                        **{f"enc{i}": UNREADABLE if e is None else e
-                          for i, e in enumerate(enc)})
+                          for i, e in enumerate(enc)}, resends=self.link.resends & 0xFFFF)
 
     # ------------------------------------------------------------- commands
     def read_encoders(self) -> list[int | None]:
@@ -436,6 +437,13 @@ class SimPort:
         """Deterministic (a run is the same run every time), never the last session's."""
         last = self.machine.firmware.session or 0
         return (last * 31 + 7) % 0xFFFF + 1
+
+    def harness_counts(self) -> dict[str, Any]:
+        """STEP pulses, shafts, activations started per act id (the machine's own)."""
+        m = self.machine
+        return {"pulses": list(m.pulses), "shaft": list(m.shaft), "boots": m.boots,
+                "activations": list(m.activations), "executions": dict(m.executions),
+                "seconds": m.time}
 
     def kill_host(self) -> None:
         """The ``host-kill`` fault: this process dies as a SIGKILLed host would."""

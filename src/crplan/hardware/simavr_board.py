@@ -1,0 +1,105 @@
+"""The firmware's own ``.elf`` in simavr's ATmega2560 (``simavr://`` ports).
+
+``firmware/build/harness`` (``make firmware``) runs the firmware with the machine around
+it -- STEP pulses counted from the pins, AMT22 answers on SPI, the UART on a
+pseudo-terminal with faults, resets -- and this port talks to it through that terminal
+with pyserial, on the wall clock, as to a real board. URL:
+``simavr://[?seed=S&speed=X&start=P0,P1,P2,P3&FAULT=VALUE...]`` (faults as in
+:mod:`crplan.hardware.faults`, except ``host-kill``; ``speed``: simulated seconds per
+wall-clock second, 1 by default, 0 as fast as it runs).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+from urllib.parse import parse_qsl, urlsplit
+
+from crplan.hardware.errors import HardwareError
+from crplan.hardware.faults import parse_faults
+from crplan.hardware.ports import SerialPort
+
+
+def firmware_dir() -> Path:
+    """Where the firmware was built: ``$CRPLAN_FIRMWARE_DIR`` or the checkout's."""
+    env = os.environ.get("CRPLAN_FIRMWARE_DIR")
+    return Path(env) if env else Path(__file__).resolve().parents[3] / "firmware"
+
+
+def unavailable() -> str | None:
+    """Why the simavr board cannot run here (``None``: it can)."""
+    build = firmware_dir() / "build"
+    for name in ("harness", "crplan.elf"):
+        if not (build / name).exists():
+            return (f"{build / name} is missing: run 'make firmware' (needs gcc-avr, avr-libc, "
+                    f"simavr, libsimavr-dev)")
+    return None
+
+
+class SimavrPort(SerialPort):
+    """The harness's pseudo-terminal, and the harness's own counts."""
+
+    def __init__(self, url: str, start: Sequence[int] | None = None) -> None:
+        why = unavailable()
+        if why:
+            raise HardwareError(f"port {url!r}: {why}")
+        query = dict(parse_qsl(urlsplit(url).query))
+        args = ["--seed", query.pop("seed", "0"), "--speed", query.pop("speed", "1")]
+        if "start" in query:
+            start = [int(x) for x in query.pop("start").split(",")]
+        if start is not None:
+            args += ["--start", ",".join(str(int(s)) for s in start)]
+        faults = parse_faults(f"{k}={v}" for k, v in query.items())
+        if faults.host_kill is not None or len(faults.lost_steps) > 1 \
+                or len(faults.encoder_misread) > 1:
+            raise HardwareError(f"port {url!r}: the simavr board takes no host-kill and at "
+                                f"most one lost-steps and one encoder-misread fault")
+        if faults.uart_corrupt:
+            args += ["--uart-corrupt", str(faults.uart_corrupt)]
+        if faults.uart_drop:
+            args += ["--uart-drop", str(faults.uart_drop)]
+        for m, k, n in faults.lost_steps:
+            args += ["--lost-steps", f"{m}:{k}:{n}"]
+        for m, k in faults.encoder_misread:
+            args += ["--encoder-misread", f"{m}:{k}"]
+        if faults.reset is not None:
+            args += ["--reset", str(faults.reset)]
+        build = firmware_dir() / "build"
+        self.process = subprocess.Popen(
+            [str(build / "harness"), str(build / "crplan.elf"), *args],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self.process.stdout is not None
+        line = self.process.stdout.readline()
+        while line and not line.startswith("pty "):
+            line = self.process.stdout.readline()  # simavr's own "Loaded ..." lines
+        if not line:
+            raise HardwareError(f"port {url!r}: the simavr harness did not start "
+                                f"(exit {self.process.wait()})")
+        super().__init__(line.split()[1])
+        self.url = url
+
+    def harness_counts(self) -> dict[str, Any]:
+        """STEP pulses, shafts, activations, boots, simulated seconds (the harness's)."""
+        assert self.process.stdin is not None and self.process.stdout is not None
+        self.process.stdin.write("stats\n")
+        self.process.stdin.flush()
+        line = self.process.stdout.readline()
+        while line and not line.startswith("{"):
+            line = self.process.stdout.readline()
+        return dict(json.loads(line))
+
+    def close(self) -> None:
+        super().close()
+        if self.process.poll() is None:
+            assert self.process.stdin is not None
+            self.process.stdin.write("quit\n")
+            self.process.stdin.close()
+            try:
+                self.process.wait(5)
+            except subprocess.TimeoutExpired:  # pragma: no cover
+                self.process.kill()
+                self.process.wait()

@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test bench clean chromium
+.PHONY: run test bench clean chromium firmware avr-tools firmware-for-tests bench-hardware
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -16,7 +16,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/crplan reproduce --out results
 
-test: $(STAMP) chromium
+test: $(STAMP) chromium firmware-for-tests
 	$(BIN)/python -m pytest
 
 # The browser tests drive Debian's chromium (no browser download at run time).
@@ -26,8 +26,26 @@ chromium:
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium \
 	    >/dev/null; }
 
+# The firmware (firmware/: avr-gcc, avr-libc) and its simavr harness (simavr, libsimavr-dev).
+firmware: avr-tools
+	$(MAKE) -C firmware all harness
+
+avr-tools:
+	@command -v avr-gcc >/dev/null 2>&1 && test -f /usr/include/simavr/sim_avr.h || { \
+	  echo "installing Debian's gcc-avr, avr-libc, simavr, libsimavr-dev for the firmware"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gcc-avr \
+	    avr-libc simavr libsimavr-dev >/dev/null; }
+
+# The firmware tests run where it builds; elsewhere they are skipped, saying why.
+firmware-for-tests:
+	@$(MAKE) --no-print-directory firmware >/dev/null 2>&1 || \
+	  echo "firmware not built (no avr-gcc/simavr here): its tests will be skipped"
+
+bench-hardware: $(STAMP) firmware
+	$(BIN)/python -m crplan.hardware.bench
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) results build *.egg-info
+	rm -rf $(VENV) results build *.egg-info firmware/build

@@ -36,7 +36,8 @@ def _round_trips(driver: BoardDriver, n: int) -> dict[str, float]:
         wall.append(time.perf_counter() - t)
         port_clock.append(driver.port.now() - c)
     w, c_ = np.array(wall) * 1e3, np.array(port_clock) * 1e3
-    return {"n": n, "wall_median_ms": float(np.median(w)), "wall_p99_ms": float(np.quantile(w, 0.99)),
+    return {"n": n, "wall_median_ms": float(np.median(w)),
+            "wall_p99_ms": float(np.quantile(w, 0.99)),
             "port_clock_median_ms": float(np.median(c_)),
             "port_clock_p99_ms": float(np.quantile(c_, 0.99))}
 

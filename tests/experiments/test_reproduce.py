@@ -28,11 +28,24 @@ def test_reproduce_quick_writes_every_file(tmp_path, capsys):
     table5 = list(csv.DictReader((out / "table5.csv").open()))
     assert len(table5) == 4 * 15 * 3
     claims = list(csv.DictReader((out / "claims.csv").open()))
-    assert len(claims) == 3 and all(c["verdict"] in ("holds", "does not hold") for c in claims)
+    assert len(claims) == 3 and all(c["verdict"] in ("holds", "does not hold",
+                                                     "not shown (sign test p >= 0.05)")
+                                    for c in claims)
+    assert "sign test p = " in claims[0]["numbers"]
+    paper4 = list(csv.DictReader((out / "table4_paper.csv").open()))
+    assert len(paper4) == 60
+    for r in paper4:  # the exact optimum bounds A* under the paper profile too
+        assert float(r["optimal"]) <= float(r["astar"]) * (1 + 1e-9)
+    replay = list(csv.DictReader((out / "replay.csv").open()))
+    assert len(replay) == 240 and {r["profile"] for r in replay} == {"paper", "default"}
+    table5 = list(csv.DictReader((out / "table5.csv").open()))
+    assert all(float(r["p10_seconds"]) <= float(r["median_seconds"]) <= float(r["p90_seconds"])
+               for r in table5)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["crplan_version"] and manifest["settings"]["seeds"] == [0, 1]
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 7 and "http" not in html
+    pngs = sum(name.endswith(".png") for name in EXPECTED_FILES)
+    assert html.count("data:image/png;base64,") == pngs and "http" not in html
 
 
 def test_same_seeds_same_tables(tmp_path):

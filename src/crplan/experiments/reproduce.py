@@ -28,7 +28,8 @@ EXPECTED_FILES = (
     "table4.csv", "table4_paper.csv", "replay.csv", "paths.csv", "diversity.csv",
     "figs19_20.csv", "table5.csv",
     "table5_summary.csv", "resolution.csv", "claims.csv",
-    "table4.png", "figA1_env1.png", "figA2_env2.png", "fig19_env1.png", "fig20_env2.png",
+    "table4.png", "table4_ratio.png", "figA1_env1.png", "figA1_env1_s4.png", "figA2_env2.png",
+    "figA2_env2_s4.png", "fig19_env1.png", "fig20_env2.png",
     "table5.png", "resolution.png", "report.md", "report.html", "manifest.json",
 )
 
@@ -118,10 +119,16 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     from crplan.plots import experiments as F
 
     F.plot_table4(table4, out / "table4.png")
-    F.plot_appendix_paths(raw4, 1, out / "figA1_env1.png")
-    F.plot_appendix_paths(raw4, 2, out / "figA2_env2.png")
-    F.plot_task_counts(figs, 1, out / "fig19_env1.png")
-    F.plot_task_counts(figs, 2, out / "fig20_env2.png")
+    published = P.paper_paths()
+    for env_kind in (1, 2):
+        for sec, suffix in ((2, ""), (4, "_s4")):
+            F.plot_appendix_paths(raw4, env_kind,
+                                  out / f"figA{env_kind}_env{env_kind}{suffix}.png",
+                                  P.START, P.GOAL, sec, published)
+    F.plot_table4_ratio(table4_paper, out / "table4_ratio.png")
+    seeds = f"{min(settings.seeds)}-{max(settings.seeds)}"
+    F.plot_task_counts(figs, 1, out / "fig19_env1.png", seeds)
+    F.plot_task_counts(figs, 2, out / "fig20_env2.png", seeds)
     F.plot_table5(t5_summary, out / "table5.png")
     F.plot_resolution(resolution, out / "resolution.png")
     manifest: dict[str, Any] = {
@@ -417,7 +424,7 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
               "is shown beside the share of GA runs that reached every section's goal."),
         ("h2", "The paper's claims"),
         ("table", claims),
-        *_paper_blocks(table4_paper, replay),
+        *_paper_blocks(table4_paper, replay, out),
         ("h2", "Optimality gaps (Table 4 task)"),
         ("table", [{"quantity": k, "value": v} for k, v in gaps.items()]),
         ("p", "Gaps are (F - F_best) / F_best. The exact optimum reaches the goal; the GA "
@@ -431,8 +438,10 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
         ("table", short),
         ("h2", "Figs. A1-A2: paths and their diversity"),
         ("table", diversity),
-        ("img", str(out / "figA1_env1.png"), "Fig. A1"),
-        ("img", str(out / "figA2_env2.png"), "Fig. A2"),
+        ("img", str(out / "figA1_env1.png"), "Fig. A1, 2 sections"),
+        ("img", str(out / "figA1_env1_s4.png"), "Fig. A1, 4 sections"),
+        ("img", str(out / "figA2_env2.png"), "Fig. A2, 2 sections"),
+        ("img", str(out / "figA2_env2_s4.png"), "Fig. A2, 4 sections"),
         ("h2", "Figs. 19-20: sequential random tasks, twin robots"),
         ("img", str(out / "fig19_env1.png"), "Fig. 19"),
         ("img", str(out / "fig20_env2.png"), "Fig. 20"),
@@ -451,7 +460,7 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
 
 
 def _paper_blocks(table4_paper: list[dict[str, Any]] | None,
-                  replay: dict[str, dict[str, Any]] | None) -> list:
+                  replay: dict[str, dict[str, Any]] | None, out: Path) -> list:
     """The report's sections on the paper's own numbers: the replay of its published
     paths under both profiles, and Table 4 re-run under the ``paper`` profile."""
     if not table4_paper or not replay:
@@ -467,17 +476,28 @@ def _paper_blocks(table4_paper: list[dict[str, Any]] | None,
               and r["relative_error"] > replay["paper"]["tolerance"]]
     held = s.get("ga_valid_held_out", {})
     tested = s.get("ga_tested", {})
+    replayed = {(r["environment"], r["sections"], r["combination"], r["planner"]):
+                r["replayed_fitness"] for r in replay["paper"]["rows"]}
     reach = []
     for e, sec in P.ROBOTS:
         sel = [r for r in table4_paper if (r["environment"], r["sections"]) == (e, sec)]
+        cheaper = sum(r["astar"] < replayed[(e, sec, r["combination"], "astar")] * (1 - 1e-9)
+                      for r in sel)
+        def share(flags: Any) -> str:
+            return f"{sum(flags)}/{len(sel)}"
+
         reach.append({"environment": e, "sections": sec,
                       "GA runs reaching every goal (paper profile)":
                           statistics.mean(r["ga_reached_share"] for r in sel),
                       "published GA paths reaching every goal":
-                          f"{sum(r['paper_ga_reached'] for r in sel)}/15",
-                      "A* same path as published": f"{sum(r['astar_same_path_as_paper'] for r in sel)}/15",
-                      "A* F within 1 % of the paper's": f"{sum(r['astar_relative_error'] <= 0.01 for r in sel)}/15",
-                      "winner agrees with the paper": f"{sum(r['winner_ours'] == r['winner_paper'] for r in sel)}/15"})
+                          share(r["paper_ga_reached"] for r in sel),
+                      "A* same path as published":
+                          share(r["astar_same_path_as_paper"] for r in sel),
+                      "A* F within 1 % of the paper's":
+                          share(r["astar_relative_error"] <= 0.01 for r in sel),
+                      "winner agrees with the paper":
+                          share(r["winner_ours"] == r["winner_paper"] for r in sel),
+                      "A* cheaper than the published A* path": f"{cheaper}/{len(sel)}"})
     cols = ("environment", "sections", "combination", "ga_mean", "ga_reached_share",
             "paper_ga", "astar", "paper_astar", "astar_same_path_as_paper", "ga_over_astar",
             "paper_ga_over_astar", "winner_ours", "winner_paper")
@@ -499,10 +519,13 @@ def _paper_blocks(table4_paper: list[dict[str, Any]] | None,
             "counts fit its F together with the other rows: its F was not computed for "
             "the published path)" for r in misses) or "none") + "."),
         ("h2", "Table 4 under the paper profile"),
+        ("img", str(out / "table4_ratio.png"), "Table 4 as GA / A* ratios"),
         ("p", "Algorithm 1 re-run with the paper's decoded criteria and fitted wear: like "
-              "with like. Environment 2's fitted counts leave segments that no published "
-              "path crosses, or that only GA rows fix, cheaper than the paper's planner "
-              "found them, so crplan's A* takes other paths there."),
+              "with like. Where crplan's A* (the paper's algorithm) finds a path cheaper "
+              "than the published A* path under the same profile, the fitted counts price "
+              "segments that no published A* path crosses (fixed by GA rows or left at the "
+              "uniform history) lower than the paper's database did: the counts are "
+              "identified only along the published paths."),
         ("table", reach),
         ("table", [{k: r[k] for k in cols} for r in table4_paper]),
     ]

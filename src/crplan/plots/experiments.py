@@ -8,6 +8,7 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import LineCollection
 
 from crplan.geometry.environments import build_environment
 from crplan.plots.environment import _save, draw_environment
@@ -35,55 +36,113 @@ def plot_table4(rows: list[dict[str, Any]], out: Path) -> Path:
     return _save(fig, out)
 
 
-def plot_appendix_paths(rows: list[dict[str, Any]], env_kind: int, out: Path) -> Path:
-    """Figs. A1/A2: section 1 of the 2-section robot, paths of all 15 combinations."""
+#: One colour per section in the path panels (muted points stay grey).
+SECTION_COLOURS = ("#1f5fbf", "#d95f02", "#1b9e77", "#7570b3")
+
+
+def plot_appendix_paths(rows: list[dict[str, Any]], env_kind: int, out: Path,
+                        start: tuple[int, ...], goal: tuple[int, ...], sections: int = 2,
+                        published: dict[tuple[int, int, int, str], list[list[int]]] | None
+                        = None) -> Path:
+    """Figs. A1/A2 as small multiples, seen from above (x, y): one panel per combination
+    and planner -- crplan's GA (seed 0) and A*, and, given ``published``, the paper's --
+    every section of the robot in its own colour, the start (circle) and goal (star) of
+    each, and a cross where a path stops short of its goal; the environment's points and
+    arcs muted so that the paths stand out. ``start`` and ``goal``: index coordinates
+    of the task (one per section)."""
     env = build_environment(env_kind)
-    sel = sorted((r for r in rows if r["environment"] == env_kind and r["sections"] == 2),
+    sel = sorted((r for r in rows if r["environment"] == env_kind and r["sections"] == sections),
                  key=lambda r: r["combination"])
-    fig = plt.figure(figsize=(13, 6), dpi=100)
-    cmap = plt.get_cmap("tab20")
-    for k, (label, key) in enumerate([("GA (seed 0)", "ga_paths"), ("A*", "astar_paths")]):
-        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
-        draw_environment(ax, env, label_points=False, edge_colour="0.85")
-        seen: dict[tuple[int, ...], int] = {}
-        for r in sel:
-            path = r[key][0][0] if key == "ga_paths" else r[key][0]
-            seen.setdefault(tuple(path), r["combination"])
-        for i, (path, first) in enumerate(seen.items()):
-            p = env.points[list(path)]
-            jitter = (i - len(seen) / 2) * 0.8
-            ax.plot(p[:, 0] + jitter, p[:, 1] + jitter, p[:, 2], lw=2.2, color=cmap(i % 20),
-                    label=f"path first seen at combination {first}")
-        ax.set_title(f"{label}: {len(seen)} distinct section-1 paths over 15 combinations")
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
-        ax.set_zlabel("z (mm)")
-        ax.legend(fontsize=6, loc="upper left")
-        ax.view_init(elev=35, azim=-60)
-    fig.suptitle(f"Fig. A{env_kind}: paths of the 2-section robot, Environment {env_kind}, "
-                 f"start 50 -> goal 3")
+    lines = [("crplan GA (seed 0)", lambda r: r["ga_paths"][0]),
+             ("crplan A*", lambda r: r["astar_paths"])]
+    if published is not None:
+        lines += [("paper GA", lambda r: published[(env_kind, sections, r["combination"], "ga")]),
+                  ("paper A*", lambda r: published[(env_kind, sections, r["combination"],
+                                                    "astar")])]
+    fig, axes = plt.subplots(len(lines), len(sel), figsize=(1.45 * len(sel), 1.6 * len(lines)),
+                             dpi=110, squeeze=False)
+    segs = env.points[env.edges][:, :, :2]
+    for i, (label, get) in enumerate(lines):
+        for j, r in enumerate(sel):
+            ax = axes[i, j]
+            ax.add_collection(LineCollection(segs, colors="0.88", linewidths=0.4))
+            ax.scatter(env.points[:, 0], env.points[:, 1], s=1.2, c="0.75", linewidths=0)
+            for k, path in enumerate(get(r)):
+                p = env.points[list(path)]
+                colour = SECTION_COLOURS[k % len(SECTION_COLOURS)]
+                ax.plot(p[:, 0], p[:, 1], lw=1.1, color=colour)
+                ax.plot(*env.points[start[k], :2], "o", ms=3, color=colour)
+                ax.plot(*env.points[goal[k], :2], "*", ms=5, color=colour, mec="black",
+                        mew=0.3)
+                if path[-1] != goal[k]:
+                    ax.plot(*p[-1, :2], "x", ms=5, mew=1.2, color="black")
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if i == 0:
+                ax.set_title(f"{r['combination']}", fontsize=8)
+            if j == 0:
+                ax.set_ylabel(label, fontsize=7)
+    fig.suptitle(f"Fig. A{env_kind}: {sections}-section robot, Environment {env_kind}, seen "
+                 f"from above; columns: Table 3 combinations; o start, * goal, x stopped short; "
+                 f"colours: sections 1-{sections}", fontsize=9)
     return _save(fig, out)
 
 
-def plot_task_counts(rows: list[dict[str, Any]], env_kind: int, out: Path) -> Path:
-    """Figs. 19/20: per combination, tasks where A* is better / equal / GA is better."""
+def plot_table4_ratio(rows: list[dict[str, Any]], out: Path) -> Path:
+    """Table 4 as the GA / A* ratio of F per combination, crplan's (``ga_over_astar``)
+    beside the paper's (``paper_ga_over_astar``); above 1: A* better."""
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), dpi=100, sharey=True)
+    for ax, (env, sec) in zip(axes.ravel(), [(1, 2), (1, 4), (2, 2), (2, 4)]):
+        sel = sorted((r for r in rows if r["environment"] == env and r["sections"] == sec),
+                     key=lambda r: r["combination"])
+        x = np.arange(len(sel))
+        ax.bar(x - 0.2, [r["ga_over_astar"] for r in sel], 0.4, color="#404040",
+               label="crplan (paper profile, GA mean over seeds)")
+        ax.bar(x + 0.2, [r["paper_ga_over_astar"] for r in sel], 0.4, color="#9e9e9e",
+               label="paper")
+        ax.axhline(1.0, color="black", lw=0.8)
+        ax.set_xticks(x, [str(r["combination"]) for r in sel])
+        ax.set_xlabel("weight combination (Table 3)")
+        ax.set_ylabel("F(GA) / F(A*)")
+        ax.set_title(f"Environment {env}, {sec}-section robot")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Table 4 as GA / A* ratios (above 1: A* better), under the paper profile")
+    return _save(fig, out)
+
+
+#: Figs. 19-20 in the paper's colours: black A* better, blue equal, grey GA better.
+TASK_COLOURS = {"astar_better": "#000000", "equal": "#1f5fbf", "ga_better": "#9e9e9e"}
+
+
+def plot_task_counts(rows: list[dict[str, Any]], env_kind: int, out: Path,
+                     seeds: str = "") -> Path:
+    """Figs. 19/20 in the paper's colours: per combination, tasks where A* is better /
+    both are equal / GA is better (mean over seeds), each count written in its bar;
+    ``seeds`` names the seed range in the title."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), dpi=100, sharey=True)
     for ax, sec in zip(axes, (2, 4)):
         sel = sorted((r for r in rows if r["environment"] == env_kind and r["sections"] == sec),
                      key=lambda r: r["combination"])
         x = np.array([r["combination"] for r in sel])
-        a = np.array([r["astar_better_mean"] for r in sel])
-        e = np.array([r["equal_mean"] for r in sel])
-        g = np.array([r["ga_better_mean"] for r in sel])
-        ax.bar(x, a, label="A* better", color="#ff7f0e")
-        ax.bar(x, e, bottom=a, label="equal", color="#c7c7c7")
-        ax.bar(x, g, bottom=a + e, label="GA better", color="#1f77b4")
+        bottom = np.zeros(len(sel))
+        small = 0.04 * max((r["astar_better_mean"] + r["equal_mean"] + r["ga_better_mean"]
+                            for r in sel), default=0.0)  # too thin a bar for its number
+        for key, label in (("astar_better", "A* better"), ("equal", "equal"),
+                           ("ga_better", "GA better")):
+            h = np.array([r[f"{key}_mean"] for r in sel])
+            bars = ax.bar(x, h, bottom=bottom, label=label, color=TASK_COLOURS[key])
+            text = "white" if key != "ga_better" else "black"
+            ax.bar_label(bars, labels=[f"{v:.0f}" if v >= small else "" for v in h],
+                         label_type="center", fontsize=6, color=text)
+            bottom += h
         ax.set_xticks(x)
         ax.set_xlabel("weight combination (Table 3)")
         ax.set_title(f"{sec}-section robot")
     axes[0].set_ylabel("tasks (mean over seeds)")
     axes[1].legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.suptitle(f"Fig. {18 + env_kind}: sequential random tasks, Environment {env_kind}")
+    fig.suptitle(f"Fig. {18 + env_kind}: sequential random tasks, Environment {env_kind}"
+                 + (f" (seeds {seeds})" if seeds else ""))
     return _save(fig, out)
 
 

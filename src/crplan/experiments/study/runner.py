@@ -128,7 +128,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
         raise ParameterError(f"workers {workers}: expected a whole number >= 1")
     if scheduler is not None:
         try:
-            client = Client(scheduler, timeout=30)
+            client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError) as exc:
             raise ParameterError(f"scheduler {scheduler!r}: cannot connect ({exc})") from None
         with client:
@@ -153,14 +153,17 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
     """
     from tqdm import tqdm
 
-    folder = StudyFolder.create_or_resume(out, spec)
+    folder = StudyFolder.for_spec(out, spec)
     done = folder.done_ids()
     todo = [c for c in folder.cells if c["cell_id"] not in done]
     failures: dict[str, str] = {}
-    if todo:
+    if not todo:
+        folder.materialise(spec)
+    else:
         from distributed import as_completed
 
-        with dask_client(workers, scheduler) as client:
+        with dask_client(workers, scheduler) as client:  # a bad address: nothing written
+            folder.materialise(spec)
             futures = [client.submit(run_cell, spec.kind, c["cell_id"], c["params"],
                                      spec.name,
                                      key=f"crplan-study-cell-{c['cell_id']}", pure=False)

@@ -70,24 +70,37 @@ class StudyFolder:
     def create_or_resume(cls, path: str | Path, spec: StudySpec) -> StudyFolder:
         """The folder for ``spec``: made if new, resumed if it holds the same cells, else
         a :class:`ParameterError` (another study's results are never mixed in)."""
+        folder = cls.for_spec(path, spec)
+        folder.materialise(spec)
+        return folder
+
+    @classmethod
+    def for_spec(cls, path: str | Path, spec: StudySpec) -> StudyFolder:
+        """The folder for ``spec``, checked but not written: new, or holding the same
+        cells, else a :class:`ParameterError`."""
         p = Path(path)
         cells = [{"cell_id": c.cell_id, "params": c.params} for c in spec.cells()]
-        manifest = p / "study.json"
-        if manifest.exists():
+        if (p / "study.json").exists():
             old = cls.open(p)
             if [c["cell_id"] for c in old.cells] != [c["cell_id"] for c in cells]:
                 raise ParameterError(
                     f"--out {str(p)!r} holds another study ({len(old.cells)} cells, not these "
                     f"{len(cells)}); give a new folder, or the spec it was run with")
-        else:
-            p.mkdir(parents=True, exist_ok=True)
+        elif p.exists() and not p.is_dir():
+            raise ParameterError(f"--out {str(p)!r}: a file, not a folder")
+        return cls(p, cells)
+
+    def materialise(self, spec: StudySpec) -> None:
+        """Write ``study.json`` if absent, make ``cells/``, remove temporary files left
+        by a killed writer."""
+        manifest = self.path / "study.json"
+        if not manifest.exists():
+            self.path.mkdir(parents=True, exist_ok=True)
             _write_atomic(manifest, json.dumps(
-                {"spec": spec.to_json(), "cells": cells}, indent=1).encode())
-        folder = cls(p, cells)
-        folder.cells_dir.mkdir(exist_ok=True)
-        for stale in folder.cells_dir.glob(".*.tmp"):  # left by a killed writer
+                {"spec": spec.to_json(), "cells": self.cells}, indent=1).encode())
+        self.cells_dir.mkdir(exist_ok=True)
+        for stale in self.cells_dir.glob(".*.tmp"):
             stale.unlink(missing_ok=True)
-        return folder
 
     @classmethod
     def open(cls, path: str | Path) -> StudyFolder:

@@ -124,8 +124,23 @@ def test_status_json(reference, capsys):
 def test_another_spec_on_the_same_folder_is_refused(reference):
     result, _ = reference
     with pytest.raises(ParameterError, match="holds another study"):
-        run_study(parse_spec(SPEC.replace("seed = [0, 1]", "seed = [0, 1, 2]")),
-                  result["out"], workers=1)
+        run_study(parse_spec(SPEC.replace("seed = [0, 1]", "seed = [0]")), result["out"],
+                  workers=1)
+
+
+def test_a_grown_study_runs_only_its_new_cells(cluster, reference, tmp_path):
+    import shutil
+
+    result, rows = reference
+    out = tmp_path / "grown"
+    shutil.copytree(result["out"], out)
+    grown = run_study(parse_spec(SPEC.replace("seed = [0, 1]", "seed = [0, 1, 2]")), out,
+                      scheduler=cluster.scheduler_address, progress=False)
+    assert (grown["cells_run"], grown["cells_done"], grown["cells_total"]) == (6, 18, 18)
+    assert StudyFolder.open(out).status() == {"cells_total": 18, "cells_done": 18,
+                                              "duplicates": 0}
+    old = [comparable(r) for r in StudyFolder.open(out).rows() if r["seed"] < 2]
+    assert old == [comparable(r) for r in rows]  # the done cells were kept, not rerun
 
 
 @pytest.mark.parametrize("change, message", [
@@ -156,6 +171,11 @@ def test_cells_carry_a_planners_parameters_only_on_its_cells():
     other = parse_spec('[study]\nkind = "lifetime"\n[fixed]\ncombination = 2\n[grid]\n'
                        'seed = [0]\nga.population = [20]\nplanner = ["ga"]\n')
     assert other.cells()[0].cell_id == cells[2].cell_id
+
+
+def test_quick_without_a_quick_table_is_an_error():
+    with pytest.raises(ParameterError, match=r"--quick, but the spec has no \[quick\]"):
+        parse_spec(SPEC, quick=True)
 
 
 def test_quick_replaces_keys_of_the_grid_and_the_fixed_table():

@@ -158,6 +158,8 @@ planner's table (e.g. ga.population)
         quick_spec = _with_overrides(spec, overrides)
         if quick:
             return quick_spec
+    elif quick:
+        raise ParameterError(f"{source}: --quick, but the spec has no [quick] table")
     return spec
 
 

@@ -61,6 +61,7 @@ class StudyFolder:
 
     path: Path
     cells: list[dict[str, Any]]
+    grown: bool = False  # the manifest on disk lists fewer cells than these
 
     @property
     def cells_dir(self) -> Path:
@@ -76,25 +77,29 @@ class StudyFolder:
 
     @classmethod
     def for_spec(cls, path: str | Path, spec: StudySpec) -> StudyFolder:
-        """The folder for ``spec``, checked but not written: new, or holding the same
-        cells, else a :class:`ParameterError`."""
+        """The folder for ``spec``, checked: new, or holding a subset of its cells (the
+        study grown: the manifest is replaced by ``spec``'s, the done cells kept), else a
+        :class:`ParameterError`."""
         p = Path(path)
         cells = [{"cell_id": c.cell_id, "params": c.params} for c in spec.cells()]
         if (p / "study.json").exists():
-            old = cls.open(p)
-            if [c["cell_id"] for c in old.cells] != [c["cell_id"] for c in cells]:
+            old = {c["cell_id"] for c in cls.open(p).cells}
+            missing = old - {c["cell_id"] for c in cells}
+            if missing:
                 raise ParameterError(
-                    f"--out {str(p)!r} holds another study ({len(old.cells)} cells, not these "
-                    f"{len(cells)}); give a new folder, or the spec it was run with")
-        elif p.exists() and not p.is_dir():
+                    f"--out {str(p)!r} holds another study ({len(missing)} of its "
+                    f"{len(old)} cells are not in this spec); give a new folder, or a spec "
+                    f"with all of its cells (a grown one: more seeds, more values)")
+            return cls(p, cells, grown=len(old) < len(cells))
+        if p.exists() and not p.is_dir():
             raise ParameterError(f"--out {str(p)!r}: a file, not a folder")
         return cls(p, cells)
 
     def materialise(self, spec: StudySpec) -> None:
-        """Write ``study.json`` if absent, make ``cells/``, remove temporary files left
-        by a killed writer."""
+        """Write ``study.json`` if absent or grown, make ``cells/``, remove temporary
+        files left by a killed writer."""
         manifest = self.path / "study.json"
-        if not manifest.exists():
+        if self.grown or not manifest.exists():
             self.path.mkdir(parents=True, exist_ok=True)
             _write_atomic(manifest, json.dumps(
                 {"spec": spec.to_json(), "cells": self.cells}, indent=1).encode())

@@ -10,6 +10,7 @@
  *   encoder CS 0..3   PC0..PC3 [D37..D34]    SPI SCK/MOSI/MISO PB1/PB2/PB3 [D52/D51/D50]
  *   SPI SS (output)   PB0 [D53]              moving LED        PB7 [D13]
  *   UART0 115200 8N1  PE0/PE1 [D0/D1] (the USB serial)
+ *   joystick axes     ADC0..ADC3 [A0..A3]: axis m moves board motor m (manual mode)
  * Board motor m is section m / 2 + 1, motor m % 2 + 1.
  */
 #include <avr/eeprom.h>
@@ -29,6 +30,9 @@
 #define MAX_RATE 1000       /* steps/s */
 #define ACCEL 5000.0        /* steps/s^2 */
 #define RAMP 128
+#define DEADBAND 100     /* ADC counts from the centre (512) before an axis moves */
+#define MANUAL_CHUNK 10  /* steps per manual activation */
+#define MANUAL_POLL_MS 10
 
 /* ------------------------------------------------------------------ UART */
 static volatile uint8_t rx_buf[256], tx_buf[256];
@@ -183,7 +187,9 @@ static link_t link;
 static parser_t parser;
 static uint16_t boot;
 static int32_t session = -1;
-static uint8_t homed, alarm, rehomed, stopped;
+static uint8_t homed, alarm, rehomed, stopped, manual;
+static int16_t manual_steps[MOTORS];
+static uint32_t last_poll;
 static uint16_t last_act;
 static uint16_t EEMEM boot_count;
 
@@ -221,8 +227,14 @@ static void flush_queue(void)
     }
 }
 
+static void finish_manual(uint8_t result);
+
 static void finish(uint8_t result)
 {
+    if (cur_act == 0) {
+        finish_manual(result);
+        return;
+    }
     int16_t enc[MOTORS];
     last_act = cur_act;
     read_all(enc);
@@ -256,6 +268,91 @@ static void start_next(void)
     motion_start(&mv);
 }
 
+static uint16_t adc_read(uint8_t ch)
+{
+    ADMUX = _BV(REFS0) | ch; /* AVCC reference */
+    ADCSRA = _BV(ADEN) | _BV(ADSC) | _BV(ADPS2) | _BV(ADPS1) | _BV(ADPS0);
+    while (ADCSRA & _BV(ADSC))
+        ;
+    return ADC;
+}
+
+static int8_t deflection(uint8_t m)
+{
+    int16_t d = (int16_t)adc_read(m) - 512;
+    return d > DEADBAND ? 1 : d < -DEADBAND ? -1 : 0;
+}
+
+static void report_manual(void)
+{
+    for (uint8_t m = 0; m < MOTORS; m++) {
+        if (!manual_steps[m] || (manual && deflection(m)))
+            continue;
+        uint8_t p[11];
+        int16_t enc[MOTORS];
+        read_all(enc);
+        p[0] = m;
+        put16(p + 1, (uint16_t)manual_steps[m]);
+        for (uint8_t i = 0; i < MOTORS; i++)
+            put16(p + 3 + 2 * i, (uint16_t)enc[i]);
+        send(T_MANUAL, p, sizeof p);
+        manual_steps[m] = 0;
+    }
+}
+
+static void poll_joysticks(void)
+{
+    last_poll = millis();
+    report_manual();
+    for (uint8_t m = 0; m < MOTORS; m++) {
+        int8_t d = deflection(m);
+        int16_t target = pos[m] + d * MANUAL_CHUNK;
+        if (d && target <= HALF_RANGE && target >= -HALF_RANGE) {
+            move_t mv = {0, m, (int16_t)(d * MANUAL_CHUNK)};
+            motion_start(&mv);
+            return;
+        }
+    }
+}
+
+/* A manual activation ended: count it, check its encoder, report released axes. */
+static void finish_manual(uint8_t result)
+{
+    int16_t done = cur_dir > 0 ? (int16_t)cur_done : -(int16_t)cur_done;
+    manual_steps[cur_motor] += done;
+    int16_t e = read_encoder(cur_motor), d = e - pos[cur_motor];
+    if (e == UNREADABLE || d > TOLERANCE || d < -TOLERANCE) {
+        alarm = e == UNREADABLE ? A_CHECK_BITS : A_ENCODER_DISAGREES;
+        rehomed = 0;
+        manual = 0;
+    }
+    if (result != DONE_OK)
+        manual = 0;
+    if (!manual)
+        report_manual();
+}
+
+static uint8_t cmd_manual(uint8_t on)
+{
+    if (!on) {
+        manual = 0;
+        if (!active && !finished)
+            report_manual();
+        return OK;
+    }
+    if (alarm)
+        return E_ALARM;
+    if (stopped)
+        return E_STOPPED;
+    if (!homed)
+        return E_NOT_HOMED;
+    if (active || q_n || finished)
+        return E_BAD;
+    manual = 1;
+    last_poll = millis();
+    return OK;
+}
+
 static uint8_t cmd_home(void)
 {
     if (active || q_n)
@@ -282,7 +379,7 @@ static uint8_t cmd_move(const uint8_t *p)
     uint16_t act = p[0] | (uint16_t)p[1] << 8;
     uint8_t motor = p[2];
     int16_t steps = (int16_t)(p[3] | (uint16_t)p[4] << 8);
-    if (motor >= MOTORS || steps == 0)
+    if (motor >= MOTORS || steps == 0 || manual)
         return E_BAD;
     if (alarm)
         return E_ALARM;
@@ -347,7 +444,7 @@ static void send_state(uint8_t seq)
     read_all(enc);
     p[0] = seq;
     p[1] = ((active || q_n || finished) ? F_MOVING : 0) | (alarm ? F_ALARM : 0) |
-           (homed ? F_HOMED : 0) | (stopped ? F_STOPPED : 0);
+           (homed ? F_HOMED : 0) | (stopped ? F_STOPPED : 0) | (manual ? F_MANUAL : 0);
     p[2] = alarm;
     p[3] = QUEUE - q_n;
     put16(p + 4, boot);
@@ -374,7 +471,7 @@ static void on_command(uint8_t seq, uint8_t type, const uint8_t *p, uint8_t n)
     case T_MOVE: code = n == 5 ? cmd_move(p) : E_BAD; break;
     case T_STOP: code = cmd_stop(); break;
     case T_CLEAR: code = cmd_clear(); break;
-    case T_MANUAL_MODE: code = OK; break;
+    case T_MANUAL_MODE: code = n == 1 ? cmd_manual(p[0]) : E_BAD; break;
     default: code = E_BAD;
     }
     uint8_t reply[2] = {seq, code};
@@ -459,6 +556,8 @@ int main(void)
             finish(DONE_OK);
         }
         start_next();
+        if (manual && !active && !finished && millis() - last_poll >= MANUAL_POLL_MS)
+            poll_joysticks();
         link_poll(&link, millis());
     }
 }

@@ -11,7 +11,7 @@
 #define MAX_PAYLOAD 32
 #define MAX_FRAME (MIN_FRAME + MAX_PAYLOAD)
 #define WINDOW 4
-#define RESEND_MS 50
+#define RESEND_MS 200 /* the host's is 50 ms: a host writing its store may ACK late */
 #define PROTOCOL_VERSION 1
 
 enum {

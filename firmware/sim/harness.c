@@ -13,7 +13,8 @@
  *        [--uart-drop P] [--lost-steps MOTOR:K:N] [--reset K]
  *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..3; X = 0: flat out)
  * Prints "pty /dev/pts/N" on stdout; then answers "stats" on stdin with one JSON line,
- * and exits on "quit" or end of input.
+ * holds joystick axis CH at ADC counts V (0..1023) on "adc CH V", and exits on "quit" or
+ * end of input.
  */
 #define _GNU_SOURCE
 #include <fcntl.h>
@@ -26,6 +27,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "avr_adc.h"
 #include "avr_ioport.h"
 #include "avr_spi.h"
 #include "avr_uart.h"
@@ -268,6 +270,13 @@ static void parse_args(int argc, char **argv)
         rng_state = 1;
 }
 
+static void set_adc(int ch, int counts)
+{
+    /* simavr's ADC inputs are millivolts against AVCC (5 V) */
+    avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0 + ch),
+                  (uint32_t)(counts * 5000L / 1024 + 2));
+}
+
 static void stats(void)
 {
     printf("{\"pulses\": [%ld, %ld, %ld, %ld], \"shaft\": [%ld, %ld, %ld, %ld], "
@@ -306,7 +315,10 @@ int main(int argc, char **argv)
     avr_init(avr);
     avr_load_firmware(avr, &fw);
     avr->frequency = 16000000;
+    avr->vcc = avr->avcc = avr->aref = 5000;
     connect_pins();
+    for (int ch = 0; ch < MOTORS; ch++)
+        set_adc(ch, 512);
     pty_master = open_pty();
     if (pty_master < 0)
         return 2;
@@ -350,6 +362,11 @@ int main(int argc, char **argv)
                 stats();
             else if (!strcmp(line, "quit"))
                 return 0;
+            else if (!strncmp(line, "adc ", 4)) {
+                int ch, counts;
+                if (sscanf(line + 4, "%d %d", &ch, &counts) == 2 && ch >= 0 && ch < MOTORS)
+                    set_adc(ch, counts);
+            }
         }
         if (got == 0)
             return 0; /* the host closed our stdin: it is gone */

@@ -191,3 +191,37 @@ def test_refuses_bad_commands(board):
     assert board.move(2, 0, 0) == P.E_BAD
     with pytest.raises(HardwareError, match="MOVE payload"):
         board.move(3, 0, 40000)
+
+
+def test_joystick_moves_a_motor_and_reports_it(board):
+    board.driver.home()
+    assert board.driver.command("MANUAL_MODE", on=1) == P.OK
+    assert board.driver.status()["queue_free"] == 8
+    assert board.move(1, 0, 10) == P.E_BAD  # no queued moves in manual mode
+    board.port.joystick(1, 1000)  # axis 1 (board motor 1) pushed up
+    board.driver.wait_for(lambda: board.pulses[1] >= 30, "manual steps", timeout=10)
+    board.port.joystick(1, 512)
+    board.driver.wait_for(lambda: board.driver.manual, "MANUAL report", timeout=10)
+    (report,) = board.driver.manual
+    moved = board.shaft[1] - START[1]
+    assert report["motor"] == 1 and report["steps"] == moved == board.pulses[1] >= 30
+    assert report["enc1"] == START[1] + moved and board.pulses[0] == 0
+    board.port.joystick(2, 0)  # axis 2 pulled down, then the mode ends
+    board.driver.wait_for(lambda: board.pulses[2] >= 10, "manual steps", timeout=10)
+    assert board.driver.command("MANUAL_MODE", on=0) == P.OK
+    board.driver.wait_for(lambda: len(board.driver.manual) == 2, "MANUAL report", timeout=10)
+    assert board.driver.manual[1]["steps"] == board.shaft[2] - START[2] < 0
+    assert not board.driver.wait_idle()["moving"]
+
+
+def test_joystick_stops_at_the_range(board):
+    board.driver.home()
+    assert board.move(1, 1, 280) == P.OK  # motor 1 to +350
+    board.finish(1)
+    board.driver.checked("MANUAL_MODE", on=1)
+    board.port.joystick(1, 1023)  # motor 1 has priority, but is at its limit
+    board.port.joystick(2, 1023)
+    board.driver.wait_for(lambda: board.pulses[2] >= 10, "manual steps", timeout=10)
+    board.driver.checked("MANUAL_MODE", on=0)
+    board.driver.wait_idle()
+    assert board.pulses[1] == 280 and board.shaft[1] == 350

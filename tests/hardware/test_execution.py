@@ -104,7 +104,9 @@ def test_demo_without_faults(tmp_path, capsys, board):
     assert code == 0 and d["board"] == board
     assert d["planned_steps"] == d["pulses"] == d["recorded_steps"] == PLANNED
     assert d["encoders"] == GOAL_STEPS and d["paths"] == PATHS
-    assert d["alarms"] == [] and d["duplicates"] == 0 and d["resends"] == 0
+    assert d["alarms"] == [] and d["duplicates"] == 0
+    if board == "python":  # simulated time: nothing is late, nothing resent
+        assert d["resends"] == 0
     assert d["moves_planned"] == d["moves_executed"] == 5 and d["moves_aborted"] == 0
     with WearStore.open(tmp_path / "f.db") as store:
         assert store.robot("R").pose == (3, 14)
@@ -267,3 +269,24 @@ def test_refuses_a_robot_that_moved_unrecorded(robot):
     intent_log.set_positions(store, "R", [0, 0, 0, 0])
     with pytest.raises(HardwareError, match="moved unrecorded"):
         executor.execute(PATHS, {"planner": "astar"})
+
+
+def test_joystick_moves_are_recorded_with_their_steps(robot):
+    store, driver, executor = robot
+    driver.checked("MANUAL_MODE", on=1)
+    driver.port.joystick(0, 900)
+    driver.wait_for(lambda: driver.port.machine.pulses[0] >= 40, "manual steps")
+    driver.port.joystick(0, 512)
+    driver.wait_for(lambda: driver.manual, "MANUAL report")
+    driver.port.joystick(3, 100)
+    driver.wait_for(lambda: driver.port.machine.pulses[3] >= 20, "manual steps")
+    driver.checked("MANUAL_MODE", on=0)
+    driver.wait_idle()
+    moved = [driver.port.machine.pulses[0], -driver.port.machine.pulses[3]]
+    assert executor.record_manual() == 2
+    assert store.motor_steps("R").tolist() == [[moved[0], 0], [0, -moved[1]]]
+    assert intent_log.positions(store, "R") == [-210 + moved[0], 140, -140, 140 + moved[1]]
+    assert [m["planner"] for m in store.moves("R")] == ["manual", "manual"]
+    # the next plan first drives both motors back to the grid point, then moves
+    out = executor.execute(PATHS, {"planner": "astar"})
+    assert not out.aborted and out.encoders == GOAL_STEPS[0] + GOAL_STEPS[1]

@@ -30,7 +30,8 @@ BOARDS = ("python", "firmware")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("robot", help="drive a board: status, home, clear, stop, execute, demo",
+    p = sub.add_parser("robot", help="drive a board: status, home, clear, stop, jog, manual, "
+                       "execute, demo",
                        description="Drive the robot's board over its port and record what "
                        "the encoders measured in the wear store.")
     rsub = p.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
@@ -49,6 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--motor", type=int, required=True, choices=(1, 2), help="motor, 1 or 2")
     q.add_argument("--steps", type=int, required=True, help="signed steps")
     q.set_defaults(func=cmd_jog)
+    q = rsub.add_parser("manual", help="joystick mode for some seconds; manual moves recorded",
+                        description="Let the joysticks move the motors for --seconds; every "
+                        "manual move the board reports is recorded with its steps.")
+    _port_args(q, port_required=True)
+    q.add_argument("--seconds", type=float, default=30.0, help="how long (default 30)")
+    q.set_defaults(func=cmd_manual)
     q = rsub.add_parser("execute", help="plan from the robot's pose, drive the board, record",
                         description="Plan from the robot's pose, drive the board along the "
                         "plan and record the move as the encoders measured it.")
@@ -167,6 +174,33 @@ def cmd_jog(args: argparse.Namespace) -> int:
             driver.close()
     emit(outcome.as_dict(), args.json, [f"{k}: {v}" for k, v in outcome.as_dict().items()])
     return 0 if not outcome.aborted else 1
+
+
+def cmd_manual(args: argparse.Namespace) -> int:
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(args.db) as store:
+        driver, executor = _connect(args.port, store, args.robot)
+        try:
+            executor.reconcile()
+            if not driver.status()["homed"]:
+                driver.home()
+            driver.checked("MANUAL_MODE", on=1)
+            recorded = 0
+            end = driver.port.now() + args.seconds
+            while driver.port.now() < end:
+                driver.pump(0.05)
+                recorded += executor.record_manual()
+            driver.checked("MANUAL_MODE", on=0)
+            status = driver.wait_idle()
+            driver.flush()
+            recorded += executor.record_manual()
+        finally:
+            driver.close()
+        data = {"manual_moves": recorded, "encoders": status["encoders"],
+                "motor_steps": store.motor_steps(args.robot).tolist()}
+    emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
+    return 0
 
 
 def cmd_execute(args: argparse.Namespace) -> int:

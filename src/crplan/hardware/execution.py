@@ -294,17 +294,33 @@ class Executor:
                                 f"('crplan robot clear')")
         encoders = status["encoders"]
         grid = self.grid(encoders)
-        off = [m for m in range(len(grid)) if grid[m] != encoders[m]]
-        if len(off) > 1:
-            raise HardwareError(f"encoders {encoders} are off the pose's grid point {grid} "
-                                f"on {len(off)} motors: jog them back first")
-        if off:
-            m = off[0]
+        for m in [m for m in range(len(grid)) if grid[m] != encoders[m]]:
             out = self.jog(m, grid[m] - encoders[m], grid=grid, reason="back to the grid")
             if out.aborted:
                 raise HardwareError(f"could not return to the grid point: {out.reason}")
             encoders = out.encoders
         return encoders
+
+    def record_manual(self) -> int:
+        """Record the board's MANUAL reports (joystick moves) as manual moves with their
+        steps, in the order they came; returns how many."""
+        count = 0
+        while self.driver.manual:
+            report = self.driver.manual.pop(0)
+            m, steps = int(report["motor"]), int(report["steps"])
+            encoders = [int(report[f"enc{i}"]) for i in range(len(self.envs) * 2)]
+            encoders += [int(report[f"enc{i}"]) for i in range(len(encoders), 4)]
+            start = list(encoders)
+            start[m] -= steps
+            grid = self.grid(start)
+            pose = self.store.robot(self.robot).pose
+            plan = {"planner": "manual", "params": {"joystick": True},
+                    "paths": [[int(p)] for p in pose], "jog": [m, steps], "grid": grid}
+            intent = intent_log.open_intent(self.store, self.robot, plan, [(m, steps)], start)
+            self.record({"id": intent, "plan": plan, "start": start, "grid": grid},
+                        Progress(1), encoders, "joystick")
+            count += 1
+        return count
 
     def jog(self, board_motor: int, steps: int, grid: Sequence[int] | None = None,
             reason: str = "jog") -> Outcome:

@@ -57,8 +57,10 @@ MAX_PAYLOAD = 32
 MAX_FRAME = MIN_FRAME + MAX_PAYLOAD
 #: Unacknowledged frames a sender may have in flight (the board buffers 4 frames).
 WINDOW = 4
-#: Without progress for this long, a sender resends its unacknowledged frames.
+#: Without progress for this long, a sender resends its unacknowledged frames: the host
+#: after 50 ms; the board waits longer (a host writing to its store may be slow to ACK).
 RESEND_TIMEOUT_S = 0.05
+BOARD_RESEND_TIMEOUT_S = 0.2
 #: Motors on the board: section k's motor m is board motor 2 * (k - 1) + (m - 1).
 MOTORS = 4
 

@@ -53,6 +53,11 @@ UNREADABLE = -32768
 #: A ``reset`` or ``host-kill`` fault strikes after this many pulses of its activation
 #: (or at its last pulse, if it is shorter): the same moment on both boards.
 FAULT_AFTER_PULSES = 35
+#: Joysticks: ADC counts (10 bits, centre 512) beyond which an axis is deflected, the
+#: steps one manual activation makes, how often an idle board reads the joysticks (s).
+DEADBAND = 100
+MANUAL_CHUNK = 10
+MANUAL_POLL_S = 0.01
 
 
 def step_times(n: int, rate: float = MAX_RATE, accel: float = ACCELERATION) -> np.ndarray:
@@ -101,10 +106,13 @@ class Firmware:
     queue: deque[tuple[int, int, int]] = field(default_factory=deque)
     current: Activation | None = None
     last_act: int = 0
+    manual: bool = False
+    manual_steps: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
+    last_poll: float = 0.0
 
     def __post_init__(self) -> None:
         self.link = P.Link(self.machine.to_host, self.machine.now, self.on_command,
-                           self.on_control)
+                           self.on_control, resend_timeout=P.BOARD_RESEND_TIMEOUT_S)
 
     # ------------------------------------------------------------- link
     def on_control(self, frame: P.Frame) -> None:
@@ -140,7 +148,7 @@ class Firmware:
             return
         handlers: dict[str, Callable[..., int]] = {
             "HOME": self.home, "MOVE": self.move, "STOP": self.stop, "CLEAR": self.clear,
-            "MANUAL_MODE": lambda **_: P.OK}
+            "MANUAL_MODE": self.manual_mode}
         handler = handlers.get(name)
         code = handler(**values) if handler else P.E_BAD
         self.link.send("REPLY", cmd=seq, code=code)
@@ -150,7 +158,7 @@ class Firmware:
         enc = self.read_encoders()
         flags = ((P.F_MOVING if self.current or self.queue else 0)
                  | (P.F_ALARM if self.alarm else 0) | (P.F_HOMED if self.homed else 0)
-                 | (P.F_STOPPED if self.stopped else 0))
+                 | (P.F_STOPPED if self.stopped else 0) | (P.F_MANUAL if self.manual else 0))
         self.link.send("STATE", cmd=seq, flags=flags, alarm=self.alarm,
                        free=QUEUE - len(self.queue), boot=self.boot, last_act=self.last_act,
                        **{f"pos{i}": p for i, p in enumerate(self.pos)},
@@ -179,7 +187,7 @@ class Firmware:
         return P.OK
 
     def move(self, act: int, motor: int, steps: int) -> int:
-        if not 0 <= motor < P.MOTORS or steps == 0:
+        if not 0 <= motor < P.MOTORS or steps == 0 or self.manual:
             return P.E_BAD
         if self.alarm:
             return P.E_ALARM
@@ -205,6 +213,53 @@ class Firmware:
         self.flush_queue()
         self.stopped = True
         return P.OK
+
+    def manual_mode(self, on: int) -> int:
+        """Joystick mode: while an axis is deflected its motor moves (in activations of
+        MANUAL_CHUNK steps, within the range); each manual move is reported (MANUAL)."""
+        if not on:
+            self.manual = False
+            if self.current is None:
+                self.report_manual()
+            return P.OK
+        if self.alarm:
+            return P.E_ALARM
+        if self.stopped:
+            return P.E_STOPPED
+        if not self.homed:
+            return P.E_NOT_HOMED
+        if self.current or self.queue:
+            return P.E_BAD
+        self.manual, self.last_poll = True, self.machine.now()
+        return P.OK
+
+    def deflection(self, m: int) -> int:
+        d = self.machine.adc[m] - 512
+        return 0 if abs(d) <= DEADBAND else (1 if d > 0 else -1)
+
+    def next_poll_time(self) -> float:
+        return self.last_poll + MANUAL_POLL_S if self.manual and self.current is None \
+            else math.inf
+
+    def poll_joysticks(self) -> None:
+        """Start a manual activation on the first deflected axis (one motor at a time);
+        report the manual moves of the axes released."""
+        self.last_poll = self.machine.now()
+        self.report_manual()
+        for m in range(P.MOTORS):
+            d = self.deflection(m)
+            if d and abs(self.pos[m] + d * MANUAL_CHUNK) <= HALF_RANGE:
+                self.current = self.machine.begin_activation(0, m, d * MANUAL_CHUNK)
+                return
+
+    def report_manual(self) -> None:
+        for m in range(P.MOTORS):
+            if self.manual_steps[m] and not (self.manual and self.deflection(m)):
+                enc = self.read_encoders()
+                self.link.send("MANUAL", motor=m, steps=self.manual_steps[m],
+                               **{f"enc{i}": UNREADABLE if e is None else e
+                                  for i, e in enumerate(enc)})
+                self.manual_steps[m] = 0
 
     def clear(self) -> int:
         if self.alarm and not self.rehomed:
@@ -241,6 +296,17 @@ class Firmware:
         c = self.current
         assert c is not None
         self.current = None
+        if c.act == 0:  # a manual activation: reported when its axis is released
+            self.manual_steps[c.motor] += c.done if c.steps > 0 else -c.done
+            enc = self.read_encoders()
+            if enc[c.motor] is None or abs(int(enc[c.motor] or 0) - self.pos[c.motor]) > TOLERANCE:
+                self.raise_alarm(P.A_CHECK_BITS if enc[c.motor] is None
+                                 else P.A_ENCODER_DISAGREES)
+                self.manual = False
+            if not self.manual or result != P.DONE_OK:
+                self.manual = False
+                self.report_manual()
+            return
         self.last_act = c.act
         enc = self.read_encoders()
         if result == P.DONE_OK:
@@ -284,6 +350,7 @@ class Machine:
     boots: int = 0
     host_killed: bool = False
     misread_next: set[int] = field(default_factory=set)
+    adc: list[int] = field(default_factory=lambda: [512] * P.MOTORS)
     to_board: deque[tuple[float, bytes]] = field(default_factory=deque)
     to_host_q: deque[tuple[float, bytes]] = field(default_factory=deque)
     rng: np.random.Generator = field(init=False)
@@ -365,7 +432,8 @@ class Machine:
             t_board = self.to_board[0][0] if self.to_board else math.inf
             t_step = fw.next_step_time()
             t_resend = fw.link.resend_due
-            t = min(t_host, t_board, t_step, t_resend)
+            t_poll = fw.next_poll_time()
+            t = min(t_host, t_board, t_step, t_resend, t_poll)
             if t > until:
                 break
             self.time = max(self.time, t)
@@ -375,6 +443,8 @@ class Machine:
                 fw.receive(self.to_board.popleft()[1])
             elif t == t_step:
                 fw.step()
+            elif t == t_poll:
+                fw.poll_joysticks()
             else:
                 fw.link.poll()
         self.time = max(self.time, until)
@@ -444,6 +514,11 @@ class SimPort:
         return {"pulses": list(m.pulses), "shaft": list(m.shaft), "boots": m.boots,
                 "activations": list(m.activations), "executions": dict(m.executions),
                 "seconds": m.time}
+
+    def joystick(self, axis: int, counts: int) -> None:
+        """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
+        (0..1023, 512 centred)."""
+        self.machine.adc[axis] = int(counts)
 
     def kill_host(self) -> None:
         """The ``host-kill`` fault: this process dies as a SIGKILLed host would."""

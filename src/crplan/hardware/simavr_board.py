@@ -92,6 +92,13 @@ class SimavrPort(SerialPort):
             line = self.process.stdout.readline()
         return dict(json.loads(line))
 
+    def joystick(self, axis: int, counts: int) -> None:
+        """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
+        (0..1023, 512 centred)."""
+        assert self.process.stdin is not None
+        self.process.stdin.write(f"adc {int(axis)} {int(counts)}\n")
+        self.process.stdin.flush()
+
     def close(self) -> None:
         super().close()
         if self.process.poll() is None:

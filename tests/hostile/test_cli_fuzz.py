@@ -10,11 +10,13 @@ are named regressions instead.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.hostile.harness import OUTCOMES, Workspace
+from tests.hostile.harness import OUTCOMES, Workspace, _template, snapshot
 
 SETTINGS = settings(max_examples=20, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
@@ -167,8 +169,7 @@ def may_change(name: str, argv: list[str]) -> list[str]:
     if any(a.startswith("--out=") for a in argv) and name == "view":
         out += [v for v in out if "/" in v]
     # a new store in a new folder: the folder and the file
-    return out + [str(p) for v in out for p in __import__("pathlib").Path(v).parents
-                  if str(p) != "."]
+    return out + [str(p) for v in out for p in Path(v).parents if str(p) != "."]
 
 
 @pytest.mark.parametrize("name", list(COMMANDS))
@@ -182,3 +183,48 @@ def test_any_arguments_keep_the_promises(name):
             OUTCOMES[(name, r.code)] += 1
 
     case()
+
+
+JSON = st.recursive(
+    st.one_of(st.none(), st.booleans(), st.integers(-(2**70), 2**70),
+              st.floats(allow_nan=False), st.text(max_size=12),
+              st.sampled_from(["</script><script>alert(1)</script>", "<img src=x>", "&amp;"])),
+    lambda inner: st.one_of(st.lists(inner, max_size=4),
+                            st.dictionaries(st.sampled_from(["sections", "path", "planner",
+                                                             "fitness", "environment", "x"]),
+                                            inner, max_size=4)),
+    max_leaves=12)
+
+
+@st.composite
+def plan_files(draw):
+    """A plan file of ``crplan plan --json`` with a few fields replaced by any JSON."""
+    import json
+
+    plan = json.loads((_template() / "plan.json").read_text())
+    for key in draw(st.lists(st.sampled_from(["sections", "planner", "fitness", "environment"]),
+                             unique=True, max_size=2)):
+        plan[key] = draw(JSON)
+    if draw(st.booleans()):
+        k = draw(st.integers(0, 1))
+        plan["sections"] = list(plan.get("sections") or []) if isinstance(
+            plan.get("sections"), list) else plan.get("sections")
+        if isinstance(plan["sections"], list) and len(plan["sections"]) > k and isinstance(
+                plan["sections"][k], dict):
+            plan["sections"][k] = {**plan["sections"][k], "path": draw(JSON)}
+    return json.dumps(plan)
+
+
+@SETTINGS
+@given(text=plan_files())
+def test_any_plan_file_for_view(text):
+    argv = ["view", "--env", "1", "--plan", "fuzzed.json", "--out", "v.html"]
+    with Workspace() as ws:
+        (ws.root / "fuzzed.json").write_text(text)
+        ws.before = snapshot(ws.root)
+        r = ws.cli(argv)
+        ws.check(r, argv, may_change=["v.html"])
+        OUTCOMES[("view-plan-file", r.code)] += 1
+        if r.code == 0:
+            html = (ws.root / "v.html").read_text()
+            assert "<script>alert(1)" not in html and "<img src=x>" not in html

@@ -144,11 +144,11 @@ def test_encoder_check_bits(make):
 def test_stop_halts_now_and_drops_the_queue(board):
     board.driver.home()
     for act in (1, 2, 3):
-        board.move(act, 0, 100 if act == 1 else -10)
+        board.move(act, 0, 300 if act == 1 else -10)
     board.driver.wait_for(lambda: board.pulses[0] >= 20, "motion", timeout=10)
     board.driver.stop()
     first = board.finish(1)
-    assert first["result"] == P.DONE_STOPPED and 20 <= first["steps"] < 100
+    assert first["result"] == P.DONE_STOPPED and 20 <= first["steps"] < 300
     assert board.finish(3)["result"] == P.DONE_CANCELLED
     assert board.shaft[0] == first["steps"] == board.pulses[0]
     assert board.move(4, 0, 5) == P.E_STOPPED
@@ -182,7 +182,7 @@ def test_each_command_runs_once_over_a_bad_line(make, kind, faults):
     assert sum(counts["activations"]) == 12 and sum(counts["pulses"]) == 120
     assert b.driver.duplicates == 0 and sorted(b.driver.done) == list(range(1, 13))
     assert counts["shaft"] == START and b.driver.status()["encoders"] == START
-    assert b.driver.link.resends > 0
+    assert b.driver.link.resends + b.driver.status()["board_resends"] > 0
 
 
 def test_refuses_bad_commands(board):

@@ -80,9 +80,9 @@ def test_plan_queries(session):
            weights=st.one_of(st.none(), st.just([1, 1, 1, 1]), ANY),
            seed=st.one_of(st.just(1), ANY),
            candidates=st.one_of(st.just(5), ANY),
-           params=st.one_of(st.just({}), st.dictionaries(
-               st.sampled_from(["generations", "population", "repair_to_goal", "x", ""]),
-               ANY, max_size=2)))
+           params=st.one_of(st.just({}), ANY, st.dictionaries(
+               st.sampled_from(["generations", "population", "repair_to_goal", "x", "",
+                                "max_genes"]), ANY, max_size=2)))
     def case(planner, goal, goal_point, weights, seed, candidates, params):
         query = PlanQuery(planner=planner, params=params, goal=goal, goal_point=goal_point,
                           weights=weights, seed=seed, candidates=candidates)
@@ -131,3 +131,14 @@ def test_validators(value, low):
     refused_or_done(validate.parse_bool, "flag", value)
     refused_or_done(validate.check_planner_params, "ga", {"population": value})
     refused_or_done(validate.check_planner_params, "wear-spreading", {"max_detour": value})
+
+
+def test_relaxed_optimal_memory_is_estimated_before_it_starts():
+    from types import SimpleNamespace
+
+    fine = SimpleNamespace(sections=[SimpleNamespace(n_points=165)] * 2)
+    m1 = SimpleNamespace(sections=[SimpleNamespace(n_points=977_205)] * 2)  # Env 1, m = 1
+    validate.check_planner_memory("optimal-relaxed", {"max_genes": 1000}, fine)
+    validate.check_planner_memory("optimal-relaxed", {"max_genes": 13}, m1)
+    with pytest.raises(CrplanError, match="about 3.7 GiB"):
+        validate.check_planner_memory("optimal-relaxed", {"max_genes": 1000}, m1)

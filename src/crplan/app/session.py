@@ -19,6 +19,7 @@ from crplan.app.validate import (
     MAX_CANDIDATES,
     check_count,
     check_nearest,
+    check_planner_memory,
     check_planner_params,
     check_point,
     check_robot_name,
@@ -172,7 +173,8 @@ class Session:
         criteria = parse_criteria(query.criteria)
         weights = (resolve_weights(criteria=criteria) if query.weights is None
                    else check_weights(query.weights, criteria))
-        params = check_planner_params(query.planner, dict(query.params))
+        params = check_planner_params(query.planner, query.params)
+        check_planner_memory(query.planner, params, self.environment)
         planner = make_planner(query.planner, **params)
         seed = check_seed(query.seed)
         candidates = check_count("candidates", query.candidates, 1, MAX_CANDIDATES)

@@ -54,7 +54,7 @@ MAX_PLAN_FILE_BYTES = 16 * 2**20
 
 __all__ = ["FIGURE_EXTENSIONS", "MAX_CANDIDATES", "MAX_COORDINATE_MM", "MAX_NEIGHBOURS",
            "MAX_PATH_POINTS", "MAX_SEED", "PLANNER_PARAMETERS", "ROBOT_NAME_RULE",
-           "check_count", "check_input_file", "check_nearest", "check_output_file",
+           "check_count", "check_input_file", "check_nearest", "check_output_file", "check_planner_memory",
            "check_output_folder", "check_planner_params", "check_point", "check_robot_name",
            "check_seed", "parse_bool"]
 
@@ -251,6 +251,23 @@ def check_nearest(genv: GlobalEnvironment, k: int, label: str = "k") -> None:
             f"nearest search over {s} sections of {'x'.join(map(str, sizes))} points: about "
             f"{need / 2**30:,.1f} GiB, more than the {NEAREST_MAX_BYTES / 2**30:.0f} GiB "
             f"allowed; use fewer sections or a coarser --steps-per-move")
+
+
+def check_planner_memory(planner: str, params: Mapping[str, Any],
+                         genv: GlobalEnvironment) -> None:
+    """Refuse, before it starts, a plan whose working arrays would exceed
+    :data:`NEAREST_MAX_BYTES`: ``optimal-relaxed`` keeps one parent array per gene
+    (4 bytes a point) besides its distances."""
+    if planner != "optimal-relaxed":
+        return
+    genes = params.get("max_genes", 13)
+    points = max(env.n_points for env in genv.sections)
+    need = points * (4 * (genes + 1) + 16)
+    if need > NEAREST_MAX_BYTES:
+        raise ParameterError(
+            f"optimal-relaxed max_genes {genes} on {points:,} points: about "
+            f"{need / 2**30:,.1f} GiB, more than the {NEAREST_MAX_BYTES / 2**30:.0f} GiB "
+            f"allowed; use fewer genes or a coarser --steps-per-move")
 
 
 def check_input_file(path: str | Path, what: str, max_bytes: int = MAX_PLAN_FILE_BYTES

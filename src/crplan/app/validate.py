@@ -55,7 +55,8 @@ MAX_PLAN_FILE_BYTES = 16 * 2**20
 __all__ = ["FIGURE_EXTENSIONS", "MAX_CANDIDATES", "MAX_COORDINATE_MM", "MAX_NEIGHBOURS",
            "MAX_PATH_POINTS", "MAX_SEED", "PLANNER_PARAMETERS", "ROBOT_NAME_RULE",
            "check_count", "check_input_file", "check_nearest", "check_output_file",
-           "check_output_folder", "check_planner_memory", "check_planner_params", "check_point", "check_robot_name",
+           "check_output_folder", "check_planner_memory", "check_planner_params",
+           "check_point", "check_robot_name",
            "check_seed", "parse_bool"]
 
 

@@ -262,3 +262,19 @@ def test_raw_bodies(tmp_path):
         app.send("post", url, raw=raw, content_type=content_type)
 
     case()
+
+
+def test_view_and_other_routes(tmp_path):
+    app = App(tmp_path)
+
+    @SETTINGS
+    @given(name=st.one_of(st.text(max_size=200), st.sampled_from(
+               ["demo", "ghost", "../../etc/passwd", "<script>", "a" * 5000, "%00"])),
+           route=st.sampled_from([("get", "/api/view"), ("get", "/api/robots"),
+                                  ("get", "/api/nope"), ("delete", "/api/robots"),
+                                  ("put", "/api/plan")]))
+    def case(name, route):
+        method, url = route
+        app.send(method, url, {"robot_name": name} if method == "get" else {"x": name})
+
+    case()

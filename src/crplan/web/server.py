@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from starlette.exceptions import HTTPException
 
 from crplan.app.session import EnvironmentSpec, Fleet, PlanQuery
-from crplan.app.validate import MAX_PATH_POINTS, MAX_SEED, ROBOT_NAME_PATTERN, ROBOT_NAME_RULE
+from crplan.app.validate import MAX_PATH_POINTS, MAX_SEED, ROBOT_NAME_RULE, check_robot_name
 from crplan.app.weights import MAX_JUDGEMENTS, MAX_WEIGHT, ahp_from_judgements, resolve_weights
 from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import CrplanError
@@ -98,10 +98,14 @@ class ExecuteRequest(BaseModel):
 
 class NewRobot(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=64, pattern=f"^{ROBOT_NAME_PATTERN}$",
-                      description=ROBOT_NAME_RULE)
+    name: str = Field(min_length=1, max_length=64, description=ROBOT_NAME_RULE)
     env: int | str
     sections: int = Field(ge=1, le=4)
+
+    @field_validator("name")
+    @classmethod
+    def safe_name(cls, v: str) -> str:
+        return check_robot_name(v)  # its ParameterError is a ValueError: a 422 with the rule
 
     @field_validator("env")
     @classmethod

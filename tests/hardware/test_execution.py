@@ -26,7 +26,7 @@ from crplan.hardware.execution import (
 from crplan.hardware.ports import open_port
 from crplan.hardware.simavr_board import unavailable
 from crplan.wear import intent_log
-from crplan.wear.store import WearStore
+from crplan.wear.store import Move, WearStore
 
 DEMO = ["robot", "demo", "--board", "python", "--robot", "R", "--env", "1", "--sections", "2",
         "--start", "50,47", "--goal", "3,14", "--preset", "7", "--planner", "astar", "--json"]
@@ -290,3 +290,11 @@ def test_joystick_moves_are_recorded_with_their_steps(robot):
     # the next plan first drives both motors back to the grid point, then moves
     out = executor.execute(PATHS, {"planner": "astar"})
     assert not out.aborted and out.encoders == GOAL_STEPS[0] + GOAL_STEPS[1]
+
+
+def test_refuses_a_pose_moved_by_a_dry_run(robot, env1):
+    store, driver, executor = robot
+    executor.execute(PATHS, {"planner": "astar"})
+    store.execute("R", [env1, env1], Move(paths=[[3, 2], [14]]))  # recorded, not driven
+    with pytest.raises(HardwareError, match="without driving it"):
+        executor.execute([[2, 3], [14]], {"planner": "astar"})

@@ -248,7 +248,8 @@ class Executor:
         intent_log.close_intent(
             self.store, self.robot, intent["id"], "aborted" if aborted else "done",
             {"completed_edges": progress.completed, "partial_steps": progress.partial,
-             "reason": reason, "encoders": list(encoders), "grid": grid},
+             "reason": reason, "encoders": list(encoders), "grid": grid,
+             "pose": list(self.store.robot(self.robot).pose)},
             encoders, extra)
 
     def reconcile(self) -> list[int]:
@@ -277,6 +278,10 @@ class Executor:
                                 f"it moved unrecorded; reconcile first")
         last = intent_log.last_result(self.store, self.robot)
         if last is not None and last.get("grid") is not None:
+            if list(last.get("pose", pose)) != list(pose):
+                raise HardwareError(f"robot {self.robot!r}'s pose in the store is {list(pose)} "
+                                    f"but the robot was last driven to {last['pose']}: a move "
+                                    f"was recorded without driving it (a dry run?)")
             return [int(x) for x in last["grid"]]
         if list(encoders) not in grid_positions(self.envs, pose):
             raise HardwareError(f"encoders {list(encoders)} do not hold robot "

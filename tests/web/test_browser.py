@@ -138,3 +138,25 @@ def _env():
     from crplan.geometry.environments import build_environment
 
     return build_environment(1)
+
+
+def test_a_script_in_a_plan_file_does_not_run_in_the_view(browser, tmp_path, capsys):
+    """Issue 14: a planner name holding </script><script>... closed the page's script
+    element and ran when the view was opened."""
+    import json
+
+    assert main(["plan", "--env", "1", "--goal", "3,14", "--json"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    plan["planner"] = ("</script><script>document.title='pwned'</script>"
+                       "<img src=x onerror=\"document.title='pwned'\">")
+    f = tmp_path / "evil.json"
+    f.write_text(json.dumps(plan))
+    out = tmp_path / "view.html"
+    assert main(["view", "--env", "1", "--plan", str(f), "--out", str(out)]) == 0
+    page, errors = _page(browser)
+    page.goto(out.as_uri())
+    page.wait_for_function("document.querySelector('#view').data !== undefined")
+    names = page.evaluate("document.querySelector('#view').data.map(t => t.name)")
+    assert page.title() != "pwned" and not errors, errors
+    assert any(n.startswith("</script><script>") for n in names)  # shown as text
+    page.close()

@@ -38,11 +38,14 @@ class Settings:
     timing_runs: int = 100
     resolutions: tuple[int, ...] = (11, 21, 51, 101)
     resolution_pairs: int = 10
+    #: Seeds of Figs. 19-20 under the ``paper`` profile (the first of ``seeds``; fewer, so
+    #: that both profiles fit in ``make run``'s time).
+    paper_task_seeds: int = 2
 
     @classmethod
     def quick(cls, seeds: int = 2) -> Settings:
         return cls(seeds=tuple(range(seeds)), tasks=10, timing_runs=3, resolutions=(11, 21),
-                   resolution_pairs=2)
+                   resolution_pairs=2, paper_task_seeds=1)
 
 
 def _rng(seed: int, *key: int) -> np.random.Generator:
@@ -123,18 +126,29 @@ def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...],
     return rows
 
 
-def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks: int
-               ) -> dict[str, Any]:
-    """Figs. 19-20: twin robots (GA, A*), same random goal sequence, own wear stores."""
+def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks: int,
+               profile: str = "default") -> dict[str, Any]:
+    """Figs. 19-20: twin robots (GA, A*), same random goal sequence, own wear stores,
+    under a criteria profile (``paper``: the decoded criteria at R = 350, f_mech the raw
+    counts of each twin's own store, from an empty history; the robot constant is the
+    same for both twins and left out)."""
+    from crplan.decision.profiles import get_profile
     from crplan.experiments.simulation import random_goals, run_task, twin_robot
 
+    prof = get_profile(profile)
     w = preset_weights(combination)
-    twins = {name: twin_robot(env_kind, sections) for name in ("ga", "astar")}
+    if prof.name == "default":
+        twins = {name: twin_robot(env_kind, sections) for name in ("ga", "astar")}
+        criteria = None
+    else:
+        twins = {name: _profile_twin(prof, env_kind, sections) for name in ("ga", "astar")}
+        criteria = prof.criteria()
     goals = random_goals(twins["ga"].environment, tasks, _rng(seed, env_kind, sections, 99))
     rng = _rng(seed, env_kind, sections, combination)
     counts = {"astar_better": 0, "equal": 0, "ga_better": 0}
     for goal in goals:
-        f = {name: run_task(robot, make_planner(name), goal, w, rng).planned.fitness
+        f = {name: run_task(robot, make_planner(name), goal, w, rng,
+                            criteria=criteria).planned.fitness
              for name, robot in twins.items()}
         d = f["astar"] - f["ga"]
         if abs(d) <= TOL * max(1.0, abs(f["ga"])):
@@ -146,7 +160,17 @@ def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks:
     for robot in twins.values():
         robot.store.close()
     return {"environment": env_kind, "sections": sections, "combination": combination,
-            "seed": seed, **counts}
+            "seed": seed, "profile": profile, **counts}
+
+
+def _profile_twin(profile: Any, env_kind: int, sections: int) -> Any:
+    """A fresh robot of the profile's geometry with its own in-memory wear store."""
+    from crplan.robot import Robot
+    from crplan.wear.store import MEMORY, WearStore
+
+    store = WearStore.create(MEMORY)
+    store.add_robot("robot", profile.environment(env_kind), sections)
+    return Robot(store, "robot")
 
 
 def unit_timing(env_kind: int, sections: int, runs: int) -> list[dict[str, Any]]:

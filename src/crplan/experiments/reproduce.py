@@ -29,7 +29,8 @@ EXPECTED_FILES = (
     "figs19_20.csv", "table5.csv",
     "table5_summary.csv", "resolution.csv", "claims.csv",
     "table4.png", "table4_ratio.png", "figA1_env1.png", "figA1_env1_s4.png", "figA2_env2.png",
-    "figA2_env2_s4.png", "fig19_env1.png", "fig20_env2.png",
+    "figA2_env2_s4.png", "fig19_env1.png", "fig20_env2.png", "fig19_env1_paper.png",
+    "fig20_env2_paper.png", "figs19_20_paper.csv",
     "table5.png", "resolution.png", "report.md", "report.html", "manifest.json",
 )
 
@@ -103,12 +104,17 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     figs = _figs19_20(settings, n_jobs, progress)
     timings["figs19_20"] = time.perf_counter() - t
     t = time.perf_counter()
+    figs_paper = _figs19_20(settings, n_jobs, progress, "paper",
+                            settings.seeds[:settings.paper_task_seeds])
+    timings["figs19_20_paper"] = time.perf_counter() - t
+    t = time.perf_counter()
     table5, t5_summary, resolution, exponents = _timings(settings, progress)
     timings["table5_and_resolution"] = time.perf_counter() - t
-    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings, table4_paper)
+    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings, table4_paper,
+                     figs_paper)
     for name, rows in (("table4.csv", table4), ("table4_paper.csv", table4_paper),
                        ("replay.csv", replay["paper"]["rows"] + replay["default"]["rows"]),
-                       ("paths.csv", paths_rows),
+                       ("figs19_20_paper.csv", figs_paper), ("paths.csv", paths_rows),
                        ("diversity.csv", diversity), ("figs19_20.csv", figs),
                        ("table5.csv", table5), ("table5_summary.csv", t5_summary),
                        ("resolution.csv", resolution +
@@ -129,6 +135,10 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     seeds = f"{min(settings.seeds)}-{max(settings.seeds)}"
     F.plot_task_counts(figs, 1, out / "fig19_env1.png", seeds)
     F.plot_task_counts(figs, 2, out / "fig20_env2.png", seeds)
+    paper_seeds = settings.seeds[:settings.paper_task_seeds]
+    paper_label = f"{min(paper_seeds)}-{max(paper_seeds)}, paper profile"
+    F.plot_task_counts(figs_paper, 1, out / "fig19_env1_paper.png", paper_label)
+    F.plot_task_counts(figs_paper, 2, out / "fig20_env2_paper.png", paper_label)
     F.plot_table5(t5_summary, out / "table5.png")
     F.plot_resolution(resolution, out / "resolution.png")
     manifest: dict[str, Any] = {
@@ -255,13 +265,15 @@ def _diversity(raw4: list[dict[str, Any]], settings: P.Settings) -> list[dict[st
     return diversity
 
 
-def _figs19_20(settings: P.Settings, n_jobs: int, progress: bool) -> list[dict[str, Any]]:
+def _figs19_20(settings: P.Settings, n_jobs: int, progress: bool, profile: str = "default",
+               seeds: tuple[int, ...] | None = None) -> list[dict[str, Any]]:
     """Figs. 19-20: per robot and combination, the tasks where A* is better, both are
-    equal, GA is better (mean, min, max over seeds)."""
+    equal, GA is better (mean, min, max over seeds), under a criteria profile."""
+    seeds = settings.seeds if seeds is None else seeds
     task_units = _run_jobs(
-        [(P.unit_tasks, (e, s, c, seed, settings.tasks))
-         for e, s in P.ROBOTS for c in P.COMBINATIONS for seed in settings.seeds],
-        n_jobs, "Figs. 19-20", progress)
+        [(P.unit_tasks, (e, s, c, seed, settings.tasks, profile))
+         for e, s in P.ROBOTS for c in P.COMBINATIONS for seed in seeds],
+        n_jobs, f"Figs. 19-20 ({profile})", progress)
     figs = []
     for e, s in P.ROBOTS:
         for c in P.COMBINATIONS:
@@ -326,7 +338,8 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
 def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
             diversity: list[dict[str, Any]], t5: list[dict[str, Any]],
             exponents: dict[tuple[int, str], float], settings: P.Settings,
-            table4_paper: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:
+            table4_paper: list[dict[str, Any]] | None = None,
+            figs_paper: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:
     """The paper's three claims, each with its numbers; claim 1 by a sign test over the
     paired tasks of Figs. 19-20 (same goal, twin robots; ties dropped)."""
     a = sum(round(r["astar_better_mean"] * r["seeds"]) for r in figs)
@@ -348,6 +361,13 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
         pg = sum(r["winner_ours"] == "GA" for r in table4_paper)
         paper_part = (f"; Table 4 task under the paper profile: A* wins {pa}, GA wins {pg} "
                       f"of 60 (sign test p = {P.sign_test(pa, pg):.2g})")
+    if figs_paper:
+        ap = sum(round(r["astar_better_mean"] * r["seeds"]) for r in figs_paper)
+        gp = sum(round(r["ga_better_mean"] * r["seeds"]) for r in figs_paper)
+        ep = sum(round(r["equal_mean"] * r["seeds"]) for r in figs_paper)
+        paper_part += (f"; paired sequential tasks under the paper profile "
+                       f"({figs_paper[0]['seeds']} seeds): A* better {ap}, equal {ep}, "
+                       f"GA better {gp}, sign test p = {P.sign_test(ap, gp):.2g}")
     significant = p_value < 0.05
     c1 = {"claim": "1: A* finds better F more often than GA",
           "verdict": ("holds" if a > g else "does not hold") if significant
@@ -445,6 +465,10 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
         ("h2", "Figs. 19-20: sequential random tasks, twin robots"),
         ("img", str(out / "fig19_env1.png"), "Fig. 19"),
         ("img", str(out / "fig20_env2.png"), "Fig. 20"),
+        ("p", "Under the paper profile (its decoded criteria at R = 350; each twin's f_mech "
+              "the raw counts of its own store, from an empty history), fewer seeds:"),
+        ("img", str(out / "fig19_env1_paper.png"), "Fig. 19, paper profile"),
+        ("img", str(out / "fig20_env2_paper.png"), "Fig. 20, paper profile"),
         ("table", [{k: r[k] for k in ("environment", "sections", "combination",
                                       "astar_better_mean", "equal_mean", "ga_better_mean",
                                       "astar_better_min", "astar_better_max")} for r in figs]),

@@ -147,8 +147,14 @@ def test_a_grown_study_runs_only_its_new_cells(cluster, reference, tmp_path):
     (("planner =", "planer ="), "[grid] planer: unknown key"),
     (("combination = [1, 3]", "combination = [1, 16]"),
      "[grid] combination = 16: expected a whole number 1..15"),
-    (("tasks = 30", "tasks = 0"), "[fixed] tasks = 0: expected a whole number >= 1"),
-    (("[fixed]", "[fixed]\nga.population = 1"), "ga.population = 1: population 1"),
+    (("tasks = 30", "tasks = 0"), "[fixed] tasks = 0: expected a whole number 1..10000000"),
+    (("[fixed]", "[fixed]\nga.population = 1"),
+     "ga.population = 1: ga parameter population 1: expected a whole number 2..10000"),
+    (("[fixed]", "[fixed]\nga.population = 5000\nga.generations = 500"),
+     "ga population 5000 x (generations 500 + 1) = 2,505,000 evaluations"),
+    (("seed = [0, 1]", f"seed = {list(range(200_000))}"), "1,200,000 combinations"),
+    (("[fixed]", "[quick]\nseed = -1\n[fixed]"),
+     "bad.toml [quick]: [fixed] seed = -1: expected a whole number 0.."),
     (("kind = \"lifetime\"", "kind = \"lifetime\"\nworkers = 3"), "[study] workers: unknown"),
 ])
 def test_a_bad_spec_is_one_line_and_nothing_runs(tmp_path, capsys, change, message):

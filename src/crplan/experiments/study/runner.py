@@ -153,7 +153,9 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
     """
     from tqdm import tqdm
 
-    folder = StudyFolder.for_spec(out, spec)
+    from crplan.app.validate import check_output_folder
+
+    folder = StudyFolder.for_spec(check_output_folder(out, "--out"), spec)
     done = folder.done_ids()
     todo = [c for c in folder.cells if c["cell_id"] not in done]
     failures: dict[str, str] = {}

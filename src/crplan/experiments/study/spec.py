@@ -64,6 +64,15 @@ DEFAULTS: dict[str, dict[str, Any]] = {"lifetime": LIFETIME_DEFAULTS, "plan": PL
 #: Most sections a cell may ask for (a global environment of S sections has n^S points).
 MAX_SECTIONS = 8
 
+#: Most cells a study may have, most tasks a lifetime, most plans a plan cell: beyond
+#: them a typo (an extra zero) would run for years.
+MAX_CELLS = 1_000_000
+MAX_TASKS = 10_000_000
+MAX_QUERIES = 1_000_000
+
+#: Largest whole number a cell's row can hold (Parquet int64).
+MAX_INT64 = 2**63 - 1
+
 
 @dataclass(frozen=True)
 class Cell:
@@ -154,6 +163,10 @@ planner's table (e.g. ga.population)
     fixed = _flatten(_table(doc, "fixed", source), "fixed", source, keys)
     overrides = _flatten(_table(doc, "quick", source), "quick", source, keys)
     spec = _checked(kind, str(study.get("name", Path(source).stem)), grid, fixed, source)
+    try:
+        spec.cells()  # each cell's planner parameters together (the GA's evaluation cap)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
     if overrides:
         quick_spec = _with_overrides(spec, overrides)
         if quick:
@@ -210,6 +223,12 @@ def _checked(kind: str, name: str, grid: dict[str, Any], fixed: dict[str, Any],
     if ("combination" in declared) == ("weights" in declared):
         raise ParameterError(f"{source}: give either combination (Table 3, 1..15) or weights "
                              f"(4 numbers), in [grid] or [fixed], not both and not neither")
+    size = 1
+    for values in grid.values():
+        size *= len(values)
+    if size > MAX_CELLS:
+        raise ParameterError(f"{source}: the grid has {size:,} combinations: expected at "
+                             f"most {MAX_CELLS:,} (split the study)")
     planners = grid.get("planner", [fixed.get("planner")])
     for key, values in list(grid.items()) + [(k, [v]) for k, v in fixed.items()]:
         table = "grid" if key in grid else "fixed"
@@ -226,9 +245,10 @@ def _check_value(key: str, value: Any, planners: list[Any], where: str) -> None:
             if planner not in planners:
                 raise ParameterError(f"planner {planner!r} is not among the study's planners "
                                      f"({', '.join(map(str, planners))})")
+            from crplan.app.validate import check_planner_params
             from crplan.planners import make_planner
 
-            make_planner(planner, **{param: value})
+            make_planner(planner, **check_planner_params(planner, {param: value}))
         else:
             CHECKS[key](value)
     except CrplanError as exc:
@@ -297,11 +317,11 @@ CHECKS: dict[str, Callable[[Any], None]] = {
     "planner": _check_planner,
     "combination": _check_combination,
     "weights": _check_weights,
-    "seed": _whole("seed", 0),
-    "tasks": _whole("tasks", 1),
-    "segment_limit": _whole("segment_limit", 1),
-    "motor_limit": _whole("motor_limit", 1),
-    "queries": _whole("queries", 1),
+    "seed": _whole("seed", 0, MAX_INT64),
+    "tasks": _whole("tasks", 1, MAX_TASKS),
+    "segment_limit": _whole("segment_limit", 1, MAX_INT64),
+    "motor_limit": _whole("motor_limit", 1, MAX_INT64),
+    "queries": _whole("queries", 1, MAX_QUERIES),
     "steps_per_move": _check_steps_per_move,
 }
 
@@ -332,6 +352,13 @@ def _make_cell(raw: dict[str, Any], defaults: dict[str, Any]) -> Cell:
     prefix = f"{params['planner']}."
     planner_params = {k[len(prefix):]: v for k, v in sorted(raw.items())
                       if k.startswith(prefix)}
+    if planner_params:
+        from crplan.app.validate import check_planner_params
+
+        try:
+            check_planner_params(params["planner"], planner_params)
+        except ParameterError as exc:
+            raise ParameterError(f"cell {json.dumps(planner_params)}: {exc}") from None
     params["planner_params"] = planner_params
     declared = json.dumps({k: v for k, v in params.items() if k != "weights" or
                            params["combination"] is None}, sort_keys=True)

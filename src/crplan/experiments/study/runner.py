@@ -144,7 +144,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
 def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True) -> dict[str, Any]:
     """Run the cells of ``spec`` not yet in ``out``; returns the folder's status with
-    ``cells_run`` (this call's), ``cells_failed`` and ``failures`` (id: message).
+    ``cells_run`` (this call's), ``cells_failed``, ``failures`` (id: message), ``out``
+    and ``seconds`` (wall, the cluster's start and stop included).
 
     Examples
     --------
@@ -155,6 +156,7 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
 
     from crplan.app.validate import check_output_folder
 
+    t0 = time.perf_counter()
     folder = StudyFolder.for_spec(check_output_folder(out, "--out"), spec)
     done = folder.done_ids()
     todo = [c for c in folder.cells if c["cell_id"] not in done]
@@ -183,4 +185,5 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
             bar.close()
     status = folder.status()
     return {**status, "cells_run": len(todo) - len(failures), "cells_failed": len(failures),
-            "failures": failures, "out": str(folder.path)}
+            "failures": failures, "out": str(folder.path),
+            "seconds": round(time.perf_counter() - t0, 2)}

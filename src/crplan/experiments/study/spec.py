@@ -163,10 +163,6 @@ planner's table (e.g. ga.population)
     fixed = _flatten(_table(doc, "fixed", source), "fixed", source, keys)
     overrides = _flatten(_table(doc, "quick", source), "quick", source, keys)
     spec = _checked(kind, str(study.get("name", Path(source).stem)), grid, fixed, source)
-    try:
-        spec.cells()  # each cell's planner parameters together (the GA's evaluation cap)
-    except ParameterError as exc:
-        raise ParameterError(f"{source}: {exc}") from None
     if overrides:
         quick_spec = _with_overrides(spec, overrides)
         if quick:
@@ -234,7 +230,12 @@ def _checked(kind: str, name: str, grid: dict[str, Any], fixed: dict[str, Any],
         table = "grid" if key in grid else "fixed"
         for value in values:
             _check_value(key, value, planners, f"{source}: [{table}] {key} = {_toml(value)}")
-    return StudySpec(kind, name, {k: list(v) for k, v in grid.items()}, dict(fixed), source)
+    spec = StudySpec(kind, name, {k: list(v) for k, v in grid.items()}, dict(fixed), source)
+    try:
+        spec.cells()  # each cell's planner parameters together (the GA's evaluation cap)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+    return spec
 
 
 def _check_value(key: str, value: Any, planners: list[Any], where: str) -> None:

@@ -168,4 +168,21 @@ def test_window_limits_frames_in_flight():
         link.send("STATUS")
     assert len(sent) == 4 and len(link.pending) == 6
     link.receive(encode_frame(2, MSG["ACK"].type))  # frames 0 and 1 acknowledged
-    assert len(sent) == 6 and [s for s, _ in link.unacked] == [2, 3, 4, 5]
+    assert len(sent) == 6 and [u[0] for u in link.unacked] == [2, 3, 4, 5]
+
+
+def test_adaptive_timeout_follows_the_round_trip():
+    now = [0.0]
+    link = Link(lambda d: None, lambda: now[0], lambda f: None, lambda f: None, adaptive=True)
+    for k in range(20):
+        link.send("STATUS")
+        now[0] += 0.3  # a slow board: 300 ms round trips
+        link.receive(encode_frame((k + 1) & 0xFF, MSG["ACK"].type))
+    assert 0.3 < link.rto <= 1.0 and link.resends == 0
+    link.send("STATUS")
+    now[0] += 0.2  # within the learnt timeout: no resend yet
+    link.poll()
+    assert link.resends == 0
+    now[0] += link.rto
+    link.poll()
+    assert link.resends == 1

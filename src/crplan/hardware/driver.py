@@ -32,7 +32,7 @@ class BoardDriver:
     def __init__(self, port: Port, reply_timeout: float = REPLY_TIMEOUT_S) -> None:
         self.port = port
         self.reply_timeout = reply_timeout
-        self.link = P.Link(port.write, port.now, self._deliver, self._control)
+        self.link = P.Link(port.write, port.now, self._deliver, self._control, adaptive=True)
         self.nonce: int | None = None
         self.boot: int | None = None
         self.queue_depth = 8

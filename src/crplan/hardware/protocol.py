@@ -22,7 +22,11 @@ Reliability (Klipper's sequence numbers and CRC16; go-back-N with a window):
   way, which tells the sender where to resume.
 - A sender keeps at most ``WINDOW`` unacknowledged frames (sized to the board's receive
   buffer: ``WINDOW * MAX_FRAME`` bytes), resends them all from the oldest when an ACK
-  does not advance or when ``RESEND_TIMEOUT_S`` passes without progress.
+  does not advance or when its retransmission timeout passes without progress. The
+  host's timeout adapts to the measured round trip as TCP's and Klipper's do (RFC 6298:
+  ``srtt + 4 rttvar``, never below ``RESEND_TIMEOUT_S``, doubled after each timeout
+  until the next ACK that advances, at most 1 s, round trips of resent frames not
+  sampled); the board's is fixed.
 - A frame with a bad CRC or length is never delivered: the parser drops its SYNC byte and
   looks for the next one (a frame starting inside a damaged one is still found).
 - ``CONNECT(nonce)`` opens a session: the board resets its sequence numbers and answers
@@ -229,15 +233,23 @@ class Link:
     control: Callable[[Frame], None]
     window: int = WINDOW
     resend_timeout: float = RESEND_TIMEOUT_S
+    adaptive: bool = False
     next_seq: int = 0
     expected: int = 0
-    unacked: deque[tuple[int, bytes]] = field(default_factory=deque)
+    # (seq, frame, first sent, resent since)
+    unacked: deque[tuple[int, bytes, float, bool]] = field(default_factory=deque)
     pending: deque[bytes] = field(default_factory=deque)  # waiting for room in the window
     last_progress: float = 0.0
     last_resend: float = -1.0
     resends: int = 0
     duplicates_dropped: int = 0
+    rto: float = RESEND_TIMEOUT_S
+    srtt: float | None = None
+    rttvar: float = 0.0
     parser: FrameParser = field(default_factory=FrameParser)
+
+    def __post_init__(self) -> None:
+        self.rto = self.resend_timeout
 
     def reset(self, send_seq: int = 0, expected: int = 0) -> None:
         """Start a session: sequence numbers as given, nothing in flight."""
@@ -262,9 +274,10 @@ class Link:
         while self.pending and len(self.unacked) < self.window:
             body = self.pending.popleft()
             frame = encode_frame(self.next_seq, body[0], body[1:])
+            now = self.clock()
             if not self.unacked:
-                self.last_progress = self.clock()
-            self.unacked.append((self.next_seq, frame))
+                self.last_progress = now
+            self.unacked.append((self.next_seq, frame, now, False))
             self.next_seq = (self.next_seq + 1) & 0xFF
             self.write(frame)
 
@@ -293,19 +306,38 @@ class Link:
 
     def _on_ack(self, ack: int) -> None:
         advanced = False
+        now = self.clock()
         while self.unacked and seq_before(self.unacked[0][0], ack):
-            self.unacked.popleft()
+            _, _, sent, resent = self.unacked.popleft()
             advanced = True
+            if self.adaptive and not resent:
+                self._sample(now - sent)
         if advanced:
-            self.last_progress = self.clock()
+            self.last_progress = now
+            if self.adaptive:  # progress ends the back-off
+                self.rto = self._base_rto()
             self._fill()
         elif self.unacked and ack == self.unacked[0][0]:
             self._resend(rate_limited=True)  # the receiver asks for this frame again
 
+    def _sample(self, rtt: float) -> None:
+        """One round trip measured (RFC 6298's smoothing)."""
+        if self.srtt is None:
+            self.srtt, self.rttvar = rtt, rtt / 2
+        else:
+            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt)
+            self.srtt = 0.875 * self.srtt + 0.125 * rtt
+        self.rto = self._base_rto()
+
+    def _base_rto(self) -> float:
+        if self.srtt is None:
+            return self.resend_timeout
+        return min(max(self.resend_timeout, self.srtt + 4 * self.rttvar), 1.0)
+
     @property
     def resend_due(self) -> float:
         """When the unacknowledged frames will be resent if nothing arrives."""
-        return self.last_progress + self.resend_timeout if self.unacked else float("inf")
+        return self.last_progress + self.rto if self.unacked else float("inf")
 
     def poll(self) -> None:
         """Resend what has waited too long; call whenever time has passed."""
@@ -314,10 +346,13 @@ class Link:
 
     def _resend(self, rate_limited: bool) -> None:
         now = self.clock()
-        if rate_limited and now - self.last_resend < self.resend_timeout / 4:
+        if rate_limited and now - self.last_resend < self.rto / 4:
             return
+        if self.adaptive and not rate_limited:
+            self.rto = min(self.rto * 2, 1.0)  # back off until an ACK gets through
         self.last_resend = self.last_progress = now
-        for _, frame in self.unacked:
+        for i, (seq, frame, sent, _) in enumerate(self.unacked):
+            self.unacked[i] = (seq, frame, sent, True)
             self.resends += 1
             self.write(frame)
 

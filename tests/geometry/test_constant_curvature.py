@@ -123,3 +123,22 @@ def test_every_planner_plans_on_it(name):
     if name == "optimal":
         best = dijkstra(env.to_scipy(obj.edge_weight), indices=env.straight_up)[0]
         assert obj.evaluate(found.path).fitness == pytest.approx(best, rel=1e-12)
+
+
+def test_cli_knows_the_workspace_and_compares_the_models(capsys):
+    import json
+
+    from crplan.cli.main import main
+
+    assert main(["env", "info", "--env", "cc", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["environment"] == "cc" and info["points"] == 121
+    assert main(["env", "info", "--env", "cc"]) == 0
+    assert "121 points, 220 edges" in capsys.readouterr().out
+    assert main(["env", "compare-models", "--env", "1", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["pairs"] == 242 and round(result["max_mm"], 1) == 111.0
+    assert main(["plan", "--env", "cc", "--sections", "2", "--start", "60,60",
+                 "--goal", "0,120", "--planner", "optimal", "--json"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    assert plan["environment"] == "cc" and plan["reached"]

@@ -65,6 +65,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=cmd_nearest)
 
+    q = s.add_parser("compare-models", help="rigid-rod tips against the constant-curvature "
+                     "model's at the same motor positions (mm)",
+                     description="For every motor-position pair of a rigid-rod environment "
+                     "(Environment 1: both families; 2: every point), the distance in mm "
+                     "between its tip and the constant-curvature tip (--env cc's model, SPEC "
+                     "section 10) at the same motor positions; the largest five listed.")
+    add_environment_args(q)
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_compare_models)
+
     q = s.add_parser("plot", help="3D figure of an environment (Fig. 7/8) or, with "
                      "--sections 2 --index N, of a 2-section global environment (Fig. 9)")
     add_environment_args(q, sections=True)
@@ -78,11 +88,29 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_info(args: argparse.Namespace) -> int:
     env = environment_from(args)
     info = env.info()
+    if "single_path" in info:  # the paper's environments: their classes as the paper names them
+        classes = (f"multi-path {info['multi_path']}, single-path motor 1 first "
+                   f"{info['single_path']['motor1_first']}, motor 2 first "
+                   f"{info['single_path']['motor2_first']}")
+    else:
+        classes = ", ".join(f"{name} {n}" for name, n in env.class_counts().items())
     text = (f"Environment {env.kind} ({env.name}), steps per move {env.section.steps_per_move}: "
-            f"{info['points']} points, {info['edges']} edges; multi-path {info['multi_path']}, "
-            f"single-path motor 1 first {info['single_path']['motor1_first']}, motor 2 first "
-            f"{info['single_path']['motor2_first']}; straight up = {info['straight_up']}")
+            f"{info['points']} points, {info['edges']} edges; {classes}; "
+            f"straight up = {info['straight_up']}")
     emit(info, args.json, text)
+    return 0
+
+
+def cmd_compare_models(args: argparse.Namespace) -> int:
+    from crplan.geometry.constant_curvature import compare_models
+
+    result = compare_models(environment_from(args))
+    lines = [f"Environment {result['environment']} against constant curvature, "
+             f"{result['pairs']} motor-position pairs: mean {result['mean_mm']:.1f} mm, "
+             f"median {result['median_mm']:.1f} mm, max {result['max_mm']:.1f} mm"]
+    lines += [f"  motors {r['motor_steps']} steps: {r['distance_mm']:.1f} mm"
+              for r in result["largest"]]
+    emit(result, args.json, lines)
     return 0
 
 

@@ -73,7 +73,8 @@ def cmd_show(args: argparse.Namespace) -> int:
     lines = [f"robot {r.name}: Environment {r.environment}, {r.sections} sections, pose "
              f"{list(r.pose)}, {data['moves']} moves"]
     for k, row in enumerate(steps):
-        lines.append(f"  section {k + 1}: motor 1 {row[0]} steps, motor 2 {row[1]} steps")
+        lines.append(f"  section {k + 1}: " + ", ".join(
+            f"motor {m + 1} {n} steps" for m, n in enumerate(row)))
     lines += [f"  segment s{t['section']} {t['u']}-{t['v']}: {t['traversals']}"
               for t in data["top_segments"]]
     emit(data, args.json, lines)

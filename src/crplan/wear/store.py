@@ -110,7 +110,7 @@ def _finite_json(label: str, value: object) -> str:
 class RobotRecord:
     id: int
     name: str
-    environment: int
+    environment: int | str
     sections: int
     radius: float
     motor_range: int

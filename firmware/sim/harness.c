@@ -12,6 +12,10 @@
  * Usage: harness FIRMWARE.elf [--start a,b,c,d] [--seed S] [--uart-corrupt P]
  *        [--uart-drop P] [--lost-steps MOTOR:K:N] [--reset K]
  *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..3; X = 0: flat out)
+ *        [--control PATH [--host-kill K --host-pid PID]]
+ * With --control the board outlives its host: commands come from the FIFO PATH.cmd,
+ * answers go to PATH.stats (replaced whole, numbered "n"), the pty's name to PATH.pty;
+ * --host-kill sends SIGKILL to PID after 35 pulses of the K-th activation.
  * Prints "pty /dev/pts/N" on stdout; then answers "stats" on stdin with one JSON line,
  * holds joystick axis CH at ADC counts V (0..1023) on "adc CH V", and exits on "quit" or
  * end of input.
@@ -20,6 +24,8 @@
 #include <fcntl.h>
 #include <math.h>
 #include <poll.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -42,6 +48,9 @@ static int pty_master;
 static unsigned long long rng_state = 88172645463325252ULL;
 static double p_corrupt, p_drop, speed = 1.0;
 static int lost_motor = -1, lost_k, lost_n, reset_k, misread_motor = -1, misread_k;
+static int kill_k, kill_pending;
+static long host_pid, stats_n;
+static const char *control;
 
 static long pulses[MOTORS], shaft[MOTORS], activations[MOTORS], total_activations, boots = 1;
 static int dir[MOTORS], step_level[MOTORS];
@@ -118,6 +127,8 @@ static void on_step(struct avr_irq_t *irq, uint32_t value, void *param)
         shaft[m] += dir[m];
     if (fault_armed && act_pulses == FAULT_AFTER_PULSES)
         reset_pending = 1;
+    if (kill_k && total_activations == kill_k && act_pulses == FAULT_AFTER_PULSES)
+        kill_pending = 1;
 }
 
 static void on_dir(struct avr_irq_t *irq, uint32_t value, void *param)
@@ -242,6 +253,15 @@ static int open_pty(void)
     fcntl(fd, F_SETFL, O_NONBLOCK);
     printf("pty %s\n", ptsname(fd));
     fflush(stdout);
+    if (control) {
+        char path[512];
+        snprintf(path, sizeof path, "%s.pty", control);
+        FILE *f = fopen(path, "w");
+        if (f) {
+            fprintf(f, "%s %ld\n", ptsname(fd), (long)getpid());
+            fclose(f);
+        }
+    }
     return fd;
 }
 
@@ -265,6 +285,12 @@ static void parse_args(int argc, char **argv)
             sscanf(v, "%d:%d", &misread_motor, &misread_k);
         else if (!strcmp(k, "--speed"))
             speed = atof(v);
+        else if (!strcmp(k, "--control"))
+            control = v;
+        else if (!strcmp(k, "--host-kill"))
+            kill_k = atoi(v);
+        else if (!strcmp(k, "--host-pid"))
+            host_pid = atol(v);
     }
     if (!rng_state)
         rng_state = 1;
@@ -277,14 +303,33 @@ static void set_adc(int ch, int counts)
                   (uint32_t)(counts * 5000L / 1024 + 2));
 }
 
+static FILE *stats_file(char *tmp, size_t n)
+{
+    if (!control)
+        return stdout;
+    snprintf(tmp, n, "%s.stats.tmp", control);
+    return fopen(tmp, "w");
+}
+
 static void stats(void)
 {
-    printf("{\"pulses\": [%ld, %ld, %ld, %ld], \"shaft\": [%ld, %ld, %ld, %ld], "
+    char tmp[512];
+    FILE *out = stats_file(tmp, sizeof tmp);
+    if (!out)
+        return;
+    fprintf(out, "{\"n\": %ld, ", ++stats_n);
+    fprintf(out, "\"pulses\": [%ld, %ld, %ld, %ld], \"shaft\": [%ld, %ld, %ld, %ld], "
            "\"activations\": [%ld, %ld, %ld, %ld], \"boots\": %ld, \"seconds\": %.6f}\n",
            pulses[0], pulses[1], pulses[2], pulses[3], shaft[0], shaft[1], shaft[2], shaft[3],
            activations[0], activations[1], activations[2], activations[3], boots,
            (double)avr->cycle / avr->frequency);
-    fflush(stdout);
+    fflush(out);
+    if (out != stdout) {
+        fclose(out);
+        char final[512];
+        snprintf(final, sizeof final, "%s.stats", control);
+        rename(tmp, final);
+    }
 }
 
 static double wall(void)
@@ -322,7 +367,20 @@ int main(int argc, char **argv)
     pty_master = open_pty();
     if (pty_master < 0)
         return 2;
-    fcntl(0, F_SETFL, O_NONBLOCK);
+    int cmd_fd = 0;
+    if (control) {
+        char path[512];
+        snprintf(path, sizeof path, "%s.stats", control);
+        unlink(path);
+        snprintf(path, sizeof path, "%s.cmd", control);
+        unlink(path);
+        if (mkfifo(path, 0600))
+            return 2;
+        cmd_fd = open(path, O_RDONLY | O_NONBLOCK);
+        if (open(path, O_WRONLY) < 0) /* our own writer: no end of input between hosts */
+            return 2;
+    }
+    fcntl(cmd_fd, F_SETFL, O_NONBLOCK);
     double t0 = wall();
     char line[64];
     int line_n = 0;
@@ -332,6 +390,11 @@ int main(int argc, char **argv)
             if (state == cpu_Done || state == cpu_Crashed) {
                 fprintf(stderr, "harness: the AVR stopped (state %d)\n", state);
                 return 1;
+            }
+            if (kill_pending) {
+                kill_pending = kill_k = 0;
+                if (host_pid > 0)
+                    kill((pid_t)host_pid, SIGKILL);
             }
             if (reset_pending) {
                 reset_pending = fault_armed = 0;
@@ -351,7 +414,7 @@ int main(int argc, char **argv)
         feed_avr();
         char c;
         ssize_t got;
-        while ((got = read(0, &c, 1)) == 1) {
+        while ((got = read(cmd_fd, &c, 1)) == 1) {
             if (c != '\n' && line_n < (int)sizeof line - 1) {
                 line[line_n++] = c;
                 continue;
@@ -360,15 +423,24 @@ int main(int argc, char **argv)
             line_n = 0;
             if (!strcmp(line, "stats"))
                 stats();
-            else if (!strcmp(line, "quit"))
+            else if (!strcmp(line, "quit")) {
+                if (control) {
+                    const char *ext[] = {".cmd", ".pty", ".stats"};
+                    for (int i = 0; i < 3; i++) {
+                        char path[512];
+                        snprintf(path, sizeof path, "%s%s", control, ext[i]);
+                        unlink(path);
+                    }
+                }
                 return 0;
+            }
             else if (!strncmp(line, "adc ", 4)) {
                 int ch, counts;
                 if (sscanf(line + 4, "%d %d", &ch, &counts) == 2 && ch >= 0 && ch < MOTORS)
                     set_adc(ch, counts);
             }
         }
-        if (got == 0)
+        if (got == 0 && !control)
             return 0; /* the host closed our stdin: it is gone */
         if (speed > 0) {
             double ahead = (double)avr->cycle / avr->frequency / speed - (wall() - t0);

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 
@@ -187,27 +186,43 @@ def test_demo_encoder_check_bits(tmp_path, capsys, board):
     assert d["recorded_steps"] == d["pulses"] == [[140, 140], [0, 0]]
 
 
-def test_host_killed_mid_move_then_reconciled(tmp_path):
-    """A real SIGKILL of the host process in activation 3; the board (its state file)
-    goes on with what it was sent; the next connection records it, once."""
-    db, state = str(tmp_path / "f.db"), tmp_path / "board.pkl"
-    port = f"sim://?state={state}"
+@pytest.fixture
+def kill_port(board, tmp_path):
+    """A port whose board outlives the host (a state file, or a detached harness)."""
+    if board == "python":
+        yield "python", f"sim://?state={tmp_path / 'board.pkl'}"
+        return
+    url = f"simavr://?state={tmp_path / 'harness'}&seed=1"
+    yield "firmware", url
+    from crplan.hardware.simavr_board import SimavrPort
+
+    if (tmp_path / "harness.pty").exists():
+        port = SimavrPort(url)
+        port.shutdown()
+        port.close()
+
+
+def test_host_killed_mid_move_then_reconciled(tmp_path, kill_port):
+    """A real SIGKILL of the host process in activation 3 (from the simulated board);
+    the board goes on with what it was sent; the next connection records it, once."""
+    kind, port = kill_port
+    db = str(tmp_path / "f.db")
     cli = [sys.executable, "-m", "crplan.cli.main"]
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
-    killed = subprocess.run([*cli, *DEMO, "--db", db, "--port", port, "--fault", "host-kill=3"],
-                            capture_output=True, text=True, env=env, timeout=120)
+    demo_args = [a if a != "python" else kind for a in DEMO]
+    killed = subprocess.run([*cli, *demo_args, "--db", db, "--port", port, "--fault",
+                             "host-kill=3"], capture_output=True, text=True, timeout=120)
     assert killed.returncode == -9, killed.stderr
     with WearStore.open(db) as store:
         assert [i["state"] for i in intent_log.intents(store, "R")] == ["open"]
         assert store.motor_steps("R").sum() == 0
     status = [*cli, "robot", "status", "--port", port, "--db", db, "--robot", "R", "--json"]
-    first = json.loads(subprocess.run(status, capture_output=True, text=True, env=env,
-                                      check=True, timeout=120).stdout)
+    first = json.loads(subprocess.run(status, capture_output=True, text=True, check=True,
+                                      timeout=120).stdout)
     assert first["reconciled"] == [1]
     assert first["encoders"] == GOAL_STEPS  # all five activations had been sent
     assert first["motor_steps"] == PLANNED and first["pose"] == [3, 14]
-    again = json.loads(subprocess.run(status, capture_output=True, text=True, env=env,
-                                      check=True, timeout=120).stdout)
+    again = json.loads(subprocess.run(status, capture_output=True, text=True, check=True,
+                                      timeout=120).stdout)
     assert again["reconciled"] == [] and again["motor_steps"] == PLANNED
 
 

@@ -15,8 +15,8 @@ spec                                    effect
 ``encoder-misread=SECTION:MOTOR:K``     the encoder read after that motor's K-th
                                         activation has a flipped bit (check bits fail)
 ``host-kill=K``                         the *host* process is killed (SIGKILL) after 35
-                                        pulses of the K-th activation (``sim://`` only: its
-                                        board lives on in its state file)
+                                        pulses of the K-th activation (ports with
+                                        ``state=PATH``: the board lives on)
 ======================================  =================================================
 
 >>> f = parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])

@@ -4,9 +4,12 @@
 it -- STEP pulses counted from the pins, AMT22 answers on SPI, the UART on a
 pseudo-terminal with faults, resets -- and this port talks to it through that terminal
 with pyserial, on the wall clock, as to a real board. URL:
-``simavr://[?seed=S&speed=X&start=P0,P1,P2,P3&FAULT=VALUE...]`` (faults as in
-:mod:`crplan.hardware.faults`, except ``host-kill``; ``speed``: simulated seconds per
-wall-clock second, 1 by default, 0 as fast as it runs).
+``simavr://[?seed=S&speed=X&start=P0,P1,P2,P3&state=PATH&FAULT=VALUE...]`` (faults as in
+:mod:`crplan.hardware.faults`; ``speed``: simulated seconds per wall-clock second, 1 by
+default, 0 as fast as it runs). With ``state=PATH`` the simulated board outlives the
+command that started it (a detached harness, found again through ``PATH.pty``; stop it
+with :meth:`SimavrPort.shutdown`), so a killed host finds it where it was; ``host-kill``
+needs it. Faults are the ones the board was started with.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -48,16 +52,26 @@ class SimavrPort(SerialPort):
         if why:
             raise HardwareError(f"port {url!r}: {why}")
         query = dict(parse_qsl(urlsplit(url).query))
+        self.control = Path(query.pop("state")) if "state" in query else None
+        self.process: subprocess.Popen[str] | None = None
+        running = self._running()
+        if running is not None:
+            super().__init__(running)
+            self.url = url
+            return
         args = ["--seed", query.pop("seed", "0"), "--speed", query.pop("speed", "1")]
         if "start" in query:
             start = [int(x) for x in query.pop("start").split(",")]
         if start is not None:
             args += ["--start", ",".join(str(int(s)) for s in start)]
         faults = parse_faults(f"{k}={v}" for k, v in query.items())
-        if faults.host_kill is not None or len(faults.lost_steps) > 1 \
-                or len(faults.encoder_misread) > 1:
-            raise HardwareError(f"port {url!r}: the simavr board takes no host-kill and at "
-                                f"most one lost-steps and one encoder-misread fault")
+        if (faults.host_kill is not None and self.control is None) \
+                or len(faults.lost_steps) > 1 or len(faults.encoder_misread) > 1:
+            raise HardwareError(f"port {url!r}: the simavr board takes host-kill only with "
+                                f"state=PATH, and at most one lost-steps and one "
+                                f"encoder-misread fault")
+        if faults.host_kill is not None:
+            args += ["--host-kill", str(faults.host_kill), "--host-pid", str(os.getpid())]
         if faults.uart_corrupt:
             args += ["--uart-corrupt", str(faults.uart_corrupt)]
         if faults.uart_drop:
@@ -69,9 +83,22 @@ class SimavrPort(SerialPort):
         if faults.reset is not None:
             args += ["--reset", str(faults.reset)]
         build = firmware_dir() / "build"
-        self.process = subprocess.Popen(
-            [str(build / "harness"), str(build / "crplan.elf"), *args],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        command = [str(build / "harness"), str(build / "crplan.elf"), *args]
+        if self.control is not None:
+            with open(f"{self.control}.log", "w") as log:  # not our stderr: it outlives us
+                subprocess.Popen([*command, "--control", str(self.control)],
+                                 stdin=subprocess.DEVNULL, stdout=log, stderr=log,
+                                 start_new_session=True)
+            deadline = time.monotonic() + 10
+            while (running := self._running()) is None:
+                if time.monotonic() > deadline:
+                    raise HardwareError(f"port {url!r}: the simavr harness did not start")
+                time.sleep(0.01)
+            super().__init__(running)
+            self.url = url
+            return
+        self.process = subprocess.Popen(command, stdin=subprocess.PIPE,
+                                        stdout=subprocess.PIPE, text=True)
         assert self.process.stdout is not None
         line = self.process.stdout.readline()
         while line and not line.startswith("pty "):
@@ -82,8 +109,40 @@ class SimavrPort(SerialPort):
         super().__init__(line.split()[1])
         self.url = url
 
+    def _running(self) -> str | None:
+        """The pty of a detached harness of ``state`` that is still running."""
+        if self.control is None:
+            return None
+        try:
+            pty, pid = Path(f"{self.control}.pty").read_text().split()
+            os.kill(int(pid), 0)
+        except (OSError, ValueError):
+            return None
+        return pty
+
+    def _command(self, line: str) -> None:
+        if self.process is None:
+            with open(f"{self.control}.cmd", "w") as fifo:
+                fifo.write(line + "\n")
+        else:
+            assert self.process.stdin is not None
+            self.process.stdin.write(line + "\n")
+            self.process.stdin.flush()
+
     def harness_counts(self) -> dict[str, Any]:
         """STEP pulses, shafts, activations, boots, simulated seconds (the harness's)."""
+        if self.process is None:
+            stats = Path(f"{self.control}.stats")
+            before = json.loads(stats.read_text())["n"] if stats.exists() else 0
+            self._command("stats")
+            while True:  # the harness answers by replacing the file, numbered
+                try:
+                    data = json.loads(stats.read_text())
+                except (OSError, ValueError):
+                    data = {"n": before}
+                if data["n"] > before:
+                    return dict(data)
+                time.sleep(0.001)
         assert self.process.stdin is not None and self.process.stdout is not None
         self.process.stdin.write("stats\n")
         self.process.stdin.flush()
@@ -95,13 +154,16 @@ class SimavrPort(SerialPort):
     def joystick(self, axis: int, counts: int) -> None:
         """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
         (0..1023, 512 centred)."""
-        assert self.process.stdin is not None
-        self.process.stdin.write(f"adc {int(axis)} {int(counts)}\n")
-        self.process.stdin.flush()
+        self._command(f"adc {int(axis)} {int(counts)}")
+
+    def shutdown(self) -> None:
+        """Stop a detached harness (``state=PATH``)."""
+        if self.process is None and self._running():
+            self._command("quit")
 
     def close(self) -> None:
         super().close()
-        if self.process.poll() is None:
+        if self.process is not None and self.process.poll() is None:
             assert self.process.stdin is not None
             self.process.stdin.write("quit\n")
             self.process.stdin.close()

@@ -18,7 +18,7 @@ from crplan.hardware.simavr_board import unavailable
 
 BOARDS = ["python", "firmware"]
 START = [0, 70, -140, 350]
-URLS = {"python": "sim://?seed=3&", "firmware": "simavr://?seed=3&"}
+URLS = {"python": "sim://?seed=3&", "firmware": "simavr://?seed=3&speed=2&"}
 
 
 class Board:

@@ -245,3 +245,14 @@ def test_a_plan_study_times_plans_and_describes_the_environment(cluster, tmp_pat
     for m in (70, 35):  # the exact planner's F is a lower bound of the paper's A*'s
         assert rows[m, "optimal"]["fitness_mean"] <= rows[m, "astar"]["fitness_mean"] + 1e-9
         assert rows[m, "optimal"]["reached_share"] == 1.0
+
+
+@pytest.mark.parametrize("spec", sorted((Path(__file__).parents[2] / "studies").glob("*.toml")),
+                         ids=lambda p: p.name)
+def test_the_shipped_specs_parse_and_their_quick_variants_are_smaller(spec):
+    from crplan.experiments.study.spec import load_spec
+
+    full = load_spec(spec)
+    assert full.cells()
+    if "[quick]" in spec.read_text():
+        assert len(load_spec(spec, quick=True).cells()) < len(full.cells())

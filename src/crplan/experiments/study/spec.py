@@ -28,6 +28,7 @@ differ only in planner or weights share their goals (comparisons are paired).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -365,12 +366,19 @@ def _make_cell(raw: dict[str, Any], defaults: dict[str, Any]) -> Cell:
                            params["combination"] is None}, sort_keys=True)
     cell_id = hashlib.sha256(declared.encode()).hexdigest()[:16]
     if params["combination"] is not None:
-        from crplan.decision.ahp import preset_weights
-
-        params["weights"] = [float(w) for w in preset_weights(params["combination"])]
+        params["weights"] = list(_preset_weights(params["combination"]))
     else:
         params["weights"] = [float(w) for w in params["weights"]]
     return Cell(cell_id, params)
+
+
+@functools.cache
+def _preset_weights(combination: int) -> tuple[float, ...]:
+    """Table 3's weights of a combination, computed once per process (AHP per call
+    would be most of the time of expanding a large grid)."""
+    from crplan.decision.ahp import preset_weights
+
+    return tuple(float(w) for w in preset_weights(combination))
 
 
 def _kind(value: Any) -> Any:

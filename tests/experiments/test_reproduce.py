@@ -31,7 +31,7 @@ def test_reproduce_quick_writes_every_file(tmp_path, capsys):
     assert len(claims) == 3 and all(c["verdict"] in ("holds", "does not hold",
                                                      "not shown (sign test p >= 0.05)")
                                     for c in claims)
-    assert "sign test p = " in claims[0]["numbers"]
+    assert "sign test p " in claims[0]["numbers"]
     paper4 = list(csv.DictReader((out / "table4_paper.csv").open()))
     assert len(paper4) == 60
     for r in paper4:  # the exact optimum bounds A* under the paper profile too

@@ -40,7 +40,7 @@ class Settings:
     resolution_pairs: int = 10
     #: Seeds of Figs. 19-20 under the ``paper`` profile (the first of ``seeds``; fewer, so
     #: that both profiles fit in ``make run``'s time).
-    paper_task_seeds: int = 2
+    paper_task_seeds: int = 1
 
     @classmethod
     def quick(cls, seeds: int = 2) -> Settings:

@@ -335,6 +335,11 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
     return table5, t5_summary, resolution, exponents
 
 
+def _p(p_value: float) -> str:
+    """A p-value as text: "= 0.012", or "< 1e-300" where it underflows."""
+    return "< 1e-300" if p_value < 1e-300 else f"= {p_value:.2g}"
+
+
 def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
             diversity: list[dict[str, Any]], t5: list[dict[str, Any]],
             exponents: dict[tuple[int, str], float], settings: P.Settings,
@@ -354,29 +359,29 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
                  if r["environment"] == env)
         ge = sum(round(r["ga_better_mean"] * r["seeds"]) for r in figs
                  if r["environment"] == env)
-        per_env.append(f"E{env}: {ae} vs {ge}, p = {P.sign_test(ae, ge):.2g}")
+        per_env.append(f"E{env}: {ae} vs {ge}, p {_p(P.sign_test(ae, ge))}")
     paper_part = ""
     if table4_paper:
         pa = sum(r["winner_ours"] == "A*" for r in table4_paper)
         pg = sum(r["winner_ours"] == "GA" for r in table4_paper)
         paper_part = (f"; Table 4 task under the paper profile: A* wins {pa}, GA wins {pg} "
-                      f"of 60 (sign test p = {P.sign_test(pa, pg):.2g})")
+                      f"of 60 (sign test p {_p(P.sign_test(pa, pg))})")
     if figs_paper:
         ap = sum(round(r["astar_better_mean"] * r["seeds"]) for r in figs_paper)
         gp = sum(round(r["ga_better_mean"] * r["seeds"]) for r in figs_paper)
         ep = sum(round(r["equal_mean"] * r["seeds"]) for r in figs_paper)
         paper_part += (f"; paired sequential tasks under the paper profile "
                        f"({figs_paper[0]['seeds']} seeds): A* better {ap}, equal {ep}, "
-                       f"GA better {gp}, sign test p = {P.sign_test(ap, gp):.2g}")
+                       f"GA better {gp}, sign test p {_p(P.sign_test(ap, gp))}")
     significant = p_value < 0.05
     c1 = {"claim": "1: A* finds better F more often than GA",
           "verdict": ("holds" if a > g else "does not hold") if significant
           else "not shown (sign test p >= 0.05)",
           "numbers": f"paired sequential tasks ({settings.tasks} per robot, combination and "
                      f"seed; {len(settings.seeds)} seeds; crplan's criteria): A* better {a}, "
-                     f"equal {e}, GA better {g}; two-sided sign test p = {p_value:.2g} "
+                     f"equal {e}, GA better {g}; two-sided sign test p {_p(p_value)} "
                      f"({'; '.join(per_env)}); Table 4 task: A* wins {wins_a}, GA wins "
-                     f"{wins_g} of 60 (p = {P.sign_test(wins_a, wins_g):.2g})" + paper_part}
+                     f"{wins_g} of 60 (p {_p(P.sign_test(wins_a, wins_g))})" + paper_part}
     more = sum(d["ga_distinct_mean"] > d["astar_distinct"] for d in diversity)
     c2 = {"claim": "2: GA gives more diverse paths",
           "verdict": "holds" if more > len(diversity) / 2 else "does not hold",

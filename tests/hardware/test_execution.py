@@ -313,3 +313,25 @@ def test_refuses_a_pose_moved_by_a_dry_run(robot, env1):
     store.execute("R", [env1, env1], Move(paths=[[3, 2], [14]]))  # recorded, not driven
     with pytest.raises(HardwareError, match="without driving it"):
         executor.execute([[2, 3], [14]], {"planner": "astar"})
+
+
+def test_plan_execute_with_a_port_drives_and_records_what_the_encoders_saw(tmp_path, capsys):
+    db = str(tmp_path / "f.db")
+    assert main(["wear", "init", "--db", db, "--robot", "R", "--env", "1", "--sections", "2"]) == 0
+    capsys.readouterr()
+    port = f"sim://?state={tmp_path / 'board.pkl'}"
+    base = ["plan", "--db", db, "--robot", "R", "--goal", "3,14", "--preset", "7", "--json"]
+    # a port without --execute is refused before anything happens
+    assert main([*base, "--port", port]) == 2
+    assert "needs --execute" in capsys.readouterr().err
+    assert main(["robot", "home", "--port", port, "--db", db, "--robot", "R"]) == 0
+    capsys.readouterr()
+    assert main([*base, "--execute", "--port", port]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["reached"] and not out["execution"]["aborted"]
+    with WearStore.open(db) as store:
+        (move,) = store.moves("R")
+        (intent,) = intent_log.intents(store, "R")
+        assert intent["state"] != "aborted"
+        assert store.motor_steps("R").tolist() == move["motor_steps"]
+        assert store.robot("R").pose == (3, 14)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import Any
 
 from crplan.app.catalog import PLANNER_NAMES
 from crplan.app.validate import (
@@ -54,7 +55,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"random seed 0..{MAX_SEED} (default 1)")
     p.add_argument("--db", help="wear store: plan with the robot's wear")
     p.add_argument("--robot", help="robot name in --db")
-    p.add_argument("--execute", action="store_true", help="record the plan in --db")
+    p.add_argument("--execute", action="store_true",
+                   help="execute the plan: without --port record it in --db as planned (a dry "
+                   "run); with --port drive the robot and record what its encoders measured")
+    p.add_argument("--port", help="with --execute: the robot's board (/dev/ttyACM0, sim://, "
+                   "simavr://; see 'crplan robot --help')")
     p.add_argument("--plot", help="figure of the sections' environments with the path "
                    f"(Fig. 18): {', '.join(FIGURE_EXTENSIONS)}")
     p.add_argument("--json", action="store_true")
@@ -82,16 +87,57 @@ def parse_params(items: list[str]) -> dict[str, object]:
     return out
 
 
+def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
+    """``--execute --port``: everything checked, then the board connected and the robot's
+    intents reconciled with its encoders, the plan made from the reconciled pose and wear,
+    driven, and recorded as the encoders measured it (exit 1 if the move was aborted)."""
+    from crplan.app.session import Session
+    from crplan.cli.robot_cmd import _connect
+    from crplan.wear.store import WearStore
+
+    with Session.open(args.db, args.robot, None, readonly=True) as session:
+        session.check(query)  # before the board is touched
+    with WearStore.open(args.db) as store:
+        driver, executor = _connect(args.port, store, args.robot)
+        try:
+            executor.reconcile()
+            with Session.open(args.db, args.robot, None, readonly=True) as session:
+                result = session.plan(query)
+                genv = session.environment
+            outcome = executor.execute(
+                [s.path for s in result.sections],
+                {"planner": result.planner, "params": result.params, "weights": result.weights,
+                 "criteria": result.criteria_totals(), "fitness": result.fitness})
+        finally:
+            driver.close()
+    data = {**result.as_dict(), "environment": genv.sections[0].kind,
+            "execution": outcome.as_dict()}
+    if plot is not None:
+        from crplan.plots.environment import plot_paths
+
+        plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
+                   title=f"{result.planner}: F = {result.fitness:.2f}",
+                   goals=[sec.goal for sec in result.sections])
+    lines = [f"{result.planner}: F = {result.fitness:.3f}, reached {result.reached}; driven: "
+             + ", ".join(f"{k} {v}" for k, v in outcome.as_dict().items())]
+    emit(data, args.json, lines)
+    return 1 if outcome.aborted else 0
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     from crplan.app.session import PlanQuery, Session
 
     if (args.db or args.robot or args.execute) and not (args.db and args.robot):
         raise ParameterError("--db and --robot go together (and --execute needs both)")
+    if args.port and not args.execute:
+        raise ParameterError(f"--port {args.port!r} drives the robot: it needs --execute")
     query = PlanQuery(planner=args.planner, params=parse_params(args.param), goal=args.goal,
                       goal_point=args.goal_point, start=args.start,
                       weights=weights_from(args, args.criteria), seed=args.seed,
                       candidates=args.candidates, criteria=args.criteria)
     plot = check_output_file(args.plot, "plot") if args.plot else None
+    if args.port:
+        return _plan_and_drive(args, query, plot)
     spec = None if args.db else environment_spec(args)
     # everything is checked before the plan is executed or a file written: a failed
     # command records nothing (and a retried one records once)

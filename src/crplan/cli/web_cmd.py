@@ -29,6 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--host", default="127.0.0.1", help="bind address (default loopback)")
     q.add_argument("--port", type=int, default=8765)
     q.add_argument("--db", default="crplan-fleet.db", help="wear store (created if missing)")
+    q.add_argument("--board", metavar="URL", help="the robot's board (/dev/ttyACM0, sim://, "
+                   "simavr://): the page shows its encoders live")
     q.set_defaults(func=cmd_serve)
 
 
@@ -68,5 +70,5 @@ def cmd_serve(args: argparse.Namespace) -> int:
     Fleet.create(args.db).close()  # a foreign or newer file is refused here, unchanged
     print(f"crplan serving on http://{args.host}:{args.port}/ (wear store {args.db})",
           file=sys.stderr)
-    serve(args.db, args.host, args.port)
+    serve(args.db, args.host, args.port, args.board)
     return 0

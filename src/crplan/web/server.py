@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import secrets
 import threading
+import weakref
 from collections import OrderedDict
 from importlib import resources
 from pathlib import Path
@@ -121,8 +122,10 @@ def _page() -> str:
     return html.replace("__CRITERIA__", json.dumps(list(DEFAULT_CRITERIA)))
 
 
-def create_app(db: str | Path) -> FastAPI:
-    """The app on wear store ``db`` (created, with a demo robot, if it has none)."""
+def create_app(db: str | Path, board: str | None = None) -> FastAPI:
+    """The app on wear store ``db`` (created, with a demo robot, if it has none); with
+    ``board`` (a port URL: /dev/ttyACM0, sim://, simavr://), ``/api/live`` reports the
+    board's encoders live."""
     app = FastAPI(title="crplan", docs_url=None, redoc_url=None)
     lock = threading.RLock()  # worker threads share the stores: one request at a time
     fleet = Fleet.create(db)
@@ -131,6 +134,7 @@ def create_app(db: str | Path) -> FastAPI:
         fleet.add_robot("demo", EnvironmentSpec(1, sections=2))
     _add_error_handlers(app)
     _add_pages(app)
+    _add_live(app, fleet, lock, board)
 
     @app.get("/api/robots")
     def list_robots() -> dict[str, Any]:
@@ -221,6 +225,43 @@ def _add_error_handlers(app: FastAPI) -> None:
                             status_code=422)
 
 
+def _add_live(app: FastAPI, fleet: Fleet, lock: Any, board: str | None) -> None:
+    """``GET /api/live?robot_name=R``: the robot's stored pose and, where the app was
+    started with a board, the board's encoder counts per section, whether it is homed,
+    moving or in alarm (``{"connected": false}`` without a board). The board is opened
+    on the first request and kept open; an unreachable board answers 503."""
+    state: dict[str, Any] = {"driver": None}
+
+    @app.get("/api/live")
+    def live(robot_name: str = "demo") -> Any:
+        if not 0 < len(robot_name) <= 128 or not robot_name.isprintable():
+            raise CrplanError(f"robot name {robot_name[:80]!r}: expected 1..128 printable "
+                              f"characters")
+        if board is None:
+            return {"connected": False}
+        from crplan.hardware.errors import HardwareError
+
+        with lock:
+            session = fleet.session(robot_name)
+            try:
+                if state["driver"] is None:
+                    from crplan.hardware.driver import BoardDriver
+                    from crplan.hardware.ports import open_port
+
+                    state["driver"] = driver = BoardDriver(open_port(board)).connect()
+                    weakref.finalize(app, driver.close)  # the port closes with the app
+                status = state["driver"].status()
+            except (HardwareError, OSError) as exc:
+                state["driver"] = None
+                return JSONResponse({"error": f"board {board!r}: {exc}"}, status_code=503)
+            enc = status["encoders"]
+            return {"connected": True, "board": board, "pose": list(session.start),
+                    "encoders": [enc[2 * k:2 * k + 2]
+                                 for k in range(session.environment.n_sections)],
+                    "homed": status["homed"], "moving": status["moving"],
+                    "alarm": status["alarm"]}
+
+
 def _add_pages(app: FastAPI) -> None:
     @app.get("/", response_class=HTMLResponse)
     def page() -> str:
@@ -261,7 +302,8 @@ def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
              "plans": out}, results)
 
 
-def serve(db: str | Path, host: str = "127.0.0.1", port: int = 8765) -> None:
+def serve(db: str | Path, host: str = "127.0.0.1", port: int = 8765,
+          board: str | None = None) -> None:
     import uvicorn
 
-    uvicorn.run(create_app(db), host=host, port=port, log_level="warning")
+    uvicorn.run(create_app(db, board), host=host, port=port, log_level="warning")

@@ -189,12 +189,9 @@ class Firmware:
     def move(self, act: int, motor: int, steps: int) -> int:
         if not 0 <= motor < P.MOTORS or steps == 0 or self.manual:
             return P.E_BAD
-        if self.alarm:
-            return P.E_ALARM
-        if self.stopped:
-            return P.E_STOPPED
-        if not self.homed:
-            return P.E_NOT_HOMED
+        refused = self._refusal()
+        if refused:
+            return refused
         if len(self.queue) >= QUEUE:
             return P.E_QUEUE_FULL
         target = self.pos[motor] + sum(s for _, m, s in self.queue if m == motor)
@@ -205,6 +202,17 @@ class Firmware:
             return P.E_RANGE
         self.queue.append((act, motor, steps))
         return P.OK
+
+    def _refusal(self) -> int:
+        """Why the board refuses to move now (an error code), or 0: a latched alarm, a
+        stop, not homed -- in that order, as the firmware checks them."""
+        if self.alarm:
+            return P.E_ALARM
+        if self.stopped:
+            return P.E_STOPPED
+        if not self.homed:
+            return P.E_NOT_HOMED
+        return 0
 
     def stop(self) -> int:
         """Emergency stop: the moving motor halts now, the queue is dropped."""
@@ -222,12 +230,9 @@ class Firmware:
             if self.current is None:
                 self.report_manual()
             return P.OK
-        if self.alarm:
-            return P.E_ALARM
-        if self.stopped:
-            return P.E_STOPPED
-        if not self.homed:
-            return P.E_NOT_HOMED
+        refused = self._refusal()
+        if refused:
+            return refused
         if self.current or self.queue:
             return P.E_BAD
         self.manual, self.last_poll = True, self.machine.now()

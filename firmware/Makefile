@@ -12,7 +12,7 @@ BUILD := build
 
 all: $(BUILD)/crplan.elf $(BUILD)/crplan.hex
 
-$(BUILD)/crplan.elf: main.c protocol.c protocol.h
+$(BUILD)/crplan.elf: main.c protocol.c protocol.h amt22.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ main.c protocol.c
 	avr-size $@
@@ -22,7 +22,7 @@ $(BUILD)/crplan.hex: $(BUILD)/crplan.elf
 
 harness: $(BUILD)/harness
 
-$(BUILD)/harness: sim/harness.c
+$(BUILD)/harness: sim/harness.c amt22.h
 	@mkdir -p $(BUILD)
 	cc -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lutil -lm
 

@@ -19,6 +19,7 @@
 #include <string.h>
 #include <util/delay.h>
 
+#include "amt22.h"
 #include "protocol.h"
 
 #define MOTORS 4
@@ -88,14 +89,6 @@ static uint8_t spi_transfer(uint8_t b)
     return SPDR;
 }
 
-static uint8_t parity(uint16_t w, uint8_t start)
-{
-    uint8_t p = 0;
-    for (uint8_t bit = start; bit < 14; bit += 2)
-        p ^= (w >> bit) & 1;
-    return p;
-}
-
 /* Steps from straight up, or UNREADABLE when a check bit fails. */
 static int16_t read_encoder(uint8_t m)
 {
@@ -106,7 +99,7 @@ static int16_t read_encoder(uint8_t m)
     w |= spi_transfer(0);
     _delay_us(3);
     PORTC |= _BV(m);
-    if (((w >> 15) & 1) != (1 ^ parity(w, 1)) || ((w >> 14) & 1) != (1 ^ parity(w, 0)))
+    if (((w >> 15) & 1) != (1 ^ amt22_parity(w, 1)) || ((w >> 14) & 1) != (1 ^ amt22_parity(w, 0)))
         return UNREADABLE;
     uint32_t counts = (w & 0x3FFF) >> 2; /* 12-bit model */
     int16_t s = (int16_t)(((counts * 800 + 2048) / 4096) % 800);
@@ -332,6 +325,18 @@ static void finish_manual(uint8_t result)
         report_manual();
 }
 
+/* Why the board refuses to move now, or OK: a latched alarm, a stop, not homed. */
+static uint8_t refusal(void)
+{
+    if (alarm)
+        return E_ALARM;
+    if (stopped)
+        return E_STOPPED;
+    if (!homed)
+        return E_NOT_HOMED;
+    return OK;
+}
+
 static uint8_t cmd_manual(uint8_t on)
 {
     if (!on) {
@@ -340,12 +345,9 @@ static uint8_t cmd_manual(uint8_t on)
             report_manual();
         return OK;
     }
-    if (alarm)
-        return E_ALARM;
-    if (stopped)
-        return E_STOPPED;
-    if (!homed)
-        return E_NOT_HOMED;
+    uint8_t refused = refusal();
+    if (refused)
+        return refused;
     if (active || q_n || finished)
         return E_BAD;
     manual = 1;
@@ -381,12 +383,9 @@ static uint8_t cmd_move(const uint8_t *p)
     int16_t steps = (int16_t)(p[3] | (uint16_t)p[4] << 8);
     if (motor >= MOTORS || steps == 0 || manual)
         return E_BAD;
-    if (alarm)
-        return E_ALARM;
-    if (stopped)
-        return E_STOPPED;
-    if (!homed)
-        return E_NOT_HOMED;
+    uint8_t refused = refusal();
+    if (refused)
+        return refused;
     if (q_n >= QUEUE)
         return E_QUEUE_FULL;
     cli();

@@ -33,6 +33,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../amt22.h"
 #include "avr_adc.h"
 #include "avr_ioport.h"
 #include "avr_spi.h"
@@ -84,20 +85,12 @@ static int wire(int byte)
 }
 
 /* ------------------------------------------------------------------ AMT22 */
-static int parity(unsigned w, int start)
-{
-    int p = 0;
-    for (int bit = start; bit < 14; bit += 2)
-        p ^= (w >> bit) & 1;
-    return p;
-}
-
 static unsigned amt22_word(long steps)
 {
     long counts = (long)floor(steps * 4096.0 / 800.0 + 0.5);
     counts = ((counts % 4096) + 4096) % 4096;
     unsigned body = (unsigned)counts << 2;
-    return ((1u ^ parity(body, 1)) << 15) | ((1u ^ parity(body, 0)) << 14) | body;
+    return ((1u ^ amt22_parity(body, 1)) << 15) | ((1u ^ amt22_parity(body, 0)) << 14) | body;
 }
 
 /* ------------------------------------------------------------------ pins */

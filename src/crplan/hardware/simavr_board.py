@@ -135,6 +135,7 @@ class SimavrPort(SerialPort):
             stats = Path(f"{self.control}.stats")
             before = json.loads(stats.read_text())["n"] if stats.exists() else 0
             self._command("stats")
+            deadline = time.monotonic() + 10
             while True:  # the harness answers by replacing the file, numbered
                 try:
                     data = json.loads(stats.read_text())
@@ -142,6 +143,9 @@ class SimavrPort(SerialPort):
                     data = {"n": before}
                 if data["n"] > before:
                     return dict(data)
+                if time.monotonic() > deadline:
+                    raise HardwareError(f"port {self.url!r}: the simavr harness did not "
+                                        f"answer 'stats' within 10 s")
                 time.sleep(0.001)
         assert self.process.stdin is not None and self.process.stdout is not None
         self.process.stdin.write("stats\n")

@@ -73,6 +73,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                      "section 10) at the same motor positions; the largest five listed.")
     add_environment_args(q)
     q.add_argument("--json", action="store_true")
+    q.add_argument("--figure", metavar="PATH",
+                   help="also draw the tips joined per pair, coloured by distance, and a "
+                   f"histogram of the distances: {', '.join(FIGURE_EXTENSIONS)}")
     q.set_defaults(func=cmd_compare_models)
 
     q = s.add_parser("plot", help="3D figure of an environment (Fig. 7/8) or, with "
@@ -104,7 +107,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 def cmd_compare_models(args: argparse.Namespace) -> int:
     from crplan.geometry.constant_curvature import compare_models
 
-    result = compare_models(environment_from(args))
+    if args.figure is not None:
+        check_output_file(args.figure, "figure")
+    env = environment_from(args)
+    result = compare_models(env)
+    if args.figure is not None:
+        from crplan.plots.models import plot_model_comparison
+
+        result["figure"] = str(plot_model_comparison(env, args.figure))
+        print(result["figure"], file=sys.stderr)
     lines = [f"Environment {result['environment']} against constant curvature, "
              f"{result['pairs']} motor-position pairs: mean {result['mean_mm']:.1f} mm, "
              f"median {result['median_mm']:.1f} mm, max {result['max_mm']:.1f} mm"]

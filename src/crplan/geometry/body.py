@@ -1,0 +1,390 @@
+"""The robot's body among obstacles: backbones of S sections and their clearance.
+
+A robot of ``S`` sections of one workspace type stands in a :class:`~crplan.geometry.
+scene.Scene`. Section k's base is section k-1's tip frame (position and rotation,
+SPEC §10). Each section's backbone is
+
+- on the constant-curvature workspace (``--env cc``), the circular arc of SPEC §10
+  (:func:`crplan.geometry.constant_curvature.arc_point`), at any motor positions (floats
+  too: continuous planners such as OMPL's sample between the grid's stops);
+- on the rigid-rod workspaces (Environments 1 and 2), the straight segment from the
+  section's base to its tip, turned by the workspace's ``tip_rotations`` (the rotating
+  composition); only the workspace's stops are configurations.
+
+The backbone is sampled at ``n`` points at most ``spacing`` (2 mm) apart along every
+section (arc length ``u = L k / n``, ``k = 1..n``, plus the robot's base). A
+configuration's **clearance** is the smallest distance from a sample to an obstacle
+minus the body radius (negative: a collision); it is *free* when its clearance is >= 0.
+Between two samples the body is within ``spacing / 2`` of one (chord <= arc), so the
+true clearance is at least the sampled one minus ``spacing / 2`` (tested).
+
+A **move** turns one motor of one section by ``m`` steps; it is free when every
+intermediate motor step is. On the arc model that can be proved without visiting them:
+the whole robot is one curve whose body-frame curvature is ``(theta_y, theta_x, 0) / L``
+on each section, linear in the motor steps, so one motor step of section ``j`` changes
+it by ``delta / L`` (``delta = pi / motor_range`` rad) on that section only. Two curves
+from the same base frame whose curvatures differ by ``dw(s)`` have frames at most
+``int_0^s |dw|`` apart (the rotation metric is bi-invariant) and points at most
+``int_0^s int_0^s' |dw|`` apart, which for a sample at arc length ``s`` beyond section
+``j`` (starting at ``a = j L``) is ``delta (s - a - L/2)``: every sample moves at most
+``step_bound(j) = delta (S L - j L - L/2)`` mm per motor step (0.94 mm for section 1 of
+two). Hence a move from clearance ``c_a`` to ``c_b`` is free if ``c_a + c_b >= m
+step_bound(j)``; where it is not proved so, :meth:`Body.move_clearance` checks every
+intermediate step. On the rigid-rod workspaces the intermediate steps of a move are the
+rod turned from one stop's direction to the next's (spherical interpolation at each
+step: the protocol offers the stops only) and are always checked.
+
+Examples
+--------
+>>> from crplan.geometry.environments import build_environment
+>>> from crplan.geometry.scene import Scene
+>>> scene = Scene.from_dict({"obstacles": [{"type": "sphere", "center": [0, 0, 330],
+...                                         "radius": 10}]})
+>>> body = Body(build_environment("cc"), 2, scene)
+>>> round(body.clearance([[0, 0], [0, 0]]), 6)  # the tip at z = 280: 50 - 10 - 15
+25.0
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from crplan.errors import ParameterError
+from crplan.geometry.constant_curvature import ConstantCurvatureEnvironment
+from crplan.geometry.scene import Scene, point_distance
+from crplan.geometry.workspace import NO_POSITION, Environment
+
+#: Largest distance (mm) between consecutive backbone samples.
+SAMPLE_SPACING_MM = 2.0
+
+#: Section models.
+ARC, ROD = 0, 1
+
+
+@dataclass(eq=False)
+class Body:
+    """A robot of ``n_sections`` sections of workspace ``env`` in ``scene``.
+
+    Attributes computed at construction (every stop of the workspace, in the section's
+    own base frame): ``samples`` (N, n, 3), ``tips`` (N, 3), ``rotations`` (N, 3, 3) and
+    ``stop_steps`` (N, 2) (each stop's motor positions in steps, from the first table
+    that has it).
+    """
+
+    env: Environment
+    n_sections: int
+    scene: Scene
+    spacing: float = SAMPLE_SPACING_MM
+    samples: np.ndarray = field(init=False, repr=False)
+    tips: np.ndarray = field(init=False, repr=False)
+    rotations: np.ndarray = field(init=False, repr=False)
+    stop_steps: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_sections, int) or not 1 <= self.n_sections <= 16:
+            raise ParameterError(f"sections {self.n_sections!r}: expected 1..16")
+        if not (isinstance(self.spacing, (int, float)) and 0.05 <= self.spacing <= 2.0):
+            raise ParameterError(f"backbone spacing {self.spacing!r} mm: expected 0.05..2")
+        self.model = ARC if isinstance(self.env, ConstantCurvatureEnvironment) else ROD
+        self.length = float(self.env.section.radius)
+        self.n_samples = int(math.ceil(self.length / self.spacing - 1e-9))
+        n = self.env.n_points
+        self.stop_steps = _stop_steps(self.env)
+        self.samples = np.empty((n, self.n_samples, 3))
+        self.tips = np.empty((n, 3))
+        self.rotations = np.empty((n, 3, 3))
+        if self.model == ARC:
+            for i in range(n):
+                s1, s2 = self.stop_steps[i]
+                arc_pose(s1, s2, self.length, self.env.section.motor_range,
+                         self.samples[i], self.tips[i], self.rotations[i])
+        else:
+            frac = np.arange(1, self.n_samples + 1) / self.n_samples
+            self.samples[:] = frac[None, :, None] * self.env.points[:, None, :]
+            self.tips[:] = self.env.points
+            self.rotations[:] = self.env.tip_rotations(np.arange(n))
+        self.kernel_scene = (*self.scene.arrays, float(self.scene.body_radius))
+
+    # ------------------------------------------------------------ configurations
+    @property
+    def poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(samples, tips, rotations)`` of every stop, for the compiled functions."""
+        return self.samples, self.tips, self.rotations
+
+    def indices_of_steps(self, steps: Any) -> np.ndarray:
+        """The stops (one index per section) at motor positions ``steps`` (S, 2), which
+        must be on the workspace's grid; a :class:`ParameterError` names the first that
+        is not. Where a workspace reaches different points at the same motor positions
+        by different motor orders (Environment 1's two families), the first table's
+        point is taken: give such configurations as indices."""
+        s = self._check_steps(steps)
+        out = np.empty(self.n_sections, dtype=np.int64)
+        tables = self.env.motor_position_tables()
+        for k in range(self.n_sections):
+            hit = -1
+            for table in tables:
+                found = np.flatnonzero((table == s[k]).all(axis=1))
+                if found.size:
+                    hit = int(found[0])
+                    break
+            if hit < 0:
+                m = self.env.section.steps_per_move
+                raise ParameterError(
+                    f"section {k + 1} motor steps {[float(v) for v in s[k]]}: not a stop of "
+                    f"Environment {self.env.kind} at steps_per_move {m} (accepted: multiples "
+                    f"of {m} within +-{self.env.section.motor_range // 2} that the workspace "
+                    f"reaches)")
+            out[k] = hit
+        return out
+
+    def _check_steps(self, steps: Any) -> np.ndarray:
+        s = np.asarray(steps, dtype=float)
+        half = self.env.section.motor_range / 2
+        if s.shape != (self.n_sections, 2) or not np.all(np.isfinite(s)):
+            raise ParameterError(f"motor steps {np.ravel(steps).tolist()}: expected "
+                                 f"{self.n_sections} pairs [s1, s2] of finite numbers")
+        if np.any(np.abs(s) > half + 1e-9):
+            raise ParameterError(f"motor steps {s.tolist()}: expected |s| <= {half:g}")
+        return s
+
+    def local_poses(self, steps: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each section's ``(samples (S, n, 3), tip (S, 3), rotation (S, 3, 3))`` in its
+        own base frame at motor positions ``steps`` (S, 2) -- floats on the arc model,
+        stops only on the rigid-rod ones."""
+        s = self._check_steps(steps)
+        if self.model == ROD:
+            idx = self.indices_of_steps(s)
+            return self.samples[idx], self.tips[idx], self.rotations[idx]
+        out = (np.empty((self.n_sections, self.n_samples, 3)),
+               np.empty((self.n_sections, 3)), np.empty((self.n_sections, 3, 3)))
+        for k in range(self.n_sections):
+            arc_pose(s[k, 0], s[k, 1], self.length, self.env.section.motor_range,
+                     out[0][k], out[1][k], out[2][k])
+        return out
+
+    # ------------------------------------------------------------ queries
+    def backbone(self, steps: Any) -> np.ndarray:
+        """The backbone samples in the world (robot base) frame at motor positions
+        ``steps`` (S, 2): the base, then ``n`` per section, shape (1 + S n, 3)."""
+        return chain_points(self.local_poses(steps))
+
+    def backbone_of_indices(self, indices: Any) -> np.ndarray:
+        """:meth:`backbone` at stops given as one workspace index per section."""
+        idx = self._check_indices(indices)
+        return chain_points((self.samples[idx], self.tips[idx], self.rotations[idx]))
+
+    def clearance(self, steps: Any) -> float:
+        """Smallest distance (mm) from the backbone to an obstacle minus the body radius
+        at motor positions ``steps`` (S, 2), floats allowed on the arc model (negative:
+        a collision). The entry point for planners outside crplan (e.g. OMPL)."""
+        poses = self.local_poses(steps)
+        return float(chain_clearance(np.arange(self.n_sections), poses, self.kernel_scene))
+
+    def clearance_of_indices(self, indices: Any) -> float:
+        """:meth:`clearance` at stops given as one workspace index per section."""
+        idx = self._check_indices(indices)
+        return float(chain_clearance(idx, self.poses, self.kernel_scene))
+
+    def step_bound(self, section: int) -> float:
+        """Most any backbone sample moves (mm) when one motor of ``section`` (0-based)
+        turns by one step, on the arc model (module docstring); ``inf`` on rods."""
+        if self.model == ROD:
+            return math.inf
+        delta = math.pi / self.env.section.motor_range
+        return delta * self.length * (self.n_sections - section - 0.5)
+
+    def move_clearance(self, indices: Any, section: int, target: int) -> float:
+        """The smallest clearance (mm) over a move of ``section`` (0-based) from the
+        configuration ``indices`` to its workspace neighbour ``target``, every
+        intermediate motor step included (both ends too)."""
+        idx = self._check_indices(indices)
+        if not 0 <= section < self.n_sections:
+            raise ParameterError(f"section {section!r}: expected 0..{self.n_sections - 1}")
+        target = self.env.check_index(target, "target index")
+        if self.env.edge_ids([idx[section]], [target])[0] < 0:
+            raise ParameterError(f"section {section + 1}: {int(idx[section])} -> {target} is "
+                                 f"not a move of Environment {self.env.kind}")
+        return float(move_clearance(idx, section, target, self.kernel_params, self.poses,
+                                    self.kernel_scene))
+
+    @property
+    def kernel_params(self) -> tuple[int, float, int, int, np.ndarray]:
+        """``(model, length, motor_range, steps_per_move, stop_steps)`` for the compiled
+        move check."""
+        sec = self.env.section
+        return (self.model, self.length, int(sec.motor_range), int(sec.steps_per_move),
+                np.ascontiguousarray(self.stop_steps))
+
+    def _check_indices(self, indices: Any) -> np.ndarray:
+        if len(indices) != self.n_sections:
+            raise ParameterError(f"configuration {list(indices)}: expected "
+                                 f"{self.n_sections} indices, one per section")
+        return np.array([self.env.check_index(v, f"section {k + 1} index")
+                         for k, v in enumerate(indices)], dtype=np.int64)
+
+
+def _stop_steps(env: Environment) -> np.ndarray:
+    """Every stop's motor positions (steps) from the first table that has it (NaN where
+    none does)."""
+    out = np.full((env.n_points, 2), np.nan)
+    for table in reversed(env.motor_position_tables()):
+        present = (table != NO_POSITION).all(axis=1)
+        out[present] = table[present]
+    return out
+
+
+# ------------------------------------------------------------------ compiled parts
+@njit(cache=True, nogil=True)
+def arc_pose(s1: float, s2: float, length: float, motor_range: int, samples: np.ndarray,
+             tip: np.ndarray, rotation: np.ndarray) -> None:
+    """Fill a constant-curvature section's ``samples`` (n, 3) at arc lengths ``L k / n``
+    (k = 1..n), its ``tip`` (3) and tip frame ``rotation`` (3, 3) at motor positions
+    ``s1, s2`` (SPEC §10; the same formulas as :func:`~crplan.geometry.
+    constant_curvature.arc_point` and :func:`~crplan.geometry.constant_curvature.
+    tip_frame`)."""
+    tx = s1 * math.pi / motor_range
+    ty = s2 * math.pi / motor_range
+    theta = math.hypot(tx, ty)
+    phi = math.atan2(ty, tx)
+    cp, sp = math.cos(phi), math.sin(phi)
+    n = samples.shape[0]
+    for k in range(n):
+        u = length * (k + 1) / n
+        if theta == 0.0:
+            radial, axial = 0.0, u
+        else:
+            a = theta * u / length
+            radial = length / theta * (1.0 - math.cos(a))
+            axial = length / theta * math.sin(a)
+        samples[k, 0] = radial * cp
+        samples[k, 1] = -radial * sp + 0.0
+        samples[k, 2] = axial
+    tip[:] = samples[n - 1]
+    kx, ky = sp, cp
+    c, s = math.cos(theta), math.sin(theta)
+    v = 1.0 - c
+    rotation[0, 0], rotation[0, 1], rotation[0, 2] = c + kx * kx * v, kx * ky * v, ky * s
+    rotation[1, 0], rotation[1, 1], rotation[1, 2] = kx * ky * v, c + ky * ky * v, -kx * s
+    rotation[2, 0], rotation[2, 1], rotation[2, 2] = -ky * s, kx * s, c
+
+
+@njit(cache=True, nogil=True)
+def rod_pose(tip_a: np.ndarray, tip_b: np.ndarray, t: float, samples: np.ndarray,
+             tip: np.ndarray, rotation: np.ndarray) -> None:
+    """A rigid rod turned the fraction ``t`` of the way from tip ``tip_a`` to ``tip_b``
+    (spherical interpolation of the direction, linear of the length): its samples,
+    tip and the smallest rotation taking z onto it (as ``rotation_z_to``)."""
+    la = math.sqrt(tip_a[0] ** 2 + tip_a[1] ** 2 + tip_a[2] ** 2)
+    lb = math.sqrt(tip_b[0] ** 2 + tip_b[1] ** 2 + tip_b[2] ** 2)
+    ua, ub = tip_a / la, tip_b / lb
+    cos_w = min(1.0, max(-1.0, ua[0] * ub[0] + ua[1] * ub[1] + ua[2] * ub[2]))
+    w = math.acos(cos_w)
+    if w < 1e-12:
+        d = ua.copy()
+    else:
+        d = (math.sin((1 - t) * w) * ua + math.sin(t * w) * ub) / math.sin(w)
+    d = d / math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    length = (1 - t) * la + t * lb
+    n = samples.shape[0]
+    for k in range(n):
+        samples[k] = d * (length * (k + 1) / n)
+    tip[:] = d * length
+    kx, ky, c = -d[1], d[0], d[2]
+    f = 1.0 / (1.0 + c)
+    rotation[0, 0], rotation[0, 1], rotation[0, 2] = c + kx * kx * f, kx * ky * f, ky
+    rotation[1, 0], rotation[1, 1], rotation[1, 2] = kx * ky * f, c + ky * ky * f, -kx
+    rotation[2, 0], rotation[2, 1], rotation[2, 2] = -ky, kx, c
+
+
+@njit(cache=True, nogil=True)
+def chain_points(poses: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """World backbone ``(1 + S n, 3)`` of sections whose local ``(samples (S, n, 3), tips
+    (S, 3), rotations (S, 3, 3))`` are given, composed base to tip."""
+    samples, tips, rotations = poses
+    n_sec, n = samples.shape[0], samples.shape[1]
+    out = np.zeros((1 + n_sec * n, 3))
+    frame = np.eye(3)
+    base = np.zeros(3)
+    for k in range(n_sec):
+        for j in range(n):
+            out[1 + k * n + j] = base + frame @ samples[k, j]
+        base = base + frame @ tips[k]
+        frame = frame @ rotations[k]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def chain_clearance(indices: np.ndarray, poses: tuple[np.ndarray, np.ndarray, np.ndarray],
+                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
+    """Clearance (mm) of the configuration whose section k is stop ``indices[k]`` of
+    ``poses`` (samples, tips, rotations per stop); ``scene`` is ``(spheres, boxes,
+    cylinders, body_radius)``."""
+    samples, tips, rotations = poses
+    spheres, boxes, cylinders, body_radius = scene
+    best = point_distance(0.0, 0.0, 0.0, spheres, boxes, cylinders)
+    frame = np.eye(3)
+    base = np.zeros(3)
+    n = samples.shape[1]
+    for k in range(indices.shape[0]):
+        i = indices[k]
+        for j in range(n):
+            p = base + frame @ samples[i, j]
+            d = point_distance(p[0], p[1], p[2], spheres, boxes, cylinders)
+            if d < best:
+                best = d
+        base = base + frame @ tips[i]
+        frame = frame @ rotations[i]
+    return best - body_radius
+
+
+@njit(cache=True, nogil=True)
+def move_clearance(indices: np.ndarray, section: int, target: int,
+                   params: tuple[int, float, int, int, np.ndarray],
+                   poses: tuple[np.ndarray, np.ndarray, np.ndarray],
+                   scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
+    """The smallest clearance over the move of ``section`` from stop ``indices[section]``
+    to ``target``, at both ends and every intermediate motor step."""
+    model, length, motor_range, steps_per_move, stop_steps = params
+    samples, tips, rotations = poses
+    n_sec = indices.shape[0]
+    local_s = np.empty((n_sec,) + samples.shape[1:])
+    local_t = np.empty((n_sec, 3))
+    local_r = np.empty((n_sec, 3, 3))
+    for k in range(n_sec):
+        local_s[k] = samples[indices[k]]
+        local_t[k] = tips[indices[k]]
+        local_r[k] = rotations[indices[k]]
+    order = np.arange(n_sec)
+    a = indices[section]
+    best = min(chain_clearance(indices, poses, scene),
+               chain_clearance(_replace(indices, section, target), poses, scene))
+    for step in range(1, steps_per_move):
+        t = step / steps_per_move
+        if model == ARC:
+            s1 = stop_steps[a, 0] + t * (stop_steps[target, 0] - stop_steps[a, 0])
+            s2 = stop_steps[a, 1] + t * (stop_steps[target, 1] - stop_steps[a, 1])
+            arc_pose(s1, s2, length, motor_range, local_s[section], local_t[section],
+                     local_r[section])
+        else:
+            rod_pose(tips[a], tips[target], t, local_s[section], local_t[section],
+                     local_r[section])
+        c = chain_clearance(order, (local_s, local_t, local_r), scene)
+        if c < best:
+            best = c
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _replace(indices: np.ndarray, k: int, value: int) -> np.ndarray:
+    out = indices.copy()
+    out[k] = value
+    return out
+
+
+__all__ = ["ARC", "ROD", "SAMPLE_SPACING_MM", "Body", "arc_pose", "chain_clearance", "chain_points",
+           "move_clearance", "rod_pose"]

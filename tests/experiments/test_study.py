@@ -157,6 +157,13 @@ def test_a_grown_study_runs_only_its_new_cells(cluster, reference, tmp_path):
     (("[fixed]", "[quick]\nseed = -1\n[fixed]"),
      "bad.toml [quick]: [fixed] seed = -1: expected a whole number 0.."),
     (("kind = \"lifetime\"", "kind = \"lifetime\"\nworkers = 3"), "[study] workers: unknown"),
+    (("[fixed]", "[fixed]\nstop_at_maintenance = \"yes\""),
+     "[fixed] stop_at_maintenance = \"yes\": expected true or false"),
+    (("[fixed]", "[fixed]\nprofile = \"papers\""),
+     "[fixed] profile = \"papers\": expected a criteria profile, one of 'default', 'paper'"),
+    (("[fixed]", "[fixed]\nsteps_per_move = 33"), "[fixed] steps_per_move = 33: "),
+    (("seed = [0, 1]", "seed = [0, 1]\nsteps_per_move = [70, 0]"),
+     "[grid] steps_per_move = 0: expected a whole number >= 1"),
 ])
 def test_a_bad_spec_is_one_line_and_nothing_runs(tmp_path, capsys, change, message):
     spec = tmp_path / "bad.toml"
@@ -256,3 +263,48 @@ def test_the_shipped_specs_parse_and_their_quick_variants_are_smaller(spec):
     assert full.cells()
     if "[quick]" in spec.read_text():
         assert len(load_spec(spec, quick=True).cells()) < len(full.cells())
+
+
+def test_cells_keep_their_ids_when_the_new_lifetime_keys_are_at_their_defaults():
+    """A folder made before stop_at_maintenance, profile and steps_per_move existed
+    resumes: its cells' ids are the hash of the keys they had then."""
+    import hashlib
+    import json
+
+    cell = parse_spec(SPEC).cells()[0]
+    before = ("env", "sections", "planner", "combination", "seed", "tasks",
+              "segment_limit", "motor_limit", "planner_params")
+    old_id = hashlib.sha256(json.dumps({k: cell.params[k] for k in before},
+                                       sort_keys=True).encode()).hexdigest()[:16]
+    assert cell.cell_id == old_id
+    assert (cell.params["stop_at_maintenance"], cell.params["profile"],
+            cell.params["steps_per_move"]) == (False, "default", 70)
+    declared = parse_spec(SPEC.replace("[fixed]", "[fixed]\nprofile = \"default\"\n"
+                                       "stop_at_maintenance = false\nsteps_per_move = 70"))
+    assert declared.cells()[0].cell_id == old_id
+    other = parse_spec(SPEC.replace("[fixed]", "[fixed]\nstop_at_maintenance = true"))
+    assert other.cells()[0].cell_id != old_id
+
+
+def test_a_lifetime_cell_with_the_new_keys_and_its_row(tmp_path):
+    """Run in this process (the same function the workers run): stopped at maintenance,
+    under the paper profile, at m = 35; F per plan and each criterion's mean in the row."""
+    from crplan.experiments.study.runner import run_cell
+
+    spec = parse_spec('[study]\nkind = "lifetime"\n[grid]\nprofile = ["default", "paper"]\n'
+                      '[fixed]\nplanner = "astar"\ncombination = 3\nenv = 2\nsections = 1\n'
+                      'tasks = 80\nsegment_limit = 5\nstop_at_maintenance = true\n'
+                      'steps_per_move = 35\nseed = 2\n')
+    folder = StudyFolder.create_or_resume(tmp_path, spec)
+    for c in folder.cells:
+        folder.write(run_cell(spec.kind, c["cell_id"], c["params"], spec.name))
+    rows = {r["profile"]: r for r in StudyFolder.open(tmp_path).rows()}
+    assert set(rows) == {"default", "paper"}
+    for r in rows.values():
+        assert r["steps_per_move"] == 35 and r["stop_at_maintenance"] is True
+        assert r["tasks_run"] == r["tasks_to_maintenance"] < 80 and r["tasks"] == 80
+        w = r["weights"]
+        assert r["fitness_mean"] == pytest.approx(
+            w[0] * r["distance_mean"] + w[1] * r["motor_mean"]
+            + w[2] * r["mechanical_mean"] + w[3] * r["accuracy_mean"])
+    assert rows["paper"]["distance_mean"] > 2 * rows["default"]["distance_mean"]  # R = 350

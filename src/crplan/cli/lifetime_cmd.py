@@ -23,9 +23,9 @@ from crplan.errors import ParameterError
 #: The most tasks one run simulates (each plans and records one move).
 MAX_TASKS = 10_000_000
 
-METRICS = ("tasks", "tasks_to_maintenance", "max_segment_wear", "mean_segment_wear",
-           "segment_wear_gini", "motor_steps", "motor_balance", "distinct_path_ratio",
-           "mean_extra_distance", "seconds_per_task")
+METRICS = ("tasks", "tasks_run", "tasks_to_maintenance", "max_segment_wear",
+           "mean_segment_wear", "segment_wear_gini", "motor_steps", "motor_balance",
+           "distinct_path_ratio", "mean_extra_distance", "fitness_mean", "seconds_per_task")
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -39,9 +39,20 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--motor-limit", type=bounded_int(1), default=None,
                    help="maintenance when a motor reaches this many steps (>= 1)")
     p.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=1)
-    p.add_argument("--out", help="folder for tables and figures")
+    p.add_argument("--stop-at-maintenance", action="store_true",
+                   help="end each lifetime at the task after which maintenance is due "
+                   "(default: run every task)")
+    p.add_argument("--profile", default="default", metavar="NAME",
+                   help="criteria profile: default (crplan's) or paper (the paper's "
+                   "decoded criteria at R = 350 mm)")
+    p.add_argument("--steps-per-move", type=bounded_int(1), default=70, metavar="M",
+                   help="motor steps per move, the environment's resolution (default 70; "
+                   "2 x M must divide the motor range, 700)")
+    p.add_argument("--out", help="folder for tables and figures; compare writes "
+                   "lifetime.csv and lifetime.jsonl as each setting finishes")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bars (settings and tasks, on stderr)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -112,11 +123,7 @@ def _settings(args: argparse.Namespace) -> list[Any]:
 
 
 def cmd_lifetime(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from crplan.app.session import EnvironmentSpec
-    from crplan.experiments.lifetime import simulate
-    from crplan.experiments.simulation import random_goals
+    from crplan.experiments.lifetime import check_lifetime_options
 
     if args.tasks < 1:
         raise ParameterError(f"tasks {args.tasks}: expected a whole number >= 1")
@@ -128,28 +135,68 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
         check_output_folder(args.out, "out")
     settings = _settings(args)
     base = _baseline(settings, args.baseline) if args.mode == "compare" else None
-    genv = EnvironmentSpec(args.env, args.sections).build()
-    goals = random_goals(genv, args.tasks, np.random.default_rng([args.seed, 7]))
-    results = []
-    for s in settings:
-        db = args.db if (args.db and args.mode == "run") else ":memory:"
-        results.append(simulate(args.env, args.sections, s, args.tasks, seed=args.seed,
-                                segment_limit=args.segment_limit, motor_limit=args.motor_limit,
-                                db=db, goals=goals,
-                                history_every=max(1, args.tasks // 200) if args.out else 0,
-                                progress=not args.no_progress))
-    _add_maintenance_ratio(results, base)
+    options = {"stop_at_maintenance": args.stop_at_maintenance, "profile": args.profile,
+               "steps_per_move": args.steps_per_move}
+    for s in settings:  # every setting's options checked before the first runs
+        check_lifetime_options(options, s)
+    results = _run_settings(settings, options, base, args)
     if args.out:
         _write(Path(args.out), results, args)
     if args.mode == "run":
         data = {k: results[0][k] for k in METRICS}
         emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
     else:
-        rows = [{"setting": r["setting"], **{k: r[k] for k in METRICS if k != "motor_steps"},
-                 "maintenance_ratio_vs_shortest": r.get("maintenance_ratio_vs_shortest")}
-                for r in results]
+        rows = [_summary_row(r) for r in results]
         emit(rows, args.json, [_table(rows)])
     return 0
+
+
+def _run_settings(settings: list[Any], options: dict[str, Any], base: int | None,
+                  args: argparse.Namespace) -> list[dict[str, Any]]:
+    """Simulate each setting in turn on the same goal sequence (each draws it from
+    ``[seed, 7]``); in compare mode with ``--out``, each result is on disk as soon as it
+    finishes (:func:`_write_so_far`). A bar over the settings above each one's bar over
+    its tasks (stderr)."""
+    from tqdm import tqdm
+
+    from crplan.experiments import lifetime
+
+    out = Path(args.out) if args.out and args.mode == "compare" else None
+    results: list[dict[str, Any]] = []
+    bar = tqdm(settings, desc="settings", unit="setting",
+               disable=args.no_progress or args.mode == "run")
+    for s in bar:
+        bar.set_postfix_str(s.name)
+        db = args.db if (args.db and args.mode == "run") else ":memory:"
+        results.append(lifetime.simulate(
+            args.env, args.sections, s, args.tasks, seed=args.seed,
+            segment_limit=args.segment_limit, motor_limit=args.motor_limit, db=db,
+            history_every=max(1, args.tasks // 200) if args.out else 0,
+            progress=not args.no_progress, **options))
+        _add_maintenance_ratio(results, base)
+        if out is not None:
+            _write_so_far(out, results)
+    bar.close()
+    return results
+
+
+def _summary_row(result: dict[str, Any]) -> dict[str, Any]:
+    """A setting's line of the compare table and of ``lifetime.csv``."""
+    return {"setting": result["setting"],
+            **{k: result[k] for k in METRICS if k != "motor_steps"},
+            "maintenance_ratio_vs_shortest": result.get("maintenance_ratio_vs_shortest")}
+
+
+def _write_so_far(out: Path, results: list[dict[str, Any]]) -> None:
+    """``lifetime.jsonl`` (each finished setting's whole result, one line) and
+    ``lifetime.csv`` (its summary row), each replaced whole by a rename: a reader sees
+    every setting finished so far, never half a line."""
+    from crplan.experiments.study.store import write_atomic
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_atomic(out / "lifetime.jsonl",
+                 "".join(json.dumps(r) + "\n" for r in results).encode())
+    write_atomic(out / "lifetime.csv", _csv(results).encode())
 
 
 def _add_maintenance_ratio(results: list[dict[str, Any]], base: int | None) -> None:
@@ -166,18 +213,26 @@ def _table(rows: list[dict[str, Any]]) -> str:
     return format_table(rows)
 
 
+def _csv(results: list[dict[str, Any]]) -> str:
+    import io
+
+    buf = io.StringIO()
+    cols = ["setting", "planner", "weights", *METRICS, "maintenance_ratio_vs_shortest"]
+    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in results:
+        w.writerow({**r, "weights": " ".join(f"{x:g}" for x in r["weights"]),
+                    "motor_steps": json.dumps(r["motor_steps"])})
+    return buf.getvalue()
+
+
 def _write(out: Path, results: list[dict[str, Any]], args: argparse.Namespace) -> None:
+    from crplan.experiments.study.store import write_atomic
     from crplan.plots.experiments import plot_motor_usage, plot_wear_maps, plot_wear_over_time
 
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "lifetime.csv").open("w", newline="") as f:
-        cols = ["setting", "planner", "weights", *METRICS, "maintenance_ratio_vs_shortest"]
-        w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
-        w.writeheader()
-        for r in results:
-            w.writerow({**r, "weights": " ".join(f"{x:g}" for x in r["weights"]),
-                        "motor_steps": json.dumps(r["motor_steps"])})
-    (out / "lifetime.json").write_text(json.dumps(results, indent=1))
+    write_atomic(out / "lifetime.csv", _csv(results).encode())
+    write_atomic(out / "lifetime.json", json.dumps(results, indent=1).encode())
     plot_wear_over_time(results, args.segment_limit, out / "wear_over_time.png")
     plot_wear_maps(results, args.env, out / "wear_maps.png")
     plot_motor_usage(results, out / "motor_usage.png")

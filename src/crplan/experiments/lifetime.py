@@ -13,12 +13,14 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict, Unpack
 
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.decision.profiles import PROFILES, get_profile
+from crplan.errors import ParameterError
 from crplan.experiments.simulation import random_goals, run_task, twin_robot
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners import make_planner
@@ -62,18 +64,53 @@ def gini(values: np.ndarray) -> float:
     return float((2 * ranks - n - 1) @ v / (n * v.sum()))
 
 
+class LifetimeOptions(TypedDict, total=False):
+    """:func:`simulate`'s options beyond its positional ones (keyword arguments; each
+    left out keeps today's behaviour)."""
+
+    #: Stop at the task after which maintenance is due (default ``False``: run all
+    #: ``tasks``; the wear metrics are then of the tasks run, ``tasks_run``).
+    stop_at_maintenance: bool
+    #: Criteria profile (:mod:`crplan.decision.profiles`): ``"default"`` (crplan's
+    #: criteria, the setting's own) or ``"paper"`` (the paper's decoded criteria at its
+    #: R = 350 mm, f_mech the raw traversal counts of the robot's own store).
+    profile: str
+    #: The environment's resolution: motor steps per move (default 70, SPEC §1).
+    steps_per_move: int
+
+
+#: :class:`LifetimeOptions`' defaults: today's behaviour.
+LIFETIME_OPTION_DEFAULTS: dict[str, Any] = {
+    "stop_at_maintenance": False, "profile": "default", "steps_per_move": 70}
+
+
 def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: int = 1,
              segment_limit: int | None = 500, motor_limit: int | None = None,
              db: str = MEMORY, goals: Sequence[tuple[int, ...]] | None = None,
-             history_every: int = 0, progress: bool = False) -> dict[str, Any]:
+             history_every: int = 0, progress: bool = False,
+             **options: Unpack[LifetimeOptions]) -> dict[str, Any]:
     """Run ``tasks`` sequential tasks; returns the metrics (and optionally wear history).
 
     The robot's wear store is the one record of the run: every metric is read from it
     (motor steps, segment traversals and the executed moves), none is kept on the side.
+    ``options`` (:class:`LifetimeOptions`) are checked before anything runs. Among the
+    metrics, ``fitness_mean`` is the mean F of the plans (as planned, under the
+    setting's weights and the profile's criteria; the paper profile's robot constant
+    left out) and ``criteria_means`` each criterion's mean per plan.
+
+    Examples
+    --------
+    >>> r = simulate(2, 1, Setting("optimal", (1, 0, 0, 0)), 50, segment_limit=3,
+    ...              stop_at_maintenance=True)
+    >>> r["tasks"], r["tasks_run"] == r["tasks_to_maintenance"]
+    (50, True)
     """
     from tqdm import tqdm
 
-    robot = twin_robot(env_kind, sections, db=db, name=f"lifetime-{setting.name}")
+    opts = check_lifetime_options(dict(options), setting)
+    robot = _robot(env_kind, sections, setting, db, opts)
+    criteria = (setting.criteria if opts["profile"] == "default"
+                else get_profile(opts["profile"]).criteria())
     genv = robot.environment
     if goals is None:
         goals = random_goals(genv, tasks, np.random.default_rng([seed, 7]))
@@ -83,25 +120,88 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
     plan_seconds = 0.0
     due: int | None = None
     history: list[dict[str, Any]] = []
-    for t, goal in enumerate(tqdm(goals, disable=not progress, desc=setting.name), start=1):
+    t = 0
+    for t, goal in enumerate(tqdm(goals, disable=not progress, desc=setting.name,
+                                  leave=False), start=1):
         t0 = time.perf_counter()
-        run_task(robot, planner, goal, setting.weights, rng, criteria=setting.criteria)
+        run_task(robot, planner, goal, setting.weights, rng, criteria=criteria)
         plan_seconds += time.perf_counter() - t0
         if due is None and _maintenance_due(robot, segment_limit, motor_limit):
             due = t
-        if history_every and (t % history_every == 0 or t == len(goals)):
+        stop = due is not None and opts["stop_at_maintenance"]
+        if history_every and (t % history_every == 0 or t == len(goals) or stop):
             history.append({"task": t, **_wear_summary(robot)})
-    store = robot.store
-    motor = store.motor_steps(robot.name)
-    traversals = _traversals(robot)
-    distinct_path_ratio, mean_extra_distance = _path_metrics(genv, store.moves(robot.name))
-    store.close()
-    allt = np.concatenate(traversals)
+        if stop:
+            break
     result = {
         "setting": setting.name, "planner": setting.planner, "weights": list(setting.weights),
         "environment": env_kind, "sections": sections, "seed": seed,
         "tasks": len(goals), "segment_limit": segment_limit, "motor_limit": motor_limit,
-        "tasks_to_maintenance": due,
+        **opts, "tasks_run": t, "tasks_to_maintenance": due,
+        **_store_metrics(robot), "seconds_per_task": plan_seconds / max(1, t),
+    }
+    if history_every:
+        result["history"] = history
+    return result
+
+
+def check_lifetime_options(options: dict[str, Any], setting: Setting | None = None
+                           ) -> dict[str, Any]:
+    """:func:`simulate`'s options with their defaults, each checked: an unknown name or
+    an impossible value is a :class:`~crplan.errors.ParameterError` naming it.
+
+    Examples
+    --------
+    >>> check_lifetime_options({"profile": "paper"})["profile"]
+    'paper'
+    >>> check_lifetime_options({"steps_per_move": 0})
+    Traceback (most recent call last):
+    ...
+    crplan.errors.ParameterError: steps_per_move 0: expected a whole number of steps > 0
+    """
+    from crplan.geometry.section import SectionParameters
+
+    unknown = sorted(set(options) - set(LIFETIME_OPTION_DEFAULTS))
+    if unknown:
+        raise ParameterError(f"lifetime option {unknown[0]!r}: expected one of "
+                             f"{', '.join(LIFETIME_OPTION_DEFAULTS)}")
+    opts = {**LIFETIME_OPTION_DEFAULTS, **options}
+    if not isinstance(opts["stop_at_maintenance"], bool):
+        raise ParameterError(f"stop_at_maintenance {opts['stop_at_maintenance']!r}: "
+                             f"expected true or false")
+    if not isinstance(opts["profile"], str):
+        raise ParameterError(f"profile {opts['profile']!r}: expected one of "
+                             f"{', '.join(PROFILES)}")
+    get_profile(opts["profile"])
+    SectionParameters(steps_per_move=opts["steps_per_move"])  # its own one-line errors
+    if (setting is not None and opts["profile"] != "default"
+            and tuple(setting.criteria) != DEFAULT_CRITERIA):
+        raise ParameterError(f"profile {opts['profile']!r} with criteria "
+                             f"{','.join(setting.criteria)}: a profile brings its own four "
+                             f"criteria; give one or the other")
+    return opts
+
+
+def _robot(env_kind: int, sections: int, setting: Setting, db: str,
+           opts: dict[str, Any]) -> Robot:
+    """A fresh robot of the profile's geometry at the options' resolution."""
+    radius = get_profile(opts["profile"]).radius
+    return twin_robot(env_kind, sections, steps_per_move=opts["steps_per_move"], db=db,
+                      name=f"lifetime-{setting.name}", radius=radius)
+
+
+def _store_metrics(robot: Robot) -> dict[str, Any]:
+    """The wear and path metrics of a finished run, read from the robot's store (which
+    is closed here)."""
+    store = robot.store
+    motor = store.motor_steps(robot.name)
+    traversals = _traversals(robot)
+    moves = store.moves(robot.name)
+    distinct_path_ratio, mean_extra_distance = _path_metrics(robot.environment, moves)
+    store.close()
+    allt = np.concatenate(traversals)
+    names = list(dict.fromkeys(k for m in moves for k in m["criteria"]))  # Table 3's order
+    return {
         "max_segment_wear": int(allt.max()),
         "mean_segment_wear": float(allt.mean()),
         "segment_wear_gini": gini(allt),
@@ -109,12 +209,11 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
         "motor_balance": float(motor.max() / motor.min()) if motor.min() > 0 else None,
         "distinct_path_ratio": distinct_path_ratio,
         "mean_extra_distance": mean_extra_distance,
-        "seconds_per_task": plan_seconds / max(1, len(goals)),
+        "fitness_mean": float(np.mean([m["fitness"] for m in moves])) if moves else None,
+        "criteria_means": {k: float(np.mean([m["criteria"].get(k, 0.0) for m in moves]))
+                           for k in names},
         "traversals": [tr.tolist() for tr in traversals],
     }
-    if history_every:
-        result["history"] = history
-    return result
 
 
 def _traversals(robot: Robot) -> list[np.ndarray]:

@@ -43,11 +43,13 @@ class TaskRecord:
 
 
 def twin_robot(env_kind: int, sections: int, steps_per_move: int = 70,
-               db: str = MEMORY, name: str = "robot") -> Robot:
-    """A fresh robot at straight up with its own wear store (in memory by default)."""
-    from crplan.geometry.section import SectionParameters
+               db: str = MEMORY, name: str = "robot", radius: float | None = None) -> Robot:
+    """A fresh robot at straight up with its own wear store (in memory by default);
+    ``radius`` in mm (default the prototype's, SPEC §1)."""
+    from crplan.geometry.section import DEFAULT_RADIUS, SectionParameters
 
-    env = build_environment(env_kind, SectionParameters(steps_per_move=steps_per_move))
+    env = build_environment(env_kind, SectionParameters(
+        radius=DEFAULT_RADIUS if radius is None else radius, steps_per_move=steps_per_move))
     store = WearStore.create(db)
     store.add_robot(name, env, sections)
     return Robot(store, name)

@@ -23,7 +23,8 @@ from crplan.experiments.study.store import StudyFolder
 #: The metrics the report summarises per kind of study, in its column order.
 METRICS = {
     "lifetime": ("tasks_to_maintenance", "mean_extra_distance", "segment_wear_gini",
-                 "distinct_path_ratio", "max_segment_wear", "seconds_per_task"),
+                 "distinct_path_ratio", "max_segment_wear", "fitness_mean", "tasks_run",
+                 "seconds_per_task"),
     "plan": ("plan_seconds_mean", "plan_seconds_median", "fitness_mean", "reached_share",
              "expansions_mean", "evaluations_mean", "n_points", "multi_path_share"),
 }
@@ -79,7 +80,7 @@ def _value(row: dict[str, Any], key: str) -> Any:
 def _metric(row: dict[str, Any], metric: str) -> float | None:
     if metric == "tasks_to_maintenance" and row[metric] is None:
         return float(row["tasks"])  # never due: censored at the run's length
-    value = row[metric]
+    value = row.get(metric)  # None in a cell written before the metric existed
     return None if value is None else float(value)
 
 
@@ -163,6 +164,7 @@ COLUMNS = {
                  ("extra distance", "mean_extra_distance", 1, 3),
                  ("wear gini", "segment_wear_gini", 1, 3),
                  ("distinct paths", "distinct_path_ratio", 1, 3),
+                 ("F per plan", "fitness_mean", 1, 2),
                  ("ms per task", "seconds_per_task", 1000, 2)),
     "plan": (("ms per plan", "plan_seconds_mean", 1000, 3),
              ("median ms", "plan_seconds_median", 1000, 3),

@@ -47,20 +47,27 @@ def _version() -> str:
     return __version__
 
 
+#: A lifetime row's metrics from ``lifetime.simulate``'s result, by name.
+LIFETIME_METRICS = ("tasks_run", "tasks_to_maintenance", "max_segment_wear",
+                    "mean_segment_wear", "segment_wear_gini", "motor_balance",
+                    "distinct_path_ratio", "mean_extra_distance", "fitness_mean",
+                    "motor_steps", "traversals", "seconds_per_task")
+
+
 def run_lifetime_cell(params: dict[str, Any]) -> dict[str, Any]:
-    """A lifetime simulation's metrics (``lifetime.simulate``)."""
+    """A lifetime simulation's metrics (``lifetime.simulate``), each criterion's mean
+    per plan as ``<criterion>_mean``."""
     from crplan.experiments.lifetime import Setting, simulate
 
     setting = Setting(params["planner"], tuple(params["weights"]),
                       params=dict(params["planner_params"]))
     result = simulate(params["env"], params["sections"], setting, params["tasks"],
                       seed=params["seed"], segment_limit=params["segment_limit"],
-                      motor_limit=params["motor_limit"])
-    return {k: result[k] for k in ("tasks_to_maintenance", "max_segment_wear",
-                                    "mean_segment_wear", "segment_wear_gini",
-                                    "motor_balance", "distinct_path_ratio",
-                                    "mean_extra_distance", "motor_steps", "traversals",
-                                    "seconds_per_task")}
+                      motor_limit=params["motor_limit"],
+                      stop_at_maintenance=params["stop_at_maintenance"],
+                      profile=params["profile"], steps_per_move=params["steps_per_move"])
+    return {**{k: result[k] for k in LIFETIME_METRICS},
+            **{f"{k}_mean": v for k, v in result["criteria_means"].items()}}
 
 
 def run_plan_cell(params: dict[str, Any]) -> dict[str, Any]:

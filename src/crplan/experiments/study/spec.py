@@ -3,7 +3,7 @@
 ::
 
     [study]
-    kind = "lifetime"            # the one kind so far
+    kind = "lifetime"            # or "plan"
     name = "ga-vs-astar"         # optional; also "description"
     [grid]                       # every combination of these is a cell
     env = [2]
@@ -15,6 +15,9 @@
     [fixed]
     tasks = 300
     segment_limit = 150
+    stop_at_maintenance = true   # a lifetime ends when maintenance is due
+    profile = "paper"            # criteria profile: "default" or "paper"
+    steps_per_move = 35          # the environment's resolution
     [quick]                      # what --quick replaces (a list: grid, a value: fixed)
     tasks = 40
 
@@ -51,6 +54,14 @@ STUDY_KEYS = ("kind", "name", "description")
 LIFETIME_DEFAULTS: dict[str, Any] = {
     "env": 2, "sections": 2, "planner": None, "combination": None, "weights": None,
     "seed": 1, "tasks": 10_000, "segment_limit": 500, "motor_limit": None,
+    "stop_at_maintenance": False, "profile": "default", "steps_per_move": 70,
+}
+
+#: Keys a kind gained after studies had been run, with their defaults: left out of a
+#: cell's id while at the default, so a folder made before them still resumes.
+ADDED_KEYS: dict[str, dict[str, Any]] = {
+    "lifetime": {"stop_at_maintenance": False, "profile": "default", "steps_per_move": 70},
+    "plan": {},
 }
 
 #: A planning cell's parameters and their defaults.
@@ -105,7 +116,7 @@ class StudySpec:
         seen: dict[str, Cell] = {}
         for values in itertools.product(*(self.grid[k] for k in keys)):
             raw = {**self.fixed, **dict(zip(keys, values))}
-            cell = _make_cell(raw, DEFAULTS[self.kind])
+            cell = _make_cell(raw, DEFAULTS[self.kind], ADDED_KEYS[self.kind])
             seen.setdefault(cell.cell_id, cell)
         return list(seen.values())
 
@@ -139,8 +150,8 @@ def parse_spec(text: str, source: str = "<spec>", quick: bool = False) -> StudyS
     Traceback (most recent call last):
     ...
     crplan.errors.ParameterError: <spec>: [grid] planet: unknown key; expected one of env, \
-sections, planner, combination, weights, seed, tasks, segment_limit, motor_limit or a \
-planner's table (e.g. ga.population)
+sections, planner, combination, weights, seed, tasks, segment_limit, motor_limit, \
+stop_at_maintenance, profile, steps_per_move or a planner's table (e.g. ga.population)
     """
     try:
         doc = tomllib.loads(text)
@@ -313,6 +324,21 @@ def _check_steps_per_move(value: Any) -> None:
     SectionParameters(steps_per_move=value)  # the motor range must split into moves
 
 
+def _check_flag(name: str) -> Callable[[Any], None]:
+    def check(value: Any) -> None:
+        if not isinstance(value, bool):
+            raise ParameterError(f"expected true or false for {name}")
+    return check
+
+
+def _check_profile(value: Any) -> None:
+    from crplan.decision.profiles import PROFILES
+
+    if not isinstance(value, str) or value not in PROFILES:
+        raise ParameterError(f"expected a criteria profile, one of "
+                             f"{', '.join(repr(p) for p in PROFILES)}")
+
+
 CHECKS: dict[str, Callable[[Any], None]] = {
     "env": _check_env,
     "sections": _whole("sections", 1, MAX_SECTIONS),
@@ -325,6 +351,8 @@ CHECKS: dict[str, Callable[[Any], None]] = {
     "motor_limit": _whole("motor_limit", 1, MAX_INT64),
     "queries": _whole("queries", 1, MAX_QUERIES),
     "steps_per_move": _check_steps_per_move,
+    "stop_at_maintenance": _check_flag("stop_at_maintenance"),
+    "profile": _check_profile,
 }
 
 
@@ -345,10 +373,12 @@ def _with_overrides(spec: StudySpec, overrides: dict[str, Any]) -> StudySpec:
     return _checked(spec.kind, spec.name, grid, fixed, f"{spec.source} [quick]")
 
 
-def _make_cell(raw: dict[str, Any], defaults: dict[str, Any]) -> Cell:
+def _make_cell(raw: dict[str, Any], defaults: dict[str, Any],
+               added: dict[str, Any] | None = None) -> Cell:
     """A cell from one combination: defaults filled, the planner's own parameters kept
     (others dropped), weights resolved from the combination, the id hashed from the
-    declared values (so it does not change with the order of keys or of cells)."""
+    declared values (so it does not change with the order of keys or of cells; keys in
+    ``added`` only where they differ from their default)."""
     params = {k: raw.get(k, d) for k, d in defaults.items()}
     params["env"] = _kind(params["env"])
     prefix = f"{params['planner']}."
@@ -362,8 +392,11 @@ def _make_cell(raw: dict[str, Any], defaults: dict[str, Any]) -> Cell:
         except ParameterError as exc:
             raise ParameterError(f"cell {json.dumps(planner_params)}: {exc}") from None
     params["planner_params"] = planner_params
-    declared = json.dumps({k: v for k, v in params.items() if k != "weights" or
-                           params["combination"] is None}, sort_keys=True)
+    added = added or {}
+    declared = json.dumps({k: v for k, v in params.items()
+                           if (k != "weights" or params["combination"] is None)
+                           and not (k in added and v == added[k]
+                                    and type(v) is type(added[k]))}, sort_keys=True)
     cell_id = hashlib.sha256(declared.encode()).hexdigest()[:16]
     if params["combination"] is not None:
         params["weights"] = list(_preset_weights(params["combination"]))

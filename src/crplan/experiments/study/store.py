@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from crplan.errors import ParameterError
-from crplan.experiments.study.spec import Cell, StudySpec
+from crplan.experiments.study.spec import ADDED_KEYS, Cell, StudySpec
 
 #: Columns that record how a cell ran rather than what it found: left out when two runs'
 #: results are compared.
@@ -47,11 +47,16 @@ def row_schema(kind: str) -> Any:
             ("plan_seconds_median", floats)] + tail)
     return pa.schema(head + [
         ("tasks", pa.int64()), ("segment_limit", pa.int64()), ("motor_limit", pa.int64()),
+        ("stop_at_maintenance", pa.bool_()), ("profile", pa.string()),
+        ("steps_per_move", pa.int64()),
         ("planner_params", pa.string()), ("crplan_version", pa.string()),
+        ("tasks_run", pa.int64()),
         ("tasks_to_maintenance", pa.int64()), ("max_segment_wear", pa.int64()),
         ("mean_segment_wear", floats), ("segment_wear_gini", floats),
         ("motor_balance", floats), ("distinct_path_ratio", floats),
-        ("mean_extra_distance", floats), ("motor_steps", ints), ("traversals", ints),
+        ("mean_extra_distance", floats), ("fitness_mean", floats),
+        ("distance_mean", floats), ("motor_mean", floats), ("mechanical_mean", floats),
+        ("accuracy_mean", floats), ("motor_steps", ints), ("traversals", ints),
         ("seconds_per_task", floats)] + tail)
 
 
@@ -101,7 +106,7 @@ class StudyFolder:
         manifest = self.path / "study.json"
         if self.grown or not manifest.exists():
             self.path.mkdir(parents=True, exist_ok=True)
-            _write_atomic(manifest, json.dumps(
+            write_atomic(manifest, json.dumps(
                 {"spec": spec.to_json(), "cells": self.cells}, indent=1).encode())
         self.cells_dir.mkdir(exist_ok=True)
         for stale in self.cells_dir.glob(".*.tmp"):
@@ -149,6 +154,9 @@ class StudyFolder:
         order = {c["cell_id"]: i for i, c in enumerate(self.cells)}
         files = sorted(self.cells_dir.glob("*.parquet"))
         rows = [r for f in files for r in pq.read_table(f).to_pylist()]
+        for r in rows:  # a cell written before its kind gained a key ran at the default
+            for key, default in ADDED_KEYS.get(r.get("kind", ""), {}).items():
+                r.setdefault(key, default)
         return sorted(rows, key=lambda r: order.get(r["cell_id"], len(order)))
 
     def status(self) -> dict[str, int]:
@@ -165,7 +173,10 @@ class StudyFolder:
                 "duplicates": len(ids) - len(set(ids))}
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to a hidden temporary name beside ``path`` and rename it into
+    place: ``path`` is whole or absent (or its previous version) whenever the writer
+    dies."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_bytes(data)
     os.replace(tmp, path)
@@ -176,4 +187,5 @@ def comparable(row: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
 
 
-__all__ = ["Cell", "StudyFolder", "TIMING_COLUMNS", "comparable", "row_schema"]
+__all__ = ["Cell", "StudyFolder", "TIMING_COLUMNS", "comparable", "row_schema",
+           "write_atomic"]

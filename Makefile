@@ -47,6 +47,7 @@ bench-hardware: $(STAMP) firmware
 bench: $(STAMP) firmware-for-tests
 	$(BIN)/python benchmarks/run.py
 	$(BIN)/python -m crplan.hardware.bench || echo "hardware benchmarks skipped: the firmware did not build here"
+	$(BIN)/python studies/bench_scaling.py --out results/bench/study_scaling
 
 clean:
 	rm -rf $(VENV) results build *.egg-info firmware/build

@@ -308,3 +308,24 @@ def test_a_lifetime_cell_with_the_new_keys_and_its_row(tmp_path):
             w[0] * r["distance_mean"] + w[1] * r["motor_mean"]
             + w[2] * r["mechanical_mean"] + w[3] * r["accuracy_mean"])
     assert rows["paper"]["distance_mean"] > 2 * rows["default"]["distance_mean"]  # R = 350
+
+
+def test_workers_of_another_crplan_version_are_refused_before_any_cell():
+    from crplan import __version__
+    from crplan.experiments.study.runner import check_workers, worker_ready
+
+    class Client:  # answers as distributed.Client.run(f, on_error="return") does
+        def __init__(self, answers):
+            self.answers = answers
+
+        def run(self, function, on_error):
+            assert function is worker_ready and on_error == "return"
+            return self.answers
+
+    assert check_workers(Client({"tcp://a:1": __version__, "tcp://b:1": __version__})) == 2
+    with pytest.raises(ParameterError, match=r"worker tcp://b:1 runs crplan 0\.0\.1, this "
+                                             r"client .*: install the same version"):
+        check_workers(Client({"tcp://a:1": __version__, "tcp://b:1": "0.0.1"}))
+    with pytest.raises(ParameterError, match=r"worker tcp://a:1: cannot import crplan "
+                                             r"\(ModuleNotFoundError"):
+        check_workers(Client({"tcp://a:1": ModuleNotFoundError("No module named 'crplan'")}))

@@ -148,11 +148,40 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
         yield client
 
 
+def worker_ready() -> str:
+    """Run on each worker before any cell: imports what a cell needs (so that its time
+    counts as start-up, not as the first cell's) and returns the worker's crplan
+    version."""
+    import crplan.experiments.lifetime  # noqa: F401
+    import crplan.planners  # noqa: F401
+
+    return _version()
+
+
+def check_workers(client: Any) -> int:
+    """Every worker of ``client`` imports crplan at this client's version: else a
+    :class:`ParameterError` naming the first that does not (before any cell is sent).
+    Returns the number of workers."""
+    answers = client.run(worker_ready, on_error="return")
+    mine = _version()
+    for address, answer in sorted(answers.items()):
+        if isinstance(answer, BaseException):
+            raise ParameterError(f"worker {address}: cannot import crplan "
+                                 f"({type(answer).__name__}: {answer}); install crplan "
+                                 f"{mine} on every worker")
+        if answer != mine:
+            raise ParameterError(f"worker {address} runs crplan {answer}, this client "
+                                 f"{mine}: install the same version on every worker")
+    return len(answers)
+
+
 def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True) -> dict[str, Any]:
     """Run the cells of ``spec`` not yet in ``out``; returns the folder's status with
-    ``cells_run`` (this call's), ``cells_failed``, ``failures`` (id: message), ``out``
-    and ``seconds`` (wall, the cluster's start and stop included).
+    ``cells_run`` (this call's), ``cells_failed``, ``failures`` (id: message), ``out``,
+    ``seconds`` (wall, the cluster's start and stop included) and ``startup_seconds``
+    (from the call to the workers ready: the cluster started or reached, crplan
+    imported and its version checked on each; 0 when no cell was left to run).
 
     Examples
     --------
@@ -168,12 +197,15 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
     done = folder.done_ids()
     todo = [c for c in folder.cells if c["cell_id"] not in done]
     failures: dict[str, str] = {}
+    startup = 0.0
     if not todo:
         folder.materialise(spec)
     else:
         from distributed import as_completed
 
         with dask_client(workers, scheduler) as client:  # a bad address: nothing written
+            check_workers(client)
+            startup = time.perf_counter() - t0
             folder.materialise(spec)
             futures = [client.submit(run_cell, spec.kind, c["cell_id"], c["params"],
                                      spec.name,
@@ -193,4 +225,5 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
     status = folder.status()
     return {**status, "cells_run": len(todo) - len(failures), "cells_failed": len(failures),
             "failures": failures, "out": str(folder.path),
-            "seconds": round(time.perf_counter() - t0, 2)}
+            "seconds": round(time.perf_counter() - t0, 2),
+            "startup_seconds": round(startup, 2)}

@@ -138,15 +138,28 @@ def test_compare_writes_each_setting_as_it_finishes(tmp_path, monkeypatch):
         return real(*args, **kwargs)
 
     monkeypatch.setattr(lifetime, "simulate", watched)
-    code = main(["lifetime", "compare", "--env", "2", "--tasks", "15", "--out", str(out),
-                 "--setting", "optimal:1,0,0,0:shortest", "--setting", "astar::other",
-                 "--no-progress"])
+    # the baseline (the shortest setting) second: the first is written before it exists
+    code = main(["lifetime", "compare", "--env", "2", "--tasks", "30", "--segment-limit", "4",
+                 "--out", str(out), "--setting", "astar::other", "--setting",
+                 "optimal:1,0,0,0:shortest", "--no-progress"])
     assert code == 0
     assert seen[0] == ([], [])  # nothing before the first finished
     names, csv_rows = seen[1]  # as the second began: the first, whole
-    assert names == ["shortest"]
-    assert len(csv_rows) == 2 and csv_rows[1].startswith("shortest,optimal,")
-    final = [json.loads(x)["setting"] for x in (out / "lifetime.jsonl").read_text()
-             .splitlines()]
-    assert final == ["shortest", "other"]
+    assert names == ["other"]
+    assert len(csv_rows) == 2 and csv_rows[1].startswith("other,astar,")
+    final = [json.loads(x) for x in (out / "lifetime.jsonl").read_text().splitlines()]
+    assert [r["setting"] for r in final] == ["other", "shortest"]
+    assert final[1]["maintenance_ratio_vs_shortest"] == 1.0  # filled in once it ran
     assert not list(out.glob(".*"))  # no temporary file left
+
+
+def test_compare_shows_progress_on_stderr_unless_told_not_to(capsys):
+    args = ["lifetime", "compare", "--env", "2", "--tasks", "5", "--json",
+            "--setting", "optimal:1,0,0,0:shortest", "--setting", "astar::other"]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "settings: 100%" in captured.err and "2/2" in captured.err
+    assert "shortest:" in captured.err and "/5 " in captured.err  # a setting's tasks
+    assert len(json.loads(captured.out)) == 2  # stdout stays the JSON
+    assert main([*args, "--no-progress"]) == 0
+    assert capsys.readouterr().err == ""

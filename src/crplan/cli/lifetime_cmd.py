@@ -200,8 +200,10 @@ def _write_so_far(out: Path, results: list[dict[str, Any]]) -> None:
 
 
 def _add_maintenance_ratio(results: list[dict[str, Any]], base: int | None) -> None:
-    """Each result's tasks to maintenance over the baseline's (where both are known)."""
-    due = results[base]["tasks_to_maintenance"] if base is not None else None
+    """Each result's tasks to maintenance over the baseline's (where both are known;
+    none while the baseline has not run)."""
+    due = (results[base]["tasks_to_maintenance"]
+           if base is not None and base < len(results) else None)
     for r in results:
         if due and r["tasks_to_maintenance"]:
             r["maintenance_ratio_vs_shortest"] = r["tasks_to_maintenance"] / due

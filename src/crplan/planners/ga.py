@@ -6,11 +6,19 @@ probability proportional to 1/F, single-point crossover, random mutation of one 
 (the operators of :mod:`crplan.planners.operators`, shared with the waypoint GA).
 Crossover and mutation can make chromosomes that jump between non-neighbours; those
 are penalised, never returned. Like the paper's, it may stop short of the goal.
+
+Two engines run this one algorithm: the compiled kernel of :mod:`crplan.planners.ga_kernels`
+(``compiled=True``, the default) and the plain Python below (``compiled=False``, the
+reference the kernel is tested against). They take the same draws from the generator;
+F is summed from the objective's edge weights in the kernel and criterion by criterion
+in the plain GA, so where two chromosomes' F differ by a rounding they may go different
+ways (docs/decisions.md, "The GA compiled").
 """
 
 from __future__ import annotations
 
 import weakref
+from typing import Any
 
 import numpy as np
 
@@ -48,6 +56,9 @@ class GeneticPlanner(Planner):
     repair_to_goal : bool
         Beyond the paper: complete a path that stops short with the cheapest
         connection to the goal.
+    compiled : bool
+        Run the compiled kernel (numba; its first use in a process loads it from
+        numba's cache, or compiles it); ``False`` runs the plain-Python reference.
 
     Examples
     --------
@@ -71,6 +82,7 @@ class GeneticPlanner(Planner):
         crossover_rate: float = 1.0,
         invalid_step_penalty: float = DEFAULT_INVALID_STEP_PENALTY,
         repair_to_goal: bool = False,
+        compiled: bool = True,
     ) -> None:
         require_whole("population", population, 2)
         require_whole("generations", generations, 0)
@@ -79,6 +91,8 @@ class GeneticPlanner(Planner):
         require_probability("crossover_rate", crossover_rate)
         if not invalid_step_penalty >= 0:
             raise ParameterError(f"invalid_step_penalty {invalid_step_penalty!r}: expected >= 0")
+        if not isinstance(compiled, bool):
+            raise ParameterError(f"compiled {compiled!r}: expected true or false")
         self.population = population
         self.generations = generations
         self.max_genes = max_genes
@@ -86,6 +100,7 @@ class GeneticPlanner(Planner):
         self.crossover_rate = crossover_rate
         self.invalid_step_penalty = invalid_step_penalty
         self.repair_to_goal = repair_to_goal
+        self.compiled = compiled
 
     # ------------------------------------------------------------------ sampling, operators
     def _random_walk(
@@ -131,6 +146,16 @@ class GeneticPlanner(Planner):
     ) -> SectionSearch:
         if start == goal:
             return SectionSearch([start], evaluations=1)
+        search = self._plan_compiled if self.compiled else self._plan_plain
+        path, evaluations = search(objective, start, goal, rng)
+        if self.repair_to_goal and path[-1] != goal:
+            path = path + dijkstra_path(objective.edge_weight, objective.env, path[-1], goal)[1:]
+        return SectionSearch(path, evaluations=evaluations)
+
+    def _plan_plain(
+        self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
+    ) -> tuple[list[int], int]:
+        """The reference: the best valid chromosome and how many were evaluated."""
         cache: dict[Chromosome, tuple[float, int]] = {}
 
         def evaluate(pop: list[Chromosome]) -> np.ndarray:
@@ -154,10 +179,23 @@ class GeneticPlanner(Planner):
             fit = evaluate(pop)
         best = _best_valid(pop, cache) or _best_valid(list(cache), cache)
         assert best is not None  # the initial random walks are valid
-        path = list(best)
-        if self.repair_to_goal and path[-1] != goal:
-            path = path + dijkstra_path(objective.edge_weight, objective.env, path[-1], goal)[1:]
-        return SectionSearch(path, evaluations=len(cache))
+        return list(best), len(cache)
+
+    def _plan_compiled(
+        self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
+    ) -> tuple[list[int], int]:
+        """The same search in :func:`crplan.planners.ga_kernels.plan_section`."""
+        from crplan.planners import ga_kernels  # numba: imported when first used
+
+        costs = ga_kernels.Costs(np.ascontiguousarray(objective.edge_weight, dtype=float),
+                                 np.ascontiguousarray(objective.terminal_all(), dtype=float),
+                                 float(self.invalid_step_penalty))
+        settings = ga_kernels.Settings(self.population, self.generations, self.max_genes,
+                                       float(self.mutation_rate), float(self.crossover_rate))
+        genes, evaluations = ga_kernels.plan_section(
+            _kernel_graph(objective.env), costs, settings, int(start), int(goal), rng)
+        assert genes.size  # the initial random walks are valid
+        return genes.tolist(), int(evaluations)
 
 
 class _Neighbours:
@@ -185,6 +223,25 @@ class _Neighbours:
             got = self._nbr[self._indptr[node] : self._indptr[node + 1]].tolist()
             self._cache[node] = got
         return got
+
+
+_GRAPHS: weakref.WeakKeyDictionary[Environment, Any] = weakref.WeakKeyDictionary()
+
+
+def _kernel_graph(env: Environment) -> Any:
+    """The environment's :class:`crplan.planners.ga_kernels.Graph`, built once and kept
+    for the environment's lifetime."""
+    from crplan.planners import ga_kernels
+
+    got = _GRAPHS.get(env)
+    if got is None:
+        indptr, nbr, eid = env.adjacency
+        degree = np.diff(indptr)
+        got = _GRAPHS[env] = ga_kernels.Graph(
+            np.ascontiguousarray(indptr, dtype=np.int64), np.ascontiguousarray(nbr),
+            np.ascontiguousarray(eid, dtype=np.int64), degree > 1,
+            int(degree.max()) if degree.size else 0)
+    return got
 
 
 def _best_valid(

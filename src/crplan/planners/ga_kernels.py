@@ -1,0 +1,325 @@
+"""The compiled twin of the paper's GA (numba): :class:`~crplan.planners.ga.GeneticPlanner`
+with ``compiled=True``.
+
+One call plans one section: the random walks, the cache of unique chromosomes, roulette
+selection with probability proportional to 1/F, single-point crossover, one-gene
+mutation and the best valid chromosome, all in compiled code. It takes the very draws of
+the plain GA from the same ``numpy.random.Generator`` (numba runs NumPy's own
+algorithms for ``random`` and ``integers`` on the generator's state, and the roulette is
+NumPy's ``choice``: the same pairwise sum, cumulative sum and ``searchsorted``), so a
+seed gives the plain GA's result unless two chromosomes' F differ by a rounding: F is
+summed here from the objective's :attr:`~crplan.decision.objective.MultiFitness.edge_weight`
+and :meth:`~crplan.decision.objective.MultiFitness.terminal_all` (as the searches sum it),
+where ``evaluate_batch`` weights each criterion's sum (docs/decisions.md, "The GA
+compiled").
+
+A chromosome is a row of a fixed ``(rows, max_genes)`` array and its length; crossover
+and mutation keep lengths, so no chromosome outgrows its row.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from crplan.planners.operators import FITNESS_FLOOR
+#: NumPy's pairwise summation block (``PW_BLOCKSIZE`` in its ``loops_utils``).
+_PAIRWISE_BLOCK = 128
+_EMPTY = -1
+
+
+class Graph(NamedTuple):
+    """A workspace's CSR adjacency: ``indptr`` (int64), neighbours ``nbr`` (int32, sorted
+    per row), the edge id ``eid`` of each neighbour slot (int64), ``branching[n]``
+    (whether ``n`` has more than one neighbour) and the largest number of neighbours."""
+
+    indptr: np.ndarray
+    nbr: np.ndarray
+    eid: np.ndarray
+    branching: np.ndarray
+    max_degree: int
+
+
+class Costs(NamedTuple):
+    """What F is made of: the weighted cost of each edge, the weighted terminal cost of
+    each point, and the penalty per step between non-neighbours."""
+
+    edge_weight: np.ndarray
+    terminal: np.ndarray
+    invalid_step_penalty: float
+
+
+class Settings(NamedTuple):
+    """The GA's parameters (see :class:`~crplan.planners.ga.GeneticPlanner`)."""
+
+    population: int
+    generations: int
+    max_genes: int
+    mutation_rate: float
+    crossover_rate: float
+
+
+class _Store(NamedTuple):
+    """The unique chromosomes in the order first seen, each with its F and its number of
+    invalid steps, and an open-addressing hash table of their rows (``-1``: free)."""
+
+    genes: np.ndarray
+    length: np.ndarray
+    fitness: np.ndarray
+    invalid: np.ndarray
+    table: np.ndarray
+    stored: np.ndarray  # one element: how many are stored
+
+
+# ------------------------------------------------------------------ random walks
+@njit(cache=True, inline="always")
+def _random_walk(graph: Graph, start: int, goal: int, draws: np.ndarray, out: np.ndarray,
+                 good: np.ndarray) -> int:
+    """The plain GA's ``_random_walk`` into ``out``; returns its length. ``good`` is
+    scratch of at least the largest degree."""
+    out[0] = start
+    here, prev, n = start, -1, 1
+    while here != goal and n < out.size:
+        lo, hi = graph.indptr[here], graph.indptr[here + 1]
+        k = 0
+        for j in range(lo, hi):
+            o = graph.nbr[j]
+            if o == prev or not (o == goal or graph.branching[o]):
+                continue
+            seen = False
+            for i in range(n):
+                if out[i] == o:
+                    seen = True
+                    break
+            if not seen:
+                good[k] = o
+                k += 1
+        if k == 0:
+            for j in range(lo, hi):
+                if graph.nbr[j] != prev:
+                    good[k] = graph.nbr[j]
+                    k += 1
+        if k == 0:
+            for j in range(lo, hi):
+                good[k] = graph.nbr[j]
+                k += 1
+        if k == 0:  # an isolated point: no walk leaves it
+            break
+        nxt = good[int(draws[n] * k)]
+        out[n] = nxt
+        prev, here, n = here, nxt, n + 1
+    return n
+
+
+# ------------------------------------------------------------------ F and the cache
+@njit(cache=True, inline="always")
+def _fitness(graph: Graph, costs: Costs, genes: np.ndarray, length: int) -> tuple[float, int]:
+    """F and the number of invalid steps of one chromosome: its edges' weights in step
+    order, its last point's terminal cost, the penalty per step between non-neighbours."""
+    total, invalid = 0.0, 0
+    for i in range(1, length):
+        u, v = genes[i - 1], genes[i]
+        edge = -1
+        for j in range(graph.indptr[u], graph.indptr[u + 1]):
+            if graph.nbr[j] == v:
+                edge = graph.eid[j]
+                break
+        if edge >= 0:
+            total += costs.edge_weight[edge]
+        else:
+            invalid += 1
+    fitness = total + costs.terminal[genes[length - 1]] + costs.invalid_step_penalty * invalid
+    return fitness, invalid
+
+
+@njit(cache=True, inline="always")
+def _hash(genes: np.ndarray, length: int) -> np.int64:
+    """FNV-1a over the genes, in int64 (its products wrap around, as they may)."""
+    h = np.int64(-3750763034362895579) ^ np.int64(length)
+    for i in range(length):
+        h = (h ^ np.int64(genes[i])) * np.int64(1099511628211)
+    return h
+
+
+@njit(cache=True, inline="always")
+def _lookup(store: _Store, graph: Graph, costs: Costs, genes: np.ndarray, length: int
+            ) -> int:
+    """The stored row of a chromosome, evaluated and stored first if it is new."""
+    mask = store.table.size - 1
+    slot = _hash(genes, length) & mask
+    while True:
+        row = store.table[slot]
+        if row == _EMPTY:
+            break
+        if store.length[row] == length:
+            same = True
+            for i in range(length):
+                if store.genes[row, i] != genes[i]:
+                    same = False
+                    break
+            if same:
+                return row
+        slot = (slot + 1) & mask
+    row = store.stored[0]
+    store.stored[0] = row + 1
+    store.table[slot] = row
+    store.genes[row, :length] = genes[:length]
+    store.length[row] = length
+    store.fitness[row], store.invalid[row] = _fitness(graph, costs, genes, length)
+    return row
+
+
+@njit(cache=True)
+def _new_store(rows: int, max_genes: int) -> _Store:
+    table = 1
+    while table < 2 * rows:
+        table *= 2
+    return _Store(np.zeros((rows, max_genes), dtype=np.int64), np.zeros(rows, dtype=np.int64),
+                  np.zeros(rows), np.zeros(rows, dtype=np.int64),
+                  np.full(table, _EMPTY, dtype=np.int64), np.zeros(1, dtype=np.int64))
+
+
+
+# ------------------------------------------------------------------ selection
+@njit(cache=True, inline="always")
+def _block_sum(a: np.ndarray, lo: int, n: int) -> float:
+    """NumPy's pairwise summation of at most one block (``n <= 128``)."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r = a[lo : lo + 8].copy()
+    i = 8
+    while i < n - (n % 8):
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def _pairwise_sum(a: np.ndarray) -> float:
+    """NumPy's ``a.sum()`` to the last bit: blocks of at most 128 summed as
+    :func:`_block_sum`, halves (cut at a multiple of 8) added pairwise. NumPy recurses;
+    this walks the same tree with a stack, since numba cannot cache a recursive
+    function (a cached one crashes when loaded)."""
+    todo = np.empty((128, 3), dtype=np.int64)  # (first, count, 1: add the last two sums)
+    sums = np.empty(128)
+    todo[0, 0], todo[0, 1], todo[0, 2] = 0, a.size, 0
+    tasks, done = 1, 0
+    while tasks:
+        tasks -= 1
+        lo, n, combine = todo[tasks, 0], todo[tasks, 1], todo[tasks, 2]
+        if combine:
+            done -= 1
+            sums[done - 1] += sums[done]
+        elif n <= _PAIRWISE_BLOCK:
+            sums[done] = _block_sum(a, lo, n)
+            done += 1
+        else:
+            half = n // 2
+            half -= half % 8
+            todo[tasks, 0], todo[tasks, 1], todo[tasks, 2] = 0, 0, 1
+            todo[tasks + 1, 0], todo[tasks + 1, 1], todo[tasks + 1, 2] = lo + half, n - half, 0
+            todo[tasks + 2, 0], todo[tasks + 2, 1], todo[tasks + 2, 2] = lo, half, 0
+            tasks += 3
+    return sums[0]
+
+
+@njit(cache=True)
+def _roulette(fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``RouletteSelection()(fitness, rng)``: the same probabilities and NumPy's
+    ``rng.choice(n, size=n, p=p)`` (cumulative sum, one ``random`` per pick,
+    ``searchsorted(side="right")``)."""
+    n = fitness.size
+    inverse = np.zeros(n)
+    for i in range(n):
+        if np.isfinite(fitness[i]):
+            inverse[i] = 1.0 / max(fitness[i], FITNESS_FLOOR)
+    total = _pairwise_sum(inverse)
+    if total == 0:
+        inverse[:] = 1.0
+        total = _pairwise_sum(inverse)
+    cdf = np.cumsum(inverse / total)
+    cdf /= cdf[-1]
+    picks = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        picks[i] = np.searchsorted(cdf, rng.random(), side="right")
+    return picks
+
+
+# ------------------------------------------------------------------ one generation
+@njit(cache=True)
+def _offspring(pop: np.ndarray, length: np.ndarray, picks: np.ndarray, settings: Settings,
+               n_points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``mate`` with single-point crossover, then one-gene mutation of each child (never
+    the start), taking the operators' draws in their order."""
+    n = picks.size
+    child = np.empty_like(pop)
+    child_length = np.empty_like(length)
+    for k in range(0, n - 1, 2):
+        a, b = picks[k], picks[k + 1]
+        la, lb = length[a], length[b]
+        child[k], child[k + 1] = pop[a], pop[b]
+        child_length[k], child_length[k + 1] = la, lb
+        shorter = min(la, lb)
+        if shorter < 2 or rng.random() >= settings.crossover_rate:
+            continue
+        cut = rng.integers(1, shorter)
+        child[k, cut:lb] = pop[b, cut:lb]  # a[:cut] + b[cut:]
+        child[k + 1, cut:la] = pop[a, cut:la]  # b[:cut] + a[cut:]
+        child_length[k], child_length[k + 1] = lb, la
+    if n % 2:
+        child[n - 1], child_length[n - 1] = pop[picks[n - 1]], length[picks[n - 1]]
+    for k in range(n):
+        if child_length[k] <= 1 or rng.random() >= settings.mutation_rate:
+            continue
+        pos = rng.integers(1, child_length[k])
+        child[k, pos] = rng.integers(0, n_points)
+    return child, child_length
+
+
+@njit(cache=True)
+def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goal: int,
+                 rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """The GA on one section: ``(best valid chromosome, unique chromosomes evaluated)``;
+    an empty chromosome if none is valid (the plain GA's ``assert``)."""
+    p, g = settings.population, settings.max_genes
+    draws = rng.random((p, g))
+    good = np.empty(max(graph.max_degree, 1), dtype=np.int64)
+    pop = np.zeros((p, g), dtype=np.int64)
+    length = np.empty(p, dtype=np.int64)
+    for i in range(p):
+        length[i] = _random_walk(graph, start, goal, draws[i], pop[i], good)
+    store = _new_store(p * (settings.generations + 1), g)
+    rows = np.empty(p, dtype=np.int64)
+    for generation in range(settings.generations + 1):
+        if generation > 0:
+            pop, length = _offspring(pop, length, _roulette(store.fitness[rows], rng),
+                                     settings, costs.terminal.size, rng)
+        for i in range(p):
+            rows[i] = _lookup(store, graph, costs, pop[i], length[i])
+    best = _best_valid(store, rows)
+    if best < 0:
+        best = _best_valid(store, np.arange(store.stored[0]))
+    if best < 0:
+        return np.zeros(0, dtype=np.int64), store.stored[0]
+    return store.genes[best, : store.length[best]].copy(), store.stored[0]
+
+
+@njit(cache=True, inline="always")
+def _best_valid(store: _Store, rows: np.ndarray) -> int:
+    """The row of least F among ``rows`` with no invalid step, the first of equals;
+    ``-1`` if none."""
+    best = -1
+    for row in rows:
+        if store.invalid[row] == 0 and (best < 0 or store.fitness[row] < store.fitness[best]):
+            best = row
+    return best

@@ -162,7 +162,7 @@ def test_the_engines_agree_whatever_the_parameters(env1, env2, data, which, worn
                                    rng.integers(0, 50, env.n_edges)) if worn else None
     obj = MultiFitness(env, rng.random(4), env.points[goal], wear=wear)
     params = {"population": data.draw(st.integers(2, 60)),
-              "generations": data.draw(st.integers(0, 4)),
+              "generations": data.draw(st.integers(0, 10)),  # > 3: the store grows
               "max_genes": data.draw(st.integers(1, 16)),
               "mutation_rate": data.draw(st.sampled_from([0.0, 0.1, 0.5, 1.0])),
               "crossover_rate": data.draw(st.sampled_from([0.0, 0.7, 1.0])),

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from crplan.planners.operators import FITNESS_FLOOR
+
 #: NumPy's pairwise summation block (``PW_BLOCKSIZE`` in its ``loops_utils``).
 _PAIRWISE_BLOCK = 128
 _EMPTY = -1
@@ -181,6 +182,28 @@ def _new_store(rows: int, max_genes: int) -> _Store:
                   np.full(table, _EMPTY, dtype=np.int64), np.zeros(1, dtype=np.int64))
 
 
+@njit(cache=True)
+def _room_for(store: _Store, more: int) -> _Store:
+    """``store``, or a copy twice as large (rows and table) if ``more`` new rows would
+    not fit: a long run holds the unique chromosomes it has made, not room for as many
+    as it could make."""
+    stored = store.stored[0]
+    if stored + more <= store.length.size:
+        return store
+    grown = _new_store(2 * (stored + more), store.genes.shape[1])
+    grown.genes[:stored] = store.genes[:stored]
+    grown.length[:stored] = store.length[:stored]
+    grown.fitness[:stored] = store.fitness[:stored]
+    grown.invalid[:stored] = store.invalid[:stored]
+    grown.stored[0] = stored
+    mask = grown.table.size - 1
+    for row in range(stored):
+        slot = _hash(grown.genes[row], grown.length[row]) & mask
+        while grown.table[slot] != _EMPTY:
+            slot = (slot + 1) & mask
+        grown.table[slot] = row
+    return grown
+
 
 # ------------------------------------------------------------------ selection
 @njit(cache=True, inline="always")
@@ -251,39 +274,56 @@ def _roulette(fitness: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     cdf /= cdf[-1]
     picks = np.empty(n, dtype=np.int64)
     for i in range(n):
-        picks[i] = np.searchsorted(cdf, rng.random(), side="right")
+        u = rng.random()
+        lo, hi = 0, n  # searchsorted(side="right"): the first cdf > u
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if cdf[mid] <= u:
+                lo = mid + 1
+            else:
+                hi = mid
+        picks[i] = lo
     return picks
 
 
 # ------------------------------------------------------------------ one generation
+@njit(cache=True, inline="always")
+def _copy_genes(to: np.ndarray, source: np.ndarray, first: int, end: int) -> None:
+    for i in range(first, end):
+        to[i] = source[i]
+
+
 @njit(cache=True)
 def _offspring(pop: np.ndarray, length: np.ndarray, picks: np.ndarray, settings: Settings,
-               n_points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+               n_points: int, rng: np.random.Generator, child: np.ndarray,
+               child_length: np.ndarray) -> None:
     """``mate`` with single-point crossover, then one-gene mutation of each child (never
-    the start), taking the operators' draws in their order."""
+    the start), into ``child``, taking the operators' draws in their order."""
     n = picks.size
-    child = np.empty_like(pop)
-    child_length = np.empty_like(length)
     for k in range(0, n - 1, 2):
         a, b = picks[k], picks[k + 1]
         la, lb = length[a], length[b]
-        child[k], child[k + 1] = pop[a], pop[b]
-        child_length[k], child_length[k + 1] = la, lb
         shorter = min(la, lb)
-        if shorter < 2 or rng.random() >= settings.crossover_rate:
-            continue
-        cut = rng.integers(1, shorter)
-        child[k, cut:lb] = pop[b, cut:lb]  # a[:cut] + b[cut:]
-        child[k + 1, cut:la] = pop[a, cut:la]  # b[:cut] + a[cut:]
-        child_length[k], child_length[k + 1] = lb, la
+        if shorter >= 2 and rng.random() < settings.crossover_rate:
+            cut = rng.integers(1, shorter)
+            _copy_genes(child[k], pop[a], 0, cut)  # a[:cut] + b[cut:]
+            _copy_genes(child[k], pop[b], cut, lb)
+            _copy_genes(child[k + 1], pop[b], 0, cut)  # b[:cut] + a[cut:]
+            _copy_genes(child[k + 1], pop[a], cut, la)
+            child_length[k], child_length[k + 1] = lb, la
+        else:
+            _copy_genes(child[k], pop[a], 0, la)
+            _copy_genes(child[k + 1], pop[b], 0, lb)
+            child_length[k], child_length[k + 1] = la, lb
     if n % 2:
-        child[n - 1], child_length[n - 1] = pop[picks[n - 1]], length[picks[n - 1]]
+        last = picks[n - 1]
+        _copy_genes(child[n - 1], pop[last], 0, length[last])
+        child_length[n - 1] = length[last]
     for k in range(n):
         if child_length[k] <= 1 or rng.random() >= settings.mutation_rate:
             continue
         pos = rng.integers(1, child_length[k])
         child[k, pos] = rng.integers(0, n_points)
-    return child, child_length
 
 
 @njit(cache=True)
@@ -298,12 +338,15 @@ def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goa
     length = np.empty(p, dtype=np.int64)
     for i in range(p):
         length[i] = _random_walk(graph, start, goal, draws[i], pop[i], good)
-    store = _new_store(p * (settings.generations + 1), g)
+    store = _new_store(p * min(settings.generations + 1, 4), g)
     rows = np.empty(p, dtype=np.int64)
+    child, child_length = np.zeros_like(pop), np.empty_like(length)
     for generation in range(settings.generations + 1):
         if generation > 0:
-            pop, length = _offspring(pop, length, _roulette(store.fitness[rows], rng),
-                                     settings, costs.terminal.size, rng)
+            _offspring(pop, length, _roulette(store.fitness[rows], rng), settings,
+                       costs.terminal.size, rng, child, child_length)
+            pop, child, length, child_length = child, pop, child_length, length
+        store = _room_for(store, p)
         for i in range(p):
             rows[i] = _lookup(store, graph, costs, pop[i], length[i])
     best = _best_valid(store, rows)

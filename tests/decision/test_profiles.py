@@ -175,3 +175,35 @@ def test_default_profile_is_crplan_criteria():
     assert set(PROFILES) == {"default", "paper"}
     with pytest.raises(ParameterError, match="'nope'"):
         get_profile("nope")
+
+
+@pytest.mark.parametrize("kind", [1, 2])
+def test_paper_sum_identified_along_the_fitting_rows_only(kind):
+    """Every path that fixed the counts has an identified sum; a single segment, which
+    no published row prices alone, has not; and another count table that fits the same
+    rows exactly gives a fitting path the same sum."""
+    from crplan.decision.profiles import (
+        PAPER_FIT_PLANNERS,
+        _fit_system,
+        paper_segment_fit,
+        paper_sum_identified,
+    )
+    from crplan.experiments.paper import paper_paths
+
+    fit = paper_segment_fit(kind)
+    paths = paper_paths()
+    assert all(paper_sum_identified(kind, paths[k]) for k in fit.used)
+    env = get_profile("paper").environment(kind)
+    a, b = (int(x) for x in env.edges[0])
+    assert not paper_sum_identified(kind, [[a, b]])
+    keys, rows, _, _, _ = _fit_system(kind, PAPER_FIT_PLANNERS)
+    used = rows[[i for i, k in enumerate(keys) if k in set(fit.used)]]
+    null = np.linalg.svd(used)[2][np.linalg.matrix_rank(used):]  # counts the rows ignore
+    other = fit.counts + null[0]
+    assert np.allclose(used @ other, used @ fit.counts)
+    k = fit.used[0]
+    inc = np.zeros(env.n_edges)
+    for path in paths[k]:
+        ids = env.edge_ids(np.array(path[:-1]), np.array(path[1:]))
+        np.add.at(inc, ids[ids >= 0], 1.0)
+    assert inc @ other == pytest.approx(inc @ fit.counts)

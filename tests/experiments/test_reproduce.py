@@ -1,13 +1,22 @@
 import csv
 import json
 
+import pytest
+
 from crplan.cli.main import main
 from crplan.experiments.reproduce import EXPECTED_FILES
 
 
-def test_reproduce_quick_writes_every_file(tmp_path, capsys):
-    out = tmp_path / "results"
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    """One ``crplan reproduce --quick`` run, shared by the tests that read its outputs."""
+    out = tmp_path_factory.mktemp("reproduce") / "results"
     assert main(["reproduce", "--quick", "--out", str(out), "--no-progress", "--jobs", "2"]) == 0
+    return out
+
+
+def test_reproduce_quick_writes_every_file(quick_report):
+    out = quick_report
     for name in EXPECTED_FILES:
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 0, name
@@ -52,9 +61,67 @@ def test_same_seeds_same_tables(tmp_path):
     from crplan.experiments.paper import Settings
     from crplan.experiments.reproduce import reproduce
 
-    s = Settings(seeds=(0,), tasks=3, timing_runs=1, resolutions=(11, 21), resolution_pairs=1)
+    s = Settings(seeds=(0,), tasks=3, timing_runs=1, resolutions=(11, 21), resolution_pairs=1,
+                 lifetime_seeds=1, lifetime_tasks=5, lifetime_segment_limit=2,
+                 lifetime_envs=(2,), cc_seeds=1)
     a, b = tmp_path / "a", tmp_path / "b"
     reproduce(a, s, jobs=2, progress=False)
     reproduce(b, s, jobs=1, progress=False)
-    for name in ("table4.csv", "paths.csv", "diversity.csv", "figs19_20.csv"):
+    for name in ("table4.csv", "paths.csv", "diversity.csv", "figs19_20.csv",
+                 "figs19_20_shares.csv", "f_breakdown.csv", "lifetimes.csv", "cc_table4.csv",
+                 "cc_figs19_20.csv"):
         assert (a / name).read_text() == (b / name).read_text(), name
+
+
+def _rows(out, name):
+    return list(csv.DictReader((out / name).open()))
+
+
+def test_quick_report_has_the_lifetime_block(quick_report):
+    from crplan.experiments.resilience import COMPARISONS, lifetime_settings
+
+    lifetimes = _rows(quick_report, "lifetimes.csv")
+    assert {r["setting"] for r in lifetimes} == {s.name for s in lifetime_settings()}
+    for r in lifetimes:  # the interval brackets the mean; tasks to maintenance within the run
+        assert float(r["ci95_low"]) <= float(r["tasks_to_maintenance_mean"]) <= float(
+            r["ci95_high"])
+        assert 1 <= float(r["min"]) <= float(r["max"]) <= 60
+    tests = _rows(quick_report, "lifetime_tests.csv")
+    assert [(t["setting"], t["against"]) for t in tests] == list(COMPARISONS)
+    for t in tests:
+        assert 0.0 <= float(t["wilcoxon_p"]) <= 1.0 and t["verdict"]
+        assert int(t["seeds_longer"]) + int(t["seeds_shorter"]) <= int(t["seeds"]) == 2
+    report = (quick_report / "report.md").read_text()
+    assert "## Time to maintenance" in report and "wear-spreading" in report
+
+
+def test_quick_report_sets_cc_verdicts_beside_the_rigid_rod_ones(quick_report):
+    rows = _rows(quick_report, "claims_by_workspace.csv")
+    assert [r["claim"][:2] for r in rows] == ["1:", "2:", "3:"]
+    verdicts = ("holds", "does not hold", "not shown")
+    for r in rows:
+        for col in ("rigid-rod Env 1", "rigid-rod Env 2", "constant-curvature"):
+            assert r[col].split(":")[0] in verdicts, (col, r[col])
+        assert r["survives?"].split(" ")[0] in ("yes", "no", "rigid-rod")
+    cc4 = _rows(quick_report, "cc_table4.csv")
+    assert len(cc4) == 30 and {r["environment"] for r in cc4} == {"cc"}
+    for r in cc4:  # the exact optimum bounds A* on the constant-curvature workspace too
+        assert float(r["optimal"]) <= float(r["astar"]) * (1 + 1e-9)
+    figs = _rows(quick_report, "cc_figs19_20.csv")
+    assert len(figs) == 30
+    assert "constant-curvature model (issue 17)" in (quick_report / "report.md").read_text()
+
+
+def test_quick_report_figs_shares_with_intervals(quick_report):
+    shares = _rows(quick_report, "figs19_20_shares.csv")
+    assert {(r["environment"], r["profile"]) for r in shares} == {
+        ("1", "default"), ("2", "default"), ("1", "paper"), ("2", "paper")}
+    for r in shares:
+        total = sum(float(r[f"{k}_share"]) for k in ("astar_better", "equal", "ga_better"))
+        assert abs(total - 1.0) < 1e-4
+        for k in ("astar_better", "equal", "ga_better"):
+            assert float(r[f"{k}_ci95_low"]) <= float(r[f"{k}_share"]) + 1e-9
+            assert float(r[f"{k}_share"]) <= float(r[f"{k}_ci95_high"]) + 1e-9
+        assert int(r["astar_better_reached"]) <= int(r["astar_better_tasks"])
+    breakdown = _rows(quick_report, "f_breakdown.csv")
+    assert len(breakdown) == 2 * 60 * 2  # profiles x Table 4 rows x planners

@@ -313,3 +313,22 @@ def paper_row_is_test(kind: int | str, key: tuple[int, int, int, str]) -> bool:
         return False
     rank = np.linalg.matrix_rank(others)
     return bool(np.linalg.matrix_rank(np.vstack([others, row])) == rank)
+
+
+def paper_sum_identified(kind: int | str, paths: list[list[int]]) -> bool:
+    """Whether the paper's rows identify the sum of the fitted counts along ``paths``
+    (one path per section, valid steps only): its segment incidence lies in the span of
+    the rows that fixed the counts, so every count table fitting them gives the path
+    the same f_mech. ``False``: the path's f_mech under the ``paper`` profile is the
+    fit's choice (pulled toward the uniform history), not the paper's data."""
+    env = PROFILES["paper"].environment(kind)
+    fit = paper_segment_fit(kind)
+    keys, a, _, _, _ = _fit_system(kind, PAPER_FIT_PLANNERS)
+    used = a[[i for i, k in enumerate(keys) if k in set(fit.used)]]
+    row = np.zeros(env.n_edges)
+    for path in paths:
+        p = np.asarray(path, dtype=np.int64)
+        ids = env.edge_ids(p[:-1], p[1:])
+        np.add.at(row, ids[ids >= 0], 1.0)
+    rank = np.linalg.matrix_rank(used)
+    return bool(np.linalg.matrix_rank(np.vstack([used, row[None, :]])) == rank)

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from crplan.decision.ahp import preset_weights
+from crplan.errors import ParameterError
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.geometry.section import SectionParameters
@@ -41,15 +42,90 @@ class Settings:
     #: Seeds of Figs. 19-20 under the ``paper`` profile (the first of ``seeds``; fewer, so
     #: that both profiles fit in ``make run``'s time).
     paper_task_seeds: int = 1
+    #: Time to maintenance (:mod:`crplan.experiments.resilience`): lifetimes of
+    #: ``lifetime compare``'s GA, A* and wear-spreading settings, seeds 0..n-1 (a paired
+    #: test needs at least 6 to reach p < 0.05), in these environments, 2 sections,
+    #: maintenance at this many traversals of a segment (half the question-1 study's 60,
+    #: to fit ``make run``), each stopped there or after ``lifetime_tasks`` tasks.
+    lifetime_seeds: int = 8
+    lifetime_tasks: int = 2000
+    lifetime_segment_limit: int = 30
+    lifetime_envs: tuple[int, ...] = (1, 2)
+    #: The re-run on the constant-curvature workspace (issue 17): Table 4's GA seeds and
+    #: Figs. 19-20's seeds (the first of ``seeds``), default profile.
+    cc_seeds: int = 3
 
     @classmethod
     def quick(cls, seeds: int = 2) -> Settings:
         return cls(seeds=tuple(range(seeds)), tasks=10, timing_runs=3, resolutions=(11, 21),
-                   resolution_pairs=2, paper_task_seeds=1)
+                   resolution_pairs=2, paper_task_seeds=1, lifetime_seeds=2,
+                   lifetime_tasks=60, lifetime_segment_limit=8, lifetime_envs=(2,),
+                   cc_seeds=1)
 
 
-def _rng(seed: int, *key: int) -> np.random.Generator:
-    return np.random.default_rng([seed, *key])
+def _rng(seed: int, *key: int | str) -> np.random.Generator:
+    """A generator seeded from ``(seed, *key)``; a workspace kind that is a name (``cc``)
+    enters as its CRC-32, so integer keys seed exactly as before."""
+    import zlib
+
+    return np.random.default_rng([seed, *(k if isinstance(k, int) else
+                                          zlib.crc32(str(k).encode()) for k in key)])
+
+
+#: Workspaces with the paper's point indices (START and GOAL mean its points there).
+RIGID_KINDS = (1, 2)
+
+
+def task_endpoints(env_kind: int | str) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The Table 4 task's start and goal indices (four sections) in ``env_kind``.
+
+    Environments 1 and 2: the paper's :data:`START` and :data:`GOAL`. Any other workspace
+    (the constant-curvature ``cc``): its points at the same motor positions as the
+    paper's start and goal points of Environment 1 (the first motor-position pair
+    Environment 1 lists for each), so the motors are commanded to the same steps.
+
+    Examples
+    --------
+    >>> task_endpoints(1) == (START, GOAL)
+    True
+    """
+    if env_kind in RIGID_KINDS:
+        return START, GOAL
+    rigid = build_environment(1)
+    target = build_environment(env_kind)
+    steps, points = rigid.motor_pairs()
+    own_steps, _ = target.motor_pairs()
+
+    def same_motors(index: int) -> int:
+        pair = steps[np.flatnonzero(np.all(points == rigid.points[index], axis=1))[0]]
+        match = np.flatnonzero(np.all(own_steps == pair, axis=1))
+        if match.size == 0:
+            raise ParameterError(f"Environment {env_kind} has no point at motor steps "
+                                 f"{pair.tolist()}")
+        return int(match[0])
+
+    return (tuple(same_motors(i) for i in START), tuple(same_motors(i) for i in GOAL))
+
+
+def fitness_parts(result: Any, weights: np.ndarray, constant: float,
+                  env: Any) -> dict[str, float]:
+    """F of a robot's plan broken down by criterion: each criterion's weighted value
+    (its weight times the raw values :class:`~crplan.decision.objective.MultiFitness`
+    gave every section), the profile's robot constant, the penalty for steps between
+    non-neighbours, and ``F`` itself as the planner reported it (the parts sum to it)."""
+    from crplan.decision.objective import DEFAULT_INVALID_STEP_PENALTY
+
+    names = list(result.sections[0].criteria)
+    parts = {name: float(weights[k]) * sum(sec.criteria[name] for sec in result.sections)
+             for k, name in enumerate(names)}
+    invalid = 0
+    for sec in result.sections:
+        p = np.asarray(sec.path, dtype=np.int64)
+        invalid += int((env.edge_ids(p[:-1], p[1:]) < 0).sum()) if p.size > 1 else 0
+    parts["robot constant"] = float(constant)
+    parts["invalid-step penalty"] = DEFAULT_INVALID_STEP_PENALTY * invalid
+    parts["F"] = float(result.fitness) + float(constant)
+    return parts
 
 
 # ---------------------------------------------------------------------------- paper data
@@ -92,7 +168,8 @@ def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...],
                 profile: str = "default") -> list[dict[str, Any]]:
     """Algorithm 1 for every combination: GA per seed, A*, optimal, relaxed optimal,
     under a criteria profile (``paper``: the paper's decoded criteria and fitted wear,
-    F including the profile's robot constant)."""
+    F including the profile's robot constant), on the task of :func:`task_endpoints`;
+    with A*'s and each GA run's F by criterion (:func:`fitness_parts`)."""
     from crplan.decision.profiles import get_profile
 
     prof = get_profile(profile)
@@ -101,7 +178,7 @@ def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...],
     wear = prof.section_wear(env)
     kw: dict[str, Any] = {"criteria": prof.criteria(),
                           "wear": None if wear is None else [wear] * sections}
-    start, goal = START[:sections], GOAL[:sections]
+    start, goal = (t[:sections] for t in task_endpoints(env_kind))
     rows = []
     for c in COMBINATIONS:
         w = preset_weights(c)
@@ -122,6 +199,8 @@ def unit_table4(env_kind: int, sections: int, seeds: tuple[int, ...],
             "astar_paths": [sec.path for sec in det["astar"].sections],
             "optimal": det["optimal"].fitness + extra,
             "optimal_relaxed": det["optimal-relaxed"].fitness + extra,
+            "astar_parts": fitness_parts(det["astar"], w, extra, env),
+            "ga_parts": [fitness_parts(r, w, extra, env) for r in ga],
         })
     return rows
 
@@ -131,7 +210,8 @@ def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks:
     """Figs. 19-20: twin robots (GA, A*), same random goal sequence, own wear stores,
     under a criteria profile (``paper``: the decoded criteria at R = 350, f_mech the raw
     counts of each twin's own store, from an empty history; the robot constant is the
-    same for both twins and left out)."""
+    same for both twins and left out). Counts of the outcomes over all tasks, and
+    (``*_reached``) over the tasks where both plans reached the goal."""
     from crplan.decision.profiles import get_profile
     from crplan.experiments.simulation import random_goals, run_task, twin_robot
 
@@ -145,18 +225,20 @@ def unit_tasks(env_kind: int, sections: int, combination: int, seed: int, tasks:
         criteria = prof.criteria()
     goals = random_goals(twins["ga"].environment, tasks, _rng(seed, env_kind, sections, 99))
     rng = _rng(seed, env_kind, sections, combination)
-    counts = {"astar_better": 0, "equal": 0, "ga_better": 0}
+    counts = {k + tail: 0 for tail in ("", "_reached")
+              for k in ("astar_better", "equal", "ga_better")}
     for goal in goals:
-        f = {name: run_task(robot, make_planner(name), goal, w, rng,
-                            criteria=criteria).planned.fitness
-             for name, robot in twins.items()}
-        d = f["astar"] - f["ga"]
-        if abs(d) <= TOL * max(1.0, abs(f["ga"])):
-            counts["equal"] += 1
-        elif d < 0:
-            counts["astar_better"] += 1
+        plans = {name: run_task(robot, make_planner(name), goal, w, rng,
+                                criteria=criteria).planned
+                 for name, robot in twins.items()}
+        d = plans["astar"].fitness - plans["ga"].fitness
+        if abs(d) <= TOL * max(1.0, abs(plans["ga"].fitness)):
+            outcome = "equal"
         else:
-            counts["ga_better"] += 1
+            outcome = "astar_better" if d < 0 else "ga_better"
+        counts[outcome] += 1
+        if plans["astar"].reached and plans["ga"].reached:
+            counts[outcome + "_reached"] += 1
     for robot in twins.values():
         robot.store.close()
     return {"environment": env_kind, "sections": sections, "combination": combination,

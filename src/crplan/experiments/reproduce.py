@@ -7,6 +7,7 @@ Writes CSV tables, PNG figures, ``report.md``, a self-contained ``report.html`` 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import platform
@@ -21,7 +22,9 @@ from typing import Any
 import numpy as np
 
 from crplan import __version__
+from crplan.experiments import breakdown as B
 from crplan.experiments import paper as P
+from crplan.experiments import resilience as R
 from crplan.experiments.report import to_html, to_markdown
 
 EXPECTED_FILES = (
@@ -32,6 +35,9 @@ EXPECTED_FILES = (
     "figA2_env2_s4.png", "fig19_env1.png", "fig20_env2.png", "fig19_env1_paper.png",
     "fig20_env2_paper.png", "figs19_20_paper.csv",
     "table5.png", "resolution.png", "report.md", "report.html", "manifest.json",
+    "figs19_20_shares.csv", "f_breakdown.csv", "f_breakdown.png", "lifetimes.csv",
+    "lifetime_tests.csv", "cc_table4.csv", "cc_figs19_20.csv", "claims_by_workspace.csv",
+    "fig19_20_cc.png",
 )
 
 
@@ -93,73 +99,105 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     out.mkdir(parents=True, exist_ok=True)
     n_jobs = jobs or os.cpu_count() or 1
     timings: dict[str, float] = {}
-    t = time.perf_counter()
-    table4, paths_rows, raw4 = _table4(settings, n_jobs, progress)
-    diversity = _diversity(raw4, settings)
-    timings["table4"] = time.perf_counter() - t
-    t = time.perf_counter()
-    table4_paper, replay = _paper_profile(settings, n_jobs, progress)
-    timings["paper_profile"] = time.perf_counter() - t
-    t = time.perf_counter()
-    figs = _figs19_20(settings, n_jobs, progress)
-    timings["figs19_20"] = time.perf_counter() - t
-    t = time.perf_counter()
-    figs_paper = _figs19_20(settings, n_jobs, progress, "paper",
-                            settings.seeds[:settings.paper_task_seeds])
-    timings["figs19_20_paper"] = time.perf_counter() - t
-    t = time.perf_counter()
-    table5, t5_summary, resolution, exponents = _timings(settings, progress)
-    timings["table5_and_resolution"] = time.perf_counter() - t
-    claims = _claims(table4, figs, diversity, t5_summary, exponents, settings, table4_paper,
-                     figs_paper)
-    for name, rows in (("table4.csv", table4), ("table4_paper.csv", table4_paper),
-                       ("replay.csv", replay["paper"]["rows"] + replay["default"]["rows"]),
-                       ("figs19_20_paper.csv", figs_paper), ("paths.csv", paths_rows),
-                       ("diversity.csv", diversity), ("figs19_20.csv", figs),
-                       ("table5.csv", table5), ("table5_summary.csv", t5_summary),
-                       ("resolution.csv", resolution +
-                        [{"environment": e, "planner": n, "points_per_arc": "fit",
-                          "growth_exponent": x} for (e, n), x in exponents.items()]),
-                       ("claims.csv", claims)):
+
+    def stage(name: str, fn: Callable[[], Any]) -> Any:
+        t = time.perf_counter()
+        value = fn()
+        timings[name] = time.perf_counter() - t
+        return value
+
+    r: dict[str, Any] = {}
+    r["table4"], r["paths"], raw4 = stage("table4", lambda: _table4(settings, n_jobs, progress))
+    r["diversity"] = _diversity(raw4, settings)
+    r["table4_paper"], r["replay"], raw4_paper = stage(
+        "paper_profile", lambda: _paper_profile(settings, n_jobs, progress))
+    r["breakdown"] = B.breakdown_rows(raw4, "default") + B.breakdown_rows(raw4_paper, "paper")
+    r["figs"], shares = stage("figs19_20", lambda: _figs19_20(settings, n_jobs, progress))
+    r["figs_paper"], shares_paper = stage("figs19_20_paper", lambda: _figs19_20(
+        settings, n_jobs, progress, "paper", settings.seeds[:settings.paper_task_seeds]))
+    r["shares"] = shares + shares_paper
+    r["lifetimes"], r["lifetime_tests"] = stage("lifetimes", lambda: R.lifetime_tables(
+        _run_jobs(R.lifetime_jobs(settings.lifetime_envs, 2,
+                                  tuple(range(settings.lifetime_seeds)),
+                                  settings.lifetime_tasks, settings.lifetime_segment_limit),
+                  n_jobs, "Lifetimes", progress)))
+    r["cc"] = stage("constant_curvature", lambda: _cc_rerun(settings, n_jobs, progress))
+    r["table5"], r["t5_summary"], r["resolution"], r["exponents"] = stage(
+        "table5_and_resolution", lambda: _timings(settings, progress))
+    r["claims"] = _claims(r["table4"], r["figs"], r["diversity"], r["t5_summary"],
+                          r["exponents"], settings, r["table4_paper"], r["figs_paper"])
+    r["by_workspace"] = _claims_by_workspace(r["table4"], r["figs"], r["diversity"],
+                                             r["exponents"], r["cc"])
+    _write_tables(out, r)
+    _write_figures(out, r, raw4, settings)
+    manifest: dict[str, Any] = {
+        "crplan_version": __version__,
+        "settings": dataclasses.asdict(settings),
+        "start": list(P.START), "goal": list(P.GOAL), "jobs": n_jobs,
+        "platform": {"python": platform.python_version(), "system": platform.platform(),
+                     "machine": platform.machine(), "cpus": os.cpu_count()},
+        "timings_s": timings,
+        "files": list(EXPECTED_FILES),
+    }
+    blocks = _report_blocks(r["table4"], r["diversity"], r["figs"], r["t5_summary"],
+                            r["resolution"], r["exponents"], r["claims"], settings, out,
+                            r["table4_paper"], r["replay"])
+    blocks[4:4] = [*_workspace_blocks(r["by_workspace"], settings),
+                   *_figs_share_blocks(r["shares"]),
+                   *_lifetime_blocks(r["lifetimes"], r["lifetime_tests"], settings),
+                   *_breakdown_blocks(r["breakdown"], out), *_cc_blocks(r["cc"], out)]
+    (out / "report.md").write_text(to_markdown(blocks))
+    (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
+    manifest["timings_s"]["total"] = time.perf_counter() - t_start
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    return manifest
+
+
+def _write_tables(out: Path, r: dict[str, Any]) -> None:
+    """Every CSV table of the run."""
+    exponents = [{"environment": e, "planner": n, "points_per_arc": "fit",
+                  "growth_exponent": x} for (e, n), x in r["exponents"].items()]
+    for name, rows in (
+            ("table4.csv", r["table4"]), ("table4_paper.csv", r["table4_paper"]),
+            ("replay.csv", r["replay"]["paper"]["rows"] + r["replay"]["default"]["rows"]),
+            ("figs19_20_paper.csv", r["figs_paper"]), ("paths.csv", r["paths"]),
+            ("diversity.csv", r["diversity"]), ("figs19_20.csv", r["figs"]),
+            ("table5.csv", r["table5"]), ("table5_summary.csv", r["t5_summary"]),
+            ("resolution.csv", r["resolution"] + exponents), ("claims.csv", r["claims"]),
+            ("figs19_20_shares.csv", r["shares"]), ("f_breakdown.csv", r["breakdown"]),
+            ("lifetimes.csv", r["lifetimes"]), ("lifetime_tests.csv", r["lifetime_tests"]),
+            ("cc_table4.csv", r["cc"]["table4"]), ("cc_figs19_20.csv", r["cc"]["figs"]),
+            ("claims_by_workspace.csv", r["by_workspace"])):
         _write_csv(out / name, rows)
+
+
+def _write_figures(out: Path, r: dict[str, Any], raw4: list[dict[str, Any]],
+                   settings: P.Settings) -> None:
+    """Every PNG figure of the run."""
     from crplan.plots import experiments as F
 
-    F.plot_table4(table4, out / "table4.png")
+    F.plot_table4(r["table4"], out / "table4.png")
     published = P.paper_paths()
     for env_kind in (1, 2):
         for sec, suffix in ((2, ""), (4, "_s4")):
             F.plot_appendix_paths(raw4, env_kind,
                                   out / f"figA{env_kind}_env{env_kind}{suffix}.png",
                                   P.START, P.GOAL, sec, published)
-    F.plot_table4_ratio(table4_paper, out / "table4_ratio.png")
+    F.plot_table4_ratio(r["table4_paper"], out / "table4_ratio.png")
     seeds = f"{min(settings.seeds)}-{max(settings.seeds)}"
-    F.plot_task_counts(figs, 1, out / "fig19_env1.png", seeds)
-    F.plot_task_counts(figs, 2, out / "fig20_env2.png", seeds)
+    F.plot_task_counts(r["figs"], 1, out / "fig19_env1.png", seeds)
+    F.plot_task_counts(r["figs"], 2, out / "fig20_env2.png", seeds)
     paper_seeds = settings.seeds[:settings.paper_task_seeds]
     paper_label = f"{min(paper_seeds)}-{max(paper_seeds)}, paper profile"
-    F.plot_task_counts(figs_paper, 1, out / "fig19_env1_paper.png", paper_label)
-    F.plot_task_counts(figs_paper, 2, out / "fig20_env2_paper.png", paper_label)
-    F.plot_table5(t5_summary, out / "table5.png")
-    F.plot_resolution(resolution, out / "resolution.png")
-    manifest: dict[str, Any] = {
-        "crplan_version": __version__,
-        "settings": {"seeds": list(settings.seeds), "tasks": settings.tasks,
-                     "timing_runs": settings.timing_runs,
-                     "resolutions": list(settings.resolutions),
-                     "resolution_pairs": settings.resolution_pairs},
-        "start": list(P.START), "goal": list(P.GOAL), "jobs": n_jobs,
-        "platform": {"python": platform.python_version(), "system": platform.platform(),
-                     "machine": platform.machine(), "cpus": os.cpu_count()},
-        "timings_s": {**timings, "total": time.perf_counter() - t_start},
-        "files": list(EXPECTED_FILES),
-    }
-    blocks = _report_blocks(table4, diversity, figs, t5_summary, resolution, exponents, claims,
-                            settings, out, table4_paper, replay)
-    (out / "report.md").write_text(to_markdown(blocks))
-    (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
-    manifest["timings_s"]["total"] = time.perf_counter() - t_start
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=2))
-    return manifest
+    F.plot_task_counts(r["figs_paper"], 1, out / "fig19_env1_paper.png", paper_label)
+    F.plot_task_counts(r["figs_paper"], 2, out / "fig20_env2_paper.png", paper_label)
+    cc_seeds = r["cc"]["seeds"]
+    F.plot_task_counts(r["cc"]["figs"], "cc", out / "fig19_20_cc.png",
+                       f"{min(cc_seeds)}-{max(cc_seeds)}, default profile")
+    F.plot_breakdown(r["breakdown"], B.criterion_names(r["breakdown"]) + list(B.EXTRA_PARTS),
+                     out / "f_breakdown.png")
+    F.plot_table5(r["t5_summary"], out / "table5.png")
+    F.plot_resolution(r["resolution"], out / "resolution.png")
 
 
 def _table4(settings: P.Settings, n_jobs: int, progress: bool
@@ -186,6 +224,8 @@ def _table4(settings: P.Settings, n_jobs: int, progress: bool
             "astar": r["astar"], "optimal": r["optimal"], "optimal_relaxed": r["optimal_relaxed"],
             "paper_ga": pa["ga"], "paper_astar": pa["astar"],
             "winner_ours": _winner(r["astar"], ga_mean),
+            "winner_reached": (_winner(r["astar"], float(np.mean(reached_f)))
+                               if reached_f and r["astar_reached"] else None),
             "winner_paper": _winner(pa["astar"], pa["ga"]),
             "astar_gap_to_optimal": _gap(r["astar"], r["optimal"]),
             "ga_gap_to_optimal": float(np.mean([_gap(f, r["optimal"]) for f in r["ga"]])),
@@ -207,10 +247,13 @@ def _table4(settings: P.Settings, n_jobs: int, progress: bool
 
 
 def _paper_profile(settings: P.Settings, n_jobs: int, progress: bool
-                   ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Any]]]:
+                   ) -> tuple[list[dict[str, Any]], dict[str, dict[str, Any]],
+                              list[dict[str, Any]]]:
     """Table 4 re-run under the ``paper`` profile (the paper's decoded criteria and
-    fitted wear), beside the paper's F and paths; and the replay of the published paths
-    under both profiles."""
+    fitted wear), beside the paper's F and paths; the replay of the published paths
+    under both profiles; and the raw units (for F by criterion)."""
+    from crplan.decision.profiles import paper_sum_identified
+
     units = _run_jobs([(P.unit_table4, (e, s, settings.seeds, "paper")) for e, s in P.ROBOTS],
                       n_jobs, "Table 4 (paper profile)", progress)
     paper4 = P.paper_table4()
@@ -220,72 +263,124 @@ def _paper_profile(settings: P.Settings, n_jobs: int, progress: bool
         key = (r["environment"], r["sections"], r["combination"])
         pa = paper4[key]
         ga_mean = float(np.mean(r["ga"]))
+        reached_f = [f for f, ok in zip(r["ga"], r["ga_reached"]) if ok]
         lo, hi = P.bootstrap_interval(r["ga"], P._rng(1, *key))
         published_ga = pp[(*key, "ga")]
         rows.append({
             "environment": key[0], "sections": key[1], "combination": key[2],
             "ga_mean": ga_mean, "ga_ci95_low": lo, "ga_ci95_high": hi,
             "ga_reached_share": float(np.mean(r["ga_reached"])),
+            "ga_mean_reached": float(np.mean(reached_f)) if reached_f else None,
             "paper_ga": pa["ga"],
             "paper_ga_reached": all(p[-1] == P.GOAL[k] for k, p in enumerate(published_ga)),
             "astar": r["astar"], "paper_astar": pa["astar"],
             "astar_relative_error": abs(r["astar"] - pa["astar"]) / pa["astar"],
             "astar_same_path_as_paper": r["astar_paths"] == pp[(*key, "astar")],
+            "astar_f_mech_identified": paper_sum_identified(key[0], r["astar_paths"]),
             "optimal": r["optimal"],
             "ga_over_astar": ga_mean / r["astar"],
             "paper_ga_over_astar": pa["ga"] / pa["astar"],
             "winner_ours": _winner(r["astar"], ga_mean),
+            "winner_reached": (_winner(r["astar"], float(np.mean(reached_f)))
+                               if reached_f and r["astar_reached"] else None),
             "winner_paper": _winner(pa["astar"], pa["ga"]),
         })
     replay = {name: P.replay_table4(name) for name in ("paper", "default")}
     for name, res in replay.items():
         for row in res["rows"]:
             row["profile"] = name
-    return rows, replay
+    return rows, replay, [x for u in units for x in u]
 
 
-def _diversity(raw4: list[dict[str, Any]], settings: P.Settings) -> list[dict[str, Any]]:
-    """Distinct paths per robot: ours (GA per seed, A*) beside the paper's."""
+def _diversity(raw4: list[dict[str, Any]], settings: P.Settings,
+               robots: list[tuple[int | str, int]] | None = None) -> list[dict[str, Any]]:
+    """Distinct paths per robot: ours (GA per seed, A*) beside the paper's (where the
+    robot is one of the paper's)."""
     diversity = []
     pp = P.paper_paths()
-    for e, s in P.ROBOTS:
+    for e, s in (P.ROBOTS if robots is None else robots):
         sel = [r for r in raw4 if r["environment"] == e and r["sections"] == s]
         ga_counts = [len({tuple(map(tuple, r["ga_paths"][i])) for r in sel})
-                     for i in range(len(settings.seeds))]
+                     for i in range(len(sel[0]["ga_paths"]))]
         m, lo, hi = _spread([float(c) for c in ga_counts])
-        diversity.append({
+        row: dict[str, Any] = {
             "environment": e, "sections": s,
             "ga_distinct_mean": m, "ga_distinct_min": lo, "ga_distinct_max": hi,
             "astar_distinct": len({tuple(map(tuple, r["astar_paths"])) for r in sel}),
-            "paper_ga_distinct": len({tuple(map(tuple, pp[(e, s, c, "ga")]))
-                                      for c in P.COMBINATIONS}),
-            "paper_astar_distinct": len({tuple(map(tuple, pp[(e, s, c, "astar")]))
-                                         for c in P.COMBINATIONS}),
-        })
+        }
+        if e in P.RIGID_KINDS:
+            row["paper_ga_distinct"] = len({tuple(map(tuple, pp[(e, s, c, "ga")]))
+                                            for c in P.COMBINATIONS})
+            row["paper_astar_distinct"] = len({tuple(map(tuple, pp[(e, s, c, "astar")]))
+                                               for c in P.COMBINATIONS})
+        diversity.append(row)
     return diversity
 
 
+OUTCOMES = ("astar_better", "equal", "ga_better")
+
+
 def _figs19_20(settings: P.Settings, n_jobs: int, progress: bool, profile: str = "default",
-               seeds: tuple[int, ...] | None = None) -> list[dict[str, Any]]:
+               seeds: tuple[int, ...] | None = None,
+               robots: list[tuple[int | str, int]] | None = None
+               ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Figs. 19-20: per robot and combination, the tasks where A* is better, both are
-    equal, GA is better (mean, min, max over seeds), under a criteria profile."""
+    equal, GA is better (mean, min, max and bootstrap 95 % interval over seeds), under a
+    criteria profile; and per environment the share of tasks of each outcome with its
+    bootstrap interval over seeds (:func:`_outcome_shares`)."""
     seeds = settings.seeds if seeds is None else seeds
+    robots = P.ROBOTS if robots is None else robots
     task_units = _run_jobs(
         [(P.unit_tasks, (e, s, c, seed, settings.tasks, profile))
-         for e, s in P.ROBOTS for c in P.COMBINATIONS for seed in seeds],
-        n_jobs, f"Figs. 19-20 ({profile})", progress)
+         for e, s in robots for c in P.COMBINATIONS for seed in seeds],
+        n_jobs, f"Figs. 19-20 ({profile}{'' if robots is P.ROBOTS else ', ' + str(robots[0][0])})",
+        progress)
     figs = []
-    for e, s in P.ROBOTS:
+    for e, s in robots:
         for c in P.COMBINATIONS:
             sel = [u for u in task_units if (u["environment"], u["sections"],
                                              u["combination"]) == (e, s, c)]
             row: dict[str, Any] = {"environment": e, "sections": s, "combination": c,
-                                   "tasks": settings.tasks, "seeds": len(sel)}
-            for outcome in ("astar_better", "equal", "ga_better"):
-                m, lo, hi = _spread([float(u[outcome]) for u in sel])
-                row.update({f"{outcome}_mean": m, f"{outcome}_min": lo, f"{outcome}_max": hi})
+                                   "profile": profile, "tasks": settings.tasks,
+                                   "seeds": len(sel)}
+            for k, outcome in enumerate(OUTCOMES):
+                values = [float(u[outcome]) for u in sel]
+                m, lo, hi = _spread(values)
+                ci = P.bootstrap_interval(values, P._rng(2, k, s, c))
+                row.update({f"{outcome}_mean": m, f"{outcome}_min": lo, f"{outcome}_max": hi,
+                            f"{outcome}_ci95_low": ci[0], f"{outcome}_ci95_high": ci[1]})
             figs.append(row)
-    return figs
+    return figs, _outcome_shares(task_units, profile, settings.tasks)
+
+
+def _outcome_shares(task_units: list[dict[str, Any]], profile: str, tasks: int
+                    ) -> list[dict[str, Any]]:
+    """Per environment: each seed's share of tasks (over both robots and all 15
+    combinations) where A* is better, both are equal, GA is better; their mean with a
+    bootstrap 95 % interval over seeds, beside the sign test over all the paired tasks."""
+    out = []
+    for e in sorted({u["environment"] for u in task_units}, key=str):
+        sel = [u for u in task_units if u["environment"] == e]
+        seeds = sorted({u["seed"] for u in sel})
+        row: dict[str, Any] = {"environment": e, "profile": profile, "seeds": len(seeds),
+                               "paired_tasks": tasks * len(sel)}
+        for k, outcome in enumerate(OUTCOMES):
+            per_seed = [sum(u[outcome] for u in sel if u["seed"] == seed)
+                        / (tasks * sum(u["seed"] == seed for u in sel)) for seed in seeds]
+            lo, hi = P.bootstrap_interval(per_seed, P._rng(3, k, len(seeds)))
+            row.update({f"{outcome}_share": float(np.mean(per_seed)),
+                        f"{outcome}_ci95_low": lo, f"{outcome}_ci95_high": hi})
+        a = sum(u["astar_better"] for u in sel)
+        g = sum(u["ga_better"] for u in sel)
+        ar = sum(u["astar_better_reached"] for u in sel)
+        gr = sum(u["ga_better_reached"] for u in sel)
+        both = ar + gr + sum(u["equal_reached"] for u in sel)
+        row.update({"astar_better_tasks": a, "ga_better_tasks": g,
+                    "sign_test_p": P.sign_test(a, g), "tasks_both_reached": both,
+                    "astar_better_reached": ar, "ga_better_reached": gr,
+                    "sign_test_p_reached": P.sign_test(ar, gr)})
+        out.append(row)
+    return out
 
 
 def _timings(settings: P.Settings, progress: bool) -> tuple[
@@ -297,7 +392,7 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
     t5_units = _run_jobs([(P.unit_timing, (e, s, settings.timing_runs)) for e, s in P.ROBOTS],
                          1, "Table 5", progress)
     res_units = _run_jobs([(P.unit_resolution, (e, ppa, settings.resolution_pairs))
-                           for e in (1, 2) for ppa in settings.resolutions],
+                           for e in (1, 2, "cc") for ppa in settings.resolutions],
                           1, "Resolution", progress)
     paper5 = P.paper_table5()
     table5 = []
@@ -324,7 +419,7 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
                                "speedup": theirs / ours if theirs else None})
     resolution = [x for u in res_units for x in u]
     exponents = {}
-    for e in (1, 2):
+    for e in (1, 2, "cc"):
         for name in ("ga", "astar", "optimal"):
             sel = sorted((r for r in resolution if r["environment"] == e
                           and r["planner"] == name), key=lambda r: r["points"])
@@ -436,7 +531,8 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
     short = [{k: r[k] for k in ("environment", "sections", "combination", "ga_mean",
                                 "ga_ci95_low", "ga_ci95_high", "ga_reached_share",
                                 "ga_mean_reached", "astar", "optimal", "optimal_relaxed",
-                                "paper_ga", "paper_astar", "winner_ours", "winner_paper")}
+                                "paper_ga", "paper_astar", "winner_ours", "winner_reached",
+                                "winner_paper")}
              for r in table4]
     return [
         ("h1", "crplan: reproduction of Shamilyan et al., section 5"),
@@ -522,14 +618,18 @@ def _paper_blocks(table4_paper: list[dict[str, Any]] | None,
                           share(r["paper_ga_reached"] for r in sel),
                       "A* same path as published":
                           share(r["astar_same_path_as_paper"] for r in sel),
+                      "other A* paths whose f_mech the paper's rows identify":
+                          share(r["astar_f_mech_identified"] and not
+                                r["astar_same_path_as_paper"] for r in sel),
                       "A* F within 1 % of the paper's":
                           share(r["astar_relative_error"] <= 0.01 for r in sel),
                       "winner agrees with the paper":
                           share(r["winner_ours"] == r["winner_paper"] for r in sel),
                       "A* cheaper than the published A* path": f"{cheaper}/{len(sel)}"})
     cols = ("environment", "sections", "combination", "ga_mean", "ga_reached_share",
-            "paper_ga", "astar", "paper_astar", "astar_same_path_as_paper", "ga_over_astar",
-            "paper_ga_over_astar", "winner_ours", "winner_paper")
+            "ga_mean_reached", "paper_ga", "astar", "paper_astar", "astar_same_path_as_paper",
+            "ga_over_astar", "paper_ga_over_astar", "winner_ours", "winner_reached",
+            "winner_paper")
     return [
         ("h2", "The paper's own numbers: its published paths replayed"),
         ("p", "F of every published path (appendix) under each criteria profile, beside "
@@ -550,11 +650,196 @@ def _paper_blocks(table4_paper: list[dict[str, Any]] | None,
         ("h2", "Table 4 under the paper profile"),
         ("img", str(out / "table4_ratio.png"), "Table 4 as GA / A* ratios"),
         ("p", "Algorithm 1 re-run with the paper's decoded criteria and fitted wear: like "
-              "with like. Where crplan's A* (the paper's algorithm) finds a path cheaper "
-              "than the published A* path under the same profile, the fitted counts price "
-              "segments that no published A* path crosses (fixed by GA rows or left at the "
-              "uniform history) lower than the paper's database did: the counts are "
-              "identified only along the published paths."),
+              "with like. " + _astar_path_note(table4_paper)),
         ("table", reach),
         ("table", [{k: r[k] for k in cols} for r in table4_paper]),
     ]
+
+
+# ------------------------------------------------------------------ issue 17: cc re-run
+CC_ROBOTS: list[tuple[int | str, int]] = [("cc", 2), ("cc", 4)]
+
+
+def _cc_rerun(settings: P.Settings, n_jobs: int, progress: bool) -> dict[str, Any]:
+    """Table 4 (its task at the same motor positions: :func:`paper.task_endpoints`),
+    the paths' diversity and Figs. 19-20 on the constant-curvature workspace, default
+    profile (the paper profile's constants were fitted on the rigid-rod workspaces),
+    with the first ``cc_seeds`` seeds."""
+    seeds = settings.seeds[:settings.cc_seeds]
+    units = _run_jobs([(P.unit_table4, (e, s, seeds)) for e, s in CC_ROBOTS], n_jobs,
+                      "Table 4 (cc)", progress)
+    raw = [x for u in units for x in u]
+    table4 = []
+    for r in raw:
+        reached_f = [f for f, ok in zip(r["ga"], r["ga_reached"]) if ok]
+        lo, hi = P.bootstrap_interval(r["ga"], P._rng(4, r["sections"], r["combination"]))
+        table4.append({
+            "environment": r["environment"], "sections": r["sections"],
+            "combination": r["combination"], "ga_mean": float(np.mean(r["ga"])),
+            "ga_ci95_low": lo, "ga_ci95_high": hi,
+            "ga_reached_share": float(np.mean(r["ga_reached"])),
+            "ga_mean_reached": float(np.mean(reached_f)) if reached_f else None,
+            "astar": r["astar"], "astar_reached": r["astar_reached"], "optimal": r["optimal"],
+            "winner_ours": _winner(r["astar"], float(np.mean(r["ga"]))),
+            "winner_reached": (_winner(r["astar"], float(np.mean(reached_f)))
+                               if reached_f and r["astar_reached"] else None)})
+    figs, shares = _figs19_20(settings, n_jobs, progress, "default", seeds, CC_ROBOTS)
+    return {"table4": table4, "diversity": _diversity(raw, settings, CC_ROBOTS),
+            "figs": figs, "shares": shares, "seeds": seeds}
+
+
+def _workspace_claims(env: int | str, table4: list[dict[str, Any]],
+                      figs: list[dict[str, Any]], diversity: list[dict[str, Any]],
+                      exponents: dict[tuple[Any, str], float]) -> list[tuple[str, str]]:
+    """The three claims' verdicts and statistics on one workspace (both robots)."""
+    fs = [r for r in figs if r["environment"] == env]
+    a = sum(round(r["astar_better_mean"] * r["seeds"]) for r in fs)
+    g = sum(round(r["ga_better_mean"] * r["seeds"]) for r in fs)
+    p = P.sign_test(a, g)
+    t4 = [r for r in table4 if r["environment"] == env]
+    wa = sum(r["winner_ours"] == "A*" for r in t4)
+    wg = sum(r["winner_ours"] == "GA" for r in t4)
+    v1 = ("holds" if a > g else "does not hold") if p < 0.05 else "not shown"
+    s1 = (f"paired tasks ({fs[0]['seeds']} seed(s)): A* better {a}, GA better {g}, sign "
+          f"test p {_p(p)}; Table 4 task: A* wins {wa}, GA wins {wg} of {len(t4)}")
+    dv = [d for d in diversity if d["environment"] == env]
+    more = sum(d["ga_distinct_mean"] > d["astar_distinct"] for d in dv)
+    v2 = "holds" if more > len(dv) / 2 else "does not hold"
+    s2 = "; ".join(f"S{d['sections']}: GA {d['ga_distinct_mean']:.1f} vs A* "
+                   f"{d['astar_distinct']} distinct paths" for d in dv)
+    xg, xa = exponents.get((env, "ga")), exponents.get((env, "astar"))
+    if xg is None or xa is None:
+        v3, s3 = "not run", "no resolution suite"
+    else:
+        v3 = "holds" if xg < xa else "does not hold"
+        s3 = f"time growth exponent GA {xg:.2f}, A* {xa:.2f}"
+    return [(v1, s1), (v2, s2), (v3, s3)]
+
+
+def _claims_by_workspace(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
+                         diversity: list[dict[str, Any]],
+                         exponents: dict[tuple[Any, str], float],
+                         cc: dict[str, Any]) -> list[dict[str, Any]]:
+    """Claim | rigid-rod Env 1 | Env 2 | constant-curvature | survives? -- the verdicts
+    with their statistics; a claim survives where the constant-curvature verdict is the
+    rigid-rod one on both environments."""
+    names = ("1: A* finds better F more often than GA", "2: GA gives more diverse paths",
+             "3: GA time hardly depends on the environment's size, A*'s grows with it")
+    per = {1: _workspace_claims(1, table4, figs, diversity, exponents),
+           2: _workspace_claims(2, table4, figs, diversity, exponents),
+           "cc": _workspace_claims("cc", cc["table4"], cc["figs"], cc["diversity"],
+                                   exponents)}
+    rows = []
+    for k, name in enumerate(names):
+        (v1, s1), (v2, s2), (vc, sc) = per[1][k], per[2][k], per["cc"][k]
+        if v1 != v2:
+            survives = "rigid-rod verdicts differ"
+        elif vc == v1:
+            survives = "yes"
+        else:
+            survives = f"no ({v1} on rigid-rod, {vc} on constant-curvature)"
+        rows.append({"claim": name, "rigid-rod Env 1": f"{v1}: {s1}",
+                     "rigid-rod Env 2": f"{v2}: {s2}",
+                     "constant-curvature": f"{vc}: {sc}", "survives?": survives})
+    return rows
+
+
+def _workspace_blocks(by_workspace: list[dict[str, Any]], settings: P.Settings) -> list:
+    cc_seeds = settings.seeds[:settings.cc_seeds]
+    return [
+        ("h2", "The claims on the rigid-rod and the constant-curvature model (issue 17)"),
+        ("p", "Each claim per workspace, default profile (crplan's criteria, Table 3's "
+              "weights). The paper profile is for the rigid-rod environments only: its "
+              "constants (R = 350, the motor history, the segment counts) were fitted "
+              "there. Constant-curvature: the workspace --env cc (SPEC §10), the Table 4 "
+              "task at the motor positions of Environment 1's start and goal, "
+              f"{len(cc_seeds)} seed(s) (rigid-rod: {len(settings.seeds)}). Claim 1: "
+              "two-sided sign test over the paired tasks of Figs. 19-20 (ties dropped), "
+              "'not shown' at p >= 0.05; claim 2: GA distinct paths over the 15 "
+              "combinations (mean over seeds) above A*'s on both robots; claim 3: the "
+              "GA's fitted growth exponent of planning time against points below A*'s."),
+        ("table", by_workspace),
+    ]
+
+
+def _figs_share_blocks(shares: list[dict[str, Any]]) -> list:
+    return [
+        ("h2", "Figs. 19-20 over seeds: shares with bootstrap 95 % intervals"),
+        ("p", "Per environment and profile, each seed's share of its paired tasks (both "
+              "robots, 15 combinations) where A* is better, both are equal, GA is better; "
+              "the mean over seeds with its percentile bootstrap 95 % interval (one seed: "
+              "no interval, shown as the value), beside the sign test over all the paired "
+              "tasks (ties dropped). Per-combination intervals are in figs19_20.csv."),
+        ("table", shares),
+    ]
+
+
+def _lifetime_blocks(lifetimes: list[dict[str, Any]], tests: list[dict[str, Any]],
+                     settings: P.Settings) -> list:
+    return [
+        ("h2", "Time to maintenance: does the GA's diversity lengthen it?"),
+        ("p", "The paper's central resilience claim, measured with crplan lifetime "
+              "compare's GA, A* and wear-spreading settings (experiments/lifetime.py): "
+              f"Environment(s) {', '.join(map(str, settings.lifetime_envs))}, 2 sections, "
+              "random sequential tasks (each start the previous goal), seeds "
+              f"0-{settings.lifetime_seeds - 1} (every setting of a seed walks the same "
+              "goals), maintenance due when a segment has been traversed "
+              f"{settings.lifetime_segment_limit} times (lifetime compare's default is 500: "
+              "sized to fit make run), each lifetime stopped there or after "
+              f"{settings.lifetime_tasks} tasks (one not due by then counts as "
+              f"{settings.lifetime_tasks}, see not_due). Mean over seeds with percentile "
+              "bootstrap 95 % intervals; the comparisons are paired on seeds (two-sided "
+              "Wilcoxon signed-rank, exact at this size, and the sign test). Wear metrics "
+              "are of the tasks run. wear-spreading is the beyond-the-paper planner aimed "
+              "at the most-worn segment; its weights are its own (distance only)."),
+        ("table", lifetimes),
+        ("table", tests),
+    ]
+
+
+def _breakdown_blocks(breakdown: list[dict[str, Any]], out: Path) -> list:
+    return [
+        ("h2", "F by criterion (the paper's extension 3)"),
+        ("p", "Each criterion's weighted contribution (weight times the criterion's value "
+              "summed over the sections) to F of Table 4's rows, ours under both "
+              "profiles: A*'s plan and the GA's (mean over seeds); the robot constant is "
+              "the paper profile's motor history (weight x 6000 moves), the penalty that "
+              "of steps between non-neighbours. The parts sum to F (f_breakdown.csv has "
+              "every row). Mean shares of F per robot and planner:"),
+        ("img", str(out / "f_breakdown.png"), "F by criterion"),
+        ("table", B.breakdown_summary(breakdown)),
+    ]
+
+
+def _cc_blocks(cc: dict[str, Any], out: Path) -> list:
+    return [
+        ("h2", "The paper's experiments on the constant-curvature workspace (issue 17)"),
+        ("p", "Table 4's task on --env cc (2 and 4 sections), default profile; "
+              "winner_reached compares A* with the GA's runs that reached the goal only."),
+        ("table", cc["table4"]),
+        ("table", cc["diversity"]),
+        ("img", str(out / "fig19_20_cc.png"), "Figs. 19-20 on the constant-curvature workspace"),
+        ("table", cc["shares"]),
+    ]
+
+
+def _astar_path_note(table4_paper: list[dict[str, Any]]) -> str:
+    """How many published A* paths crplan's A* reproduces under the paper profile, and
+    why the others differ (issue 15's Environment 2 question)."""
+    parts = []
+    for e in P.RIGID_KINDS:
+        sel = [r for r in table4_paper if r["environment"] == e]
+        same = sum(r["astar_same_path_as_paper"] for r in sel)
+        other = [r for r in sel if not r["astar_same_path_as_paper"]]
+        ident = [r for r in other if r["astar_f_mech_identified"]]
+        cheaper = sum(r["astar"] < r["paper_astar"] for r in ident)
+        parts.append(f"Environment {e}: {same} of {len(sel)} published A* paths reproduced "
+                     f"exactly; of the {len(other)} others, {len(ident)} have an f_mech the "
+                     f"paper's rows identify ({cheaper} of them cheaper than the paper's F)")
+    return ("; ".join(parts) + ". Where a path's f_mech is not identified (its segment "
+            "incidence is outside the span of the published rows that fixed the counts), "
+            "its F under this profile is the fit's choice, pulled toward the uniform "
+            "history, not the paper's data: the fitted counts are identified only as sums "
+            "along whole published paths, so a path that joins pieces of several of them "
+            "is priced by counts the paper does not determine. Such a miss says nothing "
+            "about the planner or the decoded formulas.")

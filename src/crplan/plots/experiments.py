@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 
 from crplan.geometry.environments import build_environment
-from crplan.plots.environment import _save, draw_environment
+from crplan.plots.environment import _save
 
 
 def plot_table4(rows: list[dict[str, Any]], out: Path) -> Path:
@@ -141,9 +141,55 @@ def plot_task_counts(rows: list[dict[str, Any]], env_kind: int, out: Path,
         ax.set_title(f"{sec}-section robot")
     axes[0].set_ylabel("tasks (mean over seeds)")
     axes[1].legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.suptitle(f"Fig. {18 + env_kind}: sequential random tasks, Environment {env_kind}"
-                 + (f" (seeds {seeds})" if seeds else ""))
+    name = (f"Fig. {18 + env_kind}: sequential random tasks, Environment {env_kind}"
+            if env_kind in (1, 2) else
+            f"Figs. 19-20 re-run: sequential random tasks, workspace {env_kind}")
+    fig.suptitle(name + (f" (seeds {seeds})" if seeds else ""))
     return _save(fig, out)
+
+
+#: One colour per part of F in the breakdown (criteria in Table 3's order, then extras).
+PART_COLOURS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8c8c8c", "#000000")
+
+
+def plot_breakdown(rows: list[dict[str, Any]], parts: list[str], out: Path) -> Path:
+    """F by criterion: per profile (rows of panels) and robot (columns), per combination
+    a pair of stacked bars (A* left, GA right, the GA's the mean over seeds), each part's
+    share of F, so that robots of very different F read alike."""
+    profiles = sorted({r["profile"] for r in rows}, key=lambda p: p != "default")
+    robots = sorted({(r["environment"], r["sections"]) for r in rows}, key=str)
+    fig, axes = plt.subplots(len(profiles), len(robots), figsize=(4.2 * len(robots),
+                                                                 3.6 * len(profiles)),
+                             dpi=100, sharey=True, squeeze=False)
+    for i, prof in enumerate(profiles):
+        for j, (env, sec) in enumerate(robots):
+            ax = axes[i, j]
+            for off, planner in ((-0.2, "astar"), (0.2, "ga")):
+                sel = sorted((r for r in rows if (r["profile"], r["environment"],
+                                                  r["sections"], r["planner"])
+                              == (prof, env, sec, planner)), key=lambda r: r["combination"])
+                x = np.array([r["combination"] for r in sel]) + off
+                bottom = np.zeros(len(sel))
+                for k, part in enumerate(parts):
+                    h = np.array([r[part] / r["F"] if r["F"] > 0 else 0.0 for r in sel])
+                    ax.bar(x, h, 0.38, bottom=bottom, color=PART_COLOURS[k % 6],
+                           label=part if (i, j, planner) == (0, 0, "astar") else None)
+                    bottom += h
+            ax.set_xticks(range(1, 16))
+            ax.tick_params(axis="x", labelsize=7)
+            ax.set_title(f"{prof}: E{env} S{sec} (A* left, GA right)", fontsize=9)
+            if j == 0:
+                ax.set_ylabel("share of F")
+            if i == len(profiles) - 1:
+                ax.set_xlabel("weight combination (Table 3)")
+    fig.suptitle("F by criterion: each part's weighted contribution, Table 4's rows")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.legend(loc="lower center", ncol=len(parts), fontsize=8)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)  # not _save: its tight_layout would lay the legend over the labels
+    plt.close(fig)
+    return out
 
 
 def plot_table5(summary: list[dict[str, Any]], out: Path) -> Path:
@@ -162,8 +208,10 @@ def plot_table5(summary: list[dict[str, Any]], out: Path) -> Path:
 
 
 def plot_resolution(rows: list[dict[str, Any]], out: Path) -> Path:
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=100)
-    for ax, env in zip(axes, (1, 2)):
+    envs = list(dict.fromkeys(r["environment"] for r in rows)) or [1, 2]
+    fig, axes = plt.subplots(1, len(envs), figsize=(6 * len(envs), 4.8), dpi=100,
+                             squeeze=False)
+    for ax, env in zip(axes[0], envs):
         for name, colour in (("ga", "#1f77b4"), ("astar", "#ff7f0e"), ("optimal", "#2ca02c")):
             sel = sorted((r for r in rows if r["environment"] == env and r["planner"] == name),
                          key=lambda r: r["points_per_arc"])
@@ -172,7 +220,7 @@ def plot_resolution(rows: list[dict[str, Any]], out: Path) -> Path:
                           label=name, color=colour)
         ax.set_xlabel("points in the section's environment (log)")
         ax.set_ylabel("median seconds per section plan (log)")
-        ax.set_title(f"Environment {env}")
+        ax.set_title(f"Environment {env}" if env in (1, 2) else f"workspace {env}")
         ax.legend()
     fig.suptitle("Planning time against environment size (claim 3)")
     return _save(fig, out)

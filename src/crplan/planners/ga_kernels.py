@@ -76,18 +76,20 @@ class _Store(NamedTuple):
 
 # ------------------------------------------------------------------ random walks
 @njit(cache=True, inline="always")
-def _random_walk(graph: Graph, start: int, goal: int, draws: np.ndarray, out: np.ndarray,
-                 good: np.ndarray) -> int:
+def _random_walk(indptr: np.ndarray, nbr: np.ndarray, branching: np.ndarray, start: int,
+                 goal: int, draws: np.ndarray, out: np.ndarray, good: np.ndarray) -> int:
     """The plain GA's ``_random_walk`` into ``out``; returns its length. ``good`` is
-    scratch of at least the largest degree."""
+    scratch of at least the largest degree. (The hot helpers take arrays, not the named
+    tuples: passing a named tuple counts a reference to each of its arrays, which costs
+    more than a lookup in the cache.)"""
     out[0] = start
     here, prev, n = start, -1, 1
     while here != goal and n < out.size:
-        lo, hi = graph.indptr[here], graph.indptr[here + 1]
+        lo, hi = indptr[here], indptr[here + 1]
         k = 0
         for j in range(lo, hi):
-            o = graph.nbr[j]
-            if o == prev or not (o == goal or graph.branching[o]):
+            o = nbr[j]
+            if o == prev or not (o == goal or branching[o]):
                 continue
             seen = False
             for i in range(n):
@@ -99,12 +101,12 @@ def _random_walk(graph: Graph, start: int, goal: int, draws: np.ndarray, out: np
                 k += 1
         if k == 0:
             for j in range(lo, hi):
-                if graph.nbr[j] != prev:
-                    good[k] = graph.nbr[j]
+                if nbr[j] != prev:
+                    good[k] = nbr[j]
                     k += 1
         if k == 0:
             for j in range(lo, hi):
-                good[k] = graph.nbr[j]
+                good[k] = nbr[j]
                 k += 1
         if k == 0:  # an isolated point: no walk leaves it
             break
@@ -116,60 +118,72 @@ def _random_walk(graph: Graph, start: int, goal: int, draws: np.ndarray, out: np
 
 # ------------------------------------------------------------------ F and the cache
 @njit(cache=True, inline="always")
-def _fitness(graph: Graph, costs: Costs, genes: np.ndarray, length: int) -> tuple[float, int]:
-    """F and the number of invalid steps of one chromosome: its edges' weights in step
-    order, its last point's terminal cost, the penalty per step between non-neighbours."""
-    total, invalid = 0.0, 0
-    for i in range(1, length):
-        u, v = genes[i - 1], genes[i]
-        edge = -1
-        for j in range(graph.indptr[u], graph.indptr[u + 1]):
-            if graph.nbr[j] == v:
-                edge = graph.eid[j]
-                break
-        if edge >= 0:
-            total += costs.edge_weight[edge]
-        else:
-            invalid += 1
-    fitness = total + costs.terminal[genes[length - 1]] + costs.invalid_step_penalty * invalid
-    return fitness, invalid
-
-
-@njit(cache=True, inline="always")
 def _hash(genes: np.ndarray, length: int) -> np.int64:
-    """FNV-1a over the genes, in int64 (its products wrap around, as they may)."""
+    """FNV-1a over the genes, then mixed so that the low bits (the table's slot) depend
+    on every bit; in int64, whose products wrap around, as they may."""
     h = np.int64(-3750763034362895579) ^ np.int64(length)
     for i in range(length):
         h = (h ^ np.int64(genes[i])) * np.int64(1099511628211)
-    return h
+    h ^= h >> 29
+    h *= np.int64(-4658895280553007687)
+    return h ^ (h >> 32)
 
 
 @njit(cache=True, inline="always")
-def _lookup(store: _Store, graph: Graph, costs: Costs, genes: np.ndarray, length: int
-            ) -> int:
-    """The stored row of a chromosome, evaluated and stored first if it is new."""
-    mask = store.table.size - 1
+def _slot(table: np.ndarray, stored_genes: np.ndarray, stored_length: np.ndarray,
+          genes: np.ndarray, length: int) -> np.int64:
+    """The table slot holding this chromosome's row, or the free slot where it goes."""
+    mask = table.size - 1
     slot = _hash(genes, length) & mask
     while True:
-        row = store.table[slot]
+        row = table[slot]
         if row == _EMPTY:
-            break
-        if store.length[row] == length:
+            return slot
+        if stored_length[row] == length:
             same = True
             for i in range(length):
-                if store.genes[row, i] != genes[i]:
+                if stored_genes[row, i] != genes[i]:
                     same = False
                     break
             if same:
-                return row
+                return slot
         slot = (slot + 1) & mask
-    row = store.stored[0]
-    store.stored[0] = row + 1
-    store.table[slot] = row
-    store.genes[row, :length] = genes[:length]
-    store.length[row] = length
-    store.fitness[row], store.invalid[row] = _fitness(graph, costs, genes, length)
-    return row
+
+
+@njit(cache=True)
+def _evaluate(store: _Store, graph: Graph, costs: Costs, pop: np.ndarray,
+              length: np.ndarray, rows: np.ndarray) -> None:
+    """``rows[i]``: the stored row of chromosome ``i``, evaluated and stored first if it
+    is new, in population order (the plain GA's cache). F: the chromosome's edge weights
+    in step order, its last point's terminal cost, the penalty per step between
+    non-neighbours."""
+    table, stored_genes, stored_length = store.table, store.genes, store.length
+    indptr, nbr, eid, weight = graph.indptr, graph.nbr, graph.eid, costs.edge_weight
+    for k in range(pop.shape[0]):
+        genes, n = pop[k], length[k]
+        slot = _slot(table, stored_genes, stored_length, genes, n)
+        row = table[slot]
+        if row == _EMPTY:
+            row = table[slot] = store.stored[0]
+            store.stored[0] = row + 1
+            stored_genes[row, :n] = genes[:n]
+            stored_length[row] = n
+            total, invalid = 0.0, 0
+            for i in range(1, n):
+                u, v = genes[i - 1], genes[i]
+                edge = -1
+                for j in range(indptr[u], indptr[u + 1]):
+                    if nbr[j] == v:
+                        edge = eid[j]
+                        break
+                if edge >= 0:
+                    total += weight[edge]
+                else:
+                    invalid += 1
+            store.fitness[row] = (total + costs.terminal[genes[n - 1]]
+                                  + costs.invalid_step_penalty * invalid)
+            store.invalid[row] = invalid
+        rows[k] = row
 
 
 @njit(cache=True)
@@ -337,7 +351,8 @@ def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goa
     pop = np.zeros((p, g), dtype=np.int64)
     length = np.empty(p, dtype=np.int64)
     for i in range(p):
-        length[i] = _random_walk(graph, start, goal, draws[i], pop[i], good)
+        length[i] = _random_walk(graph.indptr, graph.nbr, graph.branching, start, goal,
+                                 draws[i], pop[i], good)
     store = _new_store(p * min(settings.generations + 1, 4), g)
     rows = np.empty(p, dtype=np.int64)
     child, child_length = np.zeros_like(pop), np.empty_like(length)
@@ -347,8 +362,7 @@ def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goa
                        costs.terminal.size, rng, child, child_length)
             pop, child, length, child_length = child, pop, child_length, length
         store = _room_for(store, p)
-        for i in range(p):
-            rows[i] = _lookup(store, graph, costs, pop[i], length[i])
+        _evaluate(store, graph, costs, pop, length, rows)
     best = _best_valid(store, rows)
     if best < 0:
         best = _best_valid(store, np.arange(store.stored[0]))

@@ -109,6 +109,8 @@ class Body:
             self.tips[:] = self.env.points
             self.rotations[:] = self.env.tip_rotations(np.arange(n))
         self.kernel_scene = (*self.scene.arrays, float(self.scene.body_radius))
+        #: Each stop's clearance as the lowest section (the planner's per-section cache).
+        self.lowest_clearance = stop_clearances(self.poses, self.kernel_scene)
 
     # ------------------------------------------------------------ configurations
     @property
@@ -301,6 +303,37 @@ def rod_pose(tip_a: np.ndarray, tip_b: np.ndarray, t: float, samples: np.ndarray
     rotation[2, 0], rotation[2, 1], rotation[2, 2] = -ky, kx, c
 
 
+@njit(cache=True, nogil=True, inline="always")
+def compose(frame: np.ndarray, base: np.ndarray, tip: np.ndarray, rotation: np.ndarray
+            ) -> None:
+    """Move ``(frame, base)`` in place onto the tip frame of a section whose local tip and
+    rotation are given: ``base += frame tip``, ``frame = frame rotation`` (scalar loops:
+    numba's ``@`` on 3 x 3 arrays allocates and calls BLAS)."""
+    for r in range(3):
+        f0, f1, f2 = frame[r, 0], frame[r, 1], frame[r, 2]
+        base[r] += f0 * tip[0] + f1 * tip[1] + f2 * tip[2]
+        for c in range(3):
+            frame[r, c] = f0 * rotation[0, c] + f1 * rotation[1, c] + f2 * rotation[2, c]
+
+
+@njit(cache=True, nogil=True)
+def section_distance(frame: np.ndarray, base: np.ndarray, samples: np.ndarray,
+                     scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
+    """Smallest distance (mm) from a section's ``samples`` (n, 3), placed by ``(frame,
+    base)``, to an obstacle."""
+    spheres, boxes, cylinders, _ = scene
+    best = np.inf
+    for j in range(samples.shape[0]):
+        x, y, z = samples[j, 0], samples[j, 1], samples[j, 2]
+        d = point_distance(base[0] + frame[0, 0] * x + frame[0, 1] * y + frame[0, 2] * z,
+                           base[1] + frame[1, 0] * x + frame[1, 1] * y + frame[1, 2] * z,
+                           base[2] + frame[2, 0] * x + frame[2, 1] * y + frame[2, 2] * z,
+                           spheres, boxes, cylinders)
+        if d < best:
+            best = d
+    return best
+
+
 @njit(cache=True, nogil=True)
 def chain_points(poses: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
     """World backbone ``(1 + S n, 3)`` of sections whose local ``(samples (S, n, 3), tips
@@ -312,44 +345,55 @@ def chain_points(poses: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray
     base = np.zeros(3)
     for k in range(n_sec):
         for j in range(n):
-            out[1 + k * n + j] = base + frame @ samples[k, j]
-        base = base + frame @ tips[k]
-        frame = frame @ rotations[k]
+            for r in range(3):
+                out[1 + k * n + j, r] = base[r] + frame[r, 0] * samples[k, j, 0] + \
+                    frame[r, 1] * samples[k, j, 1] + frame[r, 2] * samples[k, j, 2]
+        compose(frame, base, tips[k], rotations[k])
     return out
 
 
 @njit(cache=True, nogil=True)
 def chain_clearance(indices: np.ndarray, poses: tuple[np.ndarray, np.ndarray, np.ndarray],
-                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
+                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float],
+                    first: int = 0) -> float:
     """Clearance (mm) of the configuration whose section k is stop ``indices[k]`` of
     ``poses`` (samples, tips, rotations per stop); ``scene`` is ``(spheres, boxes,
-    cylinders, body_radius)``."""
+    cylinders, body_radius)``. Sections below ``first`` (and the base) are composed but
+    not measured (their clearance is known to the caller)."""
     samples, tips, rotations = poses
     spheres, boxes, cylinders, body_radius = scene
-    best = point_distance(0.0, 0.0, 0.0, spheres, boxes, cylinders)
+    best = np.inf
+    if first == 0:
+        best = point_distance(0.0, 0.0, 0.0, spheres, boxes, cylinders)
     frame = np.eye(3)
     base = np.zeros(3)
-    n = samples.shape[1]
     for k in range(indices.shape[0]):
         i = indices[k]
-        for j in range(n):
-            p = base + frame @ samples[i, j]
-            d = point_distance(p[0], p[1], p[2], spheres, boxes, cylinders)
+        if k >= first:
+            d = section_distance(frame, base, samples[i], scene)
             if d < best:
                 best = d
-        base = base + frame @ tips[i]
-        frame = frame @ rotations[i]
+        compose(frame, base, tips[i], rotations[i])
     return best - body_radius
 
 
 @njit(cache=True, nogil=True)
-def move_clearance(indices: np.ndarray, section: int, target: int,
-                   params: tuple[int, float, int, int, np.ndarray],
-                   poses: tuple[np.ndarray, np.ndarray, np.ndarray],
-                   scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
-    """The smallest clearance over the move of ``section`` from stop ``indices[section]``
-    to ``target``, at both ends and every intermediate motor step."""
-    model, length, motor_range, steps_per_move, stop_steps = params
+def stop_clearances(poses: tuple[np.ndarray, np.ndarray, np.ndarray],
+                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> np.ndarray:
+    """Clearance (mm) of every stop as the robot's lowest section (its base included)."""
+    n = poses[0].shape[0]
+    out = np.empty(n)
+    one = np.zeros(1, dtype=np.int64)
+    for i in range(n):
+        one[0] = i
+        out[i] = chain_clearance(one, poses, scene)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _local_poses(indices: np.ndarray, poses: tuple[np.ndarray, np.ndarray, np.ndarray]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of the stops' local poses, one per section (for one to be overwritten)."""
     samples, tips, rotations = poses
     n_sec = indices.shape[0]
     local_s = np.empty((n_sec,) + samples.shape[1:])
@@ -359,24 +403,78 @@ def move_clearance(indices: np.ndarray, section: int, target: int,
         local_s[k] = samples[indices[k]]
         local_t[k] = tips[indices[k]]
         local_r[k] = rotations[indices[k]]
-    order = np.arange(n_sec)
+    return local_s, local_t, local_r
+
+
+@njit(cache=True, nogil=True)
+def _step_clearance(indices: np.ndarray, section: int, target: int, step: int,
+                    params: tuple[int, float, int, int, np.ndarray],
+                    poses: tuple[np.ndarray, np.ndarray, np.ndarray],
+                    local: tuple[np.ndarray, np.ndarray, np.ndarray],
+                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
+    """Clearance ``step`` motor steps into the move of ``section`` toward ``target``
+    (``local``: :func:`_local_poses` of ``indices``, its ``section`` overwritten)."""
+    model, length, motor_range, steps_per_move, stop_steps = params
+    tips = poses[1]
     a = indices[section]
+    t = step / steps_per_move
+    local_s, local_t, local_r = local
+    if model == ARC:
+        s1 = stop_steps[a, 0] + t * (stop_steps[target, 0] - stop_steps[a, 0])
+        s2 = stop_steps[a, 1] + t * (stop_steps[target, 1] - stop_steps[a, 1])
+        arc_pose(s1, s2, length, motor_range, local_s[section], local_t[section],
+                 local_r[section])
+    else:
+        rod_pose(tips[a], tips[target], t, local_s[section], local_t[section],
+                 local_r[section])
+    return chain_clearance(np.arange(indices.shape[0]), local, scene)
+
+
+@njit(cache=True, nogil=True)
+def move_clearance(indices: np.ndarray, section: int, target: int,
+                   params: tuple[int, float, int, int, np.ndarray],
+                   poses: tuple[np.ndarray, np.ndarray, np.ndarray],
+                   scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
+    """The smallest clearance over the move of ``section`` from stop ``indices[section]``
+    to ``target``, at both ends and every intermediate motor step."""
+    local = _local_poses(indices, poses)
     best = min(chain_clearance(indices, poses, scene),
                chain_clearance(_replace(indices, section, target), poses, scene))
-    for step in range(1, steps_per_move):
-        t = step / steps_per_move
-        if model == ARC:
-            s1 = stop_steps[a, 0] + t * (stop_steps[target, 0] - stop_steps[a, 0])
-            s2 = stop_steps[a, 1] + t * (stop_steps[target, 1] - stop_steps[a, 1])
-            arc_pose(s1, s2, length, motor_range, local_s[section], local_t[section],
-                     local_r[section])
-        else:
-            rod_pose(tips[a], tips[target], t, local_s[section], local_t[section],
-                     local_r[section])
-        c = chain_clearance(order, (local_s, local_t, local_r), scene)
+    for step in range(1, params[3]):
+        c = _step_clearance(indices, section, target, step, params, poses, local, scene)
         if c < best:
             best = c
     return best
+
+
+@njit(cache=True, nogil=True)
+def move_free(indices: np.ndarray, section: int, target: int, ends: tuple[float, float],
+              bound: float, params: tuple[int, float, int, int, np.ndarray],
+              poses: tuple[np.ndarray, np.ndarray, np.ndarray],
+              scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> bool:
+    """Whether every intermediate motor step of the move of ``section`` to ``target``
+    is free, given the clearances ``ends`` (>= 0) of its two ends and ``bound``, the
+    most a backbone sample moves per motor step (:meth:`Body.step_bound`; ``inf``
+    checks every step). Bisection: a stretch of steps between clearances ``c0`` and
+    ``c1`` is free when ``c0 + c1 >= bound x its steps`` (no sample can reach an
+    obstacle from both ends in time); else its middle step is checked and both halves
+    are. Exact for the discrete steps: returns False only at a colliding step."""
+    steps_per_move = params[3]
+    if steps_per_move <= 1 or ends[0] + ends[1] >= bound * steps_per_move:
+        return True
+    local = _local_poses(indices, poses)
+    stack = [(0, steps_per_move, ends[0], ends[1])]
+    while len(stack) > 0:
+        lo, hi, c_lo, c_hi = stack.pop()
+        if hi - lo <= 1 or c_lo + c_hi >= bound * (hi - lo):
+            continue
+        mid = (lo + hi) // 2
+        c_mid = _step_clearance(indices, section, target, mid, params, poses, local, scene)
+        if c_mid < 0.0:
+            return False
+        stack.append((lo, mid, c_lo, c_mid))
+        stack.append((mid, hi, c_mid, c_hi))
+    return True
 
 
 @njit(cache=True, nogil=True)
@@ -387,4 +485,5 @@ def _replace(indices: np.ndarray, k: int, value: int) -> np.ndarray:
 
 
 __all__ = ["ARC", "ROD", "SAMPLE_SPACING_MM", "Body", "arc_pose", "chain_clearance", "chain_points",
-           "move_clearance", "rod_pose"]
+           "move_clearance", "move_free", "rod_pose",
+           "stop_clearances"]

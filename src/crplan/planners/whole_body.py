@@ -1,0 +1,470 @@
+"""Whole-body planning among obstacles: one search in the robot's configuration space.
+
+A state is every section's stop (one workspace index per section, motors in series as
+the prototype); a move turns one motor of one section by ``m`` steps -- one edge of that
+section's workspace. A lower section's pose moves every upper section's body, so the
+sections cannot be planned apart: the search runs over the product of the sections'
+workspaces, **implicitly** (neighbours generated on the fly from each section's CSR
+adjacency; states and moves collision-checked lazily, when first reached, through
+:mod:`crplan.geometry.body`; the lower section's clearance computed once for all its
+stops). Dense per-state arrays (g, parent, clearance, closed: 17 bytes a state) are
+allocated over the product index up to :data:`MAX_STATES` (two sections of 71 x 71 motor
+positions, ``m = 10`` on the arc model); larger products are refused.
+
+The criteria are the paper's four over the robot:
+
+- ``distance``: the robot's end tip's travel (world frame, mm), which depends on every
+  section's pose;
+- ``motor``, ``mechanical`` (and any other criterion with edge costs and no terminal
+  cost): each move's cost is the moved section's edge cost under that section's wear
+  (the criteria's own ``edge_costs``);
+- ``accuracy``: the end tip's distance to the goal point (a goal configuration's tip, or
+  ``goal_point``: then every free state may end the path, F = path cost + accuracy
+  weight x end distance, and the search stays exact).
+
+Planners: ``optimal`` is A* with an admissible, consistent heuristic (the distance
+weight times the straight-line tip distance to the goal tip, plus each section's hop
+bound times its cheapest move; toward a goal point ``min(w_dist, w_acc)`` times the tip's
+distance to it), reopening states whose cost improves: the exact optimum on the grid.
+``astar`` is the paper's A*-AHP over this space: a closed list, priority ``g + w_acc x
+|tip - goal point|`` (its inadmissible heuristic), first-in first-out ties; toward a goal
+point it plans to the nearest free configuration of the ``candidates`` nearest ones. A GA
+is not offered here (docs/decisions.md says why).
+
+Examples
+--------
+>>> from crplan.geometry.environments import build_environment
+>>> from crplan.geometry.scene import Scene
+>>> from crplan.geometry.section import SectionParameters
+>>> env = build_environment("cc", SectionParameters(steps_per_move=175))
+>>> body = Body(env, 2, Scene.from_dict({"obstacles": []}))
+>>> r = plan_whole_body(body, "optimal", (12, 12), goal=(13, 12))
+>>> r.states, r.collision_free
+([(12, 12), (13, 12)], True)
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from crplan.decision.criteria import SectionWear, make_criteria
+from crplan.errors import NoPath, ParameterError
+from crplan.geometry.body import Body, chain_clearance, compose, move_clearance, move_free
+
+#: Most product states planned on (dense arrays of 17 bytes a state: about 430 MB).
+MAX_STATES = 26_000_000
+#: Planners of the configuration space.
+WHOLE_BODY_PLANNERS = ("optimal", "astar")
+#: Default cap on expansions (every state of the largest product space, once).
+DEFAULT_MAX_EXPANSIONS = MAX_STATES
+
+
+@dataclass
+class WholeBodyResult:
+    """A whole-body plan.
+
+    ``states``: each step's stop per section; ``motor_steps``: each step's ``[s1, s2]``
+    per section (steps); ``criteria``: each criterion's raw value; ``fitness``: F;
+    ``clearance_mm``: the smallest clearance along the path, every intermediate motor
+    step included; ``step_clearance_mm``: the start's, then each move's smallest;
+    ``expansions``; ``seconds`` (the search, wall).
+    """
+
+    planner: str
+    states: list[tuple[int, ...]]
+    motor_steps: list[list[list[float]]]
+    fitness: float
+    criteria: dict[str, float]
+    weights: list[float]
+    clearance_mm: float
+    step_clearance_mm: list[float]
+    expansions: int
+    seconds: float
+    goal: tuple[int, ...] | None = None
+    goal_point: list[float] | None = None
+    params: dict[str, Any] = field(default_factory=dict)
+    #: The robot's end tip (world frame, mm) at each step.
+    tips: list[list[float]] = field(default_factory=list)
+
+    @property
+    def collision_free(self) -> bool:
+        return self.clearance_mm >= 0
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "planner": self.planner, "whole_body": True,
+            "states": [list(s) for s in self.states], "motor_steps": self.motor_steps,
+            "fitness": self.fitness, "criteria": self.criteria, "weights": self.weights,
+            "collision_free": self.collision_free, "clearance_mm": self.clearance_mm,
+            "step_clearance_mm": self.step_clearance_mm, "expansions": self.expansions,
+            "seconds": self.seconds, "goal": None if self.goal is None else list(self.goal),
+            "goal_point": self.goal_point, "end_tip_mm": self.tips[-1] if self.tips else None,
+            "params": self.params,
+        }
+
+
+def check_product_size(body: Body) -> int:
+    """The number of product states, or a :class:`ParameterError` above
+    :data:`MAX_STATES`."""
+    n = body.env.n_points ** body.n_sections
+    if n > MAX_STATES:
+        raise ParameterError(
+            f"{body.n_sections} sections of {body.env.n_points} points: {n} configurations; "
+            f"whole-body planning accepts at most {MAX_STATES} (e.g. 2 sections at "
+            f"steps_per_move >= 10 on --env cc)")
+    return n
+
+
+def plan_whole_body(body: Body, planner: str, start: Sequence[int],
+                    goal: Sequence[int] | None = None,
+                    goal_point: Sequence[float] | None = None,
+                    weights: Sequence[float] | None = None,
+                    criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
+                    wear: Sequence[SectionWear] | None = None,
+                    candidates: int = 5) -> WholeBodyResult:
+    """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
+    or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
+
+    Raises :class:`ParameterError` for bad input (a colliding start or goal included)
+    and :class:`NoPath` when no collision-free path exists.
+    """
+    if planner not in WHOLE_BODY_PLANNERS:
+        raise ParameterError(f"planner {planner!r} with a scene: expected one of "
+                             f"{', '.join(WHOLE_BODY_PLANNERS)}")
+    check_product_size(body)
+    problem = _Problem.make(body, criteria, weights, wear)
+    start_idx = problem.check_free(start, "start")
+    if (goal is None) == (goal_point is None):
+        raise ParameterError("give exactly one of a goal configuration or a goal point")
+    target_point = None if goal_point is None else _point(goal_point)
+    goal_idx = None if goal is None else problem.check_free(goal, "goal")
+    if planner == "astar" and goal_idx is None:
+        goal_idx = problem.nearest_free(target_point, candidates)
+    t0 = time.perf_counter()
+    end, expansions, parent = problem.search(start_idx, goal_idx, target_point,
+                                             exact=planner == "optimal")
+    seconds = time.perf_counter() - t0
+    states = problem.path(parent, problem.encode(start_idx), end)
+    point = target_point if target_point is not None else problem.tip(states[-1])
+    return problem.result(planner, states, point, expansions, seconds,
+                          goal_idx if goal is not None else None, goal_point)
+
+
+def _point(p: Sequence[float]) -> np.ndarray:
+    a = np.asarray(p, dtype=float)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ParameterError(f"goal point {list(np.ravel(p))}: expected x,y,z finite (mm)")
+    return a
+
+
+@dataclass(eq=False)
+class _Problem:
+    """The arrays a search over ``body``'s configuration space needs."""
+
+    body: Body
+    names: list[str]
+    weights: np.ndarray
+    edge_raw: np.ndarray  # (S, C, E): raw edge cost of each edge criterion per section
+    edge_other: np.ndarray  # (S, E): weighted edge costs of all but distance
+
+    @classmethod
+    def make(cls, body: Body, criteria: Sequence[str], weights: Sequence[float] | None,
+             wear: Sequence[SectionWear] | None) -> _Problem:
+        crit = make_criteria(tuple(criteria))
+        names = [c.name for c in crit]
+        w = np.ones(len(names)) if weights is None else np.asarray(weights, dtype=float)
+        if w.shape != (len(names),) or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ParameterError(f"weights {np.ravel(w).tolist()}: expected {len(names)} "
+                                 f"finite numbers >= 0 for {', '.join(names)}")
+        env, s = body.env, body.n_sections
+        if wear is not None and len(wear) != s:
+            raise ParameterError(f"wear of {len(wear)} sections: expected {s}")
+        raw = np.zeros((s, len(names), env.n_edges))
+        for k in range(s):
+            sw = SectionWear.none(env) if wear is None else wear[k]
+            for c, cr in enumerate(crit):
+                if cr.name in ("distance", "accuracy"):
+                    continue
+                if cr.terminal_costs(env, env.points[0], np.array([0])) is not None:
+                    raise ParameterError(f"criterion {cr.name!r} has a terminal cost of a "
+                                         f"section's point: not defined for the whole "
+                                         f"body (accepted: edge-cost criteria, distance, "
+                                         f"accuracy)")
+                costs = cr.edge_costs(env, sw)
+                if costs is not None:
+                    raw[k, c] = costs
+        other = np.einsum("c,sce->se", np.where(
+            [n in ("distance", "accuracy") for n in names], 0.0, w), raw)
+        return cls(body, names, w, raw, np.ascontiguousarray(other))
+
+    def weight(self, name: str) -> float:
+        return float(self.weights[self.names.index(name)]) if name in self.names else 0.0
+
+    # ---------------------------------------------------------- states
+    def encode(self, idx: Sequence[int]) -> int:
+        n = self.body.env.n_points
+        return int(sum(int(i) * n ** k for k, i in enumerate(idx)))
+
+    def decode(self, state: int) -> tuple[int, ...]:
+        n = self.body.env.n_points
+        return tuple(int(state // n ** k % n) for k in range(self.body.n_sections))
+
+    def check_free(self, config: Sequence[int], what: str) -> np.ndarray:
+        idx = np.asarray([self.body.env.check_index(v, f"{what} section {k + 1} index")
+                          for k, v in enumerate(_sized(config, self.body.n_sections, what))])
+        c = self.body.clearance_of_indices(idx)
+        if c < 0:
+            raise ParameterError(f"{what} {idx.tolist()} collides: clearance {c:.2f} mm "
+                                 f"(the body comes within {-c:.2f} mm of an obstacle)")
+        return idx
+
+    def tip(self, idx: Sequence[int]) -> np.ndarray:
+        return self.body.backbone_of_indices(list(idx))[-1]
+
+    def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
+        """The configuration nearest ``point`` among the ``candidates`` nearest ones that
+        is free (the paper's alternative goal points)."""
+        from crplan.geometry.global_environment import GlobalEnvironment
+
+        genv = GlobalEnvironment.uniform(self.body.env, self.body.n_sections, "rotate")
+        for idx, _, _ in genv.nearest(point, candidates):
+            if self.body.clearance_of_indices(idx) >= 0:
+                return np.asarray(idx)
+        raise NoPath(f"none of the {candidates} configurations nearest the goal point "
+                     f"{point.tolist()} is collision-free: raise --candidates or use "
+                     f"--planner optimal")
+
+    # ---------------------------------------------------------- search
+    def search(self, start: np.ndarray, goal: np.ndarray | None, point: np.ndarray | None,
+               exact: bool) -> tuple[int, int, np.ndarray]:
+        body, env = self.body, self.body.env
+        s, n = body.n_sections, env.n_points
+        indptr, nbr, eid = env.adjacency
+        space = (s, n, indptr.astype(np.int64), nbr.astype(np.int64), eid.astype(np.int64))
+        w_dist, w_acc = self.weight("distance"), self.weight("accuracy")
+        if goal is not None:
+            goal_state = self.encode(goal)
+            target = self.tip(goal) if point is None else point
+            hops = np.stack([env.hop_bound().hops(int(goal[k])).astype(float)
+                             for k in range(s)])
+            cmin = self.edge_other.min(axis=1) if env.n_edges else np.zeros(s)
+            scale = w_dist
+        else:
+            goal_state, target = -1, point
+            hops, cmin = np.zeros((s, n)), np.zeros(s)
+            scale = min(w_dist, w_acc)
+        if not exact:  # the paper's priority: F of the path so far, accuracy included
+            hops, cmin, scale = np.zeros((s, n)), np.zeros(s), w_acc
+        costs = (self.edge_other, w_dist, w_acc, np.asarray(target, dtype=float),
+                 goal_state, exact)
+        heuristic = (hops, cmin.astype(float), float(scale))
+        low = body.lowest_clearance
+        bounds = np.array([body.step_bound(k) for k in range(s)])
+        model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds)
+        total = n ** s
+        parent = np.empty(total, dtype=np.int32 if total < 2 ** 31 else np.int64)
+        scratch = (np.full(total, np.inf), parent, np.full(total, np.nan, dtype=np.float32),
+                   np.zeros(total, dtype=np.uint8))
+        end, expansions = _search(space, costs, heuristic, model, scratch,
+                                  self.encode(start), DEFAULT_MAX_EXPANSIONS)
+        if end < 0:
+            raise NoPath(f"no collision-free path from {start.tolist()} to "
+                         f"{'the goal point' if goal is None else goal.tolist()} "
+                         f"({expansions} states expanded)")
+        return int(end), int(expansions), parent
+
+    def path(self, parent: np.ndarray, start: int, end: int) -> list[tuple[int, ...]]:
+        out = [end]
+        while out[-1] != start:
+            out.append(int(parent[out[-1]]))
+        return [self.decode(x) for x in reversed(out)]
+
+    # ---------------------------------------------------------- result
+    def result(self, planner: str, states: list[tuple[int, ...]], point: np.ndarray,
+               expansions: int, seconds: float, goal: np.ndarray | None,
+               goal_point: Sequence[float] | None) -> WholeBodyResult:
+        body, env = self.body, self.body.env
+        tips = np.array([self.tip(st) for st in states])
+        raw = {n: 0.0 for n in self.names}
+        clear = [body.clearance_of_indices(list(states[0]))]
+        for a, b in zip(states[:-1], states[1:]):
+            k = next(i for i in range(len(a)) if a[i] != b[i])
+            e = int(env.edge_ids([a[k]], [b[k]])[0])
+            for c, name in enumerate(self.names):
+                raw[name] += float(self.edge_raw[k, c, e])
+            clear.append(float(move_clearance(np.asarray(a, dtype=np.int64), k, b[k],
+                                              body.kernel_params, body.poses,
+                                              body.kernel_scene)))
+        if "distance" in raw:
+            raw["distance"] = float(np.linalg.norm(np.diff(tips, axis=0), axis=1).sum())
+        if "accuracy" in raw:
+            raw["accuracy"] = float(np.linalg.norm(tips[-1] - point))
+        fitness = float(sum(self.weight(n) * v for n, v in raw.items()))
+        out = WholeBodyResult(
+            planner=planner, states=states,
+            motor_steps=[[[float(v) for v in body.stop_steps[i]] for i in st] for st in states],
+            fitness=fitness, criteria=raw, weights=self.weights.tolist(),
+            clearance_mm=float(min(clear)), step_clearance_mm=clear, expansions=expansions,
+            seconds=seconds, goal=None if goal is None else tuple(int(v) for v in goal),
+            goal_point=None if goal_point is None else [float(v) for v in goal_point],
+            params={"criteria": self.names, "sections": body.n_sections,
+                    "environment": env.kind, "steps_per_move": env.section.steps_per_move,
+                    "body_radius": body.scene.body_radius, "spacing_mm": body.spacing},
+            tips=tips.tolist())
+        return out
+
+
+def _sized(config: Sequence[int], n: int, what: str) -> Sequence[int]:
+    if len(config) != n:
+        raise ParameterError(f"{what} {list(config)}: expected {n} indices, one per section")
+    return config
+
+
+# ------------------------------------------------------------------ the compiled search
+@njit(cache=True, nogil=True)
+def _world_tip(idx: np.ndarray, tips: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+    frame = np.eye(3)
+    base = np.zeros(3)
+    for k in range(idx.shape[0]):
+        compose(frame, base, tips[idx[k]], rotations[idx[k]])
+    return base
+
+
+@njit(cache=True, nogil=True)
+def _state_clearance(idx: np.ndarray, model: Any) -> float:
+    """Clearance of a state: the lowest section's (known per stop) and the upper
+    sections' (composed on the lowest one's tip frame)."""
+    poses, params, scene, low, bounds = model
+    if idx.shape[0] == 1:
+        return low[idx[0]]
+    return min(low[idx[0]], chain_clearance(idx, poses, scene, 1))
+
+
+@njit(cache=True, nogil=True)
+def _cached_clearance(state: int, idx: np.ndarray, model: Any, clear: np.ndarray) -> float:
+    c = clear[state]
+    if np.isnan(c):
+        exact = _state_clearance(idx, model)
+        c = np.float32(exact)
+        if c > exact:  # stored rounded down: never more clearance than there is
+            c = np.nextafter(c, np.float32(-np.inf))
+        clear[state] = c
+    return c
+
+
+@njit(cache=True, nogil=True)
+def _move_free(idx: np.ndarray, section: int, target: int, ends: tuple[float, float],
+               model: Any) -> bool:
+    """Whether moving ``section`` to ``target`` is free at every intermediate motor step
+    (:func:`crplan.geometry.body.move_free`: the per-step bound, bisecting where it
+    does not prove the move free at once)."""
+    poses, params, scene, low, bounds = model
+    return move_free(idx, section, target, ends, bounds[section], params, poses, scene)
+
+
+@njit(cache=True, nogil=True)
+def _distance(a: np.ndarray, b: np.ndarray) -> float:
+    d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@njit(cache=True, nogil=True)
+def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, start: int,
+            limit: int) -> tuple[int, int]:
+    """A* over the product space; returns ``(end state or -1, expansions)``.
+
+    Why this long: the loop keeps the state's decoded indices and tip in locals across
+    its neighbours (one decode and one composition per expansion), which helpers
+    returning tuples would allocate again for each of the 4 S neighbours.
+    """
+    n_sec, n_pts, indptr, nbr, eid = space
+    edge_other, w_dist, w_acc, target, goal_state, exact = costs
+    hops, cmin, scale = heuristic
+    poses, params, scene, low, bounds = model
+    g, parent, clear, closed = scratch
+    tips, rotations = poses[1], poses[2]
+    powers = np.empty(n_sec, dtype=np.int64)
+    p = 1
+    for k in range(n_sec):
+        powers[k] = p
+        p *= n_pts
+    idx = np.empty(n_sec, dtype=np.int64)
+    for k in range(n_sec):
+        idx[k] = start // powers[k] % n_pts
+    g[start] = 0.0
+    _cached_clearance(start, idx, model, clear)
+    tip0 = _world_tip(idx, tips, rotations)
+    best_end, best_f = -1, np.inf
+    if goal_state < 0:
+        best_end, best_f = start, w_acc * _distance(tip0, target)
+    h0 = scale * _distance(tip0, target)
+    for k in range(n_sec):
+        h0 += hops[k, idx[k]] * cmin[k]
+    heap = [(h0, -0.0, 0, start, 0.0)]
+    counter = 1
+    expansions = 0
+    while len(heap) > 0:
+        f, _, _, s, gs = heapq.heappop(heap)
+        if gs > g[s] or (closed[s] and not exact):
+            continue
+        if goal_state < 0 and f >= best_f:
+            break
+        if s == goal_state:
+            return s, expansions
+        closed[s] = 1
+        expansions += 1
+        if expansions > limit:
+            break
+        for k in range(n_sec):
+            idx[k] = s // powers[k] % n_pts
+        tip_s = _world_tip(idx, tips, rotations)
+        cs = clear[s]
+        for k in range(n_sec):
+            a = idx[k]
+            for q in range(indptr[a], indptr[a + 1]):
+                b = nbr[q]
+                t = s + (b - a) * powers[k]
+                if closed[t] and not exact:
+                    continue
+                idx[k] = b
+                ct = _cached_clearance(t, idx, model, clear)
+                if ct < 0.0:
+                    idx[k] = a
+                    continue
+                tip_t = _world_tip(idx, tips, rotations)
+                ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
+                if ng < g[t]:
+                    idx[k] = a
+                    free = _move_free(idx, k, b, (float(cs), float(ct)), model)
+                    idx[k] = b
+                    if free:
+                        g[t] = ng
+                        parent[t] = s
+                        closed[t] = 0
+                        h = scale * _distance(tip_t, target)
+                        for j in range(n_sec):
+                            h += hops[j, idx[j]] * cmin[j]
+                        # ties: the deeper state first for the exact search (fewer expansions on
+                        # the grid's plateaus of equal F), first-in first-out for the paper's
+                        heapq.heappush(heap, (ng + h, -ng if exact else 0.0, counter, t, ng))
+                        counter += 1
+                        if goal_state < 0:
+                            fe = ng + w_acc * _distance(tip_t, target)
+                            if fe < best_f:
+                                best_end, best_f = t, fe
+                idx[k] = a
+    if goal_state < 0:
+        return best_end, expansions
+    return -1, expansions
+
+
+__all__ = ["DEFAULT_MAX_EXPANSIONS", "MAX_STATES", "WHOLE_BODY_PLANNERS", "WholeBodyResult",
+           "check_product_size", "plan_whole_body"]

@@ -1,0 +1,186 @@
+"""Whole-body planning in the product space against brute force on tiny grids."""
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import dijkstra
+
+from crplan.errors import NoPath, ParameterError
+from crplan.geometry.body import Body
+from crplan.geometry.environments import build_environment
+from crplan.geometry.scene import Scene
+from crplan.geometry.section import SectionParameters
+from crplan.planners.whole_body import MAX_STATES, check_product_size, plan_whole_body
+
+TINY = build_environment("cc", SectionParameters(steps_per_move=175))  # 5 x 5 stops
+W = [1.0, 1.0, 1.0, 1.0]
+
+
+def at(env, i, j):
+    return int(np.flatnonzero((env.grid_coordinates == [i, j]).all(axis=1))[0])
+
+
+def brute_force(body, weights, start, goal=None, goal_point=None):
+    """The product graph enumerated explicitly (every state, every move checked at every
+    intermediate motor step by move_clearance), and scipy's Dijkstra on it."""
+    env, n = body.env, body.env.n_points
+    states = list(itertools.product(range(n), repeat=body.n_sections))
+    code = {s: k for k, s in enumerate(states)}
+    tips = np.array([body.backbone_of_indices(list(s))[-1] for s in states])
+    free = np.array([body.clearance_of_indices(list(s)) >= 0 for s in states])
+    rows, cols, vals = [], [], []
+    w_dist, w_mot, w_mech, w_acc = weights
+    for s in states:
+        if not free[code[s]]:
+            continue
+        for k in range(body.n_sections):
+            for b in env.neighbours(s[k]):
+                t = s[:k] + (int(b),) + s[k + 1:]
+                if not free[code[t]]:
+                    continue
+                if body.move_clearance(list(s), k, int(b)) < 0:
+                    continue
+                e = int(env.edge_ids([s[k]], [b])[0])
+                cost = (w_dist * np.linalg.norm(tips[code[t]] - tips[code[s]])
+                        + w_mot * env.edge_steps[e] + w_mech * 1.0)
+                rows.append(code[s])
+                cols.append(code[t])
+                vals.append(cost)
+    graph = sp.csr_matrix((vals, (rows, cols)), shape=(len(states), len(states)))
+    dist = dijkstra(graph, indices=code[tuple(start)])
+    if goal is not None:
+        return dist[code[tuple(goal)]]
+    ends = dist + w_acc * np.linalg.norm(tips - np.asarray(goal_point), axis=1)
+    return ends[free].min()
+
+
+def check_path(body, result):
+    """Each step moves one section along one workspace edge, and every intermediate
+    motor step of every move is free (checked by brute force at each step)."""
+    env = body.env
+    for a, b in zip(result.states[:-1], result.states[1:]):
+        moved = [k for k in range(len(a)) if a[k] != b[k]]
+        assert len(moved) == 1
+        k = moved[0]
+        assert env.edge_ids([a[k]], [b[k]])[0] >= 0
+        sa, sb = body.stop_steps[a[k]], body.stop_steps[b[k]]
+        m = env.section.steps_per_move
+        for step in range(m + 1):
+            cfg = body.stop_steps[list(a)].copy()
+            cfg[k] = sa + (sb - sa) * step / m
+            assert body.clearance(cfg) >= 0
+    assert result.collision_free and result.clearance_mm >= 0
+
+
+def spheres(draw_list):
+    return Scene.from_dict({"obstacles": [
+        {"type": "sphere", "center": [x, y, z], "radius": r} for x, y, z, r in draw_list]})
+
+
+obstacles = st.lists(st.tuples(st.floats(-200, 200), st.floats(-200, 200),
+                               st.floats(60, 280), st.floats(5, 40)), max_size=3)
+
+
+@settings(max_examples=12, deadline=None)
+@given(obstacles, st.integers(0, 24), st.integers(0, 24), st.integers(0, 24),
+       st.integers(0, 24), st.lists(st.floats(0, 2), min_size=4, max_size=4))
+def test_optimal_is_no_worse_than_brute_force(obs, s1, s2, g1, g2, weights):
+    body = Body(TINY, 2, spheres(obs))
+    if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
+        return
+    best = brute_force(body, weights, (s1, s2), goal=(g1, g2))
+    if not np.isfinite(best):
+        with pytest.raises(NoPath):
+            plan_whole_body(body, "optimal", (s1, s2), goal=(g1, g2), weights=weights)
+        return
+    r = plan_whole_body(body, "optimal", (s1, s2), goal=(g1, g2), weights=weights)
+    check_path(body, r)
+    assert r.states[0] == (s1, s2) and r.states[-1] == (g1, g2)
+    assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
+    paper = plan_whole_body(body, "astar", (s1, s2), goal=(g1, g2), weights=weights)
+    check_path(body, paper)
+    assert paper.fitness >= r.fitness - 1e-9
+
+
+@settings(max_examples=10, deadline=None)
+@given(obstacles, st.integers(0, 24), st.integers(0, 24),
+       st.lists(st.floats(-250, 250), min_size=3, max_size=3),
+       st.lists(st.floats(0.01, 2), min_size=4, max_size=4))
+def test_optimal_to_a_goal_point_is_no_worse_than_brute_force(obs, s1, s2, point, weights):
+    body = Body(TINY, 2, spheres(obs))
+    if body.clearance_of_indices([s1, s2]) < 0:
+        return
+    best = brute_force(body, weights, (s1, s2), goal_point=point)
+    r = plan_whole_body(body, "optimal", (s1, s2), goal_point=point, weights=weights)
+    check_path(body, r)
+    assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
+    assert r.criteria["accuracy"] == pytest.approx(
+        np.linalg.norm(np.array(r.tips[-1]) - point))
+
+
+def test_three_sections_of_three_by_three_against_brute_force():
+    env = build_environment("cc", SectionParameters(steps_per_move=350))  # 3 x 3 stops
+    body = Body(env, 3, spheres([(60, 0, 300, 30)]))
+    start, goal = (4, 4, 4), (at(env, 1, 0), at(env, -1, 0), at(env, 0, 1))
+    best = brute_force(body, W, start, goal=goal)
+    r = plan_whole_body(body, "optimal", start, goal=goal)
+    check_path(body, r)
+    assert r.fitness == pytest.approx(best)
+
+
+def test_rigid_rods_plan_around_too():
+    env = build_environment(2)
+    body = Body(env, 2, spheres([(40, 0, 250, 20)]))
+    start = (env.straight_up, env.straight_up)
+    r = plan_whole_body(body, "optimal", start, goal_point=(120, 40, 180))
+    check_path(body, r)
+
+
+def test_the_planner_goes_around_where_the_free_optimum_collides():
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    start, goal = (at(env, 0, 0), at(env, 0, 0)), (at(env, 5, 0), at(env, -5, 0))
+    free_body = Body(env, 2, Scene.from_dict({"obstacles": []}))
+    free = plan_whole_body(free_body, "optimal", start, goal=goal)
+    # an obstacle on the unobstructed optimum's body, away from the start and the goal
+    middle = free.states[len(free.states) // 2]
+    centre = free_body.backbone_of_indices(list(middle))[-1]
+    scene = spheres([tuple(centre) + (10.0,)])
+    body = Body(env, 2, scene)
+    assert body.clearance_of_indices(list(start)) >= 0
+    assert body.clearance_of_indices(list(goal)) >= 0
+    unobstructed = [body.clearance_of_indices(list(s)) for s in free.states]
+    assert min(unobstructed) < 0  # the obstacle-free optimum collides
+    around = plan_whole_body(body, "optimal", start, goal=goal)
+    check_path(body, around)
+    assert around.fitness > free.fitness
+    assert around.states[-1] == goal
+
+
+def test_bad_requests_are_refused():
+    body = Body(TINY, 2, spheres([(0, 0, 280, 30)]))
+    with pytest.raises(ParameterError, match="collides"):
+        plan_whole_body(body, "optimal", (12, 12), goal=(0, 0))
+    with pytest.raises(ParameterError, match="expected one of optimal, astar"):
+        plan_whole_body(body, "ga", (0, 0), goal=(1, 0))
+    with pytest.raises(ParameterError, match="exactly one"):
+        plan_whole_body(body, "optimal", (0, 0))
+    big = Body(build_environment("cc", SectionParameters(steps_per_move=5)), 2,
+               Scene.from_dict({"obstacles": []}))
+    with pytest.raises(ParameterError, match=str(MAX_STATES)):
+        check_product_size(big)
+
+
+def test_walled_in_goal_has_no_path():
+    # a wall in the y-z plane from z = 70 mm: the section cannot pass from bending
+    # toward -x to bending toward +x (every stop with motor 1 at 0 touches the wall)
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "box", "min": [-5, -400, 70], "max": [5, 400, 400]}]})
+    body = Body(TINY, 1, scene)
+    left, right = at(TINY, -2, 0), at(TINY, 2, 0)
+    assert body.clearance_of_indices([left]) >= 0 and body.clearance_of_indices([right]) >= 0
+    with pytest.raises(NoPath):
+        plan_whole_body(body, "optimal", (left,), goal=(right,))

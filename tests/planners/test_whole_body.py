@@ -14,7 +14,12 @@ from crplan.geometry.body import Body
 from crplan.geometry.environments import build_environment
 from crplan.geometry.scene import Scene
 from crplan.geometry.section import SectionParameters
-from crplan.planners.whole_body import MAX_STATES, check_product_size, plan_whole_body
+from crplan.planners.whole_body import (
+    MAX_STATES,
+    check_product_size,
+    evaluate_path,
+    plan_whole_body,
+)
 
 TINY = build_environment("cc", SectionParameters(steps_per_move=175))  # 5 x 5 stops
 W = [1.0, 1.0, 1.0, 1.0]
@@ -184,3 +189,13 @@ def test_walled_in_goal_has_no_path():
     assert body.clearance_of_indices([left]) >= 0 and body.clearance_of_indices([right]) >= 0
     with pytest.raises(NoPath):
         plan_whole_body(body, "optimal", (left,), goal=(right,))
+
+
+def test_evaluate_path_scores_a_given_path_as_the_planner_does():
+    body = Body(TINY, 2, spheres([(100, 0, 200, 20)]))
+    r = plan_whole_body(body, "optimal", (12, 12), goal_point=(150, 0, 150))
+    again = evaluate_path(body, r.states, goal_point=(150, 0, 150))
+    assert again.fitness == pytest.approx(r.fitness) and again.criteria == r.criteria
+    assert again.clearance_mm == pytest.approx(r.clearance_mm)
+    with pytest.raises(ParameterError, match="not one move"):
+        evaluate_path(body, [(12, 12), (14, 12)])

@@ -158,6 +158,34 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                           goal_idx if goal is not None else None, goal_point)
 
 
+def evaluate_path(body: Body, states: Sequence[Sequence[int]],
+                  goal_point: Sequence[float] | None = None,
+                  weights: Sequence[float] | None = None,
+                  criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
+                  wear: Sequence[SectionWear] | None = None,
+                  planner: str = "given") -> WholeBodyResult:
+    """F, its criteria, and the clearance (every intermediate motor step) of a given grid
+    path of ``body`` -- one stop per section per state, consecutive states one move
+    apart -- under the same criteria as :func:`plan_whole_body` (accuracy toward
+    ``goal_point``, default the last state's tip). For scoring other planners' paths
+    (e.g. OMPL's, snapped to the grid). A :class:`ParameterError` names the first step
+    that is not one move."""
+    problem = _Problem.make(body, criteria, weights, wear)
+    if len(states) == 0:
+        raise ParameterError("path is empty: expected at least one configuration")
+    path = [tuple(int(v) for v in _sized(st, body.n_sections, "state")) for st in states]
+    for k, st in enumerate(path):
+        for j, v in enumerate(st):
+            body.env.check_index(v, f"state {k} section {j + 1} index")
+    for k, (a, b) in enumerate(zip(path[:-1], path[1:])):
+        moved = [j for j in range(len(a)) if a[j] != b[j]]
+        if len(moved) != 1 or body.env.edge_ids([a[moved[0]]], [b[moved[0]]])[0] < 0:
+            raise ParameterError(f"step {k}: {list(a)} -> {list(b)} is not one move (one "
+                                 f"section along one edge of its workspace)")
+    point = problem.tip(path[-1]) if goal_point is None else _point(goal_point)
+    return problem.result(planner, path, point, 0, 0.0, None, goal_point)
+
+
 def _point(p: Sequence[float]) -> np.ndarray:
     a = np.asarray(p, dtype=float)
     if a.shape != (3,) or not np.all(np.isfinite(a)):
@@ -467,4 +495,4 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
 
 
 __all__ = ["DEFAULT_MAX_EXPANSIONS", "MAX_STATES", "WHOLE_BODY_PLANNERS", "WholeBodyResult",
-           "check_product_size", "plan_whole_body"]
+           "check_product_size", "evaluate_path", "plan_whole_body"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from crplan.cli.common import add_environment_args, global_environment_from, int_list
 from crplan.errors import ParameterError
@@ -17,7 +18,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_environment_args(p, sections=True)
     p.add_argument("--index", type=int_list, help="pose: index coordinates of the rods")
     p.add_argument("--plan", action="append", default=[], metavar="FILE.json",
-                   help="a plan from 'crplan plan --json' (repeatable)")
+                   help="a plan from 'crplan plan --json' (repeatable); with --scene, a "
+                   "whole-body plan from 'crplan plan --scene F --json'")
+    p.add_argument("--scene", metavar="FILE.json",
+                   help="a scene file (obstacles, body radius): draw the obstacles and the "
+                   "robot's body, and each --plan's body along its path (a slider)")
     p.add_argument("--db", help="wear store: use a robot's environment, pose and wear")
     p.add_argument("--robot", help="robot name in --db")
     p.add_argument("--out", required=True, help="HTML file to write (.html)")
@@ -54,9 +59,28 @@ def cmd_view(args: argparse.Namespace) -> int:
         genv = global_environment_from(args)
     if pose is not None:
         genv.check_index_coordinates(pose)
+    if args.scene is not None:
+        return _view_scene(args, genv, pose)
     plans = load_plans(args.plan, genv)
     out = write_view(args.out, genv, pose, plans, wear,
                      f"Environment {genv.sections[0].kind}, {genv.n_sections} sections")
+    print(out, file=sys.stderr)
+    return 0
+
+
+def _view_scene(args: argparse.Namespace, genv: Any, pose: Any) -> int:
+    """``crplan view --scene F``: the body among the obstacles, plans animated."""
+    from crplan.geometry.body import Body
+    from crplan.geometry.scene import Scene
+    from crplan.web.scene_view import load_body_plans, scene_figure
+    from crplan.web.static import write_figure
+
+    scene = Scene.load(args.scene)
+    body = Body(genv.sections[0], genv.n_sections, scene)
+    plans = load_body_plans(args.plan, body)
+    title = (f"Environment {genv.sections[0].kind}, {genv.n_sections} sections among "
+             f"{scene.n_obstacles} obstacles (body radius {scene.body_radius:g} mm)")
+    out = write_figure(args.out, scene_figure(body, plans, pose, title), title)
     print(out, file=sys.stderr)
     return 0
 

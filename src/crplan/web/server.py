@@ -12,6 +12,7 @@ itself.
 from __future__ import annotations
 
 import json
+import math
 import secrets
 import threading
 import weakref
@@ -116,6 +117,19 @@ class NewRobot(BaseModel):
         return parse_kind(v)  # its ParameterError is a ValueError: a 422 naming the kinds
 
 
+class SceneRequest(BaseModel):
+    """A scene (SPEC §10's JSON: obstacles, body_radius) for a robot; with ``goal``, a
+    whole-body plan from the robot's pose to that configuration around the obstacles
+    (shown, not executed)."""
+
+    model_config = ConfigDict(extra="forbid")
+    robot: RobotName
+    scene: dict[str, Any]
+    goal: list[Index] | None = Field(None, min_length=1, max_length=64)
+    planner: str = Field("optimal", max_length=64)
+    weights: list[Weight] | None = Field(None, max_length=64)
+
+
 def _page() -> str:
     """The app's page, with the criteria it judges and shows filled in."""
     html = resources.files("crplan.web").joinpath("app.html").read_text()
@@ -135,6 +149,7 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
     _add_error_handlers(app)
     _add_pages(app)
     _add_live(app, fleet, lock, board)
+    _add_scene(app, fleet, lock)
 
     @app.get("/api/robots")
     def list_robots() -> dict[str, Any]:
@@ -260,6 +275,51 @@ def _add_live(app: FastAPI, fleet: Fleet, lock: Any, board: str | None) -> None:
                                  for k in range(session.environment.n_sections)],
                     "homed": status["homed"], "moving": status["moving"],
                     "alarm": status["alarm"]}
+
+
+def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
+    """``POST /api/scene``: the robot's body among a scene's obstacles (a plotly figure);
+    with a goal, the whole-body plan to it, animated. A bad scene, a colliding pose or
+    goal, an unknown planner or no path is a 400 naming the value."""
+
+    @app.post("/api/scene")
+    def scene_view(req: SceneRequest) -> dict[str, Any]:
+        from crplan.geometry.body import Body
+        from crplan.geometry.scene import Scene
+        from crplan.web.scene_view import BodyPlan, scene_figure
+
+        scene = Scene.from_dict(req.scene)
+        with lock:
+            session = fleet.session(req.robot)
+            genv, pose = session.environment, list(session.start)
+        body = Body(genv.sections[0], genv.n_sections, scene)
+        plans, plan = [], None
+        if req.goal is not None:
+            from crplan.planners.whole_body import WHOLE_BODY_PLANNERS, plan_whole_body
+
+            if req.planner not in WHOLE_BODY_PLANNERS:
+                raise CrplanError(f"planner {req.planner!r}: expected one of "
+                                  f"{', '.join(WHOLE_BODY_PLANNERS)}")
+            weights = None if req.weights is None else resolve_weights(weights=req.weights)
+            result = plan_whole_body(body, req.planner, pose, goal=req.goal, weights=weights)
+            plan = result.as_dict()
+            plans = [BodyPlan(f"{req.planner} F={result.fitness:.1f}",
+                              [list(st) for st in result.states])]
+        title = f"robot {req.robot} among {scene.n_obstacles} obstacles"
+        return _json_safe({"figure": scene_figure(body, plans, pose, title), "pose": pose,
+                           "clearance_mm": body.clearance_of_indices(pose), "plan": plan})
+
+
+def _json_safe(value: Any) -> Any:
+    """``value`` with every non-finite number as ``None`` (JSON has no infinity: a scene
+    without obstacles has an infinite clearance)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
 
 
 def _add_pages(app: FastAPI) -> None:

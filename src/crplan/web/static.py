@@ -96,14 +96,24 @@ def write_view(out: str | Path, genv: GlobalEnvironment, pose: Sequence[int] | N
                 raise ParameterError(f"plan {plan_label!r} section {k + 1} steps {bad[0]}->"
                                      f"{bad[1]} between points that are not neighbours")
     fig = robot_figure(genv, pose, plans, wear, title)
+    return write_figure(target, fig, title)
+
+
+def write_figure(out: str | Path, fig: dict[str, Any], title: str) -> Path:
+    """A plotly figure dict (``data``, ``layout``, optionally ``frames``: an animation)
+    as a self-contained HTML file."""
+    from crplan.app.validate import check_output_file
+
+    target = check_output_file(out, "out", (".html", ".htm"))
     html = f"""<!doctype html>
 <html><head><meta charset="utf-8"><title>{html_text.escape(title)}</title>
 <script>{plotly_js()}</script></head>
 <body style="font-family:sans-serif;margin:0">
-<div id="view" style="width:100%;height:640px"></div>
+<div id="view" style="width:100%;height:{int(fig["layout"].get("height", 620)) + 20}px"></div>
 <script>
 const figure = {script_json(fig)};
-Plotly.newPlot("view", figure.data, figure.layout, {{responsive: true}});
+Plotly.newPlot("view", {{data: figure.data, layout: figure.layout,
+                        frames: figure.frames || [], config: {{responsive: true}}}});
 </script></body></html>"""
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(html, encoding="utf-8")

@@ -3,12 +3,15 @@
 Times whole plans (``plan_robot``: every section's objective, the GA, the result's
 evaluation) at the paper's resolution, Environments 1 and 2, 2 and 4 sections, the
 paper's GA (population 50, 3 generations, 13 genes), on the same random tasks and seeds
-for both engines, interleaved task by task, warm (the kernel is loaded and run first;
+for both engines, taking turns 25 tasks at a time, warm (the kernel is loaded and run first;
 that first call is timed apart). Also the GA alone (``plan_section``) per section.
 By default on the thread's CPU time: on a shared machine a process descheduled for a
 time slice (about 4 ms) would add it to some sub-millisecond plans and not to others.
 
-    .venv/bin/python benchmarks/ga_speed.py [--tasks 200] [--clock cpu|wall] [--json]
+    .venv/bin/python benchmarks/ga_speed.py [--tasks 200] [--clock cpu|wall]
+                                            [--lifetime-tasks 1000] [--json]
+
+and a lifetime (``experiments.lifetime.simulate``) per engine, wall time.
 
 Prints one row per environment and sections: medians in ms per plan and the speed-up;
 ``--json`` writes the rows as JSON to stdout.
@@ -32,6 +35,9 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.ga import GeneticPlanner
 from crplan.planners.robot_plan import plan_robot
+
+#: Tasks each engine plans before the other takes its turn.
+BLOCK = 25
 
 FIRST_CALL = """
 import time, numpy as np
@@ -67,30 +73,50 @@ def _timed(clock: Callable[[], float], fn: Callable[[], object]) -> float:
     return clock() - t
 
 
-def time_plans(kind: int, sections: int, tasks: int, clock: Callable[[], float]
-               ) -> dict[str, float]:
+def time_plans(kind: int, sections: int, tasks: int, clock: Callable[[], float],
+               block: int = BLOCK) -> dict[str, float]:
     """Median ms per plan (and per section, the GA alone) of each engine on ``clock``,
-    the engines interleaved task by task."""
+    the engines taking turns ``block`` tasks at a time (each runs warm, as in a lifetime;
+    a change of the machine's load falls on both)."""
     env = build_environment(kind)
     genv = GlobalEnvironment.uniform(env, sections)
     engines = {"plain": GeneticPlanner(compiled=False), "compiled": GeneticPlanner()}
     plans: dict[str, list[float]] = {name: [] for name in engines}
     alone: dict[str, list[float]] = {name: [] for name in engines}
-    for i, (start, goal, combination) in enumerate(_tasks(env.n_points, sections, tasks,
-                                                          kind * 10 + sections)):
-        weights = preset_weights(combination)
-        obj = MultiFitness(env, weights, env.points[goal[0]])
+    todo = _tasks(env.n_points, sections, tasks, kind * 10 + sections)
+    for first in range(0, tasks, block):
         for name, planner in engines.items():
-            plans[name].append(_timed(clock, lambda p=planner: plan_robot(
-                genv, p, start, goal, weights, seed=i)))
-            alone[name].append(_timed(clock, lambda p=planner: p.plan_section(
-                obj, start[0], goal[0], np.random.default_rng(i))))
+            for i in range(first, min(first + block, tasks)):
+                start, goal, combination = todo[i]
+                weights = preset_weights(combination)
+                plans[name].append(_timed(clock, lambda p=planner: plan_robot(
+                    genv, p, start, goal, weights, seed=i)))
+                obj = MultiFitness(env, weights, env.points[goal[0]])
+                alone[name].append(_timed(clock, lambda p=planner: p.plan_section(
+                    obj, start[0], goal[0], np.random.default_rng(i))))
     plain, compiled = (statistics.median(plans[n]) * 1e3 for n in engines)
     sp, sc = (statistics.median(alone[n]) * 1e3 for n in engines)
     return {"env": kind, "sections": sections, "points": env.n_points, "tasks": tasks,
             "plain_ms_per_plan": plain, "compiled_ms_per_plan": compiled,
             "speedup_plan": plain / compiled, "plain_ms_per_section": sp,
             "compiled_ms_per_section": sc, "speedup_section": sp / sc}
+
+
+def time_lifetimes(tasks: int) -> list[dict[str, float]]:
+    """A lifetime of ``tasks`` tasks per engine (Environment 2, 2 sections, combination 7,
+    no maintenance stop): wall seconds of the whole run and the planning share the
+    lifetime measures itself."""
+    from crplan.experiments.lifetime import Setting, simulate
+
+    weights = tuple(float(w) for w in preset_weights(7))
+    rows = []
+    for name, compiled in (("plain", False), ("compiled", True)):
+        t = time.perf_counter()
+        got = simulate(2, 2, Setting("ga", weights, params={"compiled": compiled}), tasks,
+                       segment_limit=None)
+        rows.append({"engine": name, "tasks": tasks, "wall_s": time.perf_counter() - t,
+                     "plan_ms_per_task": got["seconds_per_task"] * 1e3})
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                         help="cpu: the thread's CPU time (a shared machine's other "
                              "processes do not count); wall: perf_counter")
+    parser.add_argument("--lifetime-tasks", type=int, default=1000,
+                        help="tasks of the lifetime run per engine (0: none)")
     args = parser.parse_args(argv)
     if args.tasks < 1:
         parser.error(f"--tasks {args.tasks}: expected a whole number >= 1")
@@ -110,9 +138,10 @@ def main(argv: list[str] | None = None) -> int:
     clock = time.thread_time if args.clock == "cpu" else time.perf_counter
     rows = [time_plans(kind, sections, args.tasks, clock)
             for kind in (1, 2) for sections in (2, 4)]
+    lifetimes = time_lifetimes(args.lifetime_tasks) if args.lifetime_tasks > 0 else []
     if args.json:
-        print(json.dumps({"first_call_s": first, "clock": args.clock, "rows": rows},
-                         indent=1))
+        print(json.dumps({"first_call_s": first, "clock": args.clock, "rows": rows,
+                          "lifetimes": lifetimes}, indent=1))
         return 0
     print(f"compiled GA's first plan in a fresh process: {first:.2f} s wall (import + load)")
     print(f"medians of {args.tasks} tasks, {args.clock} time")
@@ -123,6 +152,9 @@ def main(argv: list[str] | None = None) -> int:
               f"{r['compiled_ms_per_plan']:>16.3f}  {r['speedup_plan']:>7.1f}x  "
               f"| {r['plain_ms_per_section']:>16.3f}  {r['compiled_ms_per_section']:>11.4f}  "
               f"{r['speedup_section']:>7.1f}x")
+    for r in lifetimes:
+        print(f"lifetime, Environment 2, 2 sections, {r['tasks']} tasks, {r['engine']}: "
+              f"{r['wall_s']:.2f} s wall, planning {r['plan_ms_per_task']:.3f} ms per task")
     return 0
 
 

@@ -174,7 +174,7 @@ PLANNER_PARAMETERS: dict[str, dict[str, Param]] = {
     "ga": {"population": Param("int", 2, 10_000), "generations": Param("int", 0, 10_000),
            "max_genes": Param("int", 1, 1000), "mutation_rate": _PROB,
            "crossover_rate": _PROB, "invalid_step_penalty": Param("float", 0.0, 1e12),
-           "repair_to_goal": Param("bool")},
+           "repair_to_goal": Param("bool"), "compiled": Param("bool")},
     "ga-waypoints": {"population": Param("int", 2, 1000), "generations": Param("int", 0, 1000),
                      "max_via": Param("int", 0, 50), "mutation_rate": _PROB,
                      "walk": Param("int", 1, 100_000), "slack": Param("float", 0.0, 10.0),

@@ -173,10 +173,10 @@ def test_bad_requests_are_refused():
         plan_whole_body(body, "ga", (0, 0), goal=(1, 0))
     with pytest.raises(ParameterError, match="exactly one"):
         plan_whole_body(body, "optimal", (0, 0))
-    big = Body(build_environment("cc", SectionParameters(steps_per_move=5)), 2,
-               Scene.from_dict({"obstacles": []}))
+    big = build_environment("cc", SectionParameters(steps_per_move=5))  # 141 x 141 stops
     with pytest.raises(ParameterError, match=str(MAX_STATES)):
-        check_product_size(big)
+        check_product_size(big.n_points, 2)
+    assert check_product_size(71 * 71, 2) == 71 ** 4
 
 
 def test_walled_in_goal_has_no_path():

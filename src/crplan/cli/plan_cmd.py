@@ -29,6 +29,10 @@ from crplan.cli.common import (
 from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
 
+#: Planners of the whole body in a scene (crplan.planners.whole_body.WHOLE_BODY_PLANNERS;
+#: kept here so that --help imports no planner).
+SCENE_PLANNERS = ("optimal", "astar")
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -36,8 +40,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Plan each section from its start to its goal (the paper's Algorithm 1) "
         "and add the sections' F. Without --db no wear history is used.")
     add_environment_args(p, sections=True)
-    p.add_argument("--start", type=int_list, help="start index coordinates, e.g. 50,47 "
-                   "(default: the robot's pose with --db, else straight up)")
+    st = p.add_mutually_exclusive_group()
+    st.add_argument("--start", type=int_list, help="start index coordinates, e.g. 50,47 "
+                    "(default: the robot's pose with --db, else straight up)")
+    st.add_argument("--start-steps", type=int_list, help="start as motor steps per section "
+                    "s1,s2,s1,s2,... (on the grid of --steps-per-move)")
+    p.add_argument("--scene", help="scene file (JSON, SPEC §10: spheres, boxes, cylinders, "
+                   "body_radius): plan the whole body around the obstacles in the robot's "
+                   "configuration space (sections compose by their frames; planners "
+                   f"{', '.join(SCENE_PLANNERS)}); the plan gains collision_free and "
+                   "clearance_mm")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--goal", type=int_list, help="goal index coordinates, e.g. 3,14")
     g.add_argument("--goal-point", type=point3, help="spatial goal X,Y,Z in mm")
@@ -111,6 +123,7 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
         finally:
             driver.close()
     data = {**result.as_dict(), "environment": genv.sections[0].kind,
+            "motor_steps": _motor_steps(genv, [s.path for s in result.sections]),
             "execution": outcome.as_dict()}
     if plot is not None:
         from crplan.plots.environment import plot_paths
@@ -124,9 +137,89 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
     return 1 if outcome.aborted else 0
 
 
+def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
+    """``--start-steps`` as index coordinates (``None`` without it)."""
+    from crplan.geometry.body import stops_of_steps
+
+    if args.start_steps is None:
+        return args.start
+    steps = args.start_steps
+    if len(steps) != 2 * args.sections:
+        raise ParameterError(f"--start-steps {','.join(map(str, steps))}: expected "
+                             f"{2 * args.sections} numbers, s1,s2 for each of "
+                             f"{args.sections} sections")
+    half = env.section.motor_range // 2
+    if any(abs(v) > half for v in steps):
+        raise ParameterError(f"--start-steps {','.join(map(str, steps))}: expected motor "
+                             f"steps within +-{half}")
+    return [int(i) for i in stops_of_steps(env, [steps[k:k + 2]
+                                                 for k in range(0, len(steps), 2)])]
+
+
+def _motor_steps(genv: Any, paths: list[list[int]]) -> list[list[list[int]]]:
+    """Each step's ``[s1, s2]`` per section for paths planned section by section: step k
+    has every section at its path's k-th point (its last once it has arrived)."""
+    from crplan.geometry.body import path_motor_steps
+
+    per = [path_motor_steps(env, p) for env, p in zip(genv.sections, paths)]
+    steps = max(len(p) for p in per)
+    return [[p[min(k, len(p) - 1)] for p in per] for k in range(steps)]
+
+
+def cmd_plan_scene(args: argparse.Namespace) -> int:
+    """``--scene``: the whole body planned around the obstacles in the product space."""
+    from crplan.geometry.body import Body
+    from crplan.geometry.scene import Scene
+    from crplan.planners.whole_body import check_product_size, plan_whole_body
+
+    for flag, given in (("--db", args.db), ("--robot", args.robot), ("--execute", args.execute),
+                        ("--port", args.port), ("--plot", args.plot), ("--param", args.param)):
+        if given:
+            raise ParameterError(f"{flag} does not go with --scene (whole-body plans on a bare "
+                                 f"environment; draw them with 'crplan view --scene')")
+    if args.planner not in SCENE_PLANNERS:
+        raise ParameterError(f"planner {args.planner!r} with --scene: expected one of "
+                             f"{', '.join(SCENE_PLANNERS)}")
+    spec = environment_spec(args)
+    spec.check()
+    scene = Scene.load(args.scene)
+    weights = weights_from(args, args.criteria)
+    env = spec.local()
+    check_product_size(env.n_points, spec.sections)
+    start = _start_of_steps(args, env)
+    if start is None:
+        start = [env.straight_up] * spec.sections
+    body = Body(env, spec.sections, scene)
+    result = plan_whole_body(body, args.planner, start, goal=args.goal,
+                             goal_point=args.goal_point, weights=weights,
+                             criteria=args.criteria, candidates=args.candidates)
+    data = {**result.as_dict(), "environment": env.kind, "scene": args.scene,
+            "section_paths": [[st[k] for st in result.states] for k in range(spec.sections)]}
+    crit = ", ".join(f"{n} {v:.2f}" for n, v in result.criteria.items())
+    lines = [f"{result.planner} (whole body, {spec.sections} sections in {args.scene}): "
+             f"F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms, {result.expansions} "
+             f"expansions), {len(result.states) - 1} moves",
+             f"  {crit}",
+             f"  collision-free {'yes' if result.collision_free else 'NO'}, clearance "
+             f"{result.clearance_mm:.2f} mm (every motor step; body radius "
+             f"{scene.body_radius:g} mm)"]
+    for k, (st, ms) in enumerate(zip(result.states, result.motor_steps)):
+        lines.append(f"  {k:3d}: {' '.join(f'{i:6d}' for i in st)}   motor steps "
+                     + " ".join(f"[{int(a)},{int(b)}]" for a, b in ms))
+    emit(data, args.json, lines)
+    return 0
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     from crplan.app.session import PlanQuery, Session
 
+    if args.scene is not None:
+        return cmd_plan_scene(args)
+    if args.start_steps is not None:
+        if args.db:
+            raise ParameterError("--start-steps does not go with --db (plans start at the "
+                                 "robot's pose)")
+        args.start = _start_of_steps(args, environment_spec(args).local())
     if (args.db or args.robot or args.execute) and not (args.db and args.robot):
         raise ParameterError("--db and --robot go together (and --execute needs both)")
     if args.port and not args.execute:
@@ -149,6 +242,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     genv = session.environment
     data = result.as_dict()
     data["environment"] = genv.sections[0].kind
+    data["motor_steps"] = _motor_steps(genv, [s.path for s in result.sections])
     if report is not None:
         data["reach"] = report["reach"]
         data["goal_outside_workspace"] = report["outside_workspace"]

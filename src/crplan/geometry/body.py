@@ -120,29 +120,8 @@ class Body:
 
     def indices_of_steps(self, steps: Any) -> np.ndarray:
         """The stops (one index per section) at motor positions ``steps`` (S, 2), which
-        must be on the workspace's grid; a :class:`ParameterError` names the first that
-        is not. Where a workspace reaches different points at the same motor positions
-        by different motor orders (Environment 1's two families), the first table's
-        point is taken: give such configurations as indices."""
-        s = self._check_steps(steps)
-        out = np.empty(self.n_sections, dtype=np.int64)
-        tables = self.env.motor_position_tables()
-        for k in range(self.n_sections):
-            hit = -1
-            for table in tables:
-                found = np.flatnonzero((table == s[k]).all(axis=1))
-                if found.size:
-                    hit = int(found[0])
-                    break
-            if hit < 0:
-                m = self.env.section.steps_per_move
-                raise ParameterError(
-                    f"section {k + 1} motor steps {[float(v) for v in s[k]]}: not a stop of "
-                    f"Environment {self.env.kind} at steps_per_move {m} (accepted: multiples "
-                    f"of {m} within +-{self.env.section.motor_range // 2} that the workspace "
-                    f"reaches)")
-            out[k] = hit
-        return out
+        must be on the workspace's grid (:func:`stops_of_steps`)."""
+        return stops_of_steps(self.env, self._check_steps(steps))
 
     def _check_steps(self, steps: Any) -> np.ndarray:
         s = np.asarray(steps, dtype=float)
@@ -228,6 +207,51 @@ class Body:
                                  f"{self.n_sections} indices, one per section")
         return np.array([self.env.check_index(v, f"section {k + 1} index")
                          for k, v in enumerate(indices)], dtype=np.int64)
+
+
+def stops_of_steps(env: Environment, steps: Any) -> np.ndarray:
+    """The stops of ``env`` at motor positions ``steps`` (S, 2), one per section, which
+    must be on the workspace's grid; a :class:`ParameterError` names the first that is
+    not. Where a workspace reaches different points at the same motor positions by
+    different motor orders (Environment 1's two families), the first table's point is
+    taken: give such configurations as indices."""
+    s = np.asarray(steps, dtype=float).reshape(-1, 2)
+    out = np.empty(len(s), dtype=np.int64)
+    tables = env.motor_position_tables()
+    for k in range(len(s)):
+        hit = -1
+        for table in tables:
+            found = np.flatnonzero((table == s[k]).all(axis=1))
+            if found.size:
+                hit = int(found[0])
+                break
+        if hit < 0:
+            m = env.section.steps_per_move
+            raise ParameterError(
+                f"section {k + 1} motor steps {[float(v) for v in s[k]]}: not a stop of "
+                f"Environment {env.kind} at steps_per_move {m} (accepted: multiples of {m} "
+                f"within +-{env.section.motor_range // 2} that the workspace reaches)")
+        out[k] = hit
+    return out
+
+
+def path_motor_steps(env: Environment, path: Any) -> list[list[int]]:
+    """Motor positions (steps) ``[s1, s2]`` at each point of a section's ``path``: where
+    a point has several (Environment 1's two families), the one nearest (fewest steps)
+    to the previous point's, so that each move turns one motor."""
+    tables = env.motor_position_tables()
+    out: list[list[int]] = []
+    prev: np.ndarray | None = None
+    for i in path:
+        cands = [t[int(i)] for t in tables if (t[int(i)] != NO_POSITION).all()]
+        if not cands:
+            out.append([])
+            continue
+        pick = cands[0] if prev is None else min(
+            cands, key=lambda c: int(np.abs(c.astype(np.int64) - prev).sum()))
+        prev = pick.astype(np.int64)
+        out.append([int(v) for v in pick])
+    return out
 
 
 def _stop_steps(env: Environment) -> np.ndarray:
@@ -485,5 +509,5 @@ def _replace(indices: np.ndarray, k: int, value: int) -> np.ndarray:
 
 
 __all__ = ["ARC", "ROD", "SAMPLE_SPACING_MM", "Body", "arc_pose", "chain_clearance", "chain_points",
-           "move_clearance", "move_free", "rod_pose",
-           "stop_clearances"]
+           "move_clearance", "move_free", "path_motor_steps",
+           "rod_pose", "stop_clearances", "stops_of_steps"]

@@ -111,13 +111,13 @@ class WholeBodyResult:
         }
 
 
-def check_product_size(body: Body) -> int:
-    """The number of product states, or a :class:`ParameterError` above
-    :data:`MAX_STATES`."""
-    n = body.env.n_points ** body.n_sections
+def check_product_size(n_points: int, n_sections: int) -> int:
+    """The number of product states of ``n_sections`` sections of ``n_points`` stops, or
+    a :class:`ParameterError` above :data:`MAX_STATES` (checked before a body is built)."""
+    n = n_points ** n_sections
     if n > MAX_STATES:
         raise ParameterError(
-            f"{body.n_sections} sections of {body.env.n_points} points: {n} configurations; "
+            f"{n_sections} sections of {n_points} points: {n} configurations; "
             f"whole-body planning accepts at most {MAX_STATES} (e.g. 2 sections at "
             f"steps_per_move >= 10 on --env cc)")
     return n
@@ -139,7 +139,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     if planner not in WHOLE_BODY_PLANNERS:
         raise ParameterError(f"planner {planner!r} with a scene: expected one of "
                              f"{', '.join(WHOLE_BODY_PLANNERS)}")
-    check_product_size(body)
+    check_product_size(body.env.n_points, body.n_sections)
     problem = _Problem.make(body, criteria, weights, wear)
     start_idx = problem.check_free(start, "start")
     if (goal is None) == (goal_point is None):
@@ -251,7 +251,7 @@ class _Problem:
         c = self.body.clearance_of_indices(idx)
         if c < 0:
             raise ParameterError(f"{what} {idx.tolist()} collides: clearance {c:.2f} mm "
-                                 f"(the body comes within {-c:.2f} mm of an obstacle)")
+                                 f"(the body overlaps an obstacle by {-c:.2f} mm)")
         return idx
 
     def tip(self, idx: Sequence[int]) -> np.ndarray:

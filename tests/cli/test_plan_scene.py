@@ -1,0 +1,119 @@
+"""crplan plan --scene / --start-steps and motor_steps in every plan's JSON."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from crplan.cli.main import main
+from crplan.geometry.body import Body
+from crplan.geometry.environments import build_environment
+from crplan.geometry.scene import Scene
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+
+
+def run(capsys, *argv):
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def plan_json(capsys, *argv):
+    code, out, err = run(capsys, "plan", *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def test_scene_plan_is_collision_free_and_reports_motor_steps(capsys):
+    d = plan_json(capsys, "--env", "cc", "--sections", "2", "--scene",
+                  str(SCENES / "sphere.json"), "--start-steps", "0,0,0,0",
+                  "--goal-point", "150,0,150", "--planner", "optimal",
+                  "--weights", "1,0.01,0.01,10")
+    assert d["collision_free"] is True and d["clearance_mm"] >= 0
+    env = build_environment("cc")
+    body = Body(env, 2, Scene.load(SCENES / "sphere.json"))
+    # every state's motor steps are its stops' and the clearance is the body's
+    for state, steps in zip(d["states"], d["motor_steps"]):
+        assert steps == body.stop_steps[state].tolist()
+    assert d["clearance_mm"] == pytest.approx(min(d["step_clearance_mm"]))
+    assert min(body.clearance_of_indices(s) for s in d["states"]) >= d["clearance_mm"] - 1e-9
+    assert d["states"][0] == [env.straight_up, env.straight_up]
+
+
+def test_start_steps_and_start_indices_agree(capsys):
+    env = build_environment("cc")
+    a = plan_json(capsys, "--env", "cc", "--scene", str(SCENES / "open.json"),
+                  "--start-steps", "70,0,0,-70", "--goal", "60,60", "--planner", "astar")
+    start = a["states"][0]
+    b = plan_json(capsys, "--env", "cc", "--scene", str(SCENES / "open.json"),
+                  "--start", f"{start[0]},{start[1]}", "--goal", "60,60", "--planner", "astar")
+    assert a["fitness"] == b["fitness"] and a["states"] == b["states"]
+    assert env.grid_coordinates[start].tolist() == [[1, 0], [0, -1]]
+
+
+@pytest.mark.parametrize("env", ["1", "2", "cc"])
+def test_motor_steps_in_every_plan_without_a_scene(capsys, env):
+    e = build_environment(env if env == "cc" else int(env))
+    d = plan_json(capsys, "--env", env, "--sections", "2", "--goal-point", "100,50,150",
+                  "--planner", "optimal")
+    paths = [s["path"] for s in d["sections"]]
+    assert len(d["motor_steps"]) == max(len(p) for p in paths)
+    tables = e.motor_position_tables()
+    for k, step in enumerate(d["motor_steps"]):
+        for j, pair in enumerate(step):
+            point = paths[j][min(k, len(paths[j]) - 1)]
+            assert any(t[point].tolist() == pair for t in tables)
+    # each move of a section turns one motor
+    for j in range(2):
+        seq = [step[j] for step in d["motor_steps"]]
+        for a, b in zip(seq[:-1], seq[1:]):
+            assert sum(x != y for x, y in zip(a, b)) <= 1
+
+
+def test_plain_text_output(capsys):
+    code, out, _ = run(capsys, "plan", "--env", "cc", "--scene", str(SCENES / "open.json"),
+                       "--goal", "61,60", "--planner", "optimal")
+    assert code == 0 and "collision-free yes" in out and "motor steps" in out
+
+
+@pytest.mark.parametrize("content, names", [
+    ("{obstacles", "not JSON"),
+    ('{"obstacles": [{"type": "box", "min": [0, 0, 0], "max": [1, -1, 1]}]}', "on y"),
+    ('{"obstacles": [], "body_radius": -3}', "-3"),
+    ('{"obstacles": [{"type": "cylinder", "base": [0, 0, 0], "axis": [0, 0, 0], '
+     '"radius": 1, "height": 1}]}', "[0, 0, 0]"),
+    ('{"obstacles": [], "extra": 1}', "'extra'"),
+])
+def test_bad_scene_files_exit_2_with_one_line(capsys, tmp_path, content, names):
+    f = tmp_path / "scene.json"
+    f.write_text(content)
+    code, out, err = run(capsys, "plan", "--env", "cc", "--scene", str(f), "--goal", "61,60")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and names in err
+
+
+@pytest.mark.parametrize("argv, names", [
+    (["--planner", "ga"], "expected one of optimal, astar"),
+    (["--start-steps", "35,0,0,0"], "not a stop"),
+    (["--start-steps", "0,0"], "expected 4 numbers"),
+    (["--start-steps", "700,0,0,0"], "+-350"),
+    (["--steps-per-move", "5"], "at most 26000000"),
+    (["--start", "60,60", "--goal", "5,60", "--db", "x.db"], "--db"),
+])
+def test_bad_requests_exit_2(capsys, argv, names):
+    base = ["plan", "--env", "cc", "--scene", str(SCENES / "sphere.json")]
+    if "--goal" not in argv:
+        argv = argv + ["--goal", "61,60"]
+    code, _, err = run(capsys, *base, *argv)
+    assert code == 2 and names in err and err.count("\n") == 1
+
+
+def test_a_start_inside_an_obstacle_is_refused(capsys, tmp_path):
+    f = tmp_path / "s.json"
+    f.write_text('{"obstacles": [{"type": "sphere", "center": [0, 0, 200], "radius": 20}]}')
+    code, _, err = run(capsys, "plan", "--env", "cc", "--scene", str(f), "--goal", "0,0")
+    assert code == 2 and "collides" in err

@@ -9,9 +9,10 @@ LocalCluster of 1 worker, one of 2 workers. Equal results are checked.
 The cells' length is calibrated first (``--cell-seconds``, GA lifetimes in Environment
 2, 2 sections, every task run), so that the cluster's start-up is amortised whatever the
 GA's speed; ``--tasks`` fixes it instead. Prints one JSON line per mode (wall seconds
-of the whole process; ``startup_seconds``: the loop's imports, or the cluster started
-and crplan imported on its workers; ``cells_seconds``: the rest but the process's own
-start), then a summary and one verdict line per target:
+of the whole process; ``startup_seconds``: imports and the compiled kernels loaded, in
+the loop's process or on each worker of the started cluster (``runner.worker_ready``);
+``cells_seconds``: the rest but the process's own start), then a summary and one verdict
+line per target:
 
 - 2 workers at least 1.7x faster than 1 worker (wall);
 - 1 worker within 10 % of the plain loop (wall).

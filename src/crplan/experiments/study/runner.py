@@ -149,12 +149,14 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
 
 
 def worker_ready() -> str:
-    """Run on each worker before any cell: imports what a cell needs (so that its time
-    counts as start-up, not as the first cell's) and returns the worker's crplan
-    version."""
-    import crplan.experiments.lifetime  # noqa: F401
-    import crplan.planners  # noqa: F401
+    """Run on each worker before any cell: imports what a cell needs and loads the
+    compiled kernels (two tasks of each lifetime planner in Environment 2: their first
+    call loads numba's cache, about a second), so that this counts as start-up, not as
+    the first cell's time; returns the worker's crplan version."""
+    from crplan.experiments.lifetime import Setting, simulate
 
+    for planner in ("ga", "astar", "wear-spreading"):
+        simulate(2, 1, Setting(planner, (1.0, 0.0, 0.0, 0.0)), 2)
     return _version()
 
 

@@ -187,8 +187,8 @@ class GeneticPlanner(Planner):
         """The same search in :func:`crplan.planners.ga_kernels.plan_section`."""
         from crplan.planners import ga_kernels  # numba: imported when first used
 
-        costs = ga_kernels.Costs(np.ascontiguousarray(objective.edge_weight, dtype=float),
-                                 np.ascontiguousarray(objective.terminal_all(), dtype=float),
+        costs = ga_kernels.Costs(_kernel_array(objective.edge_weight, np.float64),
+                                 _kernel_array(objective.terminal_all(), np.float64),
                                  float(self.invalid_step_penalty))
         settings = ga_kernels.Settings(self.population, self.generations, self.max_genes,
                                        float(self.mutation_rate), float(self.crossover_rate))
@@ -238,10 +238,16 @@ def _kernel_graph(env: Environment) -> Any:
         indptr, nbr, eid = env.adjacency
         degree = np.diff(indptr)
         got = _GRAPHS[env] = ga_kernels.Graph(
-            np.ascontiguousarray(indptr, dtype=np.int64), np.ascontiguousarray(nbr),
-            np.ascontiguousarray(eid, dtype=np.int64), degree > 1,
+            _kernel_array(indptr, np.int64), _kernel_array(nbr, np.int32),
+            _kernel_array(eid, np.int64), degree > 1,
             int(degree.max()) if degree.size else 0)
     return got
+
+
+def _kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
+    """``values`` as the kernel's one array type: contiguous, writable (a read-only
+    array, such as a workspace's own, is another numba type: one more compilation)."""
+    return np.require(values, dtype=dtype, requirements=("C", "W"))
 
 
 def _best_valid(

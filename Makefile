@@ -46,7 +46,7 @@ bench-hardware: $(STAMP) firmware
 
 bench: $(STAMP) firmware-for-tests
 	$(BIN)/python benchmarks/run.py
-	$(BIN)/python benchmarks/ga_speed.py
+	$(BIN)/python benchmarks/ga_speed.py --out results/bench/ga_speed.json
 	$(BIN)/python -m crplan.hardware.bench || echo "hardware benchmarks skipped: the firmware did not build here"
 	$(BIN)/python studies/bench_scaling.py --out results/bench/study_scaling
 

@@ -9,7 +9,7 @@ By default on the thread's CPU time: on a shared machine a process descheduled f
 time slice (about 4 ms) would add it to some sub-millisecond plans and not to others.
 
     .venv/bin/python benchmarks/ga_speed.py [--tasks 200] [--clock cpu|wall]
-                                            [--lifetime-tasks 1000] [--json]
+                                            [--lifetime-tasks 1000] [--out F.json] [--json]
 
 and a lifetime (``experiments.lifetime.simulate``) per engine, wall time.
 
@@ -26,6 +26,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -128,9 +129,12 @@ def main(argv: list[str] | None = None) -> int:
                              "processes do not count); wall: perf_counter")
     parser.add_argument("--lifetime-tasks", type=int, default=1000,
                         help="tasks of the lifetime run per engine (0: none)")
+    parser.add_argument("--out", type=Path, help="also write the results as JSON here")
     args = parser.parse_args(argv)
     if args.tasks < 1:
         parser.error(f"--tasks {args.tasks}: expected a whole number >= 1")
+    if args.lifetime_tasks < 0:
+        parser.error(f"--lifetime-tasks {args.lifetime_tasks}: expected a whole number >= 0")
     first = first_call_seconds()
     env = build_environment(2)  # warm: the kernel loaded and run once here
     GeneticPlanner().plan_section(MultiFitness(env, [1, 1, 1, 1], env.points[3]), 30, 3,
@@ -139,9 +143,13 @@ def main(argv: list[str] | None = None) -> int:
     rows = [time_plans(kind, sections, args.tasks, clock)
             for kind in (1, 2) for sections in (2, 4)]
     lifetimes = time_lifetimes(args.lifetime_tasks) if args.lifetime_tasks > 0 else []
+    result = json.dumps({"first_call_s": first, "clock": args.clock, "rows": rows,
+                         "lifetimes": lifetimes}, indent=1)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(result + "\n")
     if args.json:
-        print(json.dumps({"first_call_s": first, "clock": args.clock, "rows": rows,
-                          "lifetimes": lifetimes}, indent=1))
+        print(result)
         return 0
     print(f"compiled GA's first plan in a fresh process: {first:.2f} s wall (import + load)")
     print(f"medians of {args.tasks} tasks, {args.clock} time")

@@ -11,8 +11,9 @@ Two engines run this one algorithm: the compiled kernel of :mod:`crplan.planners
 (``compiled=True``, the default) and the plain Python below (``compiled=False``, the
 reference the kernel is tested against). They take the same draws from the generator;
 F is summed from the objective's edge weights in the kernel and criterion by criterion
-in the plain GA, so where two chromosomes' F differ by a rounding they may go different
-ways (docs/decisions.md, "The GA compiled").
+in the plain GA, so where two chromosomes tie exactly in one engine, a rounding may part
+them in the other, and the engines return different paths of equal F (docs/decisions.md,
+"The GA compiled").
 """
 
 from __future__ import annotations

@@ -35,7 +35,7 @@ from crplan.errors import ParameterError
 # The suites import the planners when they run: ``crplan bench`` is registered with the
 # CLI's parser, which is built for every command and must stay cheap to import.
 
-SUITES = ("paper", "hardware", "resolution", "startup")
+SUITES = ("paper", "hardware", "resolution", "startup", "whole-body")
 PAPER_START = (50, 47, 30, 30)
 PAPER_GOAL = (3, 14, 60, 29)
 
@@ -442,6 +442,10 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
                                      RESOLUTION_POINTS_PER_ARC)
         elif s == "startup":
             rows += suite_startup(runs=7 if quick else 15)
+        elif s == "whole-body":
+            from crplan.experiments.whole_body_bench import suite_whole_body
+
+            rows += suite_whole_body(runs={70: 3, 10: 1} if quick else {70: 15, 10: 3})
     return rows
 
 

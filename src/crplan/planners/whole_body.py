@@ -63,6 +63,8 @@ from crplan.geometry.body import Body, chain_clearance, compose, move_clearance,
 MAX_STATES = 26_000_000
 #: Planners of the configuration space.
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
+#: Bits of a state's flags in the search: closed, clearance known.
+CLOSED, KNOWN = np.uint8(1), np.uint8(2)
 #: Default cap on expansions (every state of the largest product space, once).
 DEFAULT_MAX_EXPANSIONS = MAX_STATES
 
@@ -299,7 +301,7 @@ class _Problem:
         model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds)
         total = n ** s
         parent = np.empty(total, dtype=np.int32 if total < 2 ** 31 else np.int64)
-        scratch = (np.full(total, np.inf), parent, np.full(total, np.nan, dtype=np.float32),
+        scratch = (np.full(total, np.inf), parent, np.empty(total, dtype=np.float32),
                    np.zeros(total, dtype=np.uint8))
         end, expansions = _search(space, costs, heuristic, model, scratch,
                                   self.encode(start), DEFAULT_MAX_EXPANSIONS)
@@ -377,14 +379,17 @@ def _state_clearance(idx: np.ndarray, model: Any) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _cached_clearance(state: int, idx: np.ndarray, model: Any, clear: np.ndarray) -> float:
-    c = clear[state]
-    if np.isnan(c):
-        exact = _state_clearance(idx, model)
-        c = np.float32(exact)
-        if c > exact:  # stored rounded down: never more clearance than there is
-            c = np.nextafter(c, np.float32(-np.inf))
-        clear[state] = c
+def _cached_clearance(state: int, idx: np.ndarray, model: Any, clear: np.ndarray,
+                      flags: np.ndarray) -> float:
+    """A state's clearance, computed once (``flags`` bit 2: known)."""
+    if flags[state] & KNOWN:
+        return clear[state]
+    exact = _state_clearance(idx, model)
+    c = np.float32(exact)
+    if c > exact:  # stored rounded down: never more clearance than there is
+        c = np.nextafter(c, np.float32(-np.inf))
+    clear[state] = c
+    flags[state] |= KNOWN
     return c
 
 
@@ -417,7 +422,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     edge_other, w_dist, w_acc, target, goal_state, exact = costs
     hops, cmin, scale = heuristic
     poses, params, scene, low, bounds = model
-    g, parent, clear, closed = scratch
+    g, parent, clear, flags = scratch
     tips, rotations = poses[1], poses[2]
     powers = np.empty(n_sec, dtype=np.int64)
     p = 1
@@ -428,7 +433,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     for k in range(n_sec):
         idx[k] = start // powers[k] % n_pts
     g[start] = 0.0
-    _cached_clearance(start, idx, model, clear)
+    _cached_clearance(start, idx, model, clear, flags)
     tip0 = _world_tip(idx, tips, rotations)
     best_end, best_f = -1, np.inf
     if goal_state < 0:
@@ -441,13 +446,13 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     expansions = 0
     while len(heap) > 0:
         f, _, _, s, gs = heapq.heappop(heap)
-        if gs > g[s] or (closed[s] and not exact):
+        if gs > g[s] or (flags[s] & CLOSED and not exact):
             continue
         if goal_state < 0 and f >= best_f:
             break
         if s == goal_state:
             return s, expansions
-        closed[s] = 1
+        flags[s] |= CLOSED
         expansions += 1
         if expansions > limit:
             break
@@ -460,28 +465,29 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
             for q in range(indptr[a], indptr[a + 1]):
                 b = nbr[q]
                 t = s + (b - a) * powers[k]
-                if closed[t] and not exact:
+                if flags[t] & CLOSED and not exact:
                     continue
                 idx[k] = b
-                ct = _cached_clearance(t, idx, model, clear)
-                if ct < 0.0:
-                    idx[k] = a
-                    continue
                 tip_t = _world_tip(idx, tips, rotations)
                 ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
                 if ng < g[t]:
-                    idx[k] = a
-                    free = _move_free(idx, k, b, (float(cs), float(ct)), model)
-                    idx[k] = b
+                    # collision checks only where the move would improve the state
+                    ct = _cached_clearance(t, idx, model, clear, flags)
+                    free = ct >= 0.0
+                    if free:
+                        idx[k] = a
+                        free = _move_free(idx, k, b, (float(cs), float(ct)), model)
+                        idx[k] = b
                     if free:
                         g[t] = ng
                         parent[t] = s
-                        closed[t] = 0
+                        flags[t] &= KNOWN
                         h = scale * _distance(tip_t, target)
                         for j in range(n_sec):
                             h += hops[j, idx[j]] * cmin[j]
-                        # ties: the deeper state first for the exact search (fewer expansions on
-                        # the grid's plateaus of equal F), first-in first-out for the paper's
+                        # ties: the deeper state first for the exact search (fewer
+                        # expansions on the grid's plateaus of equal F), first-in
+                        # first-out for the paper's
                         heapq.heappush(heap, (ng + h, -ng if exact else 0.0, counter, t, ng))
                         counter += 1
                         if goal_state < 0:

@@ -175,6 +175,37 @@ def test_the_engines_agree_whatever_the_parameters(env1, env2, data, which, worn
 
 
 # ---------------------------------------------------------------- the compiled engine
+@pytest.mark.parametrize("bit_generator", [np.random.PCG64, np.random.PCG64DXSM,
+                                           np.random.MT19937, np.random.Philox,
+                                           np.random.SFC64])
+def test_every_bit_generator_gives_the_plain_engines_draws(env1, bit_generator):
+    """The kernel reaches the generator through its bit generator's C struct
+    (``ga_kernels.generator_handle``): any of NumPy's bit generators works."""
+    obj = MultiFitness(env1, preset_weights(7), env1.points[3])
+    for seed in range(5):
+        a = np.random.Generator(bit_generator(seed))
+        b = np.random.Generator(bit_generator(seed))
+        x = GeneticPlanner(compiled=False).plan_section(obj, 50, 3, a)
+        y = GeneticPlanner().plan_section(obj, 50, 3, b)
+        assert (x.path, x.evaluations, a.random()) == (y.path, y.evaluations, b.random())
+
+
+def test_the_kernel_takes_the_generator_itself_as_well(env2):
+    """The fallback for a bit generator whose struct does not look as expected."""
+    from crplan.planners import ga_kernels
+    from crplan.planners.ga import _kernel_graph
+
+    obj = MultiFitness(env2, preset_weights(7), env2.points[55])
+    costs = ga_kernels.Costs(obj.edge_weight, obj.terminal_all(), 1e4)
+    settings = ga_kernels.Settings(50, 3, 13, 0.1, 1.0)
+    a, b = np.random.default_rng(3), np.random.default_rng(3)
+    handle = ga_kernels.generator_handle(a)
+    assert isinstance(handle, int)
+    x = ga_kernels.plan_section(_kernel_graph(env2), costs, settings, 5, 55, handle)
+    y = ga_kernels.plan_section(_kernel_graph(env2), costs, settings, 5, 55, b)
+    assert (x[0].tolist(), x[1], a.random()) == (y[0].tolist(), y[1], b.random())
+
+
 def test_a_fixed_seed_gives_a_fixed_result_and_seeds_differ(env1):
     obj = MultiFitness(env1, preset_weights(7), env1.points[3])
     ga = GeneticPlanner()

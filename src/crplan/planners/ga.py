@@ -194,7 +194,8 @@ class GeneticPlanner(Planner):
         settings = ga_kernels.Settings(self.population, self.generations, self.max_genes,
                                        float(self.mutation_rate), float(self.crossover_rate))
         genes, evaluations = ga_kernels.plan_section(
-            _kernel_graph(objective.env), costs, settings, int(start), int(goal), rng)
+            _kernel_graph(objective.env), costs, settings, int(start), int(goal),
+            ga_kernels.generator_handle(rng))
         assert genes.size  # the initial random walks are valid
         return genes.tolist(), int(evaluations)
 

@@ -19,10 +19,14 @@ and mutation keep lengths, so no chromosome outgrows its row.
 
 from __future__ import annotations
 
+import ctypes
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic, overload
 
 from crplan.planners.operators import FITNESS_FLOOR
 
@@ -72,6 +76,78 @@ class _Store(NamedTuple):
     invalid: np.ndarray
     table: np.ndarray
     stored: np.ndarray  # one element: how many are stored
+
+
+# ------------------------------------------------------------------ the generator
+# Passing a ``numpy.random.Generator`` into numba costs about 20 us a call (numba reads its
+# bit generator's ``ctypes`` interface in Python). The kernel takes instead the address
+# of the bit generator's C struct (NumPy's public ``bitgen_t``: state, next_uint64,
+# next_uint32, next_double, next_raw), from its capsule, and rebuilds numba's own
+# Generator from it: the same state, functions and methods, so the very same draws
+# (1.9 us a call). The layout is checked once per bit generator type against the ctypes
+# interface; a type that does not match is passed as a Generator.
+_GENERATOR = types.NumPyRandomGeneratorType("NumPyRandomGeneratorType")
+_BIT_GENERATOR = types.NumPyRandomBitGeneratorType("bit_generator")
+_capsule_pointer = ctypes.pythonapi.PyCapsule_GetPointer
+_capsule_pointer.restype = ctypes.c_void_p
+_capsule_pointer.argtypes = [ctypes.py_object, ctypes.c_char_p]
+_CHECKED: dict[type, bool] = {}
+
+
+def generator_handle(rng: np.random.Generator) -> int | np.random.Generator:
+    """What :func:`plan_section` takes for ``rng``: the address of its ``bitgen_t``, or
+    ``rng`` itself if its layout is not the one expected. ``rng`` must stay alive (and
+    unused elsewhere) while the kernel runs."""
+    bit = rng.bit_generator
+    try:
+        address = _capsule_pointer(bit.capsule, b"BitGenerator")
+    except (AttributeError, ValueError):
+        return rng
+    if type(bit) not in _CHECKED:
+        view = bit.ctypes
+        expected = [view.state_address] + [
+            ctypes.cast(getattr(view, name), ctypes.c_void_p).value
+            for name in ("next_uint64", "next_uint32", "next_double")]
+        _CHECKED[type(bit)] = list((ctypes.c_void_p * 4).from_address(address)) == expected
+    return address if _CHECKED[type(bit)] else rng
+
+
+@intrinsic
+def _generator_at(typingctx, address):  # type: ignore[no-untyped-def]
+    """numba's Generator on the ``bitgen_t`` at ``address``."""
+    sig = _GENERATOR(types.uintp)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        word = context.get_value_type(types.uintp)
+        base = builder.inttoptr(args[0], word.as_pointer())
+
+        def field(k: int) -> ir.Value:
+            return builder.load(builder.gep(base, [ir.Constant(ir.IntType(32), k)]))
+
+        bit = cgutils.create_struct_proxy(_BIT_GENERATOR)(context, builder)  # zeroed
+        bit.state_address = bit.state = field(0)
+        bit.fnptr_next_uint64 = field(1)
+        bit.fnptr_next_uint32 = field(2)
+        bit.fnptr_next_double = field(3)
+        bit.bit_generator = args[0]
+        generator = cgutils.create_struct_proxy(signature.return_type)(context, builder)
+        generator.bit_generator = bit._getvalue()  # no parent object, no meminfo
+        return generator._getvalue()
+
+    return sig, codegen
+
+
+def _as_generator(rng):  # type: ignore[no-untyped-def]
+    """A Generator from what :func:`generator_handle` gave (compiled code only)."""
+
+
+@overload(_as_generator)
+def _as_generator_impl(rng):  # type: ignore[no-untyped-def]
+    if isinstance(rng, types.Integer):
+        return lambda rng: _generator_at(types.uintp(rng))
+    if isinstance(rng, types.NumPyRandomGeneratorType):
+        return lambda rng: rng
+    return None
 
 
 # ------------------------------------------------------------------ random walks
@@ -342,9 +418,11 @@ def _offspring(pop: np.ndarray, length: np.ndarray, picks: np.ndarray, settings:
 
 @njit(cache=True)
 def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goal: int,
-                 rng: np.random.Generator) -> tuple[np.ndarray, int]:
+                 generator: int | np.random.Generator) -> tuple[np.ndarray, int]:
     """The GA on one section: ``(best valid chromosome, unique chromosomes evaluated)``;
-    an empty chromosome if none is valid (the plain GA's ``assert``)."""
+    an empty chromosome if none is valid (the plain GA's ``assert``). ``generator``: what
+    :func:`generator_handle` gives for the plan's generator."""
+    rng = _as_generator(generator)
     p, g = settings.population, settings.max_genes
     draws = rng.random((p, g))
     good = np.empty(max(graph.max_degree, 1), dtype=np.int64)

@@ -127,9 +127,11 @@ def compiled(env1, env2):
 # ---------------------------------------------------------------- the engines agree
 def test_the_engines_take_the_same_draws_and_return_paths_of_the_same_f(plain, compiled):
     assert seed_by_seed_mismatches(plain, compiled) == []
-    same = sum(x.path == y.path for t in plain for x, y in zip(plain[t], compiled[t]))
-    total = len(TASKS) * len(SEEDS)
-    assert same >= 0.99 * total  # the others: exact ties in F broken the other way
+    # ties in F (equal up to rounding: the engines add costs in other orders) are broken
+    # alike, the first in population order (TIE_TOLERANCE), so the paths are the same too
+    differ = [(t, seed) for t in plain
+              for seed, (x, y) in enumerate(zip(plain[t], compiled[t])) if x.path != y.path]
+    assert differ == []
 
 
 def test_the_engines_results_follow_the_same_distribution(plain, compiled):

@@ -34,6 +34,7 @@ from crplan.planners.operators import (
     RandomPoint,
     RouletteSelection,
     SinglePointCrossover,
+    TIE_TOLERANCE,
     mate,
 )
 
@@ -258,4 +259,8 @@ def _best_valid(
     valid = [c for c in pop if cache[c][1] == 0]
     if not valid:
         return None
-    return min(valid, key=lambda c: cache[c][0])  # first of equals: deterministic
+    least = min(cache[c][0] for c in valid)
+    # the first of those equal to the least up to rounding (TIE_TOLERANCE): the two
+    # engines add a path's costs in different orders, so exact ties can differ in the
+    # last bits; comparing with a tolerance makes both pick the same chromosome
+    return next(c for c in valid if cache[c][0] <= least + TIE_TOLERANCE * abs(least))

@@ -28,7 +28,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
-from crplan.planners.operators import FITNESS_FLOOR
+from crplan.planners.operators import FITNESS_FLOOR, TIE_TOLERANCE
 
 #: NumPy's pairwise summation block (``PW_BLOCKSIZE`` in its ``loops_utils``).
 _PAIRWISE_BLOCK = 128
@@ -451,10 +451,15 @@ def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goa
 
 @njit(cache=True, inline="always")
 def _best_valid(store: _Store, rows: np.ndarray) -> int:
-    """The row of least F among ``rows`` with no invalid step, the first of equals;
-    ``-1`` if none."""
-    best = -1
+    """The row of least F among ``rows`` with no invalid step, the first of those equal
+    to it up to ``TIE_TOLERANCE`` (as the plain engine's); ``-1`` if none."""
+    least = np.inf
     for row in rows:
-        if store.invalid[row] == 0 and (best < 0 or store.fitness[row] < store.fitness[best]):
-            best = row
-    return best
+        if store.invalid[row] == 0 and store.fitness[row] < least:
+            least = store.fitness[row]
+    if least == np.inf:
+        return -1
+    for row in rows:
+        if store.invalid[row] == 0 and store.fitness[row] <= least + TIE_TOLERANCE * abs(least):
+            return row
+    return -1

@@ -36,6 +36,11 @@ Chromosome = tuple[int, ...]
 #: F below this counts as this in roulette selection (1/F must stay finite)
 FITNESS_FLOOR = 1e-12
 
+#: Relative difference below which two chromosomes' F count as equal when a GA picks its
+#: best (the first of equals in population order wins): the compiled and the plain GA add
+#: a path's costs in different orders, so exact ties may differ in their last bits
+TIE_TOLERANCE = 1e-9
+
 
 class GeneSampler(Protocol):
     """A mutated gene's new value, given its old one."""

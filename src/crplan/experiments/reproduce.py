@@ -466,7 +466,7 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
         gp = sum(round(r["ga_better_mean"] * r["seeds"]) for r in figs_paper)
         ep = sum(round(r["equal_mean"] * r["seeds"]) for r in figs_paper)
         paper_part += (f"; paired sequential tasks under the paper profile "
-                       f"({figs_paper[0]['seeds']} seeds): A* better {ap}, equal {ep}, "
+                       f"({figs_paper[0]['seeds']} seed(s)): A* better {ap}, equal {ep}, "
                        f"GA better {gp}, sign test p {_p(P.sign_test(ap, gp))}")
     significant = p_value < 0.05
     c1 = {"claim": "1: A* finds better F more often than GA",
@@ -770,7 +770,9 @@ def _figs_share_blocks(shares: list[dict[str, Any]]) -> list:
               "the mean over seeds with its percentile bootstrap 95 % interval (one seed: "
               "no interval, shown as the value), beside the sign test over all the paired "
               "tasks (ties dropped). Per-combination intervals are in figs19_20.csv."),
-        ("table", shares),
+        ("table", [{k: (_p(v).removeprefix("= ") if k.startswith("sign_test_p") else v)
+                    for k, v in r.items()}
+                   for r in shares]),
     ]
 
 
@@ -819,7 +821,9 @@ def _cc_blocks(cc: dict[str, Any], out: Path) -> list:
         ("table", cc["table4"]),
         ("table", cc["diversity"]),
         ("img", str(out / "fig19_20_cc.png"), "Figs. 19-20 on the constant-curvature workspace"),
-        ("table", cc["shares"]),
+        ("table", [{k: (_p(v).removeprefix("= ") if k.startswith("sign_test_p") else v)
+                    for k, v in r.items()}
+                   for r in cc["shares"]]),
     ]
 
 

@@ -505,6 +505,12 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
     parts.append(f"Table 5 ratio of median times (warmed up; median over combinations of "
                  f"each combination's median) Environment 1 (165 pts) / Environment 2 "
                  f"(61 pts), 2 sections: GA {ratio['ga']:.2f}, A* {ratio['astar']:.2f}")
+    theirs = P.paper_table5_average()
+    parts.append("the paper's own Table 5 averages give GA "
+                 f"{theirs[(1, 2, 'ga')] / theirs[(2, 2, 'ga')]:.2f}, A* "
+                 f"{theirs[(1, 2, 'astar')] / theirs[(2, 2, 'astar')]:.2f}; the verdict "
+                 "rests on the growth exponents (sizes beyond the paper's; timings on a "
+                 "shared machine are noisy)")
     c3 = {"claim": "3: GA time hardly depends on the environment's size, A*'s grows with it",
           "verdict": "holds" if holds else "does not hold",
           "numbers": "; ".join(parts) + f" (resolutions {list(settings.resolutions)} points "

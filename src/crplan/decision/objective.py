@@ -9,6 +9,7 @@ evaluations sum, so all planners agree on every path's F.
 from __future__ import annotations
 
 import copy
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from itertools import chain
@@ -118,10 +119,7 @@ class MultiFitness:
         #: Each edge criterion's raw cost per edge (not copied: they may be the
         #: environment's or the wear's own, read-only arrays).
         self.edge_rows: tuple[np.ndarray, ...] = tuple(rows)
-        self._terminal_index = [
-            k for k, c in enumerate(self.criteria)
-            if c.terminal_costs(self.env, self.goal_point, np.zeros(1, dtype=np.int64)) is not None
-        ]
+        self._terminal_index = _terminal_index(self.criteria, self.env, self.goal_point)
         #: Weighted additive cost of each edge: the g-part of F.
         self.edge_weight = self._weighted_edge_sum()
         self._edge_floor: np.ndarray | None = None
@@ -249,12 +247,7 @@ class MultiFitness:
         if n_paths and lengths.min() < 1:
             raise ParameterError("a path is empty: expected at least one point")
         flat = np.fromiter(chain.from_iterable(paths), dtype=np.int64, count=int(lengths.sum()))
-        if flat.size and (flat.min() < 0 or flat.max() >= self.env.n_points):
-            bad = flat[(flat < 0) | (flat >= self.env.n_points)][0]
-            raise ParameterError(
-                f"path index {bad}: expected 0..{self.env.n_points - 1} in Environment "
-                f"{self.env.kind}"
-            )
+        self._check_indices(flat)
         ends = np.cumsum(lengths)
         starts = ends - lengths
         is_step = np.ones(flat.size, dtype=bool)
@@ -274,14 +267,92 @@ class MultiFitness:
         return BatchEvaluation(crit, fitness, invalid)
 
     def evaluate(self, path: Sequence[int]) -> Evaluation:
-        """Evaluate one path."""
-        b = self.evaluate_batch([list(path)])
+        """Evaluate one path: the very values of ``evaluate_batch([path])`` (the same
+        errors too), without its machinery for many paths (a plan evaluates one path a
+        section).
+
+        Each criterion's edge costs are added one by one from 0.0 in path order, as
+        ``np.add.at`` adds them in the batch; the terminal costs are added after, at the
+        last point only; F is the same (1, n_criteria) product with the weights.
+        """
+        n = len(path)
+        if n < 1:
+            raise ParameterError("a path is empty: expected at least one point")
+        nodes = np.fromiter(path, dtype=np.int64, count=n).tolist()
+        if min(nodes) < 0 or max(nodes) >= self.env.n_points:
+            self._check_indices(np.array(nodes))
+        step_edge = _StepEdges.of(self.env)
+        eid = [step_edge(u, v) for u, v in zip(nodes, nodes[1:])]
+        valid = [e for e in eid if e >= 0]
+        sums = [0.0] * len(self.criteria)
+        for row, k in enumerate(self._edge_index):
+            costs = self.edge_rows[row]
+            total = 0.0
+            for cost in costs[valid].tolist() if valid else ():
+                total += cost
+            sums[k] = total
+        end = np.array(nodes[-1:], dtype=np.int64)
+        for k in self._terminal_index:
+            end_cost = self.criteria[k].terminal_costs(self.env, self.goal_point, end)
+            sums[k] += float(np.asarray(end_cost, dtype=float).reshape(-1)[0])
+        invalid = len(eid) - len(valid)
+        fitness = float((np.array([sums]) @ self._effective)[0])
         return Evaluation(
-            criteria={n: float(v) for n, v in zip(self.criterion_names, b.criteria[0])},
-            fitness=float(b.fitness[0]),
-            invalid_steps=int(b.invalid_steps[0]),
+            criteria=dict(zip(self.criterion_names, sums)),
+            fitness=fitness + self.invalid_step_penalty * invalid,
+            invalid_steps=invalid,
             last=int(path[-1]),
         )
+
+    def _check_indices(self, flat: np.ndarray) -> None:
+        """Refuse a path index outside the environment (the first one, in path order)."""
+        if flat.size and (flat.min() < 0 or flat.max() >= self.env.n_points):
+            bad = flat[(flat < 0) | (flat >= self.env.n_points)][0]
+            raise ParameterError(
+                f"path index {bad}: expected 0..{self.env.n_points - 1} in Environment "
+                f"{self.env.kind}"
+            )
+
+
+class _StepEdges:
+    """The edge id of a step ``u -> v`` as :meth:`Environment.edge_ids` finds it (the
+    first such edge in adjacency order; -1 between non-neighbours), one point's
+    neighbours put in a dict when first stepped from, kept for the environment's
+    lifetime (cheap at a million points: only the points that paths visit)."""
+
+    _of: weakref.WeakKeyDictionary[Environment, _StepEdges] = weakref.WeakKeyDictionary()
+
+    def __init__(self, env: Environment) -> None:
+        self._indptr, self._nbr, self._eid = env.adjacency
+        self._rows: dict[int, dict[int, int]] = {}
+
+    @classmethod
+    def of(cls, env: Environment) -> _StepEdges:
+        got = cls._of.get(env)
+        if got is None:
+            got = cls._of[env] = cls(env)
+        return got
+
+    def __call__(self, u: int, v: int) -> int:
+        row = self._rows.get(u)
+        if row is None:
+            lo, hi = int(self._indptr[u]), int(self._indptr[u + 1])
+            row = {}
+            for w, e in zip(self._nbr[lo:hi].tolist(), self._eid[lo:hi].tolist()):
+                row.setdefault(w, e)
+            self._rows[u] = row
+        return row.get(v, -1)
+
+
+def _terminal_index(
+    criteria: Sequence[Criterion], env: Environment, goal_point: np.ndarray
+) -> list[int]:
+    """The criteria that have a terminal cost: those that say so
+    (``terminal_is_goal_distance``), else those whose cost at one point is not None."""
+    probe = np.zeros(1, dtype=np.int64)
+    return [k for k, c in enumerate(criteria)
+            if getattr(c, "terminal_is_goal_distance", False)
+            or c.terminal_costs(env, goal_point, probe) is not None]
 
 
 def _goal_point(value: np.ndarray) -> np.ndarray:

@@ -9,14 +9,24 @@ their registry names (default: the paper's four).
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Sequence
 
 import numpy as np
 
-from crplan.decision.criteria import Accuracy, Criterion, SectionWear, make_criteria, paper_criteria
+from crplan.decision import criteria as criteria_module
+from crplan.decision.criteria import (
+    CRITERION_TYPES,
+    Accuracy,
+    Criterion,
+    SectionWear,
+    make_criteria,
+    paper_criteria,
+)
 from crplan.decision.objective import MultiFitness, Weights
 from crplan.errors import ParameterError
+from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.base import Planner, PlanResult, SectionResult
 
@@ -90,11 +100,11 @@ def plan_robot(
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal (index coordinates) or a goal point")
     w = [float(x) for x in weights]
-    criteria = criterion_objects(criteria)
+    objectives = _Objectives(genv, w, wear, criteria, reference)
+    criteria = objectives.criteria
     if goal is not None:
         goal_t = genv.check_index_coordinates(goal)
-        sections = _plan_sections(genv, planner, start_t, goal_t, w, wear, rng, criteria,
-                                  reference)
+        sections = _plan_sections(planner, start_t, goal_t, objectives.toward(goal_t), rng)
         return PlanResult(
             planner=planner.name, params=planner.get_params(), environment=genv.sections[0].kind,
             weights=w, seed=seed, seconds=time.perf_counter() - t0,
@@ -104,7 +114,7 @@ def plan_robot(
     best: tuple[float, list[SectionResult], float] | None = None
     acc_weight = _accuracy_weight(w, criteria, reference)
     for index, _tip, error in genv.nearest(point, k=candidates):
-        secs = _plan_sections(genv, planner, start_t, index, w, wear, rng, criteria, reference)
+        secs = _plan_sections(planner, start_t, index, objectives.toward(index), rng)
         total = sum(s.fitness for s in secs) + acc_weight * error
         if best is None or total < best[0]:
             best = (total, secs, error)
@@ -128,19 +138,92 @@ def _accuracy_weight(
     return w[names.index(Accuracy.name)] / ref
 
 
+#: Objectives without wear on crplan's criteria are kept between plans, on their
+#: environment (in its ``__dict__`` under this name; not in a WeakKeyDictionary, whose
+#: values, holding the environment, would keep it alive for ever): nothing they hold can
+#: change (the environment's arrays, ``SectionWear.none``, the built-in criteria's
+#: costs), and a study plans thousands of times with one weight vector.
+_BASES_ATTRIBUTE = "_crplan_objective_bases"
+_BASES_LOCK = threading.Lock()
+_BASES_PER_ENVIRONMENT = 64
+
+
+class _Objectives:
+    """Each section's objective toward a goal: its goal-independent part (weights, wear,
+    criteria, the weighted edge costs) built once per plan, or taken from :data:`_BASES`,
+    and aimed at each goal by :meth:`MultiFitness.with_goal` -- the same F as an objective
+    built for that goal."""
+
+    def __init__(self, genv: GlobalEnvironment, weights: list[float],
+                 wear: Sequence[SectionWear] | None,
+                 criteria: Sequence[Criterion | str] | None,
+                 reference: dict[str, float] | None) -> None:
+        self.criteria = criterion_objects(criteria)
+        self._genv, self._weights, self._wear = genv, weights, wear
+        self._reference = reference
+        self._key = None if wear is not None else _cache_key(weights, criteria, reference)
+        self._bases: list[MultiFitness | None] = [None] * len(genv.sections)
+
+    def toward(self, goal: Sequence[int]) -> list[MultiFitness]:
+        out = []
+        for k, env in enumerate(self._genv.sections):
+            point = env.points[goal[k]]
+            base = self._bases[k]
+            if base is None:
+                base = self._bases[k] = self._base(k, env, point)
+            out.append(base.with_goal(point))
+        return out
+
+    def _base(self, k: int, env: Environment, point: np.ndarray) -> MultiFitness:
+        def build() -> MultiFitness:
+            return MultiFitness(env, self._weights, point,
+                                wear=None if self._wear is None else self._wear[k],
+                                criteria=self.criteria, reference=self._reference)
+
+        if self._key is None:
+            return build()
+        with _BASES_LOCK:
+            kept: dict[tuple, MultiFitness] = vars(env).setdefault(_BASES_ATTRIBUTE, {})
+            got = kept.get(self._key)
+        if got is None:
+            got = build()
+            with _BASES_LOCK:
+                if len(kept) >= _BASES_PER_ENVIRONMENT:
+                    kept.clear()
+                kept[self._key] = got
+        return got
+
+
+def _cache_key(weights: list[float], criteria: Sequence[Criterion | str] | None,
+               reference: dict[str, float] | None) -> tuple | None:
+    """What an objective without wear depends on beyond its environment and goal, or
+    ``None`` where it may depend on more (criterion objects, criteria registered from
+    outside crplan, an unhashable reference)."""
+    if criteria is None:
+        names: tuple[str, ...] = ("",)  # the paper's four
+    elif all(isinstance(c, str) and c in CRITERION_TYPES
+             and CRITERION_TYPES[c].__module__ == criteria_module.__name__ for c in criteria):
+        names = tuple(str(c) for c in criteria)
+    else:
+        return None
+    try:
+        # the weights' bits: -0.0 == 0.0, but F's sign may differ
+        key = (np.array(weights, dtype=float).tobytes(), names,
+               tuple(sorted((reference or {}).items())))
+        hash(key)
+    except TypeError:
+        return None
+    return key
+
+
 def _plan_sections(
-    genv: GlobalEnvironment,
     planner: Planner,
     start: Sequence[int],
     goal: Sequence[int],
-    weights: list[float],
-    wear: Sequence[SectionWear] | None,
+    objectives: list[MultiFitness],
     rng: np.random.Generator,
-    criteria: Sequence[Criterion],
-    reference: dict[str, float] | None,
 ) -> list[SectionResult]:
     out = []
-    objectives = section_objectives(genv, goal, weights, wear, criteria, reference)
     for k, obj in enumerate(objectives):
         s, g = int(start[k]), int(goal[k])
         search = planner.plan_section(obj, s, g, rng)

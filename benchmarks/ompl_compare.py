@@ -156,8 +156,11 @@ def run_crplan(problem: dict[str, Any], m: int, repeat: int) -> list[dict[str, A
     goal = body.indices_of_steps(problem["goal_steps"]).tolist()
     rows = []
     for planner in ("optimal", "astar"):
+        t = time.perf_counter()
         plan_whole_body(body, planner, start, goal=goal)  # compiled and warm
         runs = [plan_whole_body(body, planner, start, goal=goal) for _ in range(repeat)]
+        print(f"crplan {planner} {problem['scene']} m={m}: {runs[-1].seconds:.3f} s a plan "
+              f"({time.perf_counter() - t:.1f} s wall for {repeat + 1})", file=sys.stderr)
         r = runs[-1]
         rows.append({"scene": problem["scene"], "m": m, "planner": f"crplan {planner}",
                      "fitness": r.fitness, "distance_mm": r.criteria["distance"],
@@ -295,8 +298,11 @@ def run_ompl(seeds: int, grids: list[int], scenes: list[str], planners: list[str
         for seed in range(1, seeds + 1):
             spec = {"seed": seed, "planner": planner, "grids": grids, "scenes": scenes,
                     "budget": budget}
+            t = time.perf_counter()
             proc = subprocess.run([sys.executable, __file__, "--worker", json.dumps(spec)],
                                   capture_output=True, text=True, timeout=600)
+            print(f"OMPL {planner} seed {seed}: exit {proc.returncode}, "
+                  f"{time.perf_counter() - t:.1f} s wall", file=sys.stderr)
             if proc.returncode != 0:
                 tail = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
                 failures[f"{planner} seed {seed}"] = (f"exit {proc.returncode}: "

@@ -223,3 +223,13 @@ def test_static_scene_view_animates_in_chromium(body, tmp_path, capsys):
         b.close()
     assert frames == len(states)
     assert errors == []
+
+
+def test_a_workspace_too_fine_for_the_view_is_refused_before_the_body_is_built(
+        tmp_path, capsys):
+    out = tmp_path / "view.html"
+    code = main(["view", "--env", "cc", "--steps-per-move", "1", "--sections", "2",
+                 "--scene", _write(tmp_path, "s.json", SCENE), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "491401 stops per section" in err and err.count("\n") == 1, err
+    assert not out.exists()

@@ -72,10 +72,11 @@ def _view_scene(args: argparse.Namespace, genv: Any, pose: Any) -> int:
     """``crplan view --scene F``: the body among the obstacles, plans animated."""
     from crplan.geometry.body import Body
     from crplan.geometry.scene import Scene
-    from crplan.web.scene_view import load_body_plans, scene_figure
+    from crplan.web.scene_view import check_view_size, load_body_plans, scene_figure
     from crplan.web.static import write_figure
 
     scene = Scene.load(args.scene)
+    check_view_size(genv.sections[0])
     body = Body(genv.sections[0], genv.n_sections, scene)
     plans = load_body_plans(args.plan, body)
     title = (f"Environment {genv.sections[0].kind}, {genv.n_sections} sections among "

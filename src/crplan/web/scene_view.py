@@ -37,6 +37,21 @@ FACETS = 24
 MAX_FRAMES = 2000
 
 
+#: Most stops of one section's workspace the view builds a body for (the body keeps every
+#: stop's backbone samples: 70 x 3 floats each, about 100 MB at this size).
+MAX_VIEW_STOPS = 60_000
+
+
+def check_view_size(env: Any) -> None:
+    """A :class:`ParameterError` where ``env`` has more stops than the view draws a body
+    for (:data:`MAX_VIEW_STOPS`); checked before the body is built."""
+    if env.n_points > MAX_VIEW_STOPS:
+        raise ParameterError(f"Environment {env.kind} at steps_per_move "
+                             f"{env.section.steps_per_move} has {env.n_points} stops per "
+                             f"section: the scene view accepts at most {MAX_VIEW_STOPS} "
+                             f"(raise --steps-per-move)")
+
+
 @dataclass(frozen=True)
 class BodyPlan:
     """A whole-body path to show: a label and its configurations, one stop per section."""

@@ -286,12 +286,13 @@ def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
     def scene_view(req: SceneRequest) -> dict[str, Any]:
         from crplan.geometry.body import Body
         from crplan.geometry.scene import Scene
-        from crplan.web.scene_view import BodyPlan, scene_figure
+        from crplan.web.scene_view import BodyPlan, check_view_size, scene_figure
 
         scene = Scene.from_dict(req.scene)
         with lock:
             session = fleet.session(req.robot)
             genv, pose = session.environment, list(session.start)
+        check_view_size(genv.sections[0])
         body = Body(genv.sections[0], genv.n_sections, scene)
         plans, plan = [], None
         if req.goal is not None:

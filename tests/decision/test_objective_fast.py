@@ -93,3 +93,18 @@ def test_paths_as_arrays_and_tuples_evaluate_alike():
     want = f.evaluate(path)
     assert f.evaluate(np.array(path)) == want
     assert f.evaluate(tuple(path)) == want
+
+
+@pytest.mark.parametrize("kind", [1, 2])
+def test_kept_terminal_arrays_are_those_computed_afresh(kind):
+    env = _ENVS[kind]
+    base = MultiFitness(env, [0.3, 0.2, 0.1, 0.4], env.points[0])
+    base.keep_terminals(3)
+    for goal in (5, 9, 5, 11, 12, 5, 9):  # hits, and drops beyond three goals
+        got = base.with_goal(env.points[goal]).terminal_all()
+        want = MultiFitness(env, [0.3, 0.2, 0.1, 0.4], env.points[goal]).terminal_all()
+        assert got.tobytes() == want.tobytes()
+        got[:] = -1.0  # each caller's own copy: the kept array is untouched
+    # 9 is kept (the last three: 12, 5, 9), its array as computed
+    assert base.with_goal(env.points[9]).terminal_all().tobytes() == MultiFitness(
+        env, [0.3, 0.2, 0.1, 0.4], env.points[9]).terminal_all().tobytes()

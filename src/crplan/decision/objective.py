@@ -9,6 +9,7 @@ evaluations sum, so all planners agree on every path's F.
 from __future__ import annotations
 
 import copy
+import threading
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -124,6 +125,7 @@ class MultiFitness:
         self.edge_weight = self._weighted_edge_sum()
         self._edge_floor: np.ndarray | None = None
         self._terminal_all: np.ndarray | None = None
+        self._terminal_memo: _TerminalMemo | None = None
         self._edge_criteria: np.ndarray | None = None
         if self.env.n_edges and self.edge_weight.min() < 0:
             raise ParameterError("edge costs must be >= 0 for planning; a criterion gave less")
@@ -169,6 +171,15 @@ class MultiFitness:
         other.goal_point = _goal_point(goal_point)
         other._terminal_all = None
         return other
+
+    def keep_terminals(self, most: int) -> None:
+        """Keep :meth:`terminal_all` for up to ``most`` goal points (fewer where they
+        would pass 4 MB; none where one would), for this objective and those
+        :meth:`with_goal` makes from it: for an objective kept between plans, whose
+        criteria's terminal costs depend on the goal point alone (each caller still gets
+        its own copy)."""
+        fit = min(most, _TERMINAL_MEMO_BYTES // max(8 * self.env.n_points, 1))
+        self._terminal_memo = _TerminalMemo(fit) if fit >= 1 else None
 
     @property
     def criterion_names(self) -> list[str]:
@@ -229,7 +240,15 @@ class MultiFitness:
     def terminal_all(self) -> np.ndarray:
         """:meth:`terminal` at every point (the heuristic array of the paper's A*)."""
         if self._terminal_all is None:
-            self._terminal_all = self.terminal(None)
+            memo = self._terminal_memo
+            if memo is None:
+                self._terminal_all = self.terminal(None)
+            else:
+                key = self.goal_point.tobytes()
+                kept = memo.get(key)
+                if kept is None:
+                    kept = memo.put(key, self.terminal(None))
+                self._terminal_all = kept.copy()
         return self._terminal_all
 
     # ------------------------------------------------------------------ evaluation
@@ -312,6 +331,31 @@ class MultiFitness:
                 f"path index {bad}: expected 0..{self.env.n_points - 1} in Environment "
                 f"{self.env.kind}"
             )
+
+
+#: The most bytes :meth:`MultiFitness.keep_terminals` keeps for one objective.
+_TERMINAL_MEMO_BYTES = 4 * 2**20
+
+
+class _TerminalMemo:
+    """Terminal arrays by goal point (its bytes), at most ``most``, the oldest dropped
+    first; shared by an objective and its :meth:`MultiFitness.with_goal` copies."""
+
+    def __init__(self, most: int) -> None:
+        self._most = most
+        self._arrays: dict[bytes, np.ndarray] = {}
+        self._lock = threading.Lock()
+
+    def get(self, key: bytes) -> np.ndarray | None:
+        return self._arrays.get(key)
+
+    def put(self, key: bytes, values: np.ndarray) -> np.ndarray:
+        values.flags.writeable = False
+        with self._lock:
+            if len(self._arrays) >= self._most:
+                del self._arrays[next(iter(self._arrays))]
+            self._arrays[key] = values
+        return values
 
 
 class _StepEdges:

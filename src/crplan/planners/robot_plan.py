@@ -145,7 +145,10 @@ def _accuracy_weight(
 #: costs), and a study plans thousands of times with one weight vector.
 _BASES_ATTRIBUTE = "_crplan_objective_bases"
 _BASES_LOCK = threading.Lock()
-_BASES_PER_ENVIRONMENT = 64
+_BASES_PER_ENVIRONMENT = 16  # with their terminal arrays, at most 64 MB
+#: Goal points whose terminal arrays a kept objective keeps (a study's goals are grid
+#: points, a few hundred at the paper's resolution).
+_TERMINALS_PER_BASE = 512
 
 
 class _Objectives:
@@ -187,6 +190,7 @@ class _Objectives:
             got = kept.get(self._key)
         if got is None:
             got = build()
+            got.keep_terminals(_TERMINALS_PER_BASE)
             with _BASES_LOCK:
                 if len(kept) >= _BASES_PER_ENVIRONMENT:
                     kept.clear()

@@ -80,7 +80,8 @@ def _view_scene(args: argparse.Namespace, genv: Any, pose: Any) -> int:
     body = Body(genv.sections[0], genv.n_sections, scene)
     plans = load_body_plans(args.plan, body)
     title = (f"Environment {genv.sections[0].kind}, {genv.n_sections} sections among "
-             f"{scene.n_obstacles} obstacles (body radius {scene.body_radius:g} mm)")
+             f"{scene.n_obstacles} obstacle{'' if scene.n_obstacles == 1 else 's'} "
+             f"(body radius {scene.body_radius:g} mm)")
     out = write_figure(args.out, scene_figure(body, plans, pose, title), title)
     print(out, file=sys.stderr)
     return 0

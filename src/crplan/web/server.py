@@ -306,7 +306,8 @@ def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
             plan = result.as_dict()
             plans = [BodyPlan(f"{req.planner} F={result.fitness:.1f}",
                               [list(st) for st in result.states])]
-        title = f"robot {req.robot} among {scene.n_obstacles} obstacles"
+        title = (f"robot {req.robot} among {scene.n_obstacles} "
+                 f"obstacle{'' if scene.n_obstacles == 1 else 's'}")
         return _json_safe({"figure": scene_figure(body, plans, pose, title), "pose": pose,
                            "clearance_mm": body.clearance_of_indices(pose), "plan": plan})
 

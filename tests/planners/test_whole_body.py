@@ -199,3 +199,14 @@ def test_evaluate_path_scores_a_given_path_as_the_planner_does():
     assert again.clearance_mm == pytest.approx(r.clearance_mm)
     with pytest.raises(ParameterError, match="not one move"):
         evaluate_path(body, [(12, 12), (14, 12)])
+
+
+def test_a_search_that_hits_its_expansion_cap_gives_up_saying_so():
+    body = Body(TINY, 2, spheres([]))
+    with pytest.raises(NoPath, match="gave up"):
+        plan_whole_body(body, "optimal", (0, 0), goal=(24, 24), max_expansions=1)
+    with pytest.raises(NoPath, match="gave up"):
+        plan_whole_body(body, "optimal", (0, 0), goal_point=(150, 0, 150), max_expansions=1,
+                        weights=[0.01, 0.01, 0.01, 10])
+    with pytest.raises(ParameterError, match="max_expansions"):
+        plan_whole_body(body, "optimal", (0, 0), goal=(1, 0), max_expansions=0)

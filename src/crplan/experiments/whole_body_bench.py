@@ -23,10 +23,16 @@ def load_problems(folder: Path = SCENES) -> dict[str, Any]:
     return json.loads((folder / "problems.json").read_text())
 
 
+#: The paper's A* expands most of the product space at m = 10 (its heuristic is weak): it
+#: gives up after this many expansions there, and its row says so.
+ASTAR_EXPANSIONS_AT_FINE = 1_000_000
+
+
 def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ...] = (
         "optimal", "astar"), folder: Path = SCENES) -> list[dict[str, Any]]:
     """One row per scene, resolution and planner; ``runs`` maps steps_per_move to how
-    many timed runs (after one warm-up run)."""
+    many timed runs (after one warm-up plan per planner, which compiles its kernels)."""
+    from crplan.errors import NoPath
     from crplan.geometry.body import Body
     from crplan.geometry.environments import build_environment
     from crplan.geometry.scene import Scene
@@ -39,16 +45,28 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
     spec = load_problems(folder)
     runs = runs or {70: 15, 10: 3}
     rows: list[dict[str, Any]] = []
+    warm = False
     for m in spec["steps_per_move"]:
         env = build_environment(spec["environment"], SectionParameters(steps_per_move=m))
         for prob in spec["problems"]:
             body = Body(env, spec["sections"], Scene.load(folder / prob["scene"]))
             start = body.indices_of_steps(prob["start_steps"])
             goal = body.indices_of_steps(prob["goal_steps"])
+            if not warm:  # compile once (the kernels' types do not depend on the scene)
+                for planner in planners:
+                    plan_whole_body(body, planner, start, goal=goal)
+                warm = True
             for planner in planners:
-                first = plan_whole_body(body, planner, start, goal=goal)  # warm
-                times = [plan_whole_body(body, planner, start, goal=goal).seconds
-                         for _ in range(runs.get(m, 1))]
+                cap = ASTAR_EXPANSIONS_AT_FINE if planner == "astar" and m < 70 else None
+                try:
+                    results = [plan_whole_body(body, planner, start, goal=goal,
+                                               **({"max_expansions": cap} if cap else {}))
+                               for _ in range(max(1, runs.get(m, 1)))]
+                except NoPath as exc:
+                    rows.append({"suite": "whole-body", "scene": prob["scene"],
+                                 "steps_per_move": m, "planner": planner, "note": str(exc)})
+                    continue
+                first, times = results[0], [r.seconds for r in results]
                 rows.append({
                     "suite": "whole-body", "scene": prob["scene"], "steps_per_move": m,
                     "states": env.n_points ** spec["sections"], "planner": planner,

@@ -131,13 +131,18 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     weights: Sequence[float] | None = None,
                     criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
                     wear: Sequence[SectionWear] | None = None,
-                    candidates: int = 5) -> WholeBodyResult:
+                    candidates: int = 5,
+                    max_expansions: int = DEFAULT_MAX_EXPANSIONS) -> WholeBodyResult:
     """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
     or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
 
     Raises :class:`ParameterError` for bad input (a colliding start or goal included)
-    and :class:`NoPath` when no collision-free path exists.
+    and :class:`NoPath` when no collision-free path exists (or none was found within
+    ``max_expansions`` expansions).
     """
+    if not isinstance(max_expansions, int) or max_expansions < 1:
+        raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
+                             f">= 1")
     if planner not in WHOLE_BODY_PLANNERS:
         raise ParameterError(f"planner {planner!r} with a scene: expected one of "
                              f"{', '.join(WHOLE_BODY_PLANNERS)}")
@@ -152,7 +157,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
         goal_idx = problem.nearest_free(target_point, candidates)
     t0 = time.perf_counter()
     end, expansions, parent = problem.search(start_idx, goal_idx, target_point,
-                                             exact=planner == "optimal")
+                                             planner == "optimal", max_expansions)
     seconds = time.perf_counter() - t0
     states = problem.path(parent, problem.encode(start_idx), end)
     point = target_point if target_point is not None else problem.tip(states[-1])
@@ -274,7 +279,7 @@ class _Problem:
 
     # ---------------------------------------------------------- search
     def search(self, start: np.ndarray, goal: np.ndarray | None, point: np.ndarray | None,
-               exact: bool) -> tuple[int, int, np.ndarray]:
+               exact: bool, limit: int) -> tuple[int, int, np.ndarray]:
         body, env = self.body, self.body.env
         s, n = body.n_sections, env.n_points
         indptr, nbr, eid = env.adjacency
@@ -304,7 +309,10 @@ class _Problem:
         scratch = (np.full(total, np.inf), parent, np.empty(total, dtype=np.float32),
                    np.zeros(total, dtype=np.uint8))
         end, expansions = _search(space, costs, heuristic, model, scratch,
-                                  self.encode(start), DEFAULT_MAX_EXPANSIONS)
+                                  self.encode(start), limit)
+        if end < 0 and expansions > limit:
+            raise NoPath(f"no path found from {start.tolist()} within max_expansions "
+                         f"{limit} (gave up)")
         if end < 0:
             raise NoPath(f"no collision-free path from {start.tolist()} to "
                          f"{'the goal point' if goal is None else goal.tolist()} "
@@ -495,7 +503,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
                             if fe < best_f:
                                 best_end, best_f = t, fe
                 idx[k] = a
-    if goal_state < 0:
+    if goal_state < 0 and expansions <= limit:
         return best_end, expansions
     return -1, expansions
 

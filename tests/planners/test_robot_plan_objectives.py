@@ -11,7 +11,7 @@ from crplan.decision.criteria import paper_criteria
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners import make_planner
-from crplan.planners.robot_plan import plan_robot
+from crplan.planners.robot_plan import _BASES, plan_robot
 
 
 def _same(a, b):
@@ -55,14 +55,14 @@ def test_a_zero_weight_and_a_negative_zero_weight_are_kept_apart():
     env = g.sections[0]
     plan_robot(g, make_planner("optimal"), [30], [30], [0.0, 0.0, 0.0, 1.0])
     plan_robot(g, make_planner("optimal"), [30], [30], [-0.0, 0.0, 0.0, 1.0])
-    assert len(vars(env)["_crplan_objective_bases"]) == 2
+    assert len(_BASES[env]) == 2
 
 
 def test_kept_objectives_do_not_keep_their_environment_alive():
     env = build_environment(2)
     g = GlobalEnvironment.uniform(env, 2)
     plan_robot(g, make_planner("ga"), [30, 30], [3, 14], [1, 1, 1, 1], seed=1)
-    assert vars(env)["_crplan_objective_bases"]  # kept...
+    assert _BASES[env]  # kept...
     ref = weakref.ref(env)
     del env, g
     gc.collect()

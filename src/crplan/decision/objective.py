@@ -9,7 +9,6 @@ evaluations sum, so all planners agree on every path's F.
 from __future__ import annotations
 
 import copy
-import threading
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -339,22 +338,21 @@ _TERMINAL_MEMO_BYTES = 4 * 2**20
 
 class _TerminalMemo:
     """Terminal arrays by goal point (its bytes), at most ``most``, the oldest dropped
-    first; shared by an objective and its :meth:`MultiFitness.with_goal` copies."""
+    first; shared by an objective and its :meth:`MultiFitness.with_goal` copies (no lock:
+    each step is one dict operation, and the memo stays picklable)."""
 
     def __init__(self, most: int) -> None:
         self._most = most
         self._arrays: dict[bytes, np.ndarray] = {}
-        self._lock = threading.Lock()
 
     def get(self, key: bytes) -> np.ndarray | None:
         return self._arrays.get(key)
 
     def put(self, key: bytes, values: np.ndarray) -> np.ndarray:
         values.flags.writeable = False
-        with self._lock:
-            if len(self._arrays) >= self._most:
-                del self._arrays[next(iter(self._arrays))]
-            self._arrays[key] = values
+        while len(self._arrays) >= self._most:
+            self._arrays.pop(next(iter(self._arrays), key), None)
+        self._arrays[key] = values
         return values
 
 

@@ -9,8 +9,10 @@ their registry names (default: the paper's four).
 
 from __future__ import annotations
 
+import copy
 import threading
 import time
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -138,12 +140,13 @@ def _accuracy_weight(
     return w[names.index(Accuracy.name)] / ref
 
 
-#: Objectives without wear on crplan's criteria are kept between plans, on their
-#: environment (in its ``__dict__`` under this name; not in a WeakKeyDictionary, whose
-#: values, holding the environment, would keep it alive for ever): nothing they hold can
-#: change (the environment's arrays, ``SectionWear.none``, the built-in criteria's
-#: costs), and a study plans thousands of times with one weight vector.
-_BASES_ATTRIBUTE = "_crplan_objective_bases"
+#: Objectives without wear on crplan's criteria, kept between plans by environment:
+#: nothing they hold can change (the environment's arrays, ``SectionWear.none``, the
+#: built-in criteria's costs), and a study plans thousands of times with one weight
+#: vector. Kept without their environment (``env`` None; a value holding its key would
+#: keep the environment alive for ever), which each use puts back.
+_BASES: weakref.WeakKeyDictionary[Environment, dict[bytes | tuple, MultiFitness]] = (
+    weakref.WeakKeyDictionary())
 _BASES_LOCK = threading.Lock()
 _BASES_PER_ENVIRONMENT = 16  # with their terminal arrays, at most 64 MB
 #: Goal points whose terminal arrays a kept objective keeps (a study's goals are grid
@@ -186,15 +189,20 @@ class _Objectives:
         if self._key is None:
             return build()
         with _BASES_LOCK:
-            kept: dict[tuple, MultiFitness] = vars(env).setdefault(_BASES_ATTRIBUTE, {})
-            got = kept.get(self._key)
-        if got is None:
-            got = build()
-            got.keep_terminals(_TERMINALS_PER_BASE)
+            kept = _BASES.setdefault(env, {})
+            stored = kept.get(self._key)
+        if stored is None:
+            built = build()
+            built.keep_terminals(_TERMINALS_PER_BASE)
+            stored = copy.copy(built)
+            stored.env = None  # type: ignore[assignment]
             with _BASES_LOCK:
                 if len(kept) >= _BASES_PER_ENVIRONMENT:
                     kept.clear()
-                kept[self._key] = got
+                kept[self._key] = stored
+            return built
+        got = copy.copy(stored)
+        got.env = env
         return got
 
 

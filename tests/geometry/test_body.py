@@ -18,7 +18,9 @@ from crplan.geometry.section import SectionParameters
 CC = build_environment("cc")
 L = 140.0
 EMPTY = Scene.from_dict({"obstacles": []})
-steps = st.floats(-350, 350, allow_nan=False)
+# |s| < 1e-9 steps as 0: SPEC §10's closed form (arc_point, the tests' reference) divides
+# by theta, which overflows for subnormal angles; body.arc_pose uses a series there
+steps = st.floats(-350, 350, allow_nan=False).map(lambda v: 0.0 if abs(v) < 1e-9 else v)
 config2 = st.lists(st.lists(steps, min_size=2, max_size=2), min_size=2, max_size=2)
 
 
@@ -74,6 +76,16 @@ def test_composition_matches_a_chain_of_homogeneous_transforms(cfg, frac):
     # and the closed form of SPEC §10 agrees
     theta, phi = bend(np.array(cfg[0]), SectionParameters())
     assert np.allclose(pts[k], arc_point(theta * u / L, phi, u), atol=1e-9)
+
+
+def test_tiny_bends_follow_the_series_without_overflow():
+    body = Body(CC, 1, EMPTY)
+    for s in (1e-320, 1e-200, 1e-7, 1e-3):
+        tip = body.backbone([[s, 0]])[-1]
+        theta = s * np.pi / 700
+        assert np.all(np.isfinite(tip))
+        assert np.allclose(tip, [L * theta / 2, 0, L * (1 - theta ** 2 / 6)], rtol=1e-12,
+                           atol=1e-12)
 
 
 def test_samples_at_most_two_mm_apart_along_the_arc():

@@ -37,7 +37,7 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
     from crplan.geometry.environments import build_environment
     from crplan.geometry.scene import Scene
     from crplan.geometry.section import SectionParameters
-    from crplan.planners.whole_body import plan_whole_body
+    from crplan.planners.whole_body import DEFAULT_MAX_EXPANSIONS, plan_whole_body
 
     if not (folder / "problems.json").is_file():
         return [{"suite": "whole-body", "scene": "-", "note": f"no {folder}/problems.json "
@@ -50,17 +50,18 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
         env = build_environment(spec["environment"], SectionParameters(steps_per_move=m))
         for prob in spec["problems"]:
             body = Body(env, spec["sections"], Scene.load(folder / prob["scene"]))
-            start = body.indices_of_steps(prob["start_steps"])
-            goal = body.indices_of_steps(prob["goal_steps"])
+            start = body.indices_of_steps(prob["start_steps"]).tolist()
+            goal = body.indices_of_steps(prob["goal_steps"]).tolist()
             if not warm:  # compile once (the kernels' types do not depend on the scene)
                 for planner in planners:
                     plan_whole_body(body, planner, start, goal=goal)
                 warm = True
             for planner in planners:
-                cap = ASTAR_EXPANSIONS_AT_FINE if planner == "astar" and m < 70 else None
+                cap = (ASTAR_EXPANSIONS_AT_FINE if planner == "astar" and m < 70
+                       else DEFAULT_MAX_EXPANSIONS)
                 try:
                     results = [plan_whole_body(body, planner, start, goal=goal,
-                                               **({"max_expansions": cap} if cap else {}))
+                                               max_expansions=cap)
                                for _ in range(max(1, runs.get(m, 1)))]
                 except NoPath as exc:
                     rows.append({"suite": "whole-body", "scene": prob["scene"],

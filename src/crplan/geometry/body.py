@@ -281,10 +281,11 @@ def arc_pose(s1: float, s2: float, length: float, motor_range: int, samples: np.
     n = samples.shape[0]
     for k in range(n):
         u = length * (k + 1) / n
-        if theta == 0.0:
-            radial, axial = 0.0, u
+        a = theta * u / length
+        if a < 1e-4:  # series (L / theta = u / a overflows for subnormal theta)
+            radial = u * a * (0.5 - a * a / 24.0)
+            axial = u * (1.0 - a * a / 6.0)
         else:
-            a = theta * u / length
             radial = length / theta * (1.0 - math.cos(a))
             axial = length / theta * math.sin(a)
         samples[k, 0] = radial * cp

@@ -210,8 +210,8 @@ def _obstacle(ob: Any, what: str) -> tuple[str, np.ndarray]:
         lo, hi = _vector(ob["min"], f"{what} min"), _vector(ob["max"], f"{what} max")
         bad = np.flatnonzero(lo > hi)
         if bad.size:
-            axis = "xyz"[int(bad[0])]
-            raise SceneError(f"{what} min {ob['min']!r} > max {ob['max']!r} on {axis}: "
+            coordinate = "xyz"[int(bad[0])]
+            raise SceneError(f"{what} min {ob['min']!r} > max {ob['max']!r} on {coordinate}: "
                              f"expected min <= max")
         return kind, np.concatenate([lo, hi])
     axis = _vector(ob["axis"], f"{what} axis")

@@ -153,7 +153,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
         raise ParameterError("give exactly one of a goal configuration or a goal point")
     target_point = None if goal_point is None else _point(goal_point)
     goal_idx = None if goal is None else problem.check_free(goal, "goal")
-    if planner == "astar" and goal_idx is None:
+    if planner == "astar" and goal_idx is None and target_point is not None:
         goal_idx = problem.nearest_free(target_point, candidates)
     t0 = time.perf_counter()
     end, expansions, parent = problem.search(start_idx, goal_idx, target_point,
@@ -244,7 +244,7 @@ class _Problem:
         return float(self.weights[self.names.index(name)]) if name in self.names else 0.0
 
     # ---------------------------------------------------------- states
-    def encode(self, idx: Sequence[int]) -> int:
+    def encode(self, idx: Sequence[int] | np.ndarray) -> int:
         n = self.body.env.n_points
         return int(sum(int(i) * n ** k for k, i in enumerate(idx)))
 
@@ -261,7 +261,7 @@ class _Problem:
                                  f"(the body overlaps an obstacle by {-c:.2f} mm)")
         return idx
 
-    def tip(self, idx: Sequence[int]) -> np.ndarray:
+    def tip(self, idx: Sequence[int] | np.ndarray) -> np.ndarray:
         return self.body.backbone_of_indices(list(idx))[-1]
 
     def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
@@ -285,6 +285,7 @@ class _Problem:
         indptr, nbr, eid = env.adjacency
         space = (s, n, indptr.astype(np.int64), nbr.astype(np.int64), eid.astype(np.int64))
         w_dist, w_acc = self.weight("distance"), self.weight("accuracy")
+        target: np.ndarray
         if goal is not None:
             goal_state = self.encode(goal)
             target = self.tip(goal) if point is None else point
@@ -293,6 +294,7 @@ class _Problem:
             cmin = self.edge_other.min(axis=1) if env.n_edges else np.zeros(s)
             scale = w_dist
         else:
+            assert point is not None  # a goal or a goal point (checked by the caller)
             goal_state, target = -1, point
             hops, cmin = np.zeros((s, n)), np.zeros(s)
             scale = min(w_dist, w_acc)
@@ -391,14 +393,14 @@ def _cached_clearance(state: int, idx: np.ndarray, model: Any, clear: np.ndarray
                       flags: np.ndarray) -> float:
     """A state's clearance, computed once (``flags`` bit 2: known)."""
     if flags[state] & KNOWN:
-        return clear[state]
+        return float(clear[state])
     exact = _state_clearance(idx, model)
     c = np.float32(exact)
     if c > exact:  # stored rounded down: never more clearance than there is
         c = np.nextafter(c, np.float32(-np.inf))
     clear[state] = c
     flags[state] |= KNOWN
-    return c
+    return float(c)
 
 
 @njit(cache=True, nogil=True)

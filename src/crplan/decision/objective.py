@@ -299,21 +299,19 @@ class MultiFitness:
         nodes = np.fromiter(path, dtype=np.int64, count=n).tolist()
         if min(nodes) < 0 or max(nodes) >= self.env.n_points:
             self._check_indices(np.array(nodes))
-        step_edge = _StepEdges.of(self.env)
-        eid = [step_edge(u, v) for u, v in zip(nodes, nodes[1:])]
-        valid = [e for e in eid if e >= 0]
+        valid = _StepEdges.of(self.env).valid_steps(nodes)
+        invalid = n - 1 - len(valid)
         sums = [0.0] * len(self.criteria)
+        ids = np.array(valid, dtype=np.int64)
         for row, k in enumerate(self._edge_index):
-            costs = self.edge_rows[row]
             total = 0.0
-            for cost in costs[valid].tolist() if valid else ():
+            for cost in self.edge_rows[row][ids].tolist():
                 total += cost
             sums[k] = total
         end = np.array(nodes[-1:], dtype=np.int64)
         for k in self._terminal_index:
             end_cost = self.criteria[k].terminal_costs(self.env, self.goal_point, end)
             sums[k] += float(np.asarray(end_cost, dtype=float).reshape(-1)[0])
-        invalid = len(eid) - len(valid)
         fitness = float((np.array([sums]) @ self._effective)[0])
         return Evaluation(
             criteria=dict(zip(self.criterion_names, sums)),
@@ -375,15 +373,25 @@ class _StepEdges:
             got = cls._of[env] = cls(env)
         return got
 
-    def __call__(self, u: int, v: int) -> int:
-        row = self._rows.get(u)
-        if row is None:
-            lo, hi = int(self._indptr[u]), int(self._indptr[u + 1])
-            row = {}
-            for w, e in zip(self._nbr[lo:hi].tolist(), self._eid[lo:hi].tolist()):
-                row.setdefault(w, e)
-            self._rows[u] = row
-        return row.get(v, -1)
+    def valid_steps(self, nodes: list[int]) -> list[int]:
+        """The edge ids of the steps of ``nodes`` between neighbours, in path order."""
+        rows, out = self._rows, []
+        for u, v in zip(nodes, nodes[1:]):
+            row = rows.get(u)
+            if row is None:
+                row = self._row(u)
+            e = row.get(v, -1)
+            if e >= 0:
+                out.append(e)
+        return out
+
+    def _row(self, u: int) -> dict[int, int]:
+        lo, hi = int(self._indptr[u]), int(self._indptr[u + 1])
+        row: dict[int, int] = {}
+        for w, e in zip(self._nbr[lo:hi].tolist(), self._eid[lo:hi].tolist()):
+            row.setdefault(w, e)
+        self._rows[u] = row
+        return row
 
 
 def _terminal_index(

@@ -177,7 +177,9 @@ class _Objectives:
             base = self._bases[k]
             if base is None:
                 base = self._bases[k] = self._base(k, env, point)
-            out.append(base.with_goal(point))
+            objective = base.with_goal(point)
+            objective.env = env  # a kept base is stored without it
+            out.append(objective)
         return out
 
     def _base(self, k: int, env: Environment, point: np.ndarray) -> MultiFitness:
@@ -201,9 +203,7 @@ class _Objectives:
                     kept.clear()
                 kept[self._key] = stored
             return built
-        got = copy.copy(stored)
-        got.env = env
-        return got
+        return stored
 
 
 def _cache_key(weights: list[float], criteria: Sequence[Criterion | str] | None,

@@ -19,6 +19,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from crplan.geometry.constant_curvature import compare_models, tips
 from crplan.geometry.workspace import Environment
+from crplan.plots.environment import _save
 
 #: How many of the largest differences the figure labels with their motor positions.
 LABELLED = 5
@@ -62,12 +63,7 @@ def plot_model_comparison(env: Environment, out: str | Path) -> Path:
     fig.suptitle(f"Environment {env.kind} ({env.name}): rigid-rod tip against "
                  f"constant-curvature tip, {summary['pairs']} motor-position pairs, "
                  f"steps per move {env.section.steps_per_move}")
-    p = Path(out)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(p)
-    plt.close(fig)
-    return p
+    return _save(fig, out)
 
 
 def _draw_pairs(ax: Any, steps: np.ndarray, rod: np.ndarray, arc: np.ndarray,

@@ -23,6 +23,7 @@ import numpy as np
 from crplan.errors import ParameterError
 from crplan.geometry.body import Body
 from crplan.geometry.scene import Scene
+from crplan.web.static import plan_label
 
 #: Section colours along the body (section 1 first).
 SECTION_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
@@ -225,14 +226,7 @@ def load_body_plans(files: Sequence[str | Path], body: Body) -> list[BodyPlan]:
         if kind is not None and str(kind) != str(body.env.kind):
             raise ParameterError(f"{where} was planned in Environment {str(kind)[:40]!r}; "
                                  f"the view shows Environment {body.env.kind}")
-        planner = d.get("planner", Path(f).stem)
-        fitness = d.get("fitness", 0)
-        if not isinstance(planner, str) or len(planner) > 200:
-            raise ParameterError(f"{where}: planner {str(planner)[:80]!r}: expected a name")
-        if (isinstance(fitness, bool) or not isinstance(fitness, (int, float))
-                or not math.isfinite(fitness)):
-            raise ParameterError(f"{where}: fitness {fitness!r}: expected a finite number")
-        plans.append(BodyPlan(f"{planner} F={fitness:.1f}", check_states(body, states, where)))
+        plans.append(BodyPlan(plan_label(d, f, where), check_states(body, states, where)))
     return plans
 
 

@@ -72,15 +72,21 @@ def load_plans(files: Sequence[str | Path], genv: GlobalEnvironment
                                    0 <= i < env.n_points for i in path):
                 raise ParameterError(f"{where} section {k + 1}: expected a path of point "
                                      f"indices 0..{env.n_points - 1}")
-        planner = d.get("planner", Path(f).stem)
-        fitness = d.get("fitness", 0)
-        if not isinstance(planner, str) or len(planner) > 200:
-            raise ParameterError(f"{where}: planner {str(planner)[:80]!r}: expected a name")
-        if (isinstance(fitness, bool) or not isinstance(fitness, (int, float))
-                or not math.isfinite(fitness)):
-            raise ParameterError(f"{where}: fitness {fitness!r}: expected a finite number")
-        plans.append((f"{planner} F={fitness:.1f}", paths))
+        plans.append((plan_label(d, f, where), paths))
     return plans
+
+
+def plan_label(d: dict[str, Any], f: str | Path, where: str) -> str:
+    """A plan file's legend label, ``"<planner> F=<fitness>"`` (the planner's name
+    defaults to the file's stem), its two fields checked."""
+    planner = d.get("planner", Path(f).stem)
+    fitness = d.get("fitness", 0)
+    if not isinstance(planner, str) or len(planner) > 200:
+        raise ParameterError(f"{where}: planner {str(planner)[:80]!r}: expected a name")
+    if (isinstance(fitness, bool) or not isinstance(fitness, (int, float))
+            or not math.isfinite(fitness)):
+        raise ParameterError(f"{where}: fitness {fitness!r}: expected a finite number")
+    return f"{planner} F={fitness:.1f}"
 
 
 def write_view(out: str | Path, genv: GlobalEnvironment, pose: Sequence[int] | None,

@@ -127,6 +127,44 @@ def test_optimal_to_a_goal_point_is_no_worse_than_brute_force(obs, s1, s2, point
         np.linalg.norm(np.array(r.tips[-1]) - point))
 
 
+@settings(max_examples=10, deadline=None)
+@given(obstacles, st.integers(0, 24), st.integers(0, 24), st.integers(0, 24),
+       st.integers(0, 24), st.lists(st.floats(-250, 250), min_size=3, max_size=3),
+       st.lists(st.floats(0.01, 2), min_size=4, max_size=4))
+def test_eager_and_lazy_edge_checks_find_the_same_optimum(obs, s1, s2, g1, g2, point,
+                                                          weights):
+    """lazy=False checks every improving neighbour before queueing it; the default
+    checks an entry only when popped. Both are the brute-force optimum, to a goal
+    configuration and to a goal point."""
+    body = Body(TINY, 2, spheres(obs))
+    if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
+        return
+    for kw in ({"goal": (g1, g2)}, {"goal_point": point}):
+        best = brute_force(body, weights, (s1, s2), **kw)
+        if not np.isfinite(best):
+            for lazy in (True, False):
+                with pytest.raises(NoPath):
+                    plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy,
+                                    **kw)
+            continue
+        for lazy in (True, False):
+            r = plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy, **kw)
+            check_path(body, r)
+            assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
+
+
+def test_lazy_checks_agree_with_eager_on_a_finer_grid_among_obstacles():
+    env = build_environment("cc", SectionParameters(steps_per_move=50))  # 15 x 15 stops
+    body = Body(env, 2, spheres([(80, 0, 250, 40), (-60, 60, 180, 30), (0, -90, 120, 25)]))
+    start, goal = (at(env, -6, -6), at(env, 0, 0)), (at(env, 6, 6), at(env, 5, -5))
+    assert body.clearance_of_indices(list(start)) >= 0
+    assert body.clearance_of_indices(list(goal)) >= 0
+    lazy = plan_whole_body(body, "optimal", start, goal=goal)
+    eager = plan_whole_body(body, "optimal", start, goal=goal, lazy=False)
+    check_path(body, lazy)
+    assert lazy.fitness == pytest.approx(eager.fitness, rel=1e-12)
+
+
 def test_three_sections_of_three_by_three_against_brute_force():
     env = build_environment("cc", SectionParameters(steps_per_move=350))  # 3 x 3 stops
     body = Body(env, 3, spheres([(60, 0, 300, 30)]))

@@ -63,8 +63,10 @@ from crplan.geometry.body import Body, chain_clearance, compose, move_clearance,
 MAX_STATES = 26_000_000
 #: Planners of the configuration space.
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
-#: Bits of a state's flags in the search: closed, clearance known.
-CLOSED, KNOWN = np.uint8(1), np.uint8(2)
+#: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
+#: ``parent`` and the clearance are allocated uninitialised: only the flags are zeroed,
+#: which costs no page of memory until a state is reached).
+CLOSED, KNOWN, SEEN = np.uint8(1), np.uint8(2), np.uint8(4)
 #: Default cap on expansions (every state of the largest product space, once).
 DEFAULT_MAX_EXPANSIONS = MAX_STATES
 
@@ -132,13 +134,16 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
                     wear: Sequence[SectionWear] | None = None,
                     candidates: int = 5,
-                    max_expansions: int = DEFAULT_MAX_EXPANSIONS) -> WholeBodyResult:
+                    max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+                    lazy: bool = True) -> WholeBodyResult:
     """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
     or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
 
     Raises :class:`ParameterError` for bad input (a colliding start or goal included)
     and :class:`NoPath` when no collision-free path exists (or none was found within
-    ``max_expansions`` expansions).
+    ``max_expansions`` expansions). ``lazy`` (``optimal`` only): collision-check a state
+    and the move into it when its queue entry is popped, not when it is generated (same
+    optimum, far fewer checks); ``False``: check every improving neighbour at once.
     """
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
@@ -157,7 +162,8 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
         goal_idx = problem.nearest_free(target_point, candidates)
     t0 = time.perf_counter()
     end, expansions, parent = problem.search(start_idx, goal_idx, target_point,
-                                             planner == "optimal", max_expansions)
+                                             planner == "optimal", max_expansions,
+                                             bool(lazy))
     seconds = time.perf_counter() - t0
     states = problem.path(parent, problem.encode(start_idx), end)
     point = target_point if target_point is not None else problem.tip(states[-1])
@@ -279,7 +285,7 @@ class _Problem:
 
     # ---------------------------------------------------------- search
     def search(self, start: np.ndarray, goal: np.ndarray | None, point: np.ndarray | None,
-               exact: bool, limit: int) -> tuple[int, int, np.ndarray]:
+               exact: bool, limit: int, lazy: bool = True) -> tuple[int, int, np.ndarray]:
         body, env = self.body, self.body.env
         s, n = body.n_sections, env.n_points
         indptr, nbr, eid = env.adjacency
@@ -301,14 +307,14 @@ class _Problem:
         if not exact:  # the paper's priority: F of the path so far, accuracy included
             hops, cmin, scale = np.zeros((s, n)), np.zeros(s), w_acc
         costs = (self.edge_other, w_dist, w_acc, np.asarray(target, dtype=float),
-                 goal_state, exact)
+                 goal_state, exact, lazy and exact)
         heuristic = (hops, cmin.astype(float), float(scale))
         low = body.lowest_clearance
         bounds = np.array([body.step_bound(k) for k in range(s)])
         model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds)
         total = n ** s
         parent = np.empty(total, dtype=np.int32 if total < 2 ** 31 else np.int64)
-        scratch = (np.full(total, np.inf), parent, np.empty(total, dtype=np.float32),
+        scratch = (np.empty(total), parent, np.empty(total, dtype=np.float32),
                    np.zeros(total, dtype=np.uint8))
         end, expansions = _search(space, costs, heuristic, model, scratch,
                                   self.encode(start), limit)
@@ -420,16 +426,42 @@ def _distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 @njit(cache=True, nogil=True)
+def _validate(s: int, ps: int, idx: np.ndarray, powers: np.ndarray, n_pts: int,
+              model: Any, clear: np.ndarray, flags: np.ndarray) -> bool:
+    """Whether the move from ``ps`` (expanded: its clearance known) into ``s`` (decoded
+    in ``idx``) is free: ``s``'s clearance (cached), then every intermediate motor step
+    of the one section that differs. ``idx`` is left as ``s``."""
+    cs = _cached_clearance(s, idx, model, clear, flags)
+    if cs < 0.0:
+        return False
+    for k in range(idx.shape[0]):
+        a = ps // powers[k] % n_pts
+        if a != idx[k]:
+            b = idx[k]
+            idx[k] = a
+            free = _move_free(idx, k, b, (float(clear[ps]), float(cs)), model)
+            idx[k] = b
+            return free
+    return True
+
+
+@njit(cache=True, nogil=True)
 def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, start: int,
             limit: int) -> tuple[int, int]:
     """A* over the product space; returns ``(end state or -1, expansions)``.
+
+    Lazy (``optimal``'s default): neighbours are queued with their cost unchecked, and an
+    entry is collision-checked (its state, then its move) when popped, discarded if not
+    free; ``g`` holds only checked costs. Exact still: an invalid move is never used, and
+    an entry's key is a lower bound of every path through it. Eager (the paper's A*, or
+    ``lazy=False``): an improving neighbour is checked before it is queued.
 
     Why this long: the loop keeps the state's decoded indices and tip in locals across
     its neighbours (one decode and one composition per expansion), which helpers
     returning tuples would allocate again for each of the 4 S neighbours.
     """
     n_sec, n_pts, indptr, nbr, eid = space
-    edge_other, w_dist, w_acc, target, goal_state, exact = costs
+    edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
     hops, cmin, scale = heuristic
     poses, params, scene, low, bounds = model
     g, parent, clear, flags = scratch
@@ -443,6 +475,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     for k in range(n_sec):
         idx[k] = start // powers[k] % n_pts
     g[start] = 0.0
+    flags[start] |= SEEN
     _cached_clearance(start, idx, model, clear, flags)
     tip0 = _world_tip(idx, tips, rotations)
     best_end, best_f = -1, np.inf
@@ -451,24 +484,37 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     h0 = scale * _distance(tip0, target)
     for k in range(n_sec):
         h0 += hops[k, idx[k]] * cmin[k]
-    heap = [(h0, -0.0, 0, start, 0.0)]
+    heap = [(h0, -0.0, 0, start, 0.0, -1)]
     counter = 1
     expansions = 0
     while len(heap) > 0:
-        f, _, _, s, gs = heapq.heappop(heap)
-        if gs > g[s] or (flags[s] & CLOSED and not exact):
+        f, _, _, s, gs, ps = heapq.heappop(heap)
+        if lazy and ps >= 0:
+            if flags[s] & SEEN and gs >= g[s]:
+                continue
+        elif gs > g[s] or (flags[s] & CLOSED and not exact):
             continue
         if goal_state < 0 and f >= best_f:
             break
+        for k in range(n_sec):
+            idx[k] = s // powers[k] % n_pts
+        tip_s = _world_tip(idx, tips, rotations)
+        if lazy and ps >= 0:
+            if not _validate(s, ps, idx, powers, n_pts, model, clear, flags):
+                continue
+            g[s] = gs
+            parent[s] = ps
+            flags[s] |= SEEN
+            if goal_state < 0:
+                fe = gs + w_acc * _distance(tip_s, target)
+                if fe < best_f:
+                    best_end, best_f = s, fe
         if s == goal_state:
             return s, expansions
         flags[s] |= CLOSED
         expansions += 1
         if expansions > limit:
             break
-        for k in range(n_sec):
-            idx[k] = s // powers[k] % n_pts
-        tip_s = _world_tip(idx, tips, rotations)
         cs = clear[s]
         for k in range(n_sec):
             a = idx[k]
@@ -477,30 +523,35 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
                 t = s + (b - a) * powers[k]
                 if flags[t] & CLOSED and not exact:
                     continue
+                if lazy and flags[t] & KNOWN and clear[t] < 0.0:
+                    continue  # known to collide: never worth queueing
                 idx[k] = b
                 tip_t = _world_tip(idx, tips, rotations)
                 ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
-                if ng < g[t]:
-                    # collision checks only where the move would improve the state
-                    ct = _cached_clearance(t, idx, model, clear, flags)
-                    free = ct >= 0.0
+                if not flags[t] & SEEN or ng < g[t]:
+                    free = True
+                    if not lazy:  # collision checks only where the move would improve
+                        ct = _cached_clearance(t, idx, model, clear, flags)
+                        free = ct >= 0.0
+                        if free:
+                            idx[k] = a
+                            free = _move_free(idx, k, b, (float(cs), float(ct)), model)
+                            idx[k] = b
                     if free:
-                        idx[k] = a
-                        free = _move_free(idx, k, b, (float(cs), float(ct)), model)
-                        idx[k] = b
-                    if free:
-                        g[t] = ng
-                        parent[t] = s
-                        flags[t] &= KNOWN
+                        if not lazy:
+                            g[t] = ng
+                            parent[t] = s
+                            flags[t] = (flags[t] & KNOWN) | SEEN
                         h = scale * _distance(tip_t, target)
                         for j in range(n_sec):
                             h += hops[j, idx[j]] * cmin[j]
                         # ties: the deeper state first for the exact search (fewer
                         # expansions on the grid's plateaus of equal F), first-in
                         # first-out for the paper's
-                        heapq.heappush(heap, (ng + h, -ng if exact else 0.0, counter, t, ng))
+                        heapq.heappush(heap, (ng + h, -ng if exact else 0.0, counter, t, ng,
+                                              s if lazy else -1))
                         counter += 1
-                        if goal_state < 0:
+                        if goal_state < 0 and not lazy:
                             fe = ng + w_acc * _distance(tip_t, target)
                             if fe < best_f:
                                 best_end, best_f = t, fe

@@ -5,9 +5,9 @@ the prototype); a move turns one motor of one section by ``m`` steps -- one edge
 section's workspace. A lower section's pose moves every upper section's body, so the
 sections cannot be planned apart: the search runs over the product of the sections'
 workspaces, **implicitly** (neighbours generated on the fly from each section's CSR
-adjacency; states and moves collision-checked lazily, when first reached, through
-:mod:`crplan.geometry.body`; the lower section's clearance computed once for all its
-stops). Dense per-state arrays (g, parent, clearance, closed: 17 bytes a state) are
+adjacency; states and moves collision-checked lazily, when popped from the queue,
+through :mod:`crplan.geometry.body`; the lower section's clearance computed once for all
+its stops). Dense per-state arrays (g, parent, clearance, closed: 17 bytes a state) are
 allocated over the product index up to :data:`MAX_STATES` (two sections of 71 x 71 motor
 positions, ``m = 10`` on the arc model); larger products are refused.
 

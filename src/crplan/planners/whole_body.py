@@ -84,7 +84,7 @@ class WholeBodyResult:
 
     planner: str
     states: list[tuple[int, ...]]
-    motor_steps: list[list[list[float]]]
+    motor_steps: list[list[list[int | float | None]]]
     fitness: float
     criteria: dict[str, float]
     weights: list[float]
@@ -356,7 +356,8 @@ class _Problem:
         fitness = float(sum(self.weight(n) * v for n, v in raw.items()))
         out = WholeBodyResult(
             planner=planner, states=states,
-            motor_steps=[[[float(v) for v in body.stop_steps[i]] for i in st] for st in states],
+            motor_steps=[[[_step_value(v) for v in body.stop_steps[i]] for i in st]
+                         for st in states],
             fitness=fitness, criteria=raw, weights=self.weights.tolist(),
             clearance_mm=float(min(clear)), step_clearance_mm=clear, expansions=expansions,
             seconds=seconds, goal=None if goal is None else tuple(int(v) for v in goal),
@@ -366,6 +367,14 @@ class _Problem:
                     "body_radius": body.scene.body_radius, "spacing_mm": body.spacing},
             tips=tips.tolist())
         return out
+
+
+def _step_value(v: float) -> int | float | None:
+    """A motor position for JSON: a whole number of steps as an int (as the plans of the
+    other planners give them), ``None`` where no table has the stop (never NaN)."""
+    if not np.isfinite(v):
+        return None
+    return int(v) if float(v).is_integer() else float(v)
 
 
 def _sized(config: Sequence[int], n: int, what: str) -> Sequence[int]:

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crplan.geometry.scene import Scene, SceneError, scene_distance
+from crplan.geometry.scene import MAX_SCENE_BYTES, Scene, SceneError, scene_distance
 
 SPHERE = {"type": "sphere", "center": [10, 20, 30], "radius": 5}
 BOX = {"type": "box", "min": [0, 0, 0], "max": [10, 20, 30]}
@@ -121,6 +121,13 @@ def test_round_trip_through_a_file(tmp_path):
     ({"obstacles": [{**BOX, "min": [0, 30, 0]}]}, "on y"),
     ({"obstacles": [{**CYL, "axis": [0, 0, 0]}]}, "[0, 0, 0]"),
     ({"obstacles": [{**CYL, "height": "tall"}]}, "'tall'"),
+    # an int too large for a float, and finite numbers whose squares would overflow (a
+    # sphere of radius 1e308 at x = 1e308 touches the origin; unchecked, its distance
+    # came out as inf: "free")
+    ({"obstacles": [{**SPHERE, "center": [10 ** 400, 0, 0]}]}, "1000000"),
+    ({"obstacles": [{**SPHERE, "center": [1e308, 0, 0], "radius": 1e308}]}, "1e+308"),
+    ({"obstacles": [], "body_radius": 10 ** 400}, "body_radius"),
+    ({"obstacles": [{**CYL, "height": 2e6}]}, "2000000.0"),
 ])
 def test_bad_scenes_are_refused_naming_the_value(data, names):
     with pytest.raises(SceneError) as err:
@@ -136,3 +143,13 @@ def test_bad_files_are_refused(tmp_path):
         Scene.load(bad)
     with pytest.raises(SceneError, match="cannot be read"):
         Scene.load(tmp_path / "missing.json")
+    big = tmp_path / "big.json"
+    big.write_text(" " * (MAX_SCENE_BYTES + 1) + "{}")
+    with pytest.raises(SceneError, match="more than"):
+        Scene.load(big)
+
+
+def test_a_file_without_a_size_is_read_no_further_than_the_limit():
+    # a device reports size 0: the limit holds on what is read, not on what stat says
+    with pytest.raises(SceneError, match="more than"):
+        Scene.load("/dev/zero")

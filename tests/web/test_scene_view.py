@@ -184,6 +184,10 @@ BAD_SCENES = [
       "goal": [3, 14]}, 400),  # the pose collides
     ({"scene": {}, "robot": "ghost"}, 400),
     ({"scene": {}, "more": 1}, 422),
+    ({"scene": {"obstacles": [{"type": "sphere", "center": [10 ** 400, 0, 0],
+                               "radius": 1}]}}, 400),  # was a 500 (OverflowError)
+    ({"scene": {"obstacles": [{"type": "sphere", "center": [2000 + i, 0, 0], "radius": 1}
+                              for i in range(101)]}}, 400),  # MAX_API_OBSTACLES
 ]
 
 

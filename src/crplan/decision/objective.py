@@ -349,7 +349,7 @@ class _TerminalMemo:
     def put(self, key: bytes, values: np.ndarray) -> np.ndarray:
         values.flags.writeable = False
         while len(self._arrays) >= self._most:
-            self._arrays.pop(next(iter(self._arrays), key), None)
+            self._arrays.pop(next(iter(list(self._arrays)), key), None)
         self._arrays[key] = values
         return values
 

@@ -44,6 +44,10 @@ DEFAULT_BODY_RADIUS = 15.0
 MAX_SCENE_BYTES = 1_000_000
 MAX_OBSTACLES = 10_000
 
+#: Largest magnitude of a scene's coordinate or length (mm), as for ``--goal-point``: far
+#: beyond any robot's reach, and small enough that squared distances cannot overflow.
+MAX_SCENE_MM = 1_000_000.0
+
 _KEYS = {
     "sphere": ("center", "radius"),
     "box": ("min", "max"),
@@ -55,19 +59,35 @@ class SceneError(CrplanError, ValueError):
     """A scene file or dictionary is malformed."""
 
 
+def _in_range(v: Any) -> bool:
+    """A number (not a bool) of magnitude at most :data:`MAX_SCENE_MM` (an int too large
+    for a float, NaN and infinities are not)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(float(v)) and abs(float(v)) <= MAX_SCENE_MM
+    except OverflowError:
+        return False
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def _vector(value: Any, what: str) -> np.ndarray:
     if (not isinstance(value, (list, tuple)) or len(value) != 3
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-            or not all(math.isfinite(v) for v in value)):
-        raise SceneError(f"{what} {value!r}: expected three finite numbers [x, y, z] in mm")
+            or not all(_in_range(v) for v in value)):
+        raise SceneError(f"{what} {_shown(value)}: expected three finite numbers [x, y, z] "
+                         f"in mm, each within +-{MAX_SCENE_MM:g}")
     return np.asarray(value, dtype=float)
 
 
 def _number(value: Any, what: str, positive: bool = False) -> float:
-    if (not isinstance(value, (int, float)) or isinstance(value, bool)
-            or not math.isfinite(value) or value < 0 or (positive and value == 0)):
+    if not _in_range(value) or value < 0 or (positive and value == 0):
         bound = "> 0" if positive else ">= 0"
-        raise SceneError(f"{what} {value!r}: expected a finite number {bound} (mm)")
+        raise SceneError(f"{what} {_shown(value)}: expected a finite number {bound} (mm), "
+                         f"at most {MAX_SCENE_MM:g}")
     return float(value)
 
 
@@ -98,11 +118,12 @@ class Scene:
         """Read and check a scene file (JSON, SPEC §10)."""
         p = Path(path)
         try:
-            size = p.stat().st_size
-            if size > MAX_SCENE_BYTES:
-                raise SceneError(f"scene file {str(p)!r} has {size} bytes: expected at most "
-                                 f"{MAX_SCENE_BYTES}")
-            text = p.read_text(encoding="utf-8")
+            with p.open("rb") as f:  # at most one byte more than accepted: a device or
+                raw = f.read(MAX_SCENE_BYTES + 1)  # a pipe has no size to check first
+            if len(raw) > MAX_SCENE_BYTES:
+                raise SceneError(f"scene file {str(p)!r} has more than {MAX_SCENE_BYTES} "
+                                 f"bytes: expected at most {MAX_SCENE_BYTES}")
+            text = raw.decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise SceneError(f"scene file {str(p)!r} cannot be read: "
                              f"{type(exc).__name__}") from None

@@ -277,10 +277,19 @@ def _add_live(app: FastAPI, fleet: Fleet, lock: Any, board: str | None) -> None:
                     "alarm": status["alarm"]}
 
 
+#: What one ``POST /api/scene`` may ask of the server: obstacles (the CLI takes up to
+#: ``scene.MAX_OBSTACLES``) and whole-body expansions (one request must not hold the
+#: server for minutes).
+MAX_API_OBSTACLES = 100
+MAX_API_EXPANSIONS = 2_000_000
+
+
 def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
-    """``POST /api/scene``: the robot's body among a scene's obstacles (a plotly figure);
-    with a goal, the whole-body plan to it, animated. A bad scene, a colliding pose or
-    goal, an unknown planner or no path is a 400 naming the value."""
+    """``POST /api/scene``: the robot's body among a scene's obstacles (a plotly figure;
+    a pose that collides is shown, with its negative clearance); with a goal, the
+    whole-body plan to it, animated. A bad scene, more than :data:`MAX_API_OBSTACLES`
+    obstacles, a colliding goal, an unknown planner, or no path within
+    :data:`MAX_API_EXPANSIONS` expansions is a 400 naming the value."""
 
     @app.post("/api/scene")
     def scene_view(req: SceneRequest) -> dict[str, Any]:
@@ -289,6 +298,9 @@ def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
         from crplan.web.scene_view import BodyPlan, check_view_size, scene_figure
 
         scene = Scene.from_dict(req.scene)
+        if scene.n_obstacles > MAX_API_OBSTACLES:
+            raise CrplanError(f"scene of {scene.n_obstacles} obstacles: expected at most "
+                              f"{MAX_API_OBSTACLES} here (crplan plan --scene takes more)")
         with lock:
             session = fleet.session(req.robot)
             genv, pose = session.environment, list(session.start)
@@ -302,7 +314,8 @@ def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
                 raise CrplanError(f"planner {req.planner!r}: expected one of "
                                   f"{', '.join(WHOLE_BODY_PLANNERS)}")
             weights = None if req.weights is None else resolve_weights(weights=req.weights)
-            result = plan_whole_body(body, req.planner, pose, goal=req.goal, weights=weights)
+            result = plan_whole_body(body, req.planner, pose, goal=req.goal, weights=weights,
+                                     max_expansions=MAX_API_EXPANSIONS)
             plan = result.as_dict()
             plans = [BodyPlan(f"{req.planner} F={result.fitness:.1f}",
                               [list(st) for st in result.states])]

@@ -4,16 +4,7 @@ import sys
 
 import pytest
 
-from crplan.cli.main import main
-
-
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+from tests.cli_runner import run
 
 
 def test_env_info_json(capsys):

@@ -5,21 +5,14 @@ from pathlib import Path
 
 import pytest
 
-from crplan.cli.main import main
 from crplan.geometry.body import Body
 from crplan.geometry.environments import build_environment
 from crplan.geometry.scene import Scene
+from tests.cli_runner import run
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
 
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def plan_json(capsys, *argv):

@@ -8,19 +8,10 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from crplan.cli.main import main
 from crplan.geometry.constant_curvature import compare_models
 from crplan.geometry.environments import build_environment
 from crplan.plots.models import model_distances
-
-
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+from tests.cli_runner import run
 
 
 @pytest.mark.parametrize("kind", [1, 2])

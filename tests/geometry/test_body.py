@@ -8,7 +8,7 @@ from scipy.integrate import quad_vec
 from scipy.spatial.transform import Rotation
 
 from crplan.errors import ParameterError
-from crplan.geometry.body import Body
+from crplan.geometry.body import Body, section_bound_distance
 from crplan.geometry.constant_curvature import arc_point, bend
 from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
@@ -139,6 +139,30 @@ def test_clearance_against_brute_force_dense_sampling(cfg, spheres):
     # the samples are among the dense points; between samples the body is within half
     # a spacing of one
     assert dense - 1e-6 <= got <= dense + body.spacing / 2 + 1e-6
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, CC.n_points - 1), st.integers(0, CC.n_points - 1), scenes,
+       st.floats(0.0, 120.0))
+def test_chunk_bound_is_exact_below_enough_and_a_lower_bound_above(lower, upper, spheres,
+                                                                   enough):
+    """The planner's quick clearance (chunks of samples skipped behind a ball around
+    their middle sample) against every sample measured."""
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "sphere", "center": [x, y, z], "radius": r} for x, y, z, r in spheres]})
+    body = Body(CC, 2, scene)
+    # the upper section's base frame: the lower section's tip frame
+    frames = np.stack([np.eye(3), body.rotations[lower]])
+    bases = np.stack([np.zeros(3), body.tips[lower]])
+    spheres_a, boxes, cylinders = scene.arrays
+    got = section_bound_distance(frames, bases, 1, body.samples, upper, body.chunk_radii,
+                                 spheres_a, boxes, cylinders, enough)
+    points = bases[1] + body.samples[upper] @ frames[1].T
+    exact = scene.distance(points).min()
+    if exact < enough:
+        assert got == pytest.approx(exact, abs=1e-9)
+    else:
+        assert enough - 1e-9 <= got <= exact + 1e-9
 
 
 @settings(max_examples=40, deadline=None)

@@ -56,7 +56,7 @@ from numba import njit
 
 from crplan.errors import ParameterError
 from crplan.geometry.constant_curvature import ConstantCurvatureEnvironment
-from crplan.geometry.scene import Scene, point_distance
+from crplan.geometry.scene import Scene, point_distance, point_distance_inlined
 from crplan.geometry.workspace import NO_POSITION, Environment
 
 #: Largest distance (mm) between consecutive backbone samples.
@@ -109,6 +109,8 @@ class Body:
             self.tips[:] = self.env.points
             self.rotations[:] = self.env.tip_rotations(np.arange(n))
         self.kernel_scene = (*self.scene.arrays, float(self.scene.body_radius))
+        #: Each stop's :func:`chunk_radii` (the planner's quick clearance bound).
+        self.chunk_radii = chunk_radii(self.samples)
         #: Each stop's clearance as the lowest section (the planner's per-section cache).
         self.lowest_clearance = stop_clearances(self.poses, self.kernel_scene)
 
@@ -359,6 +361,70 @@ def section_distance(frame: np.ndarray, base: np.ndarray, samples: np.ndarray,
     return best
 
 
+#: Backbone samples per chunk of :func:`chunk_radii` (about 20 mm of arc at 2 mm).
+CHUNK = 10
+
+
+@njit(cache=True, nogil=True)
+def chunk_radii(samples: np.ndarray) -> np.ndarray:
+    """For every stop's samples (N, n, 3), the radius (mm) of a ball around each chunk's
+    middle sample (sample ``c CHUNK + CHUNK // 2``, clipped to the last) holding all of
+    the chunk's :data:`CHUNK` samples: ``(N, ceil(n / CHUNK))``, for
+    :func:`section_bound_distance`."""
+    size = CHUNK
+    n_stops, n = samples.shape[0], samples.shape[1]
+    n_chunks = (n + size - 1) // size
+    out = np.zeros((n_stops, n_chunks))
+    for i in range(n_stops):
+        for c in range(n_chunks):
+            mid = min(c * size + size // 2, n - 1)
+            best = 0.0
+            for j in range(c * size, min((c + 1) * size, n)):
+                d0 = samples[i, j, 0] - samples[i, mid, 0]
+                d1 = samples[i, j, 1] - samples[i, mid, 1]
+                d2 = samples[i, j, 2] - samples[i, mid, 2]
+                best = max(best, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
+            out[i, c] = best
+    return out
+
+
+@njit(cache=True, nogil=True, inline="always")
+def section_bound_distance(frames: np.ndarray, bases: np.ndarray, k: int,
+                           samples: np.ndarray, i: int, radii: np.ndarray,
+                           spheres: np.ndarray, boxes: np.ndarray, cylinders: np.ndarray,
+                           enough: float) -> float:
+    """The smallest distance (mm) from stop ``i``'s ``samples`` placed by the frame
+    ``frames[k]``, ``bases[k]`` to an obstacle where it is below ``enough``, else a lower
+    bound of it that is at least ``enough``: a chunk of :data:`CHUNK` samples (``radii``:
+    :func:`chunk_radii`) whose middle sample is farther than ``enough`` plus the chunk's
+    radius from every obstacle is not visited sample by sample. Exact below ``enough``:
+    every skipped sample is farther than ``enough``. Indices, not array views, and
+    inlined: the search's innermost loop calls it."""
+    n = samples.shape[1]
+    best = np.inf
+    for c in range(radii.shape[1]):
+        lo, hi = c * CHUNK, min((c + 1) * CHUNK, n)
+        mid = min(lo + CHUNK // 2, n - 1)
+        x, y, z = samples[i, mid, 0], samples[i, mid, 1], samples[i, mid, 2]
+        d = point_distance_inlined(
+            bases[k, 0] + frames[k, 0, 0] * x + frames[k, 0, 1] * y + frames[k, 0, 2] * z,
+            bases[k, 1] + frames[k, 1, 0] * x + frames[k, 1, 1] * y + frames[k, 1, 2] * z,
+            bases[k, 2] + frames[k, 2, 0] * x + frames[k, 2, 1] * y + frames[k, 2, 2] * z,
+            spheres, boxes, cylinders) - radii[i, c]
+        if d >= enough:
+            best = min(best, d)
+            continue
+        for j in range(lo, hi):
+            x, y, z = samples[i, j, 0], samples[i, j, 1], samples[i, j, 2]
+            d = point_distance_inlined(
+                bases[k, 0] + frames[k, 0, 0] * x + frames[k, 0, 1] * y + frames[k, 0, 2] * z,
+                bases[k, 1] + frames[k, 1, 0] * x + frames[k, 1, 1] * y + frames[k, 1, 2] * z,
+                bases[k, 2] + frames[k, 2, 0] * x + frames[k, 2, 1] * y + frames[k, 2, 2] * z,
+                spheres, boxes, cylinders)
+            best = min(best, d)
+    return best
+
+
 @njit(cache=True, nogil=True)
 def chain_points(poses: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
     """World backbone ``(1 + S n, 3)`` of sections whose local ``(samples (S, n, 3), tips
@@ -509,6 +575,7 @@ def _replace(indices: np.ndarray, k: int, value: int) -> np.ndarray:
     return out
 
 
-__all__ = ["ARC", "ROD", "SAMPLE_SPACING_MM", "Body", "arc_pose", "chain_clearance", "chain_points",
+__all__ = ["ARC", "CHUNK", "ROD", "SAMPLE_SPACING_MM", "Body", "arc_pose", "chain_clearance",
+           "chain_points", "chunk_radii", "section_bound_distance",
            "move_clearance", "move_free", "path_motor_steps",
            "rod_pose", "stop_clearances", "stops_of_steps"]

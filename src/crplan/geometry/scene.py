@@ -284,6 +284,10 @@ def _point_distance_py(x: float, y: float, z: float, spheres: np.ndarray, boxes:
 #: kernels that call it per backbone point.
 point_distance = njit(cache=True, nogil=True)(_point_distance_py)
 _point_distance = point_distance
+#: :data:`point_distance` inlined into its caller (numba IR inlining): for kernels that
+#: call it in their innermost loop, where a call's reference counting of the obstacle
+#: arrays cost more than the distance itself.
+point_distance_inlined = njit(cache=True, nogil=True, inline="always")(_point_distance_py)
 #: Compiled: :meth:`Scene.distance` over :attr:`Scene.arrays`, ``(points, spheres, boxes,
 #: cylinders) -> (n,)``.
 scene_distance = njit(cache=True, nogil=True)(_scene_distance_py)

@@ -57,7 +57,7 @@ from numba import njit
 
 from crplan.decision.criteria import SectionWear, make_criteria
 from crplan.errors import NoPath, ParameterError
-from crplan.geometry.body import Body, chain_clearance, compose, move_clearance, move_free
+from crplan.geometry.body import Body, move_clearance, move_free, section_bound_distance
 
 #: Most product states planned on (dense arrays of 17 bytes a state: about 430 MB).
 MAX_STATES = 26_000_000
@@ -311,7 +311,11 @@ class _Problem:
         heuristic = (hops, cmin.astype(float), float(scale))
         low = body.lowest_clearance
         bounds = np.array([body.step_bound(k) for k in range(s)])
-        model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds)
+        # a state's clearance above half the largest move's bound proves each of its
+        # moves free at once (with the other end's): no need to know it exactly
+        enough = float(bounds.max()) * env.section.steps_per_move / 2 + body.scene.body_radius
+        model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds,
+                 body.chunk_radii, enough)
         total = n ** s
         parent = np.empty(total, dtype=np.int32 if total < 2 ** 31 else np.int64)
         scratch = (np.empty(total), parent, np.empty(total, dtype=np.float32),
@@ -384,74 +388,108 @@ def _sized(config: Sequence[int], n: int, what: str) -> Sequence[int]:
 
 
 # ------------------------------------------------------------------ the compiled search
-@njit(cache=True, nogil=True)
-def _world_tip(idx: np.ndarray, tips: np.ndarray, rotations: np.ndarray) -> np.ndarray:
-    frame = np.eye(3)
-    base = np.zeros(3)
+@njit(cache=True, nogil=True, inline="always")
+def _prefix(idx: np.ndarray, tips: np.ndarray, rotations: np.ndarray, frames: np.ndarray,
+            bases: np.ndarray) -> None:
+    """Each section's base frame in the world, in place: ``frames[k]``, ``bases[k]``
+    for k = 0..S (``S``: the end tip's), composed base to tip (scalar loops: no array
+    view or allocation in the search's inner loop)."""
+    for r in range(3):
+        bases[0, r] = 0.0
+        for c in range(3):
+            frames[0, r, c] = 1.0 if r == c else 0.0
     for k in range(idx.shape[0]):
-        compose(frame, base, tips[idx[k]], rotations[idx[k]])
-    return base
+        i = idx[k]
+        for r in range(3):
+            f0, f1, f2 = frames[k, r, 0], frames[k, r, 1], frames[k, r, 2]
+            bases[k + 1, r] = bases[k, r] + f0 * tips[i, 0] + f1 * tips[i, 1] + \
+                f2 * tips[i, 2]
+            for c in range(3):
+                frames[k + 1, r, c] = f0 * rotations[i, 0, c] + f1 * rotations[i, 1, c] + \
+                    f2 * rotations[i, 2, c]
 
 
-@njit(cache=True, nogil=True)
-def _state_clearance(idx: np.ndarray, model: Any) -> float:
-    """Clearance of a state: the lowest section's (known per stop) and the upper
-    sections' (composed on the lowest one's tip frame)."""
-    poses, params, scene, low, bounds = model
-    if idx.shape[0] == 1:
-        return low[idx[0]]
-    return min(low[idx[0]], chain_clearance(idx, poses, scene, 1))
+@njit(cache=True, nogil=True, inline="always")
+def _moved_frames(idx: np.ndarray, k: int, tips: np.ndarray, rotations: np.ndarray,
+                  frames: np.ndarray, bases: np.ndarray, out_frames: np.ndarray,
+                  out_bases: np.ndarray) -> None:
+    """:func:`_prefix` of ``idx`` into ``out_frames``, ``out_bases`` where only section
+    ``k`` differs from the state whose prefix ``frames``, ``bases`` are: those below
+    it copied, the rest composed."""
+    for j in range(k + 1):
+        for r in range(3):
+            out_bases[j, r] = bases[j, r]
+            for c in range(3):
+                out_frames[j, r, c] = frames[j, r, c]
+    for j in range(k, idx.shape[0]):
+        i = idx[j]
+        for r in range(3):
+            f0, f1, f2 = out_frames[j, r, 0], out_frames[j, r, 1], out_frames[j, r, 2]
+            out_bases[j + 1, r] = out_bases[j, r] + f0 * tips[i, 0] + f1 * tips[i, 1] + \
+                f2 * tips[i, 2]
+            for c in range(3):
+                out_frames[j + 1, r, c] = f0 * rotations[i, 0, c] + \
+                    f1 * rotations[i, 1, c] + f2 * rotations[i, 2, c]
 
 
-@njit(cache=True, nogil=True)
-def _cached_clearance(state: int, idx: np.ndarray, model: Any, clear: np.ndarray,
-                      flags: np.ndarray) -> float:
-    """A state's clearance, computed once (``flags`` bit 2: known)."""
-    if flags[state] & KNOWN:
-        return float(clear[state])
-    exact = _state_clearance(idx, model)
+@njit(cache=True, nogil=True, inline="always")
+def _framed_clearance(idx: np.ndarray, samples: np.ndarray, radii: np.ndarray,
+                      spheres: np.ndarray, boxes: np.ndarray, cylinders: np.ndarray,
+                      body_radius: float, enough: float, low: np.ndarray, frames: np.ndarray,
+                      bases: np.ndarray) -> float:
+    """A state's clearance: the lowest section's (``low``, known per stop) and the upper
+    sections' on the state's :func:`_prefix` frames, exact below ``enough`` (mm of
+    distance: where it could stop a move's quick proof), else a lower bound at least
+    that (:func:`~crplan.geometry.body.section_bound_distance`)."""
+    best = np.inf
+    for k in range(1, idx.shape[0]):
+        d = section_bound_distance(frames, bases, k, samples, idx[k], radii, spheres, boxes,
+                                   cylinders, enough)
+        if d < best:
+            best = d
+    return min(low[idx[0]], best - body_radius)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _store_clearance(state: int, exact: float, clear: np.ndarray, flags: np.ndarray
+                     ) -> float:
+    """Keep a state's clearance (float32, rounded down: never more clearance than there
+    is; ``flags`` bit 2: known); returns the kept value."""
     c = np.float32(exact)
-    if c > exact:  # stored rounded down: never more clearance than there is
+    if c > exact:
         c = np.nextafter(c, np.float32(-np.inf))
     clear[state] = c
     flags[state] |= KNOWN
     return float(c)
 
 
-@njit(cache=True, nogil=True)
-def _move_free(idx: np.ndarray, section: int, target: int, ends: tuple[float, float],
-               model: Any) -> bool:
-    """Whether moving ``section`` to ``target`` is free at every intermediate motor step
-    (:func:`crplan.geometry.body.move_free`: the per-step bound, bisecting where it
-    does not prove the move free at once)."""
-    poses, params, scene, low, bounds = model
-    return move_free(idx, section, target, ends, bounds[section], params, poses, scene)
+@njit(cache=True, nogil=True, inline="always")
+def _move_ok(idx: np.ndarray, section: int, target: int, c_from: float, c_to: float,
+             bounds: np.ndarray, params: Any, poses: Any, scene: Any) -> bool:
+    """Whether moving ``section`` of ``idx`` to ``target`` is free at every intermediate
+    motor step, given its ends' clearances: at once where the per-step bound proves it
+    (most moves), else :func:`crplan.geometry.body.move_free` (bisection)."""
+    if c_from + c_to >= bounds[section] * params[3]:
+        return True
+    return move_free(idx, section, target, (c_from, c_to), bounds[section], params, poses,
+                     scene)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
+def _moved_section(s: int, ps: int, idx: np.ndarray, powers: np.ndarray, n_pts: int
+                   ) -> int:
+    """The one section whose stop differs between state ``s`` (decoded in ``idx``) and
+    its neighbour ``ps``."""
+    for k in range(idx.shape[0]):
+        if ps // powers[k] % n_pts != idx[k]:
+            return k
+    return -1
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _distance(a: np.ndarray, b: np.ndarray) -> float:
     d0, d1, d2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-
-
-@njit(cache=True, nogil=True)
-def _validate(s: int, ps: int, idx: np.ndarray, powers: np.ndarray, n_pts: int,
-              model: Any, clear: np.ndarray, flags: np.ndarray) -> bool:
-    """Whether the move from ``ps`` (expanded: its clearance known) into ``s`` (decoded
-    in ``idx``) is free: ``s``'s clearance (cached), then every intermediate motor step
-    of the one section that differs. ``idx`` is left as ``s``."""
-    cs = _cached_clearance(s, idx, model, clear, flags)
-    if cs < 0.0:
-        return False
-    for k in range(idx.shape[0]):
-        a = ps // powers[k] % n_pts
-        if a != idx[k]:
-            b = idx[k]
-            idx[k] = a
-            free = _move_free(idx, k, b, (float(clear[ps]), float(cs)), model)
-            idx[k] = b
-            return free
-    return True
 
 
 @njit(cache=True, nogil=True)
@@ -465,16 +503,18 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     an entry's key is a lower bound of every path through it. Eager (the paper's A*, or
     ``lazy=False``): an improving neighbour is checked before it is queued.
 
-    Why this long: the loop keeps the state's decoded indices and tip in locals across
-    its neighbours (one decode and one composition per expansion), which helpers
-    returning tuples would allocate again for each of the 4 S neighbours.
+    Why this long: the loop keeps the state's decoded indices, its sections' frames and
+    the model's arrays in locals across its neighbours (one decode and one composition
+    per expansion); helpers that unpacked the model's tuples per call spent more time
+    counting references than checking collisions (docs/decisions.md).
     """
     n_sec, n_pts, indptr, nbr, eid = space
     edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
     hops, cmin, scale = heuristic
-    poses, params, scene, low, bounds = model
+    poses, params, scene, low, bounds, radii, enough = model
+    samples, tips, rotations = poses
+    spheres, boxes, cylinders, body_radius = scene
     g, parent, clear, flags = scratch
-    tips, rotations = poses[1], poses[2]
     powers = np.empty(n_sec, dtype=np.int64)
     p = 1
     for k in range(n_sec):
@@ -483,14 +523,19 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     idx = np.empty(n_sec, dtype=np.int64)
     for k in range(n_sec):
         idx[k] = start // powers[k] % n_pts
+    frames, bases = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
+    frames_t, bases_t = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
+    tip_s, tip_t = bases[n_sec], bases_t[n_sec]
     g[start] = 0.0
     flags[start] |= SEEN
-    _cached_clearance(start, idx, model, clear, flags)
-    tip0 = _world_tip(idx, tips, rotations)
+    _prefix(idx, tips, rotations, frames, bases)
+    _store_clearance(start, _framed_clearance(idx, samples, radii, spheres, boxes, cylinders,
+                                              body_radius, enough, low, frames, bases),
+                     clear, flags)
     best_end, best_f = -1, np.inf
     if goal_state < 0:
-        best_end, best_f = start, w_acc * _distance(tip0, target)
-    h0 = scale * _distance(tip0, target)
+        best_end, best_f = start, w_acc * _distance(tip_s, target)
+    h0 = scale * _distance(tip_s, target)
     for k in range(n_sec):
         h0 += hops[k, idx[k]] * cmin[k]
     heap = [(h0, -0.0, 0, start, 0.0, -1)]
@@ -507,9 +552,22 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
             break
         for k in range(n_sec):
             idx[k] = s // powers[k] % n_pts
-        tip_s = _world_tip(idx, tips, rotations)
-        if lazy and ps >= 0:
-            if not _validate(s, ps, idx, powers, n_pts, model, clear, flags):
+        _prefix(idx, tips, rotations, frames, bases)
+        if lazy and ps >= 0:  # check the state, then the move into it
+            if flags[s] & KNOWN:
+                cs = float(clear[s])
+            else:
+                cs = _store_clearance(s, _framed_clearance(
+                    idx, samples, radii, spheres, boxes, cylinders, body_radius, enough,
+                    low, frames, bases), clear, flags)
+            if cs < 0.0:
+                continue
+            k = _moved_section(s, ps, idx, powers, n_pts)
+            b = idx[k]
+            idx[k] = ps // powers[k] % n_pts
+            free = _move_ok(idx, k, b, float(clear[ps]), cs, bounds, params, poses, scene)
+            idx[k] = b
+            if not free:
                 continue
             g[s] = gs
             parent[s] = ps
@@ -524,7 +582,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
         expansions += 1
         if expansions > limit:
             break
-        cs = clear[s]
+        cs = float(clear[s])
         for k in range(n_sec):
             a = idx[k]
             for q in range(indptr[a], indptr[a + 1]):
@@ -535,16 +593,21 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
                 if lazy and flags[t] & KNOWN and clear[t] < 0.0:
                     continue  # known to collide: never worth queueing
                 idx[k] = b
-                tip_t = _world_tip(idx, tips, rotations)
+                _moved_frames(idx, k, tips, rotations, frames, bases, frames_t, bases_t)
                 ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
                 if not flags[t] & SEEN or ng < g[t]:
                     free = True
                     if not lazy:  # collision checks only where the move would improve
-                        ct = _cached_clearance(t, idx, model, clear, flags)
+                        if flags[t] & KNOWN:
+                            ct = float(clear[t])
+                        else:
+                            ct = _store_clearance(t, _framed_clearance(
+                                idx, samples, radii, spheres, boxes, cylinders, body_radius,
+                                enough, low, frames_t, bases_t), clear, flags)
                         free = ct >= 0.0
                         if free:
                             idx[k] = a
-                            free = _move_free(idx, k, b, (float(cs), float(ct)), model)
+                            free = _move_ok(idx, k, b, cs, ct, bounds, params, poses, scene)
                             idx[k] = b
                     if free:
                         if not lazy:

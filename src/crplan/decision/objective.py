@@ -8,7 +8,7 @@ evaluations sum, so all planners agree on every path's F.
 
 from __future__ import annotations
 
-import copy
+import math
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -120,6 +120,10 @@ class MultiFitness:
         #: environment's or the wear's own, read-only arrays).
         self.edge_rows: tuple[np.ndarray, ...] = tuple(rows)
         self._terminal_index = _terminal_index(self.criteria, self.env, self.goal_point)
+        #: Those of them whose terminal cost is the distance to the goal point, which
+        #: :meth:`evaluate` computes itself at the one end point.
+        self._goal_distance = [getattr(self.criteria[k], "terminal_is_goal_distance", False)
+                               for k in self._terminal_index]
         #: Weighted additive cost of each edge: the g-part of F.
         self.edge_weight = self._weighted_edge_sum()
         self._edge_floor: np.ndarray | None = None
@@ -166,7 +170,8 @@ class MultiFitness:
         """The same objective toward another goal point: F's edge costs (weights, wear,
         criteria) are shared, not built again -- many goals under the same wear, as in a
         planning session or between two updates of the wear, pay for one build."""
-        other = copy.copy(self)
+        other = object.__new__(type(self))  # copy.copy's shallow copy, without its
+        other.__dict__.update(self.__dict__)  # dispatch (once per section and plan)
         other.goal_point = _goal_point(goal_point)
         other._terminal_all = None
         return other
@@ -291,7 +296,11 @@ class MultiFitness:
 
         Each criterion's edge costs are added one by one from 0.0 in path order, as
         ``np.add.at`` adds them in the batch; the terminal costs are added after, at the
-        last point only; F is the same (1, n_criteria) product with the weights.
+        last point only (a criterion's whose cost is the distance to the goal point,
+        ``terminal_is_goal_distance``, computed here as the paper's criterion and the
+        compiled A* compute it: x, y, z summed in this order, then the square root, the
+        same floating-point value); F is the same (1, n_criteria) product with the
+        weights.
         """
         n = len(path)
         if n < 1:
@@ -308,9 +317,14 @@ class MultiFitness:
             for cost in self.edge_rows[row][ids].tolist():
                 total += cost
             sums[k] = total
-        end = np.array(nodes[-1:], dtype=np.int64)
-        for k in self._terminal_index:
-            end_cost = self.criteria[k].terminal_costs(self.env, self.goal_point, end)
+        end = nodes[-1]
+        for k, goal_distance in zip(self._terminal_index, self._goal_distance):
+            if goal_distance:
+                dx, dy, dz = (self.env.points[end] - self.goal_point).tolist()
+                sums[k] += math.sqrt(dx * dx + dy * dy + dz * dz)
+                continue
+            end_cost = self.criteria[k].terminal_costs(self.env, self.goal_point,
+                                                       np.array([end], dtype=np.int64))
             sums[k] += float(np.asarray(end_cost, dtype=float).reshape(-1)[0])
         fitness = float((np.array([sums]) @ self._effective)[0])
         return Evaluation(

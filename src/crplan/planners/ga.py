@@ -29,12 +29,12 @@ from crplan.geometry.environments import Environment
 from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
 from crplan.planners.graph_search import dijkstra_path
 from crplan.planners.operators import (
+    TIE_TOLERANCE,
     Chromosome,
     OneGeneMutation,
     RandomPoint,
     RouletteSelection,
     SinglePointCrossover,
-    TIE_TOLERANCE,
     mate,
 )
 
@@ -187,16 +187,22 @@ class GeneticPlanner(Planner):
         self, objective: MultiFitness, start: int, goal: int, rng: np.random.Generator
     ) -> tuple[list[int], int]:
         """The same search in :func:`crplan.planners.ga_kernels.plan_section`."""
-        from crplan.planners import ga_kernels  # numba: imported when first used
-
-        costs = ga_kernels.Costs(_kernel_array(objective.edge_weight, np.float64),
-                                 _kernel_array(objective.terminal_all(), np.float64),
-                                 float(self.invalid_step_penalty))
-        settings = ga_kernels.Settings(self.population, self.generations, self.max_genes,
-                                       float(self.mutation_rate), float(self.crossover_rate))
-        genes, evaluations = ga_kernels.plan_section(
-            _kernel_graph(objective.env), costs, settings, int(start), int(goal),
-            ga_kernels.generator_handle(rng))
+        kernels = _KERNELS or _load_kernels()
+        scale = objective.terminal_distance_scale()
+        if scale is None:  # some other terminal criterion: its values at every point
+            costs = kernels.Costs(_kernel_array(objective.edge_weight, np.float64),
+                                  _kernel_array(objective.terminal_all(), np.float64),
+                                  float(self.invalid_step_penalty))
+        else:  # the paper's criteria: computed in the kernel at the chromosomes' ends
+            costs = kernels.Costs(_kernel_array(objective.edge_weight, np.float64),
+                                  _NO_TERMINAL, float(self.invalid_step_penalty), scale,
+                                  tuple(objective.goal_point.tolist()))
+        settings = kernels.Settings(self.population, self.generations, self.max_genes,
+                                    float(self.mutation_rate), float(self.crossover_rate))
+        # as plain tuples, which numba types faster (see ga_kernels.plan_section)
+        genes, evaluations = kernels.plan_section(
+            _kernel_graph(objective.env), tuple(costs), tuple(settings), int(start),
+            int(goal), kernels.generator_handle(rng))
         assert genes.size  # the initial random walks are valid
         return genes.tolist(), int(evaluations)
 
@@ -228,28 +234,47 @@ class _Neighbours:
         return got
 
 
-_GRAPHS: weakref.WeakKeyDictionary[Environment, Any] = weakref.WeakKeyDictionary()
+_GRAPHS: weakref.WeakKeyDictionary[Environment, tuple] = weakref.WeakKeyDictionary()
+#: :mod:`crplan.planners.ga_kernels` once loaded (numba: imported when first used; an
+#: import statement on every plan costs more than this lookup).
+_KERNELS: Any = None
+#: ``Costs.terminal`` where the kernel computes the terminal costs itself.
+_NO_TERMINAL = np.zeros(0)
 
 
-def _kernel_graph(env: Environment) -> Any:
-    """The environment's :class:`crplan.planners.ga_kernels.Graph`, built once and kept
-    for the environment's lifetime."""
+def _load_kernels() -> Any:
+    global _KERNELS
     from crplan.planners import ga_kernels
 
+    _KERNELS = ga_kernels
+    return ga_kernels
+
+
+def _kernel_graph(env: Environment) -> tuple:
+    """The fields of the environment's :class:`crplan.planners.ga_kernels.Graph` as a
+    plain tuple (see ``ga_kernels.plan_section``), built once and kept for the
+    environment's lifetime."""
     got = _GRAPHS.get(env)
     if got is None:
+        kernels = _KERNELS or _load_kernels()
         indptr, nbr, eid = env.adjacency
         degree = np.diff(indptr)
-        got = _GRAPHS[env] = ga_kernels.Graph(
+        got = _GRAPHS[env] = tuple(kernels.Graph(
             _kernel_array(indptr, np.int64), _kernel_array(nbr, np.int32),
             _kernel_array(eid, np.int64), degree > 1,
-            int(degree.max()) if degree.size else 0)
+            int(degree.max()) if degree.size else 0,
+            _kernel_array(env.points, np.float64)))
     return got
 
 
 def _kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
     """``values`` as the kernel's one array type: contiguous, writable (a read-only
-    array, such as a workspace's own, is another numba type: one more compilation)."""
+    array, such as a workspace's own, is another numba type: one more compilation).
+    An array that is one already is returned as it is, without ``np.require``'s
+    checks of its arguments (a few microseconds on every plan)."""
+    if (type(values) is np.ndarray and values.dtype == dtype
+            and values.flags.c_contiguous and values.flags.writeable):
+        return values
     return np.require(values, dtype=dtype, requirements=("C", "W"))
 
 

@@ -9,9 +9,10 @@ algorithms for ``random`` and ``integers`` on the generator's state, and the rou
 NumPy's ``choice``: the same pairwise sum, cumulative sum and ``searchsorted``), so a
 seed gives the plain GA's result unless two chromosomes' F differ by a rounding: F is
 summed here from the objective's :attr:`~crplan.decision.objective.MultiFitness.edge_weight`
-and :meth:`~crplan.decision.objective.MultiFitness.terminal_all` (as the searches sum it),
-where ``evaluate_batch`` weights each criterion's sum (docs/decisions.md, "The GA
-compiled").
+and :meth:`~crplan.decision.objective.MultiFitness.terminal_all` (as the searches sum it;
+with the paper's criteria the same terminal values computed here at the chromosomes'
+ends, see :class:`Costs`), where ``evaluate_batch`` weights each criterion's sum
+(docs/decisions.md, "The GA compiled").
 
 A chromosome is a row of a fixed ``(rows, max_genes)`` array and its length; crossover
 and mutation keep lengths, so no chromosome outgrows its row.
@@ -38,22 +39,31 @@ _EMPTY = -1
 class Graph(NamedTuple):
     """A workspace's CSR adjacency: ``indptr`` (int64), neighbours ``nbr`` (int32, sorted
     per row), the edge id ``eid`` of each neighbour slot (int64), ``branching[n]``
-    (whether ``n`` has more than one neighbour) and the largest number of neighbours."""
+    (whether ``n`` has more than one neighbour), the largest number of neighbours and
+    the points (N, 3, float64)."""
 
     indptr: np.ndarray
     nbr: np.ndarray
     eid: np.ndarray
     branching: np.ndarray
     max_degree: int
+    points: np.ndarray
 
 
 class Costs(NamedTuple):
-    """What F is made of: the weighted cost of each edge, the weighted terminal cost of
-    each point, and the penalty per step between non-neighbours."""
+    """What F is made of: the weighted cost of each edge; the weighted terminal cost of
+    each point (``terminal``), or, where that is ``terminal_scale`` times the point's
+    distance to ``target`` (the paper's criteria:
+    :meth:`~crplan.decision.objective.MultiFitness.terminal_distance_scale`), an empty
+    ``terminal``, the kernel computing it at the chromosomes' last points as the
+    criterion does (x, y, z summed in this order, the square root: the same value); and
+    the penalty per step between non-neighbours."""
 
     edge_weight: np.ndarray
     terminal: np.ndarray
     invalid_step_penalty: float
+    terminal_scale: float = 0.0
+    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 class Settings(NamedTuple):
@@ -157,9 +167,12 @@ def _random_walk(indptr: np.ndarray, nbr: np.ndarray, branching: np.ndarray, sta
     """The plain GA's ``_random_walk`` into ``out``; returns its length. ``good`` is
     scratch of at least the largest degree. (The hot helpers take arrays, not the named
     tuples: passing a named tuple counts a reference to each of its arrays, which costs
-    more than a lookup in the cache.)"""
+    more than a lookup in the cache.) ``visited`` has bit ``p % 64`` set for each point
+    ``p`` of the walk: a neighbour whose bit is clear is not in it, and only the others
+    are looked for among the genes (the same walks, fewer scans of them)."""
     out[0] = start
     here, prev, n = start, -1, 1
+    visited = np.uint64(1) << np.uint64(start & 63)
     while here != goal and n < out.size:
         lo, hi = indptr[here], indptr[here + 1]
         k = 0
@@ -168,10 +181,11 @@ def _random_walk(indptr: np.ndarray, nbr: np.ndarray, branching: np.ndarray, sta
             if o == prev or not (o == goal or branching[o]):
                 continue
             seen = False
-            for i in range(n):
-                if out[i] == o:
-                    seen = True
-                    break
+            if visited & (np.uint64(1) << np.uint64(o & 63)):
+                for i in range(n):
+                    if out[i] == o:
+                        seen = True
+                        break
             if not seen:
                 good[k] = o
                 k += 1
@@ -188,6 +202,7 @@ def _random_walk(indptr: np.ndarray, nbr: np.ndarray, branching: np.ndarray, sta
             break
         nxt = good[int(draws[n] * k)]
         out[n] = nxt
+        visited |= np.uint64(1) << np.uint64(nxt & 63)
         prev, here, n = here, nxt, n + 1
     return n
 
@@ -226,6 +241,17 @@ def _slot(table: np.ndarray, stored_genes: np.ndarray, stored_length: np.ndarray
         slot = (slot + 1) & mask
 
 
+@njit(cache=True, inline="always")
+def _terminal(costs: Costs, points: np.ndarray, last: int) -> float:
+    """The weighted terminal cost of ending at ``last`` (see :class:`Costs`)."""
+    if costs.terminal.size:
+        return costs.terminal[last]
+    dx = points[last, 0] - costs.target[0]
+    dy = points[last, 1] - costs.target[1]
+    dz = points[last, 2] - costs.target[2]
+    return costs.terminal_scale * np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 @njit(cache=True)
 def _evaluate(store: _Store, graph: Graph, costs: Costs, pop: np.ndarray,
               length: np.ndarray, rows: np.ndarray) -> None:
@@ -256,7 +282,7 @@ def _evaluate(store: _Store, graph: Graph, costs: Costs, pop: np.ndarray,
                     total += weight[edge]
                 else:
                     invalid += 1
-            store.fitness[row] = (total + costs.terminal[genes[n - 1]]
+            store.fitness[row] = (total + _terminal(costs, graph.points, genes[n - 1])
                                   + costs.invalid_step_penalty * invalid)
             store.invalid[row] = invalid
         rows[k] = row
@@ -421,7 +447,11 @@ def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goa
                  generator: int | np.random.Generator) -> tuple[np.ndarray, int]:
     """The GA on one section: ``(best valid chromosome, unique chromosomes evaluated)``;
     an empty chromosome if none is valid (the plain GA's ``assert``). ``generator``: what
-    :func:`generator_handle` gives for the plan's generator."""
+    :func:`generator_handle` gives for the plan's generator. ``graph``, ``costs`` and
+    ``settings`` may also be plain tuples of their fields, as the planner passes them:
+    numba finds the type of a plain tuple in C, of a named one in Python, a cost paid
+    on every section of every plan."""
+    graph, costs, settings = Graph(*graph), Costs(*costs), Settings(*settings)
     rng = _as_generator(generator)
     p, g = settings.population, settings.max_genes
     draws = rng.random((p, g))
@@ -437,7 +467,7 @@ def plan_section(graph: Graph, costs: Costs, settings: Settings, start: int, goa
     for generation in range(settings.generations + 1):
         if generation > 0:
             _offspring(pop, length, _roulette(store.fitness[rows], rng), settings,
-                       costs.terminal.size, rng, child, child_length)
+                       graph.indptr.size - 1, rng, child, child_length)
             pop, child, length, child_length = child, pop, child_length, length
         store = _room_for(store, p)
         _evaluate(store, graph, costs, pop, length, rows)

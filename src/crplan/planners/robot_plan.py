@@ -103,7 +103,6 @@ def plan_robot(
         raise ParameterError("give exactly one of a goal (index coordinates) or a goal point")
     w = [float(x) for x in weights]
     objectives = _Objectives(genv, w, wear, criteria, reference)
-    criteria = objectives.criteria
     if goal is not None:
         goal_t = genv.check_index_coordinates(goal)
         sections = _plan_sections(planner, start_t, goal_t, objectives.toward(goal_t), rng)
@@ -114,7 +113,7 @@ def plan_robot(
         )
     point = np.asarray(goal_point, dtype=float)
     best: tuple[float, list[SectionResult], float] | None = None
-    acc_weight = _accuracy_weight(w, criteria, reference)
+    acc_weight = _accuracy_weight(w, objectives.criteria, reference)
     for index, _tip, error in genv.nearest(point, k=candidates):
         secs = _plan_sections(planner, start_t, index, objectives.toward(index), rng)
         total = sum(s.fitness for s in secs) + acc_weight * error
@@ -164,11 +163,21 @@ class _Objectives:
                  wear: Sequence[SectionWear] | None,
                  criteria: Sequence[Criterion | str] | None,
                  reference: dict[str, float] | None) -> None:
-        self.criteria = criterion_objects(criteria)
         self._genv, self._weights, self._wear = genv, weights, wear
         self._reference = reference
         self._key = None if wear is not None else _cache_key(weights, criteria, reference)
+        self._given = criteria
+        # made when first needed (a plan whose objectives are all kept needs none), but
+        # at once where they might be refused: criteria that cannot be kept
+        self._criteria = criterion_objects(criteria) if self._key is None else None
         self._bases: list[MultiFitness | None] = [None] * len(genv.sections)
+
+    @property
+    def criteria(self) -> tuple[Criterion, ...]:
+        """The criteria as objects (:func:`criterion_objects`)."""
+        if self._criteria is None:
+            self._criteria = criterion_objects(self._given)
+        return self._criteria
 
     def toward(self, goal: Sequence[int]) -> list[MultiFitness]:
         out = []
@@ -191,7 +200,9 @@ class _Objectives:
         if self._key is None:
             return build()
         with _BASES_LOCK:
-            kept = _BASES.setdefault(env, {})
+            kept = _BASES.get(env)  # no setdefault: it makes a weak reference each call
+            if kept is None:
+                kept = _BASES.setdefault(env, {})
             stored = kept.get(self._key)
         if stored is None:
             built = build()
@@ -216,6 +227,8 @@ def _cache_key(weights: list[float], criteria: Sequence[Criterion | str] | None,
     elif all(isinstance(c, str) and c in CRITERION_TYPES
              and CRITERION_TYPES[c].__module__ == criteria_module.__name__ for c in criteria):
         names = tuple(str(c) for c in criteria)
+        if len(set(names)) != len(names):
+            return None  # refused by make_criteria, as the objectives are built
     else:
         return None
     try:

@@ -149,16 +149,30 @@ def score(body: Any, states: list[list[int]] | None) -> dict[str, Any]:
 
 # ---------------------------------------------------------------- crplan
 def run_crplan(problem: dict[str, Any], m: int, repeat: int) -> list[dict[str, Any]]:
-    from crplan.planners.whole_body import plan_whole_body
+    """crplan's ``optimal`` and ``astar`` on one problem, warm, the median of ``repeat``
+    runs; the paper's A* below m = 70 capped as in the bench suite (a row that says it
+    gave up)."""
+    from crplan.errors import NoPath
+    from crplan.experiments.whole_body_bench import ASTAR_EXPANSIONS_AT_FINE
+    from crplan.planners.whole_body import DEFAULT_MAX_EXPANSIONS, plan_whole_body
 
     body = make_body(problem["scene"], m)
     start = body.indices_of_steps(problem["start_steps"]).tolist()
     goal = body.indices_of_steps(problem["goal_steps"]).tolist()
     rows = []
     for planner in ("optimal", "astar"):
+        cap = ASTAR_EXPANSIONS_AT_FINE if planner == "astar" and m < 70 \
+            else DEFAULT_MAX_EXPANSIONS
         t = time.perf_counter()
-        plan_whole_body(body, planner, start, goal=goal)  # compiled and warm
-        runs = [plan_whole_body(body, planner, start, goal=goal) for _ in range(repeat)]
+        try:
+            plan_whole_body(body, planner, start, goal=goal, max_expansions=cap)  # warm
+            runs = [plan_whole_body(body, planner, start, goal=goal, max_expansions=cap)
+                    for _ in range(repeat)]
+        except NoPath as exc:
+            print(f"crplan {planner} {problem['scene']} m={m}: {exc}", file=sys.stderr)
+            rows.append({"scene": problem["scene"], "m": m, "planner": f"crplan {planner}",
+                         "fitness": None, "note": str(exc)})
+            continue
         print(f"crplan {planner} {problem['scene']} m={m}: {runs[-1].seconds:.3f} s a plan "
               f"({time.perf_counter() - t:.1f} s wall for {repeat + 1})", file=sys.stderr)
         r = runs[-1]
@@ -379,7 +393,7 @@ def table(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         if r["planner"].startswith("crplan"):
             cells = [r["scene"], r["m"], r["planner"], "-", "-", "-", "-", "-", "-", "-",
-                     _fmt(r["fitness"]), _fmt(r["seconds"], 4)]
+                     _fmt(r["fitness"]), _fmt(r.get("seconds"), 4)]
         else:
             cells = [r["scene"], r["m"], r["planner"], f"{r['solved']}/{r['runs']}",
                      _fmt(r["first_solution_s"], 3), f"{r['free_after_0.1s']}/{r['runs']}",

@@ -248,3 +248,21 @@ def test_a_search_that_hits_its_expansion_cap_gives_up_saying_so():
                         weights=[0.01, 0.01, 0.01, 10])
     with pytest.raises(ParameterError, match="max_expansions"):
         plan_whole_body(body, "optimal", (0, 0), goal=(1, 0), max_expansions=0)
+
+
+def test_a_move_that_collides_between_free_ends_is_planned_around_exactly():
+    """The lazy search's rare case: both ends of a move are free, a motor step in
+    between is not. The state entered over it is requeued from its other checked
+    neighbours, and the optimum is brute force's."""
+    c, one, two = at(TINY, 0, 0), at(TINY, 1, 0), at(TINY, 2, 0)
+    probe = Body(TINY, 2, spheres([]))
+    mid = probe.backbone([[0, 0], [87.5, 0]])[-1]  # the upper tip half way through the move
+    body = Body(TINY, 2, spheres([(*mid, 5.0)]))
+    assert body.clearance_of_indices([c, c]) >= 0 and body.clearance_of_indices([c, one]) >= 0
+    assert body.move_clearance([c, c], 1, one) < 0
+    for goal in ((c, one), (c, two)):
+        best = brute_force(body, W, (c, c), goal=goal)
+        r = plan_whole_body(body, "optimal", (c, c), goal=goal)
+        check_path(body, r)
+        assert r.fitness == pytest.approx(best, rel=1e-9)
+        assert r.states[1] != (c, one)

@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, typed, types
 
 from crplan.decision.criteria import SectionWear, make_criteria
 from crplan.errors import NoPath, ParameterError
@@ -65,8 +65,9 @@ MAX_STATES = 26_000_000
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
 #: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
 #: ``parent`` and the clearance are allocated uninitialised: only the flags are zeroed,
-#: which costs no page of memory until a state is reached).
-CLOSED, KNOWN, SEEN = np.uint8(1), np.uint8(2), np.uint8(4)
+#: which costs no page of memory until a state is reached), cost checked (the lazy
+#: search: ``g`` is the best queued cost until its move is checked).
+CLOSED, KNOWN, SEEN, CHECKED = np.uint8(1), np.uint8(2), np.uint8(4), np.uint8(8)
 #: Default cap on expansions (every state of the largest product space, once).
 DEFAULT_MAX_EXPANSIONS = MAX_STATES
 
@@ -493,14 +494,51 @@ def _distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 @njit(cache=True, nogil=True)
+def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, poses: Any,
+             frames: Any, state: Any, bad: Any, heap: Any, counter: int) -> int:
+    """Queue state ``s`` (decoded in ``idx``, its :func:`_prefix` in ``frames[0:2]``)
+    again from each neighbour whose cost is checked, but over a move known to collide
+    (``bad``), where that improves ``g[s]``; returns the next entry counter."""
+    n_sec, n_pts, indptr, nbr, eid = space
+    edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
+    hops, cmin, scale = heuristic
+    frames_s, bases_s, frames_u, bases_u = frames
+    g, flags = state
+    tip_s, tip_u = bases_s[n_sec], bases_u[n_sec]
+    h = scale * _distance(tip_s, target)
+    for j in range(n_sec):
+        h += hops[j, idx[j]] * cmin[j]
+    power, total = 1, n_pts ** n_sec
+    for k in range(n_sec):
+        a = idx[k]
+        for q in range(indptr[a], indptr[a + 1]):
+            u = s + (nbr[q] - a) * power
+            if not flags[u] & CHECKED or (u * total + s) in bad:
+                continue
+            idx[k] = nbr[q]
+            _moved_frames(idx, k, poses[1], poses[2], frames_s, bases_s, frames_u, bases_u)
+            idx[k] = a
+            cand = g[u] + edge_other[k, eid[q]] + w_dist * _distance(tip_u, tip_s)
+            if cand < g[s]:
+                g[s] = cand
+                heapq.heappush(heap, (cand + h, -cand, counter, s, cand, u))
+                counter += 1
+        power *= n_pts
+    return counter
+
+
+@njit(cache=True, nogil=True)
 def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, start: int,
             limit: int) -> tuple[int, int]:
     """A* over the product space; returns ``(end state or -1, expansions)``.
 
-    Lazy (``optimal``'s default): neighbours are queued with their cost unchecked, and an
-    entry is collision-checked (its state, then its move) when popped, discarded if not
-    free; ``g`` holds only checked costs. Exact still: an invalid move is never used, and
-    an entry's key is a lower bound of every path through it. Eager (the paper's A*, or
+    Lazy (``optimal``'s default): a neighbour is queued with its cost unchecked when it
+    improves the state's best queued or checked cost (``g``), and an entry is
+    collision-checked (its state, then its move) when popped, discarded if not free.
+    Where a move collides though its ends are free (rare), the state's cost is forgotten
+    and requeued from its checked neighbours (:func:`_requeue`): the entries not queued
+    for it are recovered. Exact still: an invalid move is never used, and an entry's
+    key is a lower bound of every path through it. Eager (the paper's A*, or
     ``lazy=False``): an improving neighbour is checked before it is queued.
 
     Why this long: the loop keeps the state's decoded indices, its sections' frames and
@@ -527,7 +565,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     frames_t, bases_t = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     tip_s, tip_t = bases[n_sec], bases_t[n_sec]
     g[start] = 0.0
-    flags[start] |= SEEN
+    flags[start] |= SEEN | CHECKED
     _prefix(idx, tips, rotations, frames, bases)
     _store_clearance(start, _framed_clearance(idx, samples, radii, spheres, boxes, cylinders,
                                               body_radius, enough, low, frames, bases),
@@ -540,12 +578,14 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
         h0 += hops[k, idx[k]] * cmin[k]
     heap = [(h0, -0.0, 0, start, 0.0, -1)]
     counter = 1
+    total = powers[n_sec - 1] * n_pts
+    bad = typed.Dict.empty(key_type=types.int64, value_type=types.boolean)
     expansions = 0
     while len(heap) > 0:
         f, _, _, s, gs, ps = heapq.heappop(heap)
         if lazy and ps >= 0:
-            if flags[s] & SEEN and gs >= g[s]:
-                continue
+            if gs > g[s] or (gs == g[s] and flags[s] & CHECKED):
+                continue  # a cheaper entry is queued, or this one was checked
         elif gs > g[s] or (flags[s] & CLOSED and not exact):
             continue
         if goal_state < 0 and f >= best_f:
@@ -567,11 +607,16 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
             idx[k] = ps // powers[k] % n_pts
             free = _move_ok(idx, k, b, float(clear[ps]), cs, bounds, params, poses, scene)
             idx[k] = b
-            if not free:
+            if not free:  # rare: the move collides though both its ends are free
+                bad[ps * total + s] = True
+                g[s] = np.inf
+                counter = _requeue(s, idx, space, costs, heuristic, poses,
+                                   (frames, bases, frames_t, bases_t), (g, flags), bad, heap,
+                                   counter)
                 continue
             g[s] = gs
             parent[s] = ps
-            flags[s] |= SEEN
+            flags[s] |= SEEN | CHECKED
             if goal_state < 0:
                 fe = gs + w_acc * _distance(tip_s, target)
                 if fe < best_f:
@@ -597,7 +642,10 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
                 ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
                 if not flags[t] & SEEN or ng < g[t]:
                     free = True
-                    if not lazy:  # collision checks only where the move would improve
+                    if lazy:  # the best queued cost: a costlier entry is not queued
+                        g[t] = ng
+                        flags[t] = (flags[t] | SEEN) & ~CHECKED
+                    else:  # collision checks only where the move would improve
                         if flags[t] & KNOWN:
                             ct = float(clear[t])
                         else:

@@ -266,3 +266,18 @@ def test_a_move_that_collides_between_free_ends_is_planned_around_exactly():
         check_path(body, r)
         assert r.fitness == pytest.approx(best, rel=1e-9)
         assert r.states[1] != (c, one)
+
+
+def test_a_state_entered_over_a_colliding_move_is_requeued_from_its_checked_neighbours():
+    """Found by a random search: here the cheapest entry of a state crosses a small
+    sphere between two free stops, and the state's next best cost comes from a neighbour
+    already expanded (whose entry was not queued, being costlier): unless the state is
+    requeued from its checked neighbours the plan costs 2386.4 instead of 2354.8."""
+    body = Body(TINY, 2, spheres([(127.01680808585618, -34.18276108309039,
+                                   93.8224836625854, 6.499734499557285)]))
+    assert body.clearance_of_indices([9, 10]) >= 0
+    assert body.move_clearance([14, 10], 0, 9) < 0
+    best = brute_force(body, W, (14, 10), goal=(4, 4))
+    r = plan_whole_body(body, "optimal", (14, 10), goal=(4, 4))
+    check_path(body, r)
+    assert r.fitness == pytest.approx(best, rel=1e-9)

@@ -6,8 +6,8 @@ import pytest
 
 from crplan.errors import IndexOutOfRange, InvalidPath, ParameterError
 from crplan.geometry.environments import build_environment
-from crplan.geometry.two_stage import MOTOR1_FIRST, MOTOR2_FIRST, MULTI_PATH
 from crplan.geometry.section import SectionParameters, valid_steps_per_move
+from crplan.geometry.two_stage import MOTOR1_FIRST, MOTOR2_FIRST, MULTI_PATH
 
 
 def test_environment_1_default_counts(env1):

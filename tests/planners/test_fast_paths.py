@@ -10,10 +10,13 @@ from crplan.decision.criteria import SectionWear
 from crplan.decision.objective import MultiFitness
 from crplan.geometry.environments import build_environment
 from crplan.geometry.section import SectionParameters
+
 # loaded, so that even small workspaces search compiled (graph_search.kernels_pay_off):
 # the twins compared here are really the compiled and the plain-Python ones
-from crplan.planners import kernels  # noqa: F401
-from crplan.planners import make_planner
+from crplan.planners import (
+    kernels,  # noqa: F401
+    make_planner,
+)
 from tests.conftest import validate_path
 
 ENVS = {(k, m): build_environment(k, SectionParameters(steps_per_move=m))
@@ -265,9 +268,9 @@ def test_kernel_heuristic_is_the_plain_array_in_environment_2(m):
 
 
 def test_planar_heuristic_is_refused_where_edges_move_x_and_y_together():
-    from crplan.errors import ParameterError
     from dataclasses import replace
 
+    from crplan.errors import ParameterError
     from crplan.planners.graph_search import Bound, Heuristic, search
 
     env = ENVS[(2, 70)]

@@ -86,7 +86,8 @@ def plot_global_environment(genv: GlobalEnvironment, lower_index: int, out: str 
     else:
         tips = genv.tips(np.stack([np.full(upper.n_points, lower_index),
                                    np.arange(upper.n_points)], axis=1))
-        ax.scatter(*tips.T, s=6, c=[CLASS_COLOURS[c % len(CLASS_COLOURS)] for c in upper.point_class])
+        colours = [CLASS_COLOURS[c % len(CLASS_COLOURS)] for c in upper.point_class]
+        ax.scatter(*tips.T, s=6, c=colours)
     ax.plot(*np.stack([np.zeros(3), base]).T, color="k", lw=3, label="lower section rod")
     r = lower.section.radius
     ax.set_xlim(-2 * r, 2 * r)

@@ -390,24 +390,30 @@ def _sized(config: Sequence[int], n: int, what: str) -> Sequence[int]:
 
 # ------------------------------------------------------------------ the compiled search
 @njit(cache=True, nogil=True, inline="always")
+def _compose_next(frames: np.ndarray, bases: np.ndarray, j: int, tips: np.ndarray,
+                  rotations: np.ndarray, i: int) -> None:
+    """``frames[j + 1]``, ``bases[j + 1]``: section j's tip frame, that section at stop
+    ``i`` on its base frame ``frames[j]``, ``bases[j]`` (scalar loops: no array view or
+    allocation in the search's inner loop)."""
+    for r in range(3):
+        f0, f1, f2 = frames[j, r, 0], frames[j, r, 1], frames[j, r, 2]
+        bases[j + 1, r] = bases[j, r] + f0 * tips[i, 0] + f1 * tips[i, 1] + f2 * tips[i, 2]
+        for c in range(3):
+            frames[j + 1, r, c] = f0 * rotations[i, 0, c] + f1 * rotations[i, 1, c] + \
+                f2 * rotations[i, 2, c]
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _prefix(idx: np.ndarray, tips: np.ndarray, rotations: np.ndarray, frames: np.ndarray,
             bases: np.ndarray) -> None:
     """Each section's base frame in the world, in place: ``frames[k]``, ``bases[k]``
-    for k = 0..S (``S``: the end tip's), composed base to tip (scalar loops: no array
-    view or allocation in the search's inner loop)."""
+    for k = 0..S (``S``: the end tip's), composed base to tip."""
     for r in range(3):
         bases[0, r] = 0.0
         for c in range(3):
             frames[0, r, c] = 1.0 if r == c else 0.0
     for k in range(idx.shape[0]):
-        i = idx[k]
-        for r in range(3):
-            f0, f1, f2 = frames[k, r, 0], frames[k, r, 1], frames[k, r, 2]
-            bases[k + 1, r] = bases[k, r] + f0 * tips[i, 0] + f1 * tips[i, 1] + \
-                f2 * tips[i, 2]
-            for c in range(3):
-                frames[k + 1, r, c] = f0 * rotations[i, 0, c] + f1 * rotations[i, 1, c] + \
-                    f2 * rotations[i, 2, c]
+        _compose_next(frames, bases, k, tips, rotations, idx[k])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -423,14 +429,7 @@ def _moved_frames(idx: np.ndarray, k: int, tips: np.ndarray, rotations: np.ndarr
             for c in range(3):
                 out_frames[j, r, c] = frames[j, r, c]
     for j in range(k, idx.shape[0]):
-        i = idx[j]
-        for r in range(3):
-            f0, f1, f2 = out_frames[j, r, 0], out_frames[j, r, 1], out_frames[j, r, 2]
-            out_bases[j + 1, r] = out_bases[j, r] + f0 * tips[i, 0] + f1 * tips[i, 1] + \
-                f2 * tips[i, 2]
-            for c in range(3):
-                out_frames[j + 1, r, c] = f0 * rotations[i, 0, c] + \
-                    f1 * rotations[i, 1, c] + f2 * rotations[i, 2, c]
+        _compose_next(out_frames, out_bases, j, tips, rotations, idx[j])
 
 
 @njit(cache=True, nogil=True, inline="always")

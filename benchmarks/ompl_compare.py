@@ -373,8 +373,8 @@ def verdicts(rows: list[dict[str, Any]], grids: list[int]) -> list[dict[str, Any
             best = min(ompl) if ompl else None
             out.append({"scene": scene, "m": m, "optimal_fitness": opt["fitness"],
                         "ompl_best_after_1s": best,
-                        "ompl_costs_more": None if best is None else
-                        best > opt["fitness"] + 1e-9})
+                        "ompl_costs_more": None if best is None or opt["fitness"] is None
+                        else best > opt["fitness"] + 1e-9})
     return out
 
 
@@ -440,7 +440,7 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(result, indent=1))
     print(table(rows))
     for v in result["verdicts"]:
-        print(f"{v['scene']} m={v['m']}: optimum F {v['optimal_fitness']:.1f}, OMPL best "
+        print(f"{v['scene']} m={v['m']}: optimum F {_fmt(v['optimal_fitness'])}, OMPL best "
               f"after 1 s {_fmt(v['ompl_best_after_1s'])}: costs more: {v['ompl_costs_more']}")
     for k, v in failures.items():
         print(f"failed: {k}: {v}")

@@ -281,3 +281,16 @@ def test_a_state_entered_over_a_colliding_move_is_requeued_from_its_checked_neig
     r = plan_whole_body(body, "optimal", (14, 10), goal=(4, 4))
     check_path(body, r)
     assert r.fitness == pytest.approx(best, rel=1e-9)
+
+
+def test_a_loop_of_parents_raises_instead_of_running_forever():
+    from crplan.planners.whole_body import _Problem
+
+    problem = _Problem.make(Body(TINY, 2, spheres([])), ("distance", "motor", "mechanical",
+                                                          "accuracy"), None, None)
+    parent = np.zeros(TINY.n_points ** 2, dtype=np.int32)
+    parent[5], parent[6] = 6, 5  # 5 <- 6 <- 5: never reaches the start, 0
+    with pytest.raises(RuntimeError, match="loop"):
+        problem.path(parent, 0, 5)
+    parent[5] = 0
+    assert problem.path(parent, 0, 5) == [problem.decode(0), problem.decode(5)]

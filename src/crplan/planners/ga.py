@@ -271,7 +271,7 @@ def _kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
     """``values`` as the kernel's one array type: contiguous, writable (a read-only
     array, such as a workspace's own, is another numba type: one more compilation).
     An array that is one already is returned as it is, without ``np.require``'s
-    checks of its arguments (a few microseconds on every plan)."""
+    checks of its arguments (measured per plan: docs/decisions.md, "The GA compiled")."""
     if (type(values) is np.ndarray and values.dtype == dtype
             and values.flags.c_contiguous and values.flags.writeable):
         return values

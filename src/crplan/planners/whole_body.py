@@ -333,8 +333,13 @@ class _Problem:
         return int(end), int(expansions), parent
 
     def path(self, parent: np.ndarray, start: int, end: int) -> list[tuple[int, ...]]:
+        """The states from ``start`` to ``end`` along ``parent``; a chain longer than the
+        state space (a loop of parents: a bug) raises instead of running forever."""
         out = [end]
         while out[-1] != start:
+            if len(out) > parent.size:
+                raise RuntimeError(f"whole-body search: the parents of state {end} loop "
+                                   f"without reaching the start {start} (a bug: report it)")
             out.append(int(parent[out[-1]]))
         return [self.decode(x) for x in reversed(out)]
 
@@ -497,12 +502,14 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, po
              frames: Any, state: Any, bad: Any, heap: Any, counter: int) -> int:
     """Queue state ``s`` (decoded in ``idx``, its :func:`_prefix` in ``frames[0:2]``)
     again from each neighbour whose cost is checked, but over a move known to collide
-    (``bad``), where that improves ``g[s]``; returns the next entry counter."""
+    (``bad``) or from a neighbour reached from ``s`` itself (which would close a loop of
+    parents where a move costs nothing), where that improves ``g[s]``; returns the next
+    entry counter."""
     n_sec, n_pts, indptr, nbr, eid = space
     edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
     hops, cmin, scale = heuristic
     frames_s, bases_s, frames_u, bases_u = frames
-    g, flags = state
+    g, flags, parent = state
     tip_s, tip_u = bases_s[n_sec], bases_u[n_sec]
     h = scale * _distance(tip_s, target)
     for j in range(n_sec):
@@ -512,7 +519,7 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, po
         a = idx[k]
         for q in range(indptr[a], indptr[a + 1]):
             u = s + (nbr[q] - a) * power
-            if not flags[u] & CHECKED or (u * total + s) in bad:
+            if not flags[u] & CHECKED or parent[u] == s or (u * total + s) in bad:
                 continue
             idx[k] = nbr[q]
             _moved_frames(idx, k, poses[1], poses[2], frames_s, bases_s, frames_u, bases_u)
@@ -564,6 +571,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     frames_t, bases_t = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     tip_s, tip_t = bases[n_sec], bases_t[n_sec]
     g[start] = 0.0
+    parent[start] = -1  # read by _requeue: no state's child
     flags[start] |= SEEN | CHECKED
     _prefix(idx, tips, rotations, frames, bases)
     _store_clearance(start, _framed_clearance(idx, samples, radii, spheres, boxes, cylinders,
@@ -609,9 +617,10 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
             if not free:  # rare: the move collides though both its ends are free
                 bad[ps * total + s] = True
                 g[s] = np.inf
+                flags[s] &= ~CHECKED
                 counter = _requeue(s, idx, space, costs, heuristic, poses,
-                                   (frames, bases, frames_t, bases_t), (g, flags), bad, heap,
-                                   counter)
+                                   (frames, bases, frames_t, bases_t), (g, flags, parent),
+                                   bad, heap, counter)
                 continue
             g[s] = gs
             parent[s] = ps

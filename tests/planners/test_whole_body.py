@@ -294,3 +294,39 @@ def test_a_loop_of_parents_raises_instead_of_running_forever():
         problem.path(parent, 0, 5)
     parent[5] = 0
     assert problem.path(parent, 0, 5) == [problem.decode(0), problem.decode(5)]
+
+
+def test_many_moves_that_collide_between_free_ends_against_brute_force():
+    """Small spheres placed on the body half way through random moves, so that those
+    moves collide while their ends are free (where the lazy search may requeue): the
+    optimum against brute force on twelve such scenes (fixed seed)."""
+    rng = np.random.default_rng(7)
+    probe = Body(TINY, 2, spheres([]))
+    checked = 0
+    while checked < 12:
+        a = [int(rng.integers(25)), int(rng.integers(25))]
+        k = int(rng.integers(2))
+        nb = TINY.neighbours(a[k])
+        b = int(nb[rng.integers(len(nb))])
+        cfg = probe.stop_steps[a].copy()
+        cfg[k] = (probe.stop_steps[a[k]] + probe.stop_steps[b]) / 2
+        pts = probe.backbone(cfg)
+        body = Body(TINY, 2, spheres([(*pts[rng.integers(len(pts) // 2, len(pts))],
+                                       float(rng.uniform(2, 8)))]))
+        moved = list(a)
+        moved[k] = b
+        if (body.clearance_of_indices(a) < 0 or body.clearance_of_indices(moved) < 0
+                or body.move_clearance(a, k, b) >= 0):
+            continue
+        goal = (int(rng.integers(25)), int(rng.integers(25)))
+        if body.clearance_of_indices(list(goal)) < 0:
+            continue
+        best = brute_force(body, W, tuple(a), goal=goal)
+        if not np.isfinite(best):
+            with pytest.raises(NoPath):
+                plan_whole_body(body, "optimal", tuple(a), goal=goal)
+        else:
+            r = plan_whole_body(body, "optimal", tuple(a), goal=goal)
+            check_path(body, r)
+            assert r.fitness == pytest.approx(best, rel=1e-9)
+        checked += 1

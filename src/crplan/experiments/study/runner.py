@@ -125,7 +125,9 @@ def _worker_name() -> str:
 def dask_client(workers: int | None = None, scheduler: str | None = None
                 ) -> Iterator[Any]:
     """A client of the scheduler at ``scheduler``, else of a new ``LocalCluster`` of
-    ``workers`` single-threaded processes on loopback (default: the machine's cores)."""
+    ``workers`` single-threaded processes on loopback (default: the machine's cores),
+    each running its cells in a child process (:mod:`~crplan.experiments.study.
+    executor`)."""
     from distributed import Client, LocalCluster
 
     if scheduler is not None and workers is not None:
@@ -141,10 +143,17 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
         with client:
             yield client
         return
+    import dask
+
+    from crplan.experiments.study.executor import WORKER_CONFIG, ChildProcessCells
+
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address=":0",
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with dask.config.set(WORKER_CONFIG), LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
+        # each worker runs its cells in a child process (executor.py says why)
+        client.register_plugin(ChildProcessCells())
         yield client
 
 
@@ -177,6 +186,15 @@ def check_workers(client: Any) -> int:
     return len(answers)
 
 
+def warm_executors(client: Any) -> None:
+    """Run :func:`worker_ready` once as a task on each worker, so that where the cells run
+    (a worker's child process on a local cluster: :mod:`~crplan.experiments.study.
+    executor`) has imported crplan and loaded its kernels before the first cell."""
+    workers = list(client.scheduler_info()["workers"])
+    client.gather([client.submit(worker_ready, workers=[w], allow_other_workers=False,
+                                 pure=False, key=f"crplan-warm-{w}") for w in workers])
+
+
 def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True) -> dict[str, Any]:
     """Run the cells of ``spec`` not yet in ``out``; returns the folder's status with
@@ -207,6 +225,7 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
 
         with dask_client(workers, scheduler) as client:  # a bad address: nothing written
             check_workers(client)
+            warm_executors(client)
             startup = time.perf_counter() - t0
             folder.materialise(spec)
             futures = [client.submit(run_cell, spec.kind, c["cell_id"], c["params"],

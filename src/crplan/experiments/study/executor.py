@@ -1,15 +1,15 @@
 """Where a local cluster's worker runs its cells: in a child process of its own.
 
 A Dask worker runs tasks in a thread beside its event loop's, and the two share the
-GIL. Measured here (docs/decisions.md, "Studies on Dask"), a cell of the paper's
-planners ran 1.4-1.8x slower in that thread than in a plain loop, with or without a
-nanny and whatever the worker's periodic work. In a child process the cell has its
-interpreter to itself: :class:`ChildProcessCells`, a worker plugin, swaps the worker's
-default executor for a :class:`~concurrent.futures.ProcessPoolExecutor` of one process
-per worker thread (spawned, so no lock or numba state is inherited half-way). Cells and
-their results are small (parameters in, one row out), so the extra pickling costs
-nothing measurable. The child must be allowed: the workers are started non-daemonic
-(:data:`WORKER_CONFIG`), which a worker process needs in order to have children.
+GIL: a cell ran slower in that thread than in a plain loop, with or without a nanny and
+whatever the worker's periodic work (measured: docs/decisions.md, "Studies on Dask"). In
+a child process the cell has its interpreter to itself: :class:`ChildProcessCells`, a
+worker plugin, swaps the worker's default executor for a
+:class:`~concurrent.futures.ProcessPoolExecutor` of one process per worker thread
+(spawned, so no lock or numba state is inherited half-way). Cells and their results are
+small (parameters in, one row out) and cross the process boundary pickled. The child must
+be allowed: the workers are started non-daemonic (:data:`WORKER_CONFIG`), which a worker
+process needs in order to have children.
 """
 
 from __future__ import annotations

@@ -9,7 +9,6 @@ evaluations sum, so all planners agree on every path's F.
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from itertools import chain
@@ -19,6 +18,7 @@ import numpy as np
 from crplan.decision.criteria import Criterion, SectionWear, paper_criteria
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
+from crplan.geometry.workspace import per_environment
 
 #: Criteria weights: a sequence or an array, one per criterion.
 Weights = Sequence[float] | np.ndarray
@@ -308,7 +308,7 @@ class MultiFitness:
         nodes = np.fromiter(path, dtype=np.int64, count=n).tolist()
         if min(nodes) < 0 or max(nodes) >= self.env.n_points:
             self._check_indices(np.array(nodes))
-        valid = _StepEdges.of(self.env).valid_steps(nodes)
+        valid = _step_edges(self.env).valid_steps(nodes)
         invalid = n - 1 - len(valid)
         sums = [0.0] * len(self.criteria)
         ids = np.array(valid, dtype=np.int64)
@@ -374,18 +374,9 @@ class _StepEdges:
     neighbours put in a dict when first stepped from, kept for the environment's
     lifetime (cheap at a million points: only the points that paths visit)."""
 
-    _of: weakref.WeakKeyDictionary[Environment, _StepEdges] = weakref.WeakKeyDictionary()
-
     def __init__(self, env: Environment) -> None:
         self._indptr, self._nbr, self._eid = env.adjacency
         self._rows: dict[int, dict[int, int]] = {}
-
-    @classmethod
-    def of(cls, env: Environment) -> _StepEdges:
-        got = cls._of.get(env)
-        if got is None:
-            got = cls._of[env] = cls(env)
-        return got
 
     def valid_steps(self, nodes: list[int]) -> list[int]:
         """The edge ids of the steps of ``nodes`` between neighbours, in path order."""
@@ -406,6 +397,10 @@ class _StepEdges:
             row.setdefault(w, e)
         self._rows[u] = row
         return row
+
+
+#: The one per environment, kept while it lives.
+_step_edges = per_environment(_StepEdges)
 
 
 def _terminal_index(

@@ -445,25 +445,20 @@ def chain_points(poses: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray
 
 @njit(cache=True, nogil=True)
 def chain_clearance(indices: np.ndarray, poses: tuple[np.ndarray, np.ndarray, np.ndarray],
-                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float],
-                    first: int = 0) -> float:
+                    scene: tuple[np.ndarray, np.ndarray, np.ndarray, float]) -> float:
     """Clearance (mm) of the configuration whose section k is stop ``indices[k]`` of
-    ``poses`` (samples, tips, rotations per stop); ``scene`` is ``(spheres, boxes,
-    cylinders, body_radius)``. Sections below ``first`` (and the base) are composed but
-    not measured (their clearance is known to the caller)."""
+    ``poses`` (samples, tips, rotations per stop), the robot's base included; ``scene``
+    is ``(spheres, boxes, cylinders, body_radius)``."""
     samples, tips, rotations = poses
     spheres, boxes, cylinders, body_radius = scene
-    best = np.inf
-    if first == 0:
-        best = point_distance(0.0, 0.0, 0.0, spheres, boxes, cylinders)
+    best = point_distance(0.0, 0.0, 0.0, spheres, boxes, cylinders)
     frame = np.eye(3)
     base = np.zeros(3)
     for k in range(indices.shape[0]):
         i = indices[k]
-        if k >= first:
-            d = section_distance(frame, base, samples[i], scene)
-            if d < best:
-                best = d
+        d = section_distance(frame, base, samples[i], scene)
+        if d < best:
+            best = d
         compose(frame, base, tips[i], rotations[i])
     return best - body_radius
 

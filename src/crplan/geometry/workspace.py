@@ -19,7 +19,9 @@ Nothing outside a workspace's own module asks which kind it is; the registry in
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+import weakref
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -68,6 +70,22 @@ def rotation_z_to(direction: np.ndarray) -> np.ndarray:
     r[:, 2, 1] = kx
     r[:, 2, 2] = cos
     return r[0] if single else r
+
+
+def per_environment(build: Callable[[Environment], Any]) -> Callable[[Environment], Any]:
+    """``build(env)`` computed once per environment and kept for as long as the
+    environment lives (a memo keyed weakly by the environment): for tables derived from
+    a workspace that a planner looks up on every plan."""
+    memo: weakref.WeakKeyDictionary[Environment, Any] = weakref.WeakKeyDictionary()
+
+    @functools.wraps(build)
+    def get(env: Environment) -> Any:
+        got = memo.get(env)
+        if got is None:
+            got = memo[env] = build(env)
+        return got
+
+    return get
 
 
 @dataclass(frozen=True)

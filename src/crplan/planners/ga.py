@@ -18,7 +18,6 @@ them in the other, and the engines return different paths of equal F (docs/decis
 
 from __future__ import annotations
 
-import weakref
 from typing import Any
 
 import numpy as np
@@ -26,6 +25,7 @@ import numpy as np
 from crplan.decision.objective import DEFAULT_INVALID_STEP_PENALTY, MultiFitness
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
+from crplan.geometry.workspace import per_environment
 from crplan.planners.base import Planner, SectionSearch, require_probability, require_whole
 from crplan.planners.graph_search import dijkstra_path
 from crplan.planners.operators import (
@@ -168,7 +168,7 @@ class GeneticPlanner(Planner):
                     cache[c] = (float(f), int(inv))
             return np.array([cache[c][0] for c in pop])
 
-        neighbours = _Neighbours.of(objective.env)
+        neighbours = _neighbours(objective.env)
         # one row of draws per walk (the same stream as a draw of max_genes per walk)
         draws = rng.random((self.population, self.max_genes)).tolist()
         pop = [self._random_walk(neighbours, start, goal, d) for d in draws]
@@ -212,19 +212,10 @@ class _Neighbours:
     million points) and kept for the environment's lifetime; ``branching[n]``: whether
     ``n`` has more than one neighbour (is no dead end)."""
 
-    _of: weakref.WeakKeyDictionary[Environment, _Neighbours] = weakref.WeakKeyDictionary()
-
     def __init__(self, env: Environment) -> None:
         self._indptr, self._nbr, _ = env.adjacency
         self._cache: dict[int, list[int]] = {}
         self.branching: list[bool] = (np.diff(self._indptr) > 1).tolist()
-
-    @classmethod
-    def of(cls, env: Environment) -> _Neighbours:
-        got = cls._of.get(env)
-        if got is None:
-            got = cls._of[env] = cls(env)
-        return got
 
     def __call__(self, node: int) -> list[int]:
         got = self._cache.get(node)
@@ -234,7 +225,10 @@ class _Neighbours:
         return got
 
 
-_GRAPHS: weakref.WeakKeyDictionary[Environment, tuple] = weakref.WeakKeyDictionary()
+#: The one per environment, kept while it lives.
+_neighbours = per_environment(_Neighbours)
+
+
 #: :mod:`crplan.planners.ga_kernels` once loaded (numba: imported when first used; an
 #: import statement on every plan costs more than this lookup).
 _KERNELS: Any = None
@@ -250,21 +244,19 @@ def _load_kernels() -> Any:
     return ga_kernels
 
 
+@per_environment
 def _kernel_graph(env: Environment) -> tuple:
     """The fields of the environment's :class:`crplan.planners.ga_kernels.Graph` as a
     plain tuple (see ``ga_kernels.plan_section``), built once and kept for the
     environment's lifetime."""
-    got = _GRAPHS.get(env)
-    if got is None:
-        kernels = _KERNELS or _load_kernels()
-        indptr, nbr, eid = env.adjacency
-        degree = np.diff(indptr)
-        got = _GRAPHS[env] = tuple(kernels.Graph(
-            _kernel_array(indptr, np.int64), _kernel_array(nbr, np.int32),
-            _kernel_array(eid, np.int64), degree > 1,
-            int(degree.max()) if degree.size else 0,
-            _kernel_array(env.points, np.float64)))
-    return got
+    kernels = _KERNELS or _load_kernels()
+    indptr, nbr, eid = env.adjacency
+    degree = np.diff(indptr)
+    return tuple(kernels.Graph(
+        _kernel_array(indptr, np.int64), _kernel_array(nbr, np.int32),
+        _kernel_array(eid, np.int64), degree > 1,
+        int(degree.max()) if degree.size else 0,
+        _kernel_array(env.points, np.float64)))
 
 
 def _kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:

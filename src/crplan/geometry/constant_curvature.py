@@ -49,7 +49,8 @@ def arc_point(theta: np.ndarray, phi: np.ndarray, length: float | np.ndarray) ->
     straight = theta == 0
     safe = np.where(straight, 1.0, theta)
     scale = np.asarray(length, dtype=float) / safe
-    radial = np.where(straight, 0.0, scale * (1.0 - np.cos(theta)))
+    # 1 - cos theta as 2 sin^2(theta / 2): no cancellation at tiny bends
+    radial = np.where(straight, 0.0, scale * 2.0 * np.sin(theta / 2.0) ** 2)
     axial = np.where(straight, length, scale * np.sin(theta))
     # + 0.0: no -0.0 in the coordinates
     return np.stack([radial * np.cos(phi), -radial * np.sin(phi) + 0.0,

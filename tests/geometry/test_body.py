@@ -212,3 +212,35 @@ def test_bad_configurations_are_refused():
         body.indices_of_steps([[35, 0], [0, 0]])
     with pytest.raises(ParameterError, match="not a move"):
         body.move_clearance([0, 0], 0, 100)
+
+
+@pytest.mark.parametrize("kind,m,n_sections", [("cc", 70, 2), ("cc", 70, 3), (2, None, 2)])
+def test_end_tip_travel_bounds_every_move_and_is_attained_below_the_top(kind, m, n_sections):
+    """The bound of each section's move on the end tip's travel: never more than the end
+    tip really moves, whatever the other sections' stops; for the top section its chord
+    exactly, for the one below it the least over the top section's stops (attained)."""
+    env = (build_environment(kind, SectionParameters(steps_per_move=m)) if m
+           else build_environment(kind))
+    body = Body(env, n_sections, Scene.from_dict({"obstacles": []}))
+    bound = body.end_tip_travel()
+    assert bound.shape == (n_sections, env.n_edges)
+    rng = np.random.default_rng(7)
+    end = lambda idx: body.backbone_of_indices(idx)[-1]  # noqa: E731
+    top, below = n_sections - 1, n_sections - 2
+    for e in rng.choice(env.n_edges, 12, replace=False):
+        a, b = (int(v) for v in env.edges[e])
+        rest = [int(v) for v in rng.integers(0, env.n_points, n_sections)]
+        for k in range(n_sections):
+            x, y = list(rest), list(rest)
+            x[k], y[k] = a, b
+            assert np.linalg.norm(end(y) - end(x)) >= bound[k, e] - 1e-9
+        x, y = list(rest), list(rest)
+        x[top], y[top] = a, b
+        assert np.linalg.norm(end(y) - end(x)) == pytest.approx(bound[top, e], abs=1e-9)
+        moved = []
+        for q in range(env.n_points):
+            x, y = list(rest), list(rest)
+            x[below], y[below], x[top], y[top] = a, b, q, q
+            moved.append(np.linalg.norm(end(y) - end(x)))
+        assert min(moved) == pytest.approx(bound[below, e], abs=1e-9)
+    assert not bound[:below].any()  # lower sections: no bound

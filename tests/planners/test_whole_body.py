@@ -330,3 +330,36 @@ def test_many_moves_that_collide_between_free_ends_against_brute_force():
             check_path(body, r)
             assert r.fitness == pytest.approx(best, rel=1e-9)
         checked += 1
+
+
+def test_a_full_queue_reruns_with_a_larger_one_and_finds_the_same_plan(monkeypatch):
+    from crplan.planners import whole_body
+
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    body = Body(env, 2, Scene.from_dict({"obstacles": [
+        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
+    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
+    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    plain = plan_whole_body(body, "optimal", start, goal=goal)
+    monkeypatch.setattr(whole_body, "HEAP_ROWS", 1)  # full at once: reruns, 4x each time
+    small = plan_whole_body(body, "optimal", start, goal=goal)
+    assert small.states == plain.states and small.fitness == plain.fitness
+    assert small.expansions == plain.expansions
+
+
+def test_a_reused_workspace_starts_each_search_afresh():
+    """The search's per-state arrays are kept for the next search of the same size: a
+    plan after another one (other scene, other goal) is the plan a fresh process makes."""
+    from crplan.planners.whole_body import _Workspace
+
+    a = Body(TINY, 2, spheres([(120.0, 0.0, 180.0, 30.0)]))
+    b = Body(TINY, 2, spheres([]))
+    first = plan_whole_body(a, "optimal", (0, 0), goal=(24, 12))
+    other = plan_whole_body(b, "optimal", (24, 24), goal=(3, 0))
+    again = plan_whole_body(a, "optimal", (0, 0), goal=(24, 12))
+    assert other.fitness == pytest.approx(brute_force(b, W, (24, 24), goal=(3, 0)), rel=1e-9)
+    assert again.states == first.states and again.expansions == first.expansions
+    taken = _Workspace.take(TINY.n_points ** 2)  # the spare, if any
+    fresh = _Workspace.take(TINY.n_points ** 2)  # none left: a new one, zeroed flags
+    assert fresh is not taken and not fresh.flags.any()
+    taken.give_back()

@@ -3,8 +3,9 @@ constant-curvature robot around the obstacles of the scenes in ``scenes/`` (the 
 of ``scenes/problems.json``), at ``m = 70`` and ``m = 10``, warm (compiled first).
 
 Timings are the planners' own search (``WholeBodyResult.seconds``: the product arrays'
-allocation, the lazy collision checks and the search; not the body's per-stop tables,
-built once per scene and resolution), median over the runs.
+allocation (kept from the run before: the planner reuses its workspace), the lazy
+collision checks and the search; not the body's per-stop tables and its moves' bounds on
+the end tip's travel, built once per scene and resolution), median over the runs.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
         env = build_environment(spec["environment"], SectionParameters(steps_per_move=m))
         for prob in spec["problems"]:
             body = Body(env, spec["sections"], Scene.load(folder / prob["scene"]))
+            body.end_tip_travel()  # a per-body table, like the per-stop ones
             start = body.indices_of_steps(prob["start_steps"]).tolist()
             goal = body.indices_of_steps(prob["goal_steps"]).tolist()
             if not warm:  # compile once (the kernels' types do not depend on the scene)

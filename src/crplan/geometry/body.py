@@ -181,6 +181,24 @@ class Body:
         delta = math.pi / self.env.section.motor_range
         return delta * self.length * (self.n_sections - section - 0.5)
 
+    def end_tip_travel(self) -> np.ndarray:
+        """``(S, E)``: for each section and each edge of the workspace, a lower bound on
+        how far (mm) the robot's end tip moves when that section makes that move, whatever
+        the other sections' stops: the top section's own tip chord (its moves carry
+        nothing above); the section below it, the least chord over every stop of the top
+        section of a point carried by the move's rigid motion, ``min_q |dp + dR q|`` over
+        the top section's tips ``q`` (the end tip moves as ``p + R q`` in the frame below:
+        the move changes ``p`` by ``dp``, ``R`` by ``dR``); 0 for lower sections. Computed
+        once per body."""
+        if getattr(self, "_end_tip_travel", None) is None:
+            e = self.env.edges
+            out = np.zeros((self.n_sections, len(e)))
+            out[-1] = np.linalg.norm(self.tips[e[:, 1]] - self.tips[e[:, 0]], axis=1)
+            if self.n_sections >= 2:
+                out[-2] = _least_carried_chord(self.tips, self.rotations, e.astype(np.int64))
+            self._end_tip_travel = out
+        return self._end_tip_travel
+
     def move_clearance(self, indices: Any, section: int, target: int) -> float:
         """The smallest clearance (mm) over a move of ``section`` (0-based) from the
         configuration ``indices`` to its workspace neighbour ``target``, every
@@ -300,6 +318,34 @@ def arc_pose(s1: float, s2: float, length: float, motor_range: int, samples: np.
     rotation[0, 0], rotation[0, 1], rotation[0, 2] = c + kx * kx * v, kx * ky * v, ky * s
     rotation[1, 0], rotation[1, 1], rotation[1, 2] = kx * ky * v, c + ky * ky * v, -kx * s
     rotation[2, 0], rotation[2, 1], rotation[2, 2] = -ky * s, kx * s, c
+
+
+@njit(cache=True, nogil=True)
+def _least_carried_chord(tips: np.ndarray, rotations: np.ndarray, edges: np.ndarray
+                         ) -> np.ndarray:
+    """For each edge ``(a, b)``: ``min_q |(tips[b] - tips[a]) + (R_b - R_a) q|`` over every
+    stop's tip ``q`` (:meth:`Body.end_tip_travel`)."""
+    out = np.empty(edges.shape[0])
+    dr = np.empty((3, 3))
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        dp0 = tips[b, 0] - tips[a, 0]
+        dp1 = tips[b, 1] - tips[a, 1]
+        dp2 = tips[b, 2] - tips[a, 2]
+        for i in range(3):
+            for j in range(3):
+                dr[i, j] = rotations[b, i, j] - rotations[a, i, j]
+        best = np.inf
+        for q in range(tips.shape[0]):
+            x, y, z = tips[q, 0], tips[q, 1], tips[q, 2]
+            d0 = dp0 + dr[0, 0] * x + dr[0, 1] * y + dr[0, 2] * z
+            d1 = dp1 + dr[1, 0] * x + dr[1, 1] * y + dr[1, 2] * z
+            d2 = dp2 + dr[2, 0] * x + dr[2, 1] * y + dr[2, 2] * z
+            d = d0 * d0 + d1 * d1 + d2 * d2
+            if d < best:
+                best = d
+        out[e] = math.sqrt(best)
+    return out
 
 
 @njit(cache=True, nogil=True)

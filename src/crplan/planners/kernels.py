@@ -113,7 +113,7 @@ class Chains(NamedTuple):
 
 
 @intrinsic
-def _prefetch(typingctx, arr, index):  # type: ignore[no-untyped-def]
+def prefetch(typingctx, arr, index):  # type: ignore[no-untyped-def]
     """Ask the CPU to bring ``arr[index]`` into its caches (LLVM's ``prefetch``: never
     faults, returns nothing)."""
     sig = types.void(arr, index)
@@ -343,13 +343,13 @@ def astar(graph, weight, start, goal, est, reopen, scratch):  # type: ignore[no-
             continue
         if size > 0:  # fetch the next point's arrays while this one is expanded
             nxt = tags[0] & _NODE_MASK
-            _prefetch(indptr, nxt)
+            prefetch(indptr, nxt)
             first = indptr[nxt]
-            _prefetch(nbr, first)
-            _prefetch(eid, first)
-            _prefetch(g, nxt)
-            _prefetch(flat_points, 3 * (nxt - 1 if nxt > 0 else 0))  # its arc neighbours
-            _prefetch(flat_points, 3 * (nxt + 1 if nxt + 1 < n_points else nxt) + 2)
+            prefetch(nbr, first)
+            prefetch(eid, first)
+            prefetch(g, nxt)
+            prefetch(flat_points, 3 * (nxt - 1 if nxt > 0 else 0))  # its arc neighbours
+            prefetch(flat_points, 3 * (nxt + 1 if nxt + 1 < n_points else nxt) + 2)
         if u == goal:
             cost = g[u]
             break

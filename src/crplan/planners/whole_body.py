@@ -7,8 +7,9 @@ sections cannot be planned apart: the search runs over the product of the sectio
 workspaces, **implicitly** (neighbours generated on the fly from each section's CSR
 adjacency; states and moves collision-checked lazily, when popped from the queue,
 through :mod:`crplan.geometry.body`; the lower section's clearance computed once for all
-its stops). Dense per-state arrays (g, parent, clearance, closed: 17 bytes a state) are
-allocated over the product index up to :data:`MAX_STATES` (two sections of 71 x 71 motor
+its stops). Dense per-state arrays (a record of g, clearance and parent, and the flags:
+17 bytes a state; kept for the next search of the same size) are allocated over the
+product index up to :data:`MAX_STATES` (two sections of 71 x 71 motor
 positions, ``m = 10`` on the arc model); larger products are refused.
 
 The criteria are the paper's four over the robot:
@@ -23,9 +24,12 @@ The criteria are the paper's four over the robot:
   weight x end distance, and the search stays exact).
 
 Planners: ``optimal`` is A* with an admissible, consistent heuristic (the distance
-weight times the straight-line tip distance to the goal tip, plus each section's hop
-bound times its cheapest move; toward a goal point ``min(w_dist, w_acc)`` times the tip's
-distance to it), reopening states whose cost improves: the exact optimum on the grid.
+weight times the larger of two bounds on the end tip's remaining travel -- the straight
+line to the goal tip, and the sum over sections of a shortest path to the section's goal
+stop whose moves weigh what they move the end tip at least (:meth:`Body.end_tip_travel`)
+-- plus each section's hop bound times its cheapest move; toward a goal point
+``min(w_dist, w_acc)`` times the tip's distance to it), reopening states whose cost
+improves: the exact optimum on the grid.
 ``astar`` is the paper's A*-AHP over this space: a closed list, priority ``g + w_acc x
 |tip - goal point|`` (its inadmissible heuristic), first-in first-out ties; toward a goal
 point it plans to the nearest free configuration of the ``candidates`` nearest ones. A GA
@@ -45,8 +49,8 @@ Examples
 
 from __future__ import annotations
 
-import heapq
 import math
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -58,18 +62,23 @@ from numba import njit, typed, types
 from crplan.decision.criteria import SectionWear, make_criteria
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.body import Body, move_clearance, move_free, section_bound_distance
+from crplan.planners.kernels import prefetch
 
 #: Most product states planned on (dense arrays of 17 bytes a state: about 430 MB).
 MAX_STATES = 26_000_000
 #: Planners of the configuration space.
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
 #: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
-#: ``parent`` and the clearance are allocated uninitialised: only the flags are zeroed,
-#: which costs no page of memory until a state is reached), cost checked (the lazy
+#: ``parent`` and the clearance are allocated uninitialised: only the flags are zeroed),
+#: cost checked (the lazy
 #: search: ``g`` is the best queued cost until its move is checked).
 CLOSED, KNOWN, SEEN, CHECKED = np.uint8(1), np.uint8(2), np.uint8(4), np.uint8(8)
 #: Default cap on expansions (every state of the largest product space, once).
 DEFAULT_MAX_EXPANSIONS = MAX_STATES
+#: A state's cost, clearance and checked parent side by side (one cache line holds four
+#: states: a neighbour's costs come in one memory read); its flags are a dense array of
+#: their own, which is all that a new search has to zero.
+STATE_RECORD = np.dtype([("g", np.float64), ("clear", np.float32), ("parent", np.int32)])
 
 
 @dataclass
@@ -162,11 +171,9 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     if planner == "astar" and goal_idx is None and target_point is not None:
         goal_idx = problem.nearest_free(target_point, candidates)
     t0 = time.perf_counter()
-    end, expansions, parent = problem.search(start_idx, goal_idx, target_point,
-                                             planner == "optimal", max_expansions,
-                                             bool(lazy))
+    states, expansions = problem.search(start_idx, goal_idx, target_point,
+                                        planner == "optimal", max_expansions, bool(lazy))
     seconds = time.perf_counter() - t0
-    states = problem.path(parent, problem.encode(start_idx), end)
     point = target_point if target_point is not None else problem.tip(states[-1])
     return problem.result(planner, states, point, expansions, seconds,
                           goal_idx if goal is not None else None, goal_point)
@@ -284,9 +291,25 @@ class _Problem:
                      f"{point.tolist()} is collision-free: raise --candidates or use "
                      f"--planner optimal")
 
+    def travel_to(self, goal: np.ndarray) -> np.ndarray:
+        """``(S, N)``: for each section and stop, the shortest path to the section's goal
+        stop in its workspace, each move weighted by its bound on the end tip's travel
+        (:meth:`Body.end_tip_travel`): together a lower bound on the end tip's travel to
+        the goal configuration, whatever the order of the sections' moves."""
+        from scipy.sparse.csgraph import dijkstra
+
+        env, bounds = self.body.env, self.body.end_tip_travel()
+        out = np.zeros((self.body.n_sections, env.n_points))
+        for k, w in enumerate(bounds):
+            if env.n_edges and w.max() > 0:  # (a zero weight would read as no edge)
+                d = dijkstra(env.to_scipy(np.maximum(w, 1e-300)), indices=int(goal[k]))
+                out[k] = np.where(np.isfinite(d), d, 0.0)
+        return out
+
     # ---------------------------------------------------------- search
     def search(self, start: np.ndarray, goal: np.ndarray | None, point: np.ndarray | None,
-               exact: bool, limit: int, lazy: bool = True) -> tuple[int, int, np.ndarray]:
+               exact: bool, limit: int, lazy: bool = True
+               ) -> tuple[list[tuple[int, ...]], int]:
         body, env = self.body, self.body.env
         s, n = body.n_sections, env.n_points
         indptr, nbr, eid = env.adjacency
@@ -305,11 +328,15 @@ class _Problem:
             goal_state, target = -1, point
             hops, cmin = np.zeros((s, n)), np.zeros(s)
             scale = min(w_dist, w_acc)
+        travel, w_travel = np.zeros((s, n)), 0.0
+        if goal is not None and point is None and w_dist > 0:
+            travel, w_travel = self.travel_to(goal), w_dist * (1.0 - 1e-9)
         if not exact:  # the paper's priority: F of the path so far, accuracy included
-            hops, cmin, scale = np.zeros((s, n)), np.zeros(s), w_acc
+            hops, cmin, scale, travel, w_travel = (np.zeros((s, n)), np.zeros(s), w_acc,
+                                                   np.zeros((s, n)), 0.0)
         costs = (self.edge_other, w_dist, w_acc, np.asarray(target, dtype=float),
                  goal_state, exact, lazy and exact)
-        heuristic = (hops, cmin.astype(float), float(scale))
+        heuristic = (hops, cmin.astype(float), float(scale), travel, float(w_travel))
         low = body.lowest_clearance
         bounds = np.array([body.step_bound(k) for k in range(s)])
         # a state's clearance above half the largest move's bound proves each of its
@@ -318,11 +345,21 @@ class _Problem:
         model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds,
                  body.chunk_radii, enough)
         total = n ** s
-        parent = np.empty(total, dtype=np.int32 if total < 2 ** 31 else np.int64)
-        scratch = (np.empty(total), parent, np.empty(total, dtype=np.float32),
-                   np.zeros(total, dtype=np.uint8))
-        end, expansions = _search(space, costs, heuristic, model, scratch,
-                                  self.encode(start), limit)
+        work = _Workspace.take(total)
+        try:
+            degree = int(np.diff(indptr).max()) if env.n_edges else 0
+            # room for an expansion's and a requeue's entries after any pop
+            capacity = min(total, HEAP_ROWS) + 2 * s * degree + 2
+            while True:
+                end, expansions = _search(space, costs, heuristic, model, work.scratch,
+                                          np.empty((capacity, 4)), self.encode(start), limit)
+                if end != -2:
+                    break
+                capacity *= 4  # the queue was full: again, with a larger one
+                work.flags[:] = 0
+            states = [] if end < 0 else self.path(work.parent, self.encode(start), end)
+        finally:
+            work.give_back()
         if end < 0 and expansions > limit:
             raise NoPath(f"no path found from {start.tolist()} within max_expansions "
                          f"{limit} (gave up)")
@@ -330,7 +367,7 @@ class _Problem:
             raise NoPath(f"no collision-free path from {start.tolist()} to "
                          f"{'the goal point' if goal is None else goal.tolist()} "
                          f"({expansions} states expanded)")
-        return int(end), int(expansions), parent
+        return states, int(expansions)
 
     def path(self, parent: np.ndarray, start: int, end: int) -> list[tuple[int, ...]]:
         """The states from ``start`` to ``end`` along ``parent``; a chain longer than the
@@ -377,6 +414,37 @@ class _Problem:
                     "body_radius": body.scene.body_radius, "spacing_mm": body.spacing},
             tips=tips.tolist())
         return out
+
+
+class _Workspace:
+    """A search's per-state arrays over the product index: a record a state (``g``, the
+    clearance, the parent: uninitialised, read only where the flags say so) and the
+    flags (zeroed). The last workspace given back is kept for the next search of the
+    same size (one, process-wide), so that repeated plans do not pay for fresh memory
+    pages again; a search that finds it taken allocates its own."""
+
+    _spare: _Workspace | None = None
+    _lock = threading.Lock()
+
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.record = np.empty(total, dtype=STATE_RECORD)
+        self.flags = np.zeros(total, dtype=np.uint8)
+        self.parent = self.record["parent"]
+        self.scratch = (self.record["g"], self.parent, self.record["clear"], self.flags)
+
+    @classmethod
+    def take(cls, total: int) -> _Workspace:
+        with cls._lock:
+            spare, cls._spare = cls._spare, None
+        if spare is None or spare.total != total:
+            return cls(total)
+        spare.flags[:] = 0
+        return spare
+
+    def give_back(self) -> None:
+        with self._lock:
+            _Workspace._spare = self
 
 
 def _step_value(v: float) -> int | float | None:
@@ -497,9 +565,100 @@ def _distance(a: np.ndarray, b: np.ndarray) -> float:
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
+#: A heap entry's state and queued parent share one float64 (exact below 2**53).
+PAYLOAD_SHIFT = 26
+#: The queue's first capacity in entries (32 bytes each): a search that fills it reruns
+#: with four times as many.
+HEAP_ROWS = 1 << 20
+assert MAX_STATES < 2 ** PAYLOAD_SHIFT
+
+
+@njit(cache=True, inline="always")
+def _heap_before(heap: np.ndarray, i: int, f: float, t1: float, t2: float) -> bool:
+    """Whether entry ``i`` comes before the key ``(f, t1, t2)``."""
+    a = heap[i, 0]
+    if a != f:
+        return a < f
+    b = heap[i, 1]
+    if b != t1:
+        return b < t1
+    return heap[i, 2] < t2
+
+
+@njit(cache=True, inline="always")
+def _heap_push(heap: np.ndarray, size: int, f: float, t1: float, t2: float, state: int,
+               parent: int) -> int:
+    """Add an entry (key ``(f, t1, t2)``, payload the state and its queued parent) to a
+    4-ary heap of rows ``(f, t1, t2, payload)``; returns the new size."""
+    i = size
+    while i > 0:
+        p = (i - 1) >> 2
+        if _heap_before(heap, p, f, t1, t2):
+            break
+        heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = (heap[p, 0], heap[p, 1],
+                                                          heap[p, 2], heap[p, 3])
+        i = p
+    heap[i, 0], heap[i, 1], heap[i, 2] = f, t1, t2
+    heap[i, 3] = float(state * (1 << PAYLOAD_SHIFT) + parent + 1)
+    return size + 1
+
+
+@njit(cache=True, inline="always")
+def _heap_top(heap: np.ndarray, exact: bool) -> tuple[float, float, int, int]:
+    """The smallest entry's ``(f, g, state, queued parent)``: ``g`` is ``-t1`` in the
+    exact search's entries, ``-t2`` in the paper's (whose ties are first-in first-out)."""
+    pay = int(heap[0, 3])
+    g = -heap[0, 1] if exact else -heap[0, 2]
+    return heap[0, 0], g, pay >> PAYLOAD_SHIFT, (pay & ((1 << PAYLOAD_SHIFT) - 1)) - 1
+
+
+@njit(cache=True, inline="always")
+def _heap_pop(heap: np.ndarray, size: int) -> int:
+    """Remove the smallest entry; returns the new size."""
+    size -= 1
+    f, t1, t2, pay = heap[size, 0], heap[size, 1], heap[size, 2], heap[size, 3]
+    i = 0
+    while True:
+        first = 4 * i + 1
+        if first >= size:
+            break
+        best = first
+        for c in range(first + 1, min(first + 4, size)):
+            if _heap_before(heap, c, heap[best, 0], heap[best, 1], heap[best, 2]):
+                best = c
+        if not _heap_before(heap, best, f, t1, t2):
+            break
+        heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = (heap[best, 0], heap[best, 1],
+                                                          heap[best, 2], heap[best, 3])
+        i = best
+    heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = f, t1, t2, pay
+    return size
+
+
+@njit(cache=True, inline="always")
+def _estimate(idx: np.ndarray, tip: np.ndarray, target: np.ndarray, heuristic: Any
+              ) -> float:
+    """The search's heuristic at the state ``idx`` whose end tip is ``tip``: the larger of
+    two bounds on the end tip's remaining travel (``scale`` x the straight line to
+    ``target``; ``w_travel`` x the sum of each section's ``travel`` to its goal stop), plus
+    each section's hop bound times its cheapest move (``hops``, ``cmin``)."""
+    hops, cmin, scale, travel, w_travel = heuristic
+    h = scale * _distance(tip, target)
+    t = 0.0
+    for j in range(idx.shape[0]):
+        t += travel[j, idx[j]]
+    t *= w_travel
+    if t > h:
+        h = t
+    for j in range(idx.shape[0]):
+        h += hops[j, idx[j]] * cmin[j]
+    return h
+
+
 @njit(cache=True, nogil=True)
 def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, poses: Any,
-             frames: Any, state: Any, bad: Any, heap: Any, counter: int) -> int:
+             frames: Any, state: Any, bad: Any, heap: Any, size: int, counter: int
+             ) -> tuple[int, int]:
     """Queue state ``s`` (decoded in ``idx``, its :func:`_prefix` in ``frames[0:2]``)
     again from each neighbour whose cost is checked, but over a move known to collide
     (``bad``) or from a neighbour reached from ``s`` itself (which would close a loop of
@@ -507,13 +666,10 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, po
     entry counter."""
     n_sec, n_pts, indptr, nbr, eid = space
     edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
-    hops, cmin, scale = heuristic
     frames_s, bases_s, frames_u, bases_u = frames
     g, flags, parent = state
     tip_s, tip_u = bases_s[n_sec], bases_u[n_sec]
-    h = scale * _distance(tip_s, target)
-    for j in range(n_sec):
-        h += hops[j, idx[j]] * cmin[j]
+    h = _estimate(idx, tip_s, target, heuristic)
     power, total = 1, n_pts ** n_sec
     for k in range(n_sec):
         a = idx[k]
@@ -527,16 +683,18 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, po
             cand = g[u] + edge_other[k, eid[q]] + w_dist * _distance(tip_u, tip_s)
             if cand < g[s]:
                 g[s] = cand
-                heapq.heappush(heap, (cand + h, -cand, counter, s, cand, u))
+                size = _heap_push(heap, size, cand + h, -cand, counter, s, u)
                 counter += 1
         power *= n_pts
-    return counter
+    return size, counter
 
 
 @njit(cache=True, nogil=True)
-def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, start: int,
-            limit: int) -> tuple[int, int]:
-    """A* over the product space; returns ``(end state or -1, expansions)``.
+def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
+            heap: np.ndarray, start: int, limit: int) -> tuple[int, int]:
+    """A* over the product space; returns ``(end state, expansions)``: the end state is
+    -1 where there is no path, -2 where ``heap`` (rows of ``_heap_push``) might overflow
+    (the caller reruns with a larger one).
 
     Lazy (``optimal``'s default): a neighbour is queued with its cost unchecked when it
     improves the state's best queued or checked cost (``g``), and an entry is
@@ -554,7 +712,6 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     """
     n_sec, n_pts, indptr, nbr, eid = space
     edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
-    hops, cmin, scale = heuristic
     poses, params, scene, low, bounds, radii, enough = model
     samples, tips, rotations = poses
     spheres, boxes, cylinders, body_radius = scene
@@ -580,16 +737,20 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
     best_end, best_f = -1, np.inf
     if goal_state < 0:
         best_end, best_f = start, w_acc * _distance(tip_s, target)
-    h0 = scale * _distance(tip_s, target)
-    for k in range(n_sec):
-        h0 += hops[k, idx[k]] * cmin[k]
-    heap = [(h0, -0.0, 0, start, 0.0, -1)]
+    h0 = _estimate(idx, tip_s, target, heuristic)
+    size = _heap_push(heap, 0, h0, -0.0, 0.0, start, -1)
     counter = 1
     total = powers[n_sec - 1] * n_pts
+    slack = 2
+    for k in range(n_pts):
+        slack = max(slack, 2 * n_sec * (indptr[k + 1] - indptr[k]) + 2)
     bad = typed.Dict.empty(key_type=types.int64, value_type=types.boolean)
     expansions = 0
-    while len(heap) > 0:
-        f, _, _, s, gs, ps = heapq.heappop(heap)
+    while size > 0:
+        if size + slack >= heap.shape[0]:
+            return -2, expansions  # the queue may overflow: the caller reruns
+        f, gs, s, ps = _heap_top(heap, exact)
+        size = _heap_pop(heap, size)
         if lazy and ps >= 0:
             if gs > g[s] or (gs == g[s] and flags[s] & CHECKED):
                 continue  # a cheaper entry is queued, or this one was checked
@@ -618,9 +779,9 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
                 bad[ps * total + s] = True
                 g[s] = np.inf
                 flags[s] &= ~CHECKED
-                counter = _requeue(s, idx, space, costs, heuristic, poses,
-                                   (frames, bases, frames_t, bases_t), (g, flags, parent),
-                                   bad, heap, counter)
+                size, counter = _requeue(s, idx, space, costs, heuristic, poses,
+                                         (frames, bases, frames_t, bases_t),
+                                         (g, flags, parent), bad, heap, size, counter)
                 continue
             g[s] = gs
             parent[s] = ps
@@ -636,6 +797,15 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
         if expansions > limit:
             break
         cs = float(clear[s])
+        if size > 0:  # the next state to expand, and this one's neighbours
+            nxt = int(heap[0, 3]) >> PAYLOAD_SHIFT
+            prefetch(g, nxt)  # type: ignore[call-arg]
+            prefetch(flags, nxt)  # type: ignore[call-arg]
+        for k in range(n_sec):
+            a = idx[k]
+            for q in range(indptr[a], indptr[a + 1]):
+                prefetch(g, s + (nbr[q] - a) * powers[k])  # type: ignore[call-arg]
+                prefetch(flags, s + (nbr[q] - a) * powers[k])  # type: ignore[call-arg]
         for k in range(n_sec):
             a = idx[k]
             for q in range(indptr[a], indptr[a + 1]):
@@ -670,14 +840,15 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any, st
                             g[t] = ng
                             parent[t] = s
                             flags[t] = (flags[t] & KNOWN) | SEEN
-                        h = scale * _distance(tip_t, target)
-                        for j in range(n_sec):
-                            h += hops[j, idx[j]] * cmin[j]
+                        h = _estimate(idx, tip_t, target, heuristic)
                         # ties: the deeper state first for the exact search (fewer
                         # expansions on the grid's plateaus of equal F), first-in
                         # first-out for the paper's
-                        heapq.heappush(heap, (ng + h, -ng if exact else 0.0, counter, t, ng,
-                                              s if lazy else -1))
+                        if exact:
+                            size = _heap_push(heap, size, ng + h, -ng, counter, t,
+                                              s if lazy else -1)
+                        else:
+                            size = _heap_push(heap, size, ng + h, counter, -ng, t, -1)
                         counter += 1
                         if goal_state < 0 and not lazy:
                             fe = ng + w_acc * _distance(tip_t, target)

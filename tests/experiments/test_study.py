@@ -312,14 +312,14 @@ def test_a_lifetime_cell_with_the_new_keys_and_its_row(tmp_path):
 
 def test_workers_of_another_crplan_version_are_refused_before_any_cell():
     from crplan import __version__
-    from crplan.experiments.study.runner import check_workers, worker_ready
+    from crplan.experiments.study.runner import check_workers, worker_version
 
     class Client:  # answers as distributed.Client.run(f, on_error="return") does
         def __init__(self, answers):
             self.answers = answers
 
         def run(self, function, on_error):
-            assert function is worker_ready and on_error == "return"
+            assert function is worker_version and on_error == "return"
             return self.answers
 
     assert check_workers(Client({"tcp://a:1": __version__, "tcp://b:1": __version__})) == 2

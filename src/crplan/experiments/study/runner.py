@@ -158,8 +158,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
 
 
 def worker_ready() -> str:
-    """Run on each worker before any cell: imports what a cell needs and loads the
-    compiled kernels (two tasks of each lifetime planner in Environment 2: their first
+    """Run where the cells run, before any cell (:func:`warm_executors`): imports what a
+    cell needs and loads the compiled kernels (two tasks of each lifetime planner in Environment 2: their first
     call loads numba's cache, about a second), so that this counts as start-up, not as
     the first cell's time; returns the worker's crplan version."""
     from crplan.experiments.lifetime import Setting, simulate
@@ -169,11 +169,18 @@ def worker_ready() -> str:
     return _version()
 
 
+def worker_version() -> str:
+    """The crplan version that imports where this runs (a worker's own process:
+    :func:`check_workers`; the kernels are loaded where the cells run, by
+    :func:`warm_executors`)."""
+    return _version()
+
+
 def check_workers(client: Any) -> int:
     """Every worker of ``client`` imports crplan at this client's version: else a
     :class:`ParameterError` naming the first that does not (before any cell is sent).
     Returns the number of workers."""
-    answers = client.run(worker_ready, on_error="return")
+    answers = client.run(worker_version, on_error="return")
     mine = _version()
     for address, answer in sorted(answers.items()):
         if isinstance(answer, BaseException):

@@ -329,7 +329,7 @@ class _Problem:
             hops, cmin = np.zeros((s, n)), np.zeros(s)
             scale = min(w_dist, w_acc)
         travel, w_travel = np.zeros((s, n)), 0.0
-        if goal is not None and point is None and w_dist > 0:
+        if exact and goal is not None and point is None and w_dist > 0:
             travel, w_travel = self.travel_to(goal), w_dist * (1.0 - 1e-9)
         if not exact:  # the paper's priority: F of the path so far, accuracy included
             hops, cmin, scale, travel, w_travel = (np.zeros((s, n)), np.zeros(s), w_acc,
@@ -589,10 +589,10 @@ def _heap_before(heap: np.ndarray, i: int, f: float, t1: float, t2: float) -> bo
 def _heap_push(heap: np.ndarray, size: int, f: float, t1: float, t2: float, state: int,
                parent: int) -> int:
     """Add an entry (key ``(f, t1, t2)``, payload the state and its queued parent) to a
-    4-ary heap of rows ``(f, t1, t2, payload)``; returns the new size."""
+    binary heap of rows ``(f, t1, t2, payload)``; returns the new size."""
     i = size
     while i > 0:
-        p = (i - 1) >> 2
+        p = (i - 1) >> 1
         if _heap_before(heap, p, f, t1, t2):
             break
         heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = (heap[p, 0], heap[p, 1],
@@ -619,13 +619,13 @@ def _heap_pop(heap: np.ndarray, size: int) -> int:
     f, t1, t2, pay = heap[size, 0], heap[size, 1], heap[size, 2], heap[size, 3]
     i = 0
     while True:
-        first = 4 * i + 1
-        if first >= size:
+        left = 2 * i + 1
+        if left >= size:
             break
-        best = first
-        for c in range(first + 1, min(first + 4, size)):
-            if _heap_before(heap, c, heap[best, 0], heap[best, 1], heap[best, 2]):
-                best = c
+        best = left
+        if left + 1 < size and _heap_before(heap, left + 1, heap[left, 0], heap[left, 1],
+                                            heap[left, 2]):
+            best = left + 1
         if not _heap_before(heap, best, f, t1, t2):
             break
         heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = (heap[best, 0], heap[best, 1],

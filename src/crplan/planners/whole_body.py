@@ -301,7 +301,7 @@ class _Problem:
         env, bounds = self.body.env, self.body.end_tip_travel()
         out = np.zeros((self.body.n_sections, env.n_points))
         for k, w in enumerate(bounds):
-            if env.n_edges and w.max() > 0:  # (a zero weight would read as no edge)
+            if env.n_edges and w.max() > 0:  # (weights kept > 0: every move an edge)
                 d = dijkstra(env.to_scipy(np.maximum(w, 1e-300)), indices=int(goal[k]))
                 out[k] = np.where(np.isfinite(d), d, 0.0)
         return out

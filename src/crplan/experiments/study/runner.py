@@ -159,9 +159,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
 
 def worker_ready() -> str:
     """Run where the cells run, before any cell (:func:`warm_executors`): imports what a
-    cell needs and loads the compiled kernels (two tasks of each lifetime planner in Environment 2: their first
-    call loads numba's cache, about a second), so that this counts as start-up, not as
-    the first cell's time; returns the worker's crplan version."""
+    cell needs and loads the compiled kernels (two tasks of each lifetime planner in
+    Environment 2: their first call loads numba's cache), so that this
+    counts as start-up, not as the first cell's time; returns the worker's crplan
+    version."""
     from crplan.experiments.lifetime import Setting, simulate
 
     for planner in ("ga", "astar", "wear-spreading"):

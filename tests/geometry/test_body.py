@@ -222,7 +222,7 @@ def test_end_tip_travel_bounds_every_move_and_is_attained_below_the_top(kind, m,
     env = (build_environment(kind, SectionParameters(steps_per_move=m)) if m
            else build_environment(kind))
     body = Body(env, n_sections, Scene.from_dict({"obstacles": []}))
-    bound = body.end_tip_travel()
+    bound = body.end_tip_travel
     assert bound.shape == (n_sections, env.n_edges)
     rng = np.random.default_rng(7)
     end = lambda idx: body.backbone_of_indices(idx)[-1]  # noqa: E731

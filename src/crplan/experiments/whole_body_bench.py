@@ -51,7 +51,7 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
         env = build_environment(spec["environment"], SectionParameters(steps_per_move=m))
         for prob in spec["problems"]:
             body = Body(env, spec["sections"], Scene.load(folder / prob["scene"]))
-            body.end_tip_travel()  # a per-body table, like the per-stop ones
+            _ = body.end_tip_travel  # built now: a per-body table, like the per-stop ones
             start = body.indices_of_steps(prob["start_steps"]).tolist()
             goal = body.indices_of_steps(prob["goal_steps"]).tolist()
             if not warm:  # compile once (the kernels' types do not depend on the scene)

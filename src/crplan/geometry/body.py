@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -181,6 +182,7 @@ class Body:
         delta = math.pi / self.env.section.motor_range
         return delta * self.length * (self.n_sections - section - 0.5)
 
+    @cached_property
     def end_tip_travel(self) -> np.ndarray:
         """``(S, E)``: for each section and each edge of the workspace, a lower bound on
         how far (mm) the robot's end tip moves when that section makes that move, whatever
@@ -190,14 +192,12 @@ class Body:
         the top section's tips ``q`` (the end tip moves as ``p + R q`` in the frame below:
         the move changes ``p`` by ``dp``, ``R`` by ``dR``); 0 for lower sections. Computed
         once per body."""
-        if getattr(self, "_end_tip_travel", None) is None:
-            e = self.env.edges
-            out = np.zeros((self.n_sections, len(e)))
-            out[-1] = np.linalg.norm(self.tips[e[:, 1]] - self.tips[e[:, 0]], axis=1)
-            if self.n_sections >= 2:
-                out[-2] = _least_carried_chord(self.tips, self.rotations, e.astype(np.int64))
-            self._end_tip_travel = out
-        return self._end_tip_travel
+        e = self.env.edges
+        out = np.zeros((self.n_sections, len(e)))
+        out[-1] = np.linalg.norm(self.tips[e[:, 1]] - self.tips[e[:, 0]], axis=1)
+        if self.n_sections >= 2:
+            out[-2] = _least_carried_chord(self.tips, self.rotations, e.astype(np.int64))
+        return out
 
     def move_clearance(self, indices: Any, section: int, target: int) -> float:
         """The smallest clearance (mm) over a move of ``section`` (0-based) from the
@@ -324,7 +324,7 @@ def arc_pose(s1: float, s2: float, length: float, motor_range: int, samples: np.
 def _least_carried_chord(tips: np.ndarray, rotations: np.ndarray, edges: np.ndarray
                          ) -> np.ndarray:
     """For each edge ``(a, b)``: ``min_q |(tips[b] - tips[a]) + (R_b - R_a) q|`` over every
-    stop's tip ``q`` (:meth:`Body.end_tip_travel`)."""
+    stop's tip ``q`` (:attr:`Body.end_tip_travel`)."""
     out = np.empty(edges.shape[0])
     dr = np.empty((3, 3))
     for e in range(edges.shape[0]):

@@ -26,7 +26,7 @@ The criteria are the paper's four over the robot:
 Planners: ``optimal`` is A* with an admissible, consistent heuristic (the distance
 weight times the larger of two bounds on the end tip's remaining travel -- the straight
 line to the goal tip, and the sum over sections of a shortest path to the section's goal
-stop whose moves weigh what they move the end tip at least (:meth:`Body.end_tip_travel`)
+stop whose moves weigh what they move the end tip at least (:attr:`Body.end_tip_travel`)
 -- plus each section's hop bound times its cheapest move; toward a goal point
 ``min(w_dist, w_acc)`` times the tip's distance to it), reopening states whose cost
 improves: the exact optimum on the grid.
@@ -294,11 +294,11 @@ class _Problem:
     def travel_to(self, goal: np.ndarray) -> np.ndarray:
         """``(S, N)``: for each section and stop, the shortest path to the section's goal
         stop in its workspace, each move weighted by its bound on the end tip's travel
-        (:meth:`Body.end_tip_travel`): together a lower bound on the end tip's travel to
+        (:attr:`Body.end_tip_travel`): together a lower bound on the end tip's travel to
         the goal configuration, whatever the order of the sections' moves."""
         from scipy.sparse.csgraph import dijkstra
 
-        env, bounds = self.body.env, self.body.end_tip_travel()
+        env, bounds = self.body.env, self.body.end_tip_travel
         out = np.zeros((self.body.n_sections, env.n_points))
         for k, w in enumerate(bounds):
             if env.n_edges and w.max() > 0:  # (weights kept > 0: every move an edge)
@@ -348,11 +348,13 @@ class _Problem:
         work = _Workspace.take(total)
         try:
             degree = int(np.diff(indptr).max()) if env.n_edges else 0
-            # room for an expansion's and a requeue's entries after any pop
-            capacity = min(total, HEAP_ROWS) + 2 * s * degree + 2
+            # room for an expansion's or a requeue's entries after any pop
+            slack = 2 * s * degree + 2
+            capacity = min(total, HEAP_ROWS) + slack
             while True:
                 end, expansions = _search(space, costs, heuristic, model, work.scratch,
-                                          np.empty((capacity, 4)), self.encode(start), limit)
+                                          np.empty((capacity, 4)), slack, self.encode(start),
+                                          limit)
                 if end != -2:
                     break
                 capacity *= 4  # the queue was full: again, with a larger one
@@ -691,10 +693,11 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, po
 
 @njit(cache=True, nogil=True)
 def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
-            heap: np.ndarray, start: int, limit: int) -> tuple[int, int]:
+            heap: np.ndarray, slack: int, start: int, limit: int) -> tuple[int, int]:
     """A* over the product space; returns ``(end state, expansions)``: the end state is
-    -1 where there is no path, -2 where ``heap`` (rows of ``_heap_push``) might overflow
-    (the caller reruns with a larger one).
+    -1 where there is no path, -2 where ``heap`` (rows of ``_heap_push``) has less than
+    ``slack`` rows free, the most one iteration pushes (the caller reruns with a larger
+    one).
 
     Lazy (``optimal``'s default): a neighbour is queued with its cost unchecked when it
     improves the state's best queued or checked cost (``g``), and an entry is
@@ -741,9 +744,6 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     size = _heap_push(heap, 0, h0, -0.0, 0.0, start, -1)
     counter = 1
     total = powers[n_sec - 1] * n_pts
-    slack = 2
-    for k in range(n_pts):
-        slack = max(slack, 2 * n_sec * (indptr[k + 1] - indptr[k]) + 2)
     bad = typed.Dict.empty(key_type=types.int64, value_type=types.boolean)
     expansions = 0
     while size > 0:

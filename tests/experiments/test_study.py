@@ -1,5 +1,7 @@
 """Studies on Dask: a small study on a LocalCluster of 2 workers on loopback, the same
-results with 1 worker, resume after the client is killed, one-line errors for bad specs.
+results with 1 worker and on the local cluster that ``run_study`` starts itself (cells in
+child processes, which end with a killed parent), resume after the client is killed,
+one-line errors for bad specs.
 
 The cluster is started once for the module and stopped at its end; cells are tiny
 (30 tasks in Environment 2), so the module takes seconds.
@@ -80,6 +82,43 @@ def test_same_results_with_one_worker(reference, tmp_path):
     assert [comparable(r) for r in again] == [comparable(r) for r in rows]
     # the cells differ among themselves: the comparison above can fail
     assert len({r["tasks_to_maintenance"] for r in rows}) > 1
+
+
+def test_the_local_cluster_runs_the_cells_in_child_processes(reference, tmp_path):
+    """``--workers 2`` without ``--scheduler``: the cluster run_study starts itself, its
+    cells in each worker's child process (not this one), with the reference's results."""
+    _, rows = reference
+    result = run_study(parse_spec(SPEC), tmp_path, workers=2, progress=False)
+    assert (result["cells_run"], result["cells_failed"]) == (12, 0)
+    again = StudyFolder.open(tmp_path).rows()
+    assert [comparable(r) for r in again] == [comparable(r) for r in rows]
+    ran_in = {r["worker"] for r in again}
+    assert len(ran_in) == 2 and f"pid {os.getpid()}" not in ran_in
+
+
+CHILD_OF_A_KILLED_PARENT = """
+import multiprocessing, os, sys, threading
+from concurrent.futures import ProcessPoolExecutor
+from crplan.experiments.study.executor import exit_with_parent
+if __name__ == "__main__":
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=exit_with_parent)
+    print(pool.submit(os.getpid).result(), flush=True)
+    threading.Event().wait()  # until the test's SIGKILL
+"""
+
+
+def test_a_cells_process_ends_with_its_killed_parent(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    script = tmp_path / "parent.py"
+    script.write_text(CHILD_OF_A_KILLED_PARENT)
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE)
+    child = psutil.Process(int(parent.stdout.readline()))
+    assert child.is_running()
+    parent.kill()
+    parent.wait()
+    parent.stdout.close()
+    child.wait(timeout=60)  # raises psutil.TimeoutExpired if the child outlives it
 
 
 def test_resume_after_the_client_is_killed(cluster, reference, tmp_path):

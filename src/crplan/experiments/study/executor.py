@@ -7,21 +7,37 @@ a child process the cell has its interpreter to itself: :class:`ChildProcessCell
 worker plugin, swaps the worker's default executor for a
 :class:`~concurrent.futures.ProcessPoolExecutor` of one process per worker thread
 (spawned, so no lock or numba state is inherited half-way). Cells and their results are
-small (parameters in, one row out) and cross the process boundary pickled. The child must
-be allowed: the workers are started non-daemonic (:data:`WORKER_CONFIG`), which a worker
-process needs in order to have children.
+small (parameters in, one row out) and cross the process boundary pickled. The local
+cluster's workers run in the client's process (``runner.dask_client``), which may have
+children; a worker started by ``dask worker`` is a daemonic process, which may not, unless
+started with ``DASK_DISTRIBUTED__WORKER__DAEMON=False`` (README).
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
+import os
+import threading
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from distributed import WorkerPlugin
 
-#: Dask configuration of the local cluster's workers that the plugin needs.
-WORKER_CONFIG = {"distributed.worker.daemon": False}
+
+def exit_with_parent() -> None:
+    """In a child process: end it when its parent ends, even by SIGKILL (a killed client
+    would otherwise leave its cells' processes behind, idle, for good). A daemon thread
+    waits on the parent's sentinel, which becomes ready when the parent dies."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def wait_then_exit() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(1)
+
+    threading.Thread(target=wait_then_exit, name="crplan-exit-with-parent", daemon=True).start()
 
 
 class ChildProcessCells(WorkerPlugin):
@@ -31,7 +47,8 @@ class ChildProcessCells(WorkerPlugin):
 
     def setup(self, worker: Any) -> None:
         worker.executors["default"] = ProcessPoolExecutor(
-            max_workers=worker.state.nthreads, mp_context=multiprocessing.get_context("spawn"))
+            max_workers=worker.state.nthreads, mp_context=multiprocessing.get_context("spawn"),
+            initializer=exit_with_parent)
 
     def teardown(self, worker: Any) -> None:
         executor = worker.executors.get("default")
@@ -39,4 +56,4 @@ class ChildProcessCells(WorkerPlugin):
             executor.shutdown(wait=False, cancel_futures=True)
 
 
-__all__ = ["WORKER_CONFIG", "ChildProcessCells"]
+__all__ = ["ChildProcessCells"]

@@ -125,9 +125,13 @@ def _worker_name() -> str:
 def dask_client(workers: int | None = None, scheduler: str | None = None
                 ) -> Iterator[Any]:
     """A client of the scheduler at ``scheduler``, else of a new ``LocalCluster`` of
-    ``workers`` single-threaded processes on loopback (default: the machine's cores),
-    each running its cells in a child process (:mod:`~crplan.experiments.study.
-    executor`)."""
+    ``workers`` single-threaded workers (default: the machine's cores), each running its
+    cells in a child process of its own (:mod:`~crplan.experiments.study.executor`).
+
+    The local cluster's scheduler and workers run in this process, over Dask's in-process
+    transport (no socket): the cells' processes are the children, so a worker process
+    of its own (and its nanny) would only add a process to start, stop and talk through.
+    """
     from distributed import Client, LocalCluster
 
     if scheduler is not None and workers is not None:
@@ -143,14 +147,11 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
         with client:
             yield client
         return
-    import dask
-
-    from crplan.experiments.study.executor import WORKER_CONFIG, ChildProcessCells
+    from crplan.experiments.study.executor import ChildProcessCells
 
     n = workers or os.cpu_count() or 1
-    with dask.config.set(WORKER_CONFIG), LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=False,
+                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         # each worker runs its cells in a child process (executor.py says why)
         client.register_plugin(ChildProcessCells())

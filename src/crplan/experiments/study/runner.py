@@ -147,12 +147,16 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
         with client:
             yield client
         return
+    import dask
+
     from crplan.experiments.study.executor import ChildProcessCells
 
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=False,
-                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    # no statistical profiler: it samples the workers' threads for a dashboard that
+    # this cluster does not serve, on the client's cores
+    with dask.config.set({"distributed.worker.profile.enabled": False}), LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=False, dashboard_address=":0",
+            silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         # each worker runs its cells in a child process (executor.py says why)
         client.register_plugin(ChildProcessCells())
         yield client

@@ -1,6 +1,7 @@
 """Whole-body planning in the product space against brute force on tiny grids."""
 
 import itertools
+import os
 
 import numpy as np
 import pytest
@@ -363,3 +364,33 @@ def test_a_reused_workspace_starts_each_search_afresh():
     fresh = _Workspace.take(TINY.n_points ** 2)  # none left: a new one, zeroed flags
     assert fresh is not taken and not fresh.flags.any()
     taken.give_back()
+
+
+def _huge_kib(address: int) -> int:
+    """AnonHugePages (KiB) of this process's mapping that holds ``address``."""
+    found = None
+    for line in open("/proc/self/smaps").read().splitlines():
+        head = line.split()[0]
+        if "-" in head and not head.endswith(":"):
+            lo, hi = (int(x, 16) for x in head.split("-"))
+            found = lo <= address < hi
+        elif found and head == "AnonHugePages:":
+            return int(line.split()[1])
+    raise AssertionError(f"no mapping holds {address:#x}")
+
+
+@pytest.mark.skipif(not os.path.exists("/sys/kernel/mm/transparent_hugepage/enabled") or
+                    "[never]" in open("/sys/kernel/mm/transparent_hugepage/enabled").read(),
+                    reason="no transparent huge pages here")
+def test_the_workspace_records_are_on_small_pages():
+    """A search's records are scattered: on small pages only those near them are faulted
+    in (numpy asks for huge pages on every large array; the workspace asks it back)."""
+    from crplan.planners.whole_body import STATE_RECORD, _Workspace
+
+    plain = np.empty(8 << 20, dtype=STATE_RECORD)
+    plain["g"][:: 1 << 14] = 1.0  # as numpy gives it, one record every 256 KiB touched
+    if _huge_kib(plain.ctypes.data + plain.nbytes // 2) == 0:
+        pytest.skip("the system granted no huge page to a plain array: nothing to compare")
+    work = _Workspace(8 << 20)  # 128 MiB of records
+    work.record["g"][:: 1 << 14] = 1.0
+    assert _huge_kib(work.record.ctypes.data + work.record.nbytes // 2) == 0

@@ -49,7 +49,9 @@ Examples
 
 from __future__ import annotations
 
+import ctypes
 import math
+import mmap
 import threading
 import time
 from collections.abc import Sequence
@@ -431,6 +433,7 @@ class _Workspace:
     def __init__(self, total: int) -> None:
         self.total = total
         self.record = np.empty(total, dtype=STATE_RECORD)
+        _small_pages(self.record)
         self.flags = np.zeros(total, dtype=np.uint8)
         self.parent = self.record["parent"]
         self.scratch = (self.record["g"], self.parent, self.record["clear"], self.flags)
@@ -447,6 +450,28 @@ class _Workspace:
     def give_back(self) -> None:
         with self._lock:
             _Workspace._spare = self
+
+
+def _small_pages(array: np.ndarray) -> None:
+    """Back ``array`` (not yet touched) with small memory pages where the system allows
+    (Linux's ``madvise``; elsewhere, or where it refuses, nothing changes). A search
+    touches a few per cent of the states, scattered over the record array: with 4 KiB
+    pages only the pages around them are ever faulted in, where numpy's huge pages
+    (2 MiB, asked for by numpy on every large array) fault in most of the array at
+    the first search (measured: docs/decisions.md)."""
+    advice = getattr(mmap, "MADV_NOHUGEPAGE", None)  # Linux's: no huge pages here
+    try:
+        madvise = ctypes.CDLL(None, use_errno=True).madvise
+    except (OSError, AttributeError):
+        return
+    if advice is None:
+        return
+    madvise.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+    page = mmap.PAGESIZE
+    start = -(-array.ctypes.data // page) * page
+    end = (array.ctypes.data + array.nbytes) // page * page
+    if end > start:
+        madvise(start, end - start, advice)
 
 
 def _step_value(v: float) -> int | float | None:

@@ -43,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "report", help="means over seeds with bootstrap intervals, paired tests",
         description="Per group of cells (every grid value but the seed): tasks to "
         "maintenance, extra distance, wear Gini and distinct-path ratio, each the mean "
-        "over seeds with a bootstrap 95 %% interval; paired comparisons of the planners "
+        "over seeds with a bootstrap 95 % interval; paired comparisons of the planners "
         "(else the first grid key) on the same seeds with Wilcoxon signed-rank p-values. "
         "Writes report.md, report.json and a figure into --out (default DIR/report).")
     rep.add_argument("dir", metavar="DIR")

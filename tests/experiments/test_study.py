@@ -9,6 +9,7 @@ The cluster is started once for the module and stopped at its end; cells are tin
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import signal
@@ -92,8 +93,9 @@ def test_the_local_cluster_runs_the_cells_in_child_processes(reference, tmp_path
     assert (result["cells_run"], result["cells_failed"]) == (12, 0)
     again = StudyFolder.open(tmp_path).rows()
     assert [comparable(r) for r in again] == [comparable(r) for r in rows]
-    ran_in = {r["worker"] for r in again}
-    assert len(ran_in) == 2 and f"pid {os.getpid()}" not in ran_in
+    ran_in = {r["worker"] for r in again}  # a Dask worker's own thread names its address
+    assert len(ran_in) == 2 and all(w.startswith("pid ") for w in ran_in)
+    assert f"pid {os.getpid()}" not in ran_in
 
 
 CHILD_OF_A_KILLED_PARENT = """
@@ -114,11 +116,15 @@ def test_a_cells_process_ends_with_its_killed_parent(tmp_path):
     script.write_text(CHILD_OF_A_KILLED_PARENT)
     parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE)
     child = psutil.Process(int(parent.stdout.readline()))
-    assert child.is_running()
-    parent.kill()
-    parent.wait()
-    parent.stdout.close()
-    child.wait(timeout=60)  # raises psutil.TimeoutExpired if the child outlives it
+    try:
+        assert child.is_running()
+        parent.kill()
+        parent.wait()
+        parent.stdout.close()
+        child.wait(timeout=60)  # raises psutil.TimeoutExpired if the child outlives it
+    finally:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            child.kill()
 
 
 def test_resume_after_the_client_is_killed(cluster, reference, tmp_path):

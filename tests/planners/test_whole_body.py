@@ -1,7 +1,7 @@
 """Whole-body planning in the product space against brute force on tiny grids."""
 
 import itertools
-import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -369,7 +369,7 @@ def test_a_reused_workspace_starts_each_search_afresh():
 def _huge_kib(address: int) -> int:
     """AnonHugePages (KiB) of this process's mapping that holds ``address``."""
     found = None
-    for line in open("/proc/self/smaps").read().splitlines():
+    for line in Path("/proc/self/smaps").read_text().splitlines():
         head = line.split()[0]
         if "-" in head and not head.endswith(":"):
             lo, hi = (int(x, 16) for x in head.split("-"))
@@ -379,8 +379,10 @@ def _huge_kib(address: int) -> int:
     raise AssertionError(f"no mapping holds {address:#x}")
 
 
-@pytest.mark.skipif(not os.path.exists("/sys/kernel/mm/transparent_hugepage/enabled") or
-                    "[never]" in open("/sys/kernel/mm/transparent_hugepage/enabled").read(),
+THP = Path("/sys/kernel/mm/transparent_hugepage/enabled")
+
+
+@pytest.mark.skipif(not THP.exists() or "[never]" in THP.read_text(),
                     reason="no transparent huge pages here")
 def test_the_workspace_records_are_on_small_pages():
     """A search's records are scattered: on small pages only those near them are faulted

@@ -460,11 +460,11 @@ def _small_pages(array: np.ndarray) -> None:
     (2 MiB, asked for by numpy on every large array) fault in most of the array at
     the first search (measured: docs/decisions.md)."""
     advice = getattr(mmap, "MADV_NOHUGEPAGE", None)  # Linux's: no huge pages here
-    try:
-        madvise = ctypes.CDLL(None, use_errno=True).madvise
-    except (OSError, AttributeError):
-        return
     if advice is None:
+        return
+    try:
+        madvise = ctypes.CDLL(None).madvise
+    except (OSError, AttributeError):
         return
     madvise.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
     page = mmap.PAGESIZE

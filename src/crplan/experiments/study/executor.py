@@ -53,7 +53,18 @@ class ChildProcessCells(WorkerPlugin):
     def teardown(self, worker: Any) -> None:
         executor = worker.executors.get("default")
         if isinstance(executor, ProcessPoolExecutor):
-            executor.shutdown(wait=False, cancel_futures=True)
+            # end a cell in flight too: its result has nowhere to go now, and the
+            # interpreter's exit would wait for it (Python >= 3.14 has a method for this;
+            # before, the pool's processes are its private ``_processes``, which shutdown
+            # forgets)
+            terminate = getattr(executor, "terminate_workers", None)
+            if terminate is not None:
+                terminate()
+                return
+            if worker.state.executing_count:
+                for process in list((getattr(executor, "_processes", None) or {}).values()):
+                    process.terminate()
+            executor.shutdown(wait=True, cancel_futures=True)
 
 
 __all__ = ["ChildProcessCells"]

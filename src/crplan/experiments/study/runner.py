@@ -128,9 +128,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
     ``workers`` single-threaded workers (default: the machine's cores), each running its
     cells in a child process of its own (:mod:`~crplan.experiments.study.executor`).
 
-    The local cluster's scheduler and workers run in this process, over Dask's in-process
-    transport (no socket): the cells' processes are the children, so a worker process
-    of its own (and its nanny) would only add a process to start, stop and talk through.
+    The local cluster's scheduler and workers run in this process and talk over Dask's
+    in-process transport (their HTTP status pages listen on loopback only): the cells'
+    processes are the children, so a worker process of its own (and its nanny) would
+    only add a process to start, stop and talk through.
     """
     from distributed import Client, LocalCluster
 
@@ -152,10 +153,11 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
     from crplan.experiments.study.executor import ChildProcessCells
 
     n = workers or os.cpu_count() or 1
-    # no statistical profiler: it samples the workers' threads for a dashboard that
-    # this cluster does not serve, on the client's cores
+    # no statistical profiler: it samples the workers' threads (the cells run in their
+    # children) for a dashboard that nobody is shown, on the client's cores
     with dask.config.set({"distributed.worker.profile.enabled": False}), LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=False, dashboard_address=":0",
+            n_workers=n, threads_per_worker=1, processes=False,
+            dashboard_address="127.0.0.1:0", worker_dashboard_address="127.0.0.1:0",
             silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         # each worker runs its cells in a child process (executor.py says why)
         client.register_plugin(ChildProcessCells())

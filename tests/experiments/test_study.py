@@ -274,6 +274,28 @@ def test_report_groups_over_seeds_and_pairs_planners(reference, tmp_path, capsys
         "report.json", "report.md", "tasks_to_maintenance.png"}
 
 
+def test_report_pairs_the_key_asked_for(reference, tmp_path, capsys):
+    import json
+
+    result, rows = reference
+    assert main(["study", "report", result["out"], "--out", str(tmp_path), "--compare",
+                 "combination", "--json"]) == 0
+    paired = json.loads(capsys.readouterr().out)["paired"]
+    # combinations 1 and 3 paired within each of the 3 planners, on both seeds
+    assert sorted(p["planner"] for p in paired) == ["astar", "ga", "wear-spreading"]
+    assert {(p["a"], p["b"], p["pairs"]) for p in paired} == {(1, 3, 2)}
+    ga = next(p for p in paired if p["planner"] == "ga")
+    due = {(r["combination"], r["seed"]): r["tasks_to_maintenance"] or r["tasks"]
+           for r in rows if r["planner"] == "ga"}
+    assert ga["mean_difference"] == pytest.approx(
+        sum(due[1, s] - due[3, s] for s in (0, 1)) / 2)
+    assert main(["study", "report", result["out"], "--out", str(tmp_path / "x"),
+                 "--compare", "seed"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--compare 'seed': not a grid key" in err
+    assert not (tmp_path / "x").exists()  # nothing written
+
+
 def test_paired_p_value_and_bootstrap_by_hand():
     import numpy as np
 

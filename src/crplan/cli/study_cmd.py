@@ -48,6 +48,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Writes report.md, report.json and a figure into --out (default DIR/report).")
     rep.add_argument("dir", metavar="DIR")
     rep.add_argument("--out", metavar="FOLDER", help="where to write (default DIR/report)")
+    rep.add_argument("--compare", metavar="KEY",
+                     help="the grid key whose values are paired on the seeds, within each "
+                     "setting of the others (default: planner where the grid has it, else "
+                     "its first key; e.g. ga.population)")
     rep.add_argument("--json", action="store_true")
     rep.set_defaults(func=cmd_report)
 
@@ -80,7 +84,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     from crplan.experiments.study.report import report_lines, study_report, write_report
 
-    report = study_report(args.dir)
+    report = study_report(args.dir, compare=args.compare)
     write_report(report, args.out or Path(args.dir) / "report")
     emit(report, args.json, report_lines(report))
     return 0

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from crplan.errors import ParameterError
 from crplan.experiments.study.store import StudyFolder
 
 #: The metrics the report summarises per kind of study, in its column order.
@@ -84,8 +85,10 @@ def _metric(row: dict[str, Any], metric: str) -> float | None:
     return None if value is None else float(value)
 
 
-def study_report(path: str | Path) -> dict[str, Any]:
-    """Groups and paired comparisons of a study's folder (see the module's docstring).
+def study_report(path: str | Path, compare: str | None = None) -> dict[str, Any]:
+    """Groups and paired comparisons of a study's folder (see the module's docstring);
+    ``compare``: the grid key whose values are paired (default: ``planner`` where the
+    grid has it, else its first key), else a :class:`ParameterError` naming the keys.
 
     Returns ``{"study", "cells_done", "group_keys", "compared", "groups", "paired"}``;
     each group has its keys' values, ``seeds``, ``censored`` and per metric ``mean``,
@@ -102,7 +105,11 @@ def study_report(path: str | Path) -> dict[str, Any]:
         groups[tuple(_json_key(_value(row, k)) for k in grid_keys)].append(row)
     table = [_group_summary(dict(zip(grid_keys, key)), members, METRICS[kind], rng)
              for key, members in groups.items()]
-    compared = "planner" if "planner" in grid_keys else (grid_keys[0] if grid_keys else None)
+    if compare is not None and compare not in grid_keys:
+        raise ParameterError(f"--compare {compare!r}: not a grid key of this study "
+                             f"(its grid keys but the seed: {', '.join(grid_keys) or 'none'})")
+    compared = compare or ("planner" if "planner" in grid_keys
+                           else (grid_keys[0] if grid_keys else None))
     paired = (_paired(rows, grid_keys, compared, PAIRED_METRIC[kind], rng)
               if compared else [])
     return {"study": manifest["spec"]["name"], "kind": kind, "cells_done": len(rows),

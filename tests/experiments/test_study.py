@@ -127,6 +127,35 @@ def test_a_cells_process_ends_with_its_killed_parent(tmp_path):
             child.kill()
 
 
+def test_a_cell_running_when_the_cluster_closes_is_ended():
+    """An exception in the client while a cell runs: closing the local cluster ends the
+    cell's process instead of waiting for the cell (the interpreter's exit would)."""
+    import threading
+
+    psutil = pytest.importorskip("psutil")
+    from crplan.experiments.study.runner import dask_client
+
+    closed, waited = threading.Event(), []
+
+    def watchdog(child):  # a close that waits for the cell fails the test, not hangs it
+        if not closed.wait(timeout=60):
+            waited.append(True)
+            child.kill()
+
+    with pytest.raises(RuntimeError, match="the client failed"), dask_client(1) as client:
+        child = psutil.Process(client.submit(os.getpid, pure=False).result())
+        client.submit(time.sleep, 600, pure=False)
+        deadline = time.monotonic() + 60
+        while not sum(client.run(lambda dask_worker: dask_worker.state.executing_count)
+                      .values()):  # until the worker runs the long cell
+            assert time.monotonic() < deadline, "the cell did not start in 60 s"
+        threading.Thread(target=watchdog, args=(child,), daemon=True).start()
+        raise RuntimeError("the client failed")
+    closed.set()
+    assert not waited, "the cluster's close waited for the running cell"
+    assert not child.is_running()  # ended (and reaped) by the close
+
+
 def test_resume_after_the_client_is_killed(cluster, reference, tmp_path):
     spec = tmp_path / "tiny.toml"
     spec.write_text(SPEC)
@@ -292,8 +321,32 @@ def test_report_pairs_the_key_asked_for(reference, tmp_path, capsys):
     assert main(["study", "report", result["out"], "--out", str(tmp_path / "x"),
                  "--compare", "seed"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--compare 'seed': not a grid key" in err
+    assert err.count("\n") == 1 and "--compare 'seed': not a key to pair" in err
     assert not (tmp_path / "x").exists()  # nothing written
+
+
+def test_planners_with_their_own_parameters_are_paired_as_such():
+    """A grid of planners and a planner's table key (``ga.population``): each population
+    of the GA is its own value to pair with A*, none overwrites another."""
+    import json
+
+    import numpy as np
+
+    from crplan.experiments.study.report import _paired
+
+    def row(planner, params, seed, due):
+        return {"planner": planner, "planner_params": json.dumps(params), "seed": seed,
+                "tasks_to_maintenance": due, "tasks": 1000}
+
+    rows = [row("ga", {"population": 50}, s, 100 + s) for s in range(3)]
+    rows += [row("ga", {"population": 100}, s, 200 + s) for s in range(3)]
+    rows += [row("astar", {}, s, 150) for s in range(3)]
+    paired = _paired(rows, ["planner", "ga.population"], "planner",
+                     "tasks_to_maintenance", np.random.default_rng(0))
+    got = {(p["a"], p["b"]): (p["pairs"], p["mean_difference"]) for p in paired}
+    assert got[("ga population=50", "astar")] == (3, pytest.approx(-49.0))
+    assert got[("ga population=100", "astar")] == (3, pytest.approx(51.0))
+    assert got[("ga population=50", "ga population=100")] == (3, pytest.approx(-100.0))
 
 
 def test_paired_p_value_and_bootstrap_by_hand():

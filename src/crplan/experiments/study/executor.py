@@ -40,6 +40,10 @@ def exit_with_parent() -> None:
     threading.Thread(target=wait_then_exit, name="crplan-exit-with-parent", daemon=True).start()
 
 
+#: How long a terminated cell's process has to end before it is killed.
+TERMINATE_SECONDS = 5.0
+
+
 class ChildProcessCells(WorkerPlugin):
     """Run every task of the worker in a child process (one per worker thread)."""
 
@@ -52,19 +56,22 @@ class ChildProcessCells(WorkerPlugin):
 
     def teardown(self, worker: Any) -> None:
         executor = worker.executors.get("default")
-        if isinstance(executor, ProcessPoolExecutor):
-            # end a cell in flight too: its result has nowhere to go now, and the
+        if not isinstance(executor, ProcessPoolExecutor):
+            return
+        if worker.state.executing_count:
+            # a cell in flight: end it, its result has nowhere to go now and the
             # interpreter's exit would wait for it (Python >= 3.14 has a method for this;
-            # before, the pool's processes are its private ``_processes``, which shutdown
-            # forgets)
+            # before, the pool's processes are its private ``_processes``)
             terminate = getattr(executor, "terminate_workers", None)
             if terminate is not None:
                 terminate()
                 return
-            if worker.state.executing_count:
-                for process in list((getattr(executor, "_processes", None) or {}).values()):
-                    process.terminate()
-            executor.shutdown(wait=True, cancel_futures=True)
+            for process in list((getattr(executor, "_processes", None) or {}).values()):
+                process.terminate()
+                process.join(TERMINATE_SECONDS)
+                if process.is_alive():
+                    process.kill()
+        executor.shutdown(wait=True, cancel_futures=True)
 
 
 __all__ = ["ChildProcessCells"]

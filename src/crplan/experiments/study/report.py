@@ -98,6 +98,10 @@ def study_report(path: str | Path, compare: str | None = None) -> dict[str, Any]
     manifest = json.loads((Path(path) / "study.json").read_text())
     kind = manifest["spec"]["kind"]
     grid_keys = [k for k in manifest["spec"]["grid"] if k != "seed"]
+    if compare is not None and compare not in grid_keys:
+        raise ParameterError(f"--compare {compare!r}: not a key to pair (pairs are made on "
+                             f"the seed); expected one of this study's grid keys: "
+                             f"{', '.join(grid_keys) or 'none'}")
     rows = folder.rows()
     rng = np.random.default_rng(0)
     groups: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
@@ -105,9 +109,6 @@ def study_report(path: str | Path, compare: str | None = None) -> dict[str, Any]
         groups[tuple(_json_key(_value(row, k)) for k in grid_keys)].append(row)
     table = [_group_summary(dict(zip(grid_keys, key)), members, METRICS[kind], rng)
              for key, members in groups.items()]
-    if compare is not None and compare not in grid_keys:
-        raise ParameterError(f"--compare {compare!r}: not a grid key of this study "
-                             f"(its grid keys but the seed: {', '.join(grid_keys) or 'none'})")
     compared = compare or ("planner" if "planner" in grid_keys
                            else (grid_keys[0] if grid_keys else None))
     paired = (_paired(rows, grid_keys, compared, PAIRED_METRIC[kind], rng)
@@ -138,10 +139,11 @@ def _group_summary(keys: dict[str, Any], members: list[dict[str, Any]],
 
 def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
             metric: str, rng: np.random.Generator) -> list[dict[str, Any]]:
-    """Every pair of values of ``compared``, within each setting of the other grid keys
-    (planner parameters left out when comparing planners), paired on the seed."""
-    others = [k for k in grid_keys if k != compared
-              and not (compared == "planner" and "." in k)]
+    """Every pair of values of ``compared``, within each setting of the other grid keys,
+    paired on the seed. Comparing planners, their own parameters (``ga.population``)
+    are part of the compared value (``ga population=50``), not of the setting."""
+    own = [k for k in grid_keys if compared == "planner" and "." in k]
+    others = [k for k in grid_keys if k != compared and k not in own]
     by_setting: dict[tuple[Any, ...], dict[Any, dict[int, float]]] = defaultdict(
         lambda: defaultdict(dict))
     for row in rows:
@@ -149,7 +151,12 @@ def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
         value = row[metric]
         if metric == "tasks_to_maintenance" and value is None:
             value = row["tasks"]  # censored at the run's length
-        by_setting[setting][_json_key(_value(row, compared))][row["seed"]] = float(value)
+        label = _json_key(_value(row, compared))
+        params = [f"{k.split('.', 1)[1]}={_value(row, k)}" for k in own
+                  if _value(row, k) is not None]
+        if params:
+            label = " ".join([str(label), *params])
+        by_setting[setting][label][row["seed"]] = float(value)
     out = []
     for setting, by_value in by_setting.items():
         for a, b in itertools.combinations(by_value, 2):

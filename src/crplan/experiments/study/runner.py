@@ -154,7 +154,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
 
     n = workers or os.cpu_count() or 1
     # no statistical profiler: it samples the workers' threads (the cells run in their
-    # children) for a dashboard that nobody is shown, on the client's cores
+    # children) for a dashboard that nobody is shown, on the client's cores; the HTTP
+    # pages on loopback (where bokeh is installed, the workers' dashboards too)
     with dask.config.set({"distributed.worker.profile.enabled": False}), LocalCluster(
             n_workers=n, threads_per_worker=1, processes=False,
             dashboard_address="127.0.0.1:0", worker_dashboard_address="127.0.0.1:0",

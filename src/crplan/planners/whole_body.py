@@ -840,9 +840,12 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
                     continue
                 if lazy and flags[t] & KNOWN and clear[t] < 0.0:
                     continue  # known to collide: never worth queueing
+                base = gs + edge_other[k, eid[q]]
+                if flags[t] & SEEN and g[t] <= base:
+                    continue  # no better even if the end tip did not move: skip its frames
                 idx[k] = b
                 _moved_frames(idx, k, tips, rotations, frames, bases, frames_t, bases_t)
-                ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
+                ng = base + w_dist * _distance(tip_t, tip_s)
                 if not flags[t] & SEEN or ng < g[t]:
                     free = True
                     if lazy:  # the best queued cost: a costlier entry is not queued

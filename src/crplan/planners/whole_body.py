@@ -360,7 +360,7 @@ class _Problem:
                 if end != -2:
                     break
                 capacity *= 4  # the queue was full: again, with a larger one
-                work.flags[:] = 0
+                work.clear()
             states = [] if end < 0 else self.path(work.parent, self.encode(start), end)
         finally:
             work.give_back()
@@ -444,8 +444,13 @@ class _Workspace:
             spare, cls._spare = cls._spare, None
         if spare is None or spare.total != total:
             return cls(total)
-        spare.flags[:] = 0
+        spare.clear()
         return spare
+
+    def clear(self) -> None:
+        """Forget every state (the flags zeroed: the records are read only where the
+        flags say so)."""
+        self.flags[:] = 0
 
     def give_back(self) -> None:
         with self._lock:

@@ -25,8 +25,33 @@ def test_paper_example_weights_and_cr():
 
 
 def test_paper_example_is_an_error_by_default():
-    with pytest.raises(InconsistentJudgements, match=r"0\.280.*a:c=5"):
+    # 3 x 3: every judgement departs equally (a tie in exact arithmetic), so all are named
+    with pytest.raises(InconsistentJudgements, match=r"0\.280.*cannot be located") as e:
         ahp_weights(parse_matrix(PAPER), ("a", "b", "c"))
+    assert all(f"{j}" in str(e.value) for j in ("a:b=3", "a:c=5", "b:c=9"))
+
+
+@pytest.mark.parametrize("perturb", [0.0, 1e-15, -1e-15, 1e-13])
+def test_three_by_three_tie_does_not_depend_on_rounding(perturb):
+    a = parse_matrix(PAPER)
+    a[0, 1] *= 1 + perturb
+    a[1, 0] = 1 / a[0, 1]
+    with pytest.raises(InconsistentJudgements) as e:
+        ahp_weights(a, ("a", "b", "c"))
+    assert "3 judgements are equally inconsistent" in str(e.value)
+
+
+def test_four_by_four_unique_culprit_is_named():
+    # consistent weights 8:4:2:1, then one judgement broken: c:d should be 2, is 1/9
+    names = ("a", "b", "c", "d")
+    w = np.array([8.0, 4.0, 2.0, 1.0])
+    a = w[:, None] / w[None, :]
+    a[2, 3], a[3, 2] = 1 / 9, 9.0
+    with pytest.raises(InconsistentJudgements) as e:
+        ahp_weights(a, names)
+    msg = str(e.value)
+    assert "the most inconsistent judgement is d:c=9" in msg
+    assert "equally" not in msg
 
 
 def test_consistent_matrix_has_zero_cr():

@@ -230,23 +230,54 @@ def ahp_weights(
     cr = ci / ri if ri > 0 else 0.0
     result = AHPResult(tuple(criteria), a, w, lam, ci, cr)
     if cr > CR_LIMIT and not allow_inconsistent:
-        i, j, implied = most_inconsistent_judgement(a, w)
         raise InconsistentJudgements(
-            f"consistency ratio {cr:.3f} exceeds {CR_LIMIT}: the most inconsistent judgement "
-            f"is {criteria[i]}:{criteria[j]}={_fmt(a[i, j])} (the other judgements imply about "
-            f"{_fmt(implied)}); revise it or allow inconsistency explicitly"
+            f"consistency ratio {cr:.3f} exceeds {CR_LIMIT}: "
+            f"{_culprits_text(a, w, criteria)}; revise it or allow inconsistency explicitly"
         )
     return result
 
 
-def most_inconsistent_judgement(a: np.ndarray, w: np.ndarray) -> tuple[int, int, float]:
-    """The pair ``(i, j)`` whose judgement departs most from ``w_i / w_j``."""
+#: Deviations within this fraction of the largest count as equally large: for 3 x 3
+#: matrices all three are equal in exact arithmetic and differ only in their last bits.
+TIE_RELATIVE_TOLERANCE = 1e-9
+
+
+def inconsistent_judgements(a: np.ndarray, w: np.ndarray) -> list[tuple[int, int, float]]:
+    """Every judgement ``(i, j, implied)`` whose departure from ``w_i / w_j`` is the
+    largest, within :data:`TIE_RELATIVE_TOLERANCE` of it (so rounding never picks one of
+    equal candidates). Rule for the order: upper-triangle order of the matrix (row, then
+    column); each named the way a user writes it, the larger side first.
+
+    >>> a = np.array([[1, 3, 5], [1/3, 1, 9], [1/5, 1/9, 1]])
+    >>> r = ahp_weights(a, ("a", "b", "c"), allow_inconsistent=True)
+    >>> [(i, j) for i, j, _ in inconsistent_judgements(a, r.weights)]
+    [(0, 1), (0, 2), (1, 2)]
+    """
     implied = w[:, None] / w[None, :]
     dev = np.triu(np.abs(np.log(a / implied)), k=1)
-    i, j = np.unravel_index(int(np.argmax(dev)), dev.shape)
-    if a[i, j] < 1:  # name the judgement the way a user writes it: the larger side
-        i, j = j, i
-    return int(i), int(j), float(implied[i, j])
+    top = float(dev.max())
+    out = []
+    for i, j in zip(*np.nonzero(dev >= top * (1 - TIE_RELATIVE_TOLERANCE))):
+        if a[i, j] < 1:  # the larger side first
+            i, j = j, i
+        out.append((int(i), int(j), float(implied[i, j])))
+    return out
+
+
+def most_inconsistent_judgement(a: np.ndarray, w: np.ndarray) -> tuple[int, int, float]:
+    """The first of :func:`inconsistent_judgements` (a unique culprit where there is one)."""
+    return inconsistent_judgements(a, w)[0]
+
+
+def _culprits_text(a: np.ndarray, w: np.ndarray, criteria: Sequence[str]) -> str:
+    culprits = inconsistent_judgements(a, w)
+    named = [f"{criteria[i]}:{criteria[j]}={_fmt(a[i, j])} (the weights imply about "
+             f"{_fmt(implied)})" for i, j, implied in culprits]
+    if len(culprits) == 1:
+        return f"the most inconsistent judgement is {named[0]}"
+    why = (" (with three criteria the inconsistency cannot be located: every judgement "
+           "departs equally)" if a.shape[0] == 3 else "")
+    return f"{len(culprits)} judgements are equally inconsistent{why}: {', '.join(named)}"
 
 
 def _fmt(v: float) -> str:

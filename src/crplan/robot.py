@@ -7,7 +7,9 @@ from typing import TYPE_CHECKING
 
 from crplan.decision.criteria import SectionWear
 from crplan.geometry.cache import load_environment
+from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import GlobalEnvironment
+from crplan.geometry.motor_states import motor_state_environment
 from crplan.geometry.section import SectionParameters
 from crplan.wear.store import Move, WearStore
 
@@ -21,6 +23,11 @@ if TYPE_CHECKING:  # the planners are imported when a robot first plans
 
 class Robot:
     """A robot of a wear store, with its environments, current pose and wear.
+
+    Its sections are planned on their workspace's motor states
+    (:func:`~crplan.geometry.motor_states.motor_state_environment`): a pose is a motor
+    state per section, and every step of a plan turns one motor. ``motor_states=False``
+    keeps the paper's merged points (the paper's experiments replayed as published).
 
     Examples
     --------
@@ -36,13 +43,27 @@ class Robot:
     (3, 14)
     """
 
-    def __init__(self, store: WearStore, name: str) -> None:
+    def __init__(self, store: WearStore, name: str, *, motor_states: bool = True) -> None:
         self.store = store
         self.name = name
         rec = store.robot(name)
         section = SectionParameters(rec.radius, rec.motor_range, rec.steps_per_move)
         env = load_environment(rec.environment, section)
+        if motor_states:
+            env = self.section_graph(env)
         self.environment = GlobalEnvironment.uniform(env, rec.sections, rec.composition)
+
+    @staticmethod
+    def section_graph(env: Environment) -> Environment:
+        """The graph a robot's section is planned, executed and recorded on: a node per
+        motor state (:func:`~crplan.geometry.motor_states.motor_state_environment`)."""
+        return motor_state_environment(env)
+
+    def positions(self) -> list[list[int]]:
+        """The recorded pose's motor positions in steps, per section (what the encoders
+        must read for the store to be right)."""
+        return [[int(x) for x in env.motor_position_tables()[0][i]]
+                for env, i in zip(self.environment.sections, self.pose)]
 
     @property
     def pose(self) -> tuple[int, ...]:

@@ -35,8 +35,9 @@ def test_wear_totals_equal_the_executed_paths(tmp_path):
         assert len(moves) == 25
         assert store.motor_steps(name).tolist() == r["motor_steps"]
         from crplan.geometry.environments import build_environment
+        from crplan.robot import Robot
 
-        env = build_environment(1)
+        env = Robot.section_graph(build_environment(1))  # the robot's motor states
         for k in range(2):
             t = np.zeros(env.n_edges, dtype=int)
             for m in moves:

@@ -24,17 +24,20 @@ from crplan.hardware.execution import (
 )
 from crplan.hardware.ports import open_port
 from crplan.hardware.simavr_board import unavailable
+from crplan.robot import Robot
 from crplan.wear import intent_log
 from crplan.wear.store import Move, WearStore
 
 DEMO = ["robot", "demo", "--board", "python", "--robot", "R", "--env", "1", "--sections", "2",
         "--start", "50,47", "--goal", "3,14", "--preset", "7", "--planner", "astar", "--json"]
 #: The plan the demo makes (astar, preset 7), section by section, and where its
-#: activations leave the motors (steps; Environment 1's point 1 is held two ways, the
-#: path arrives one way and leaves the other, so section 1 ends at (70, 350)).
-PATHS = [[50, 72, 79, 80, 81, 64, 43, 26, 12, 1, 2, 3], [47, 29, 25, 14]]
-GOAL_STEPS = [[70, 350], [-140, 350]]
-PLANNED = [[280, 490], [0, 210]]
+#: activations leave the motors (steps). Planned on the motor states, it no longer
+#: arrives at the equator point 1 along one family and leaves along the other (which
+#: left section 1's motors at (70, 350), 143 mm from point 3): point 3 is motor 1 first
+#: (-3, 4) activations, (-210, 280) steps.
+PATHS = [[50, 72, 79, 80, 81, 82, 57, 36, 19, 6, 5, 4, 3], [47, 29, 25, 14]]
+GOAL_STEPS = [[-210, 280], [-140, 350]]
+PLANNED = [[420, 420], [0, 210]]
 
 
 @pytest.fixture(params=["python", "firmware"])
@@ -85,16 +88,17 @@ def test_progress_steps_per_section_and_motor():
 
 
 def test_plan_edges_follow_the_motor_tables(env1):
-    edges = plan_edges([env1, env1], PATHS)
-    assert len(edges) == 14 and all(abs(e.steps) == 70 for e in edges)
-    along = positions_along(grid_positions([env1, env1], [50, 47])[0], edges)
+    graph = Robot.section_graph(env1)
+    edges = plan_edges([graph, graph], PATHS)
+    assert len(edges) == 15 and all(abs(e.steps) == 70 for e in edges)
+    along = positions_along(grid_positions([graph, graph], [50, 47])[0], edges)
     assert along[-1] == GOAL_STEPS[0] + GOAL_STEPS[1]
-    # away from the point held two ways, every state is a table position of its point
+    # every state before an edge is a motor position of its point in the paper's tables
     tables = env1.motor_position_tables()
-    for e, before in zip(edges[:9], along):
+    for e, before in zip(edges, along):
         index = PATHS[e.section][e.index]
         assert any(t[index].tolist() == before[2 * e.section:2 * e.section + 2]
-                   for t in tables) or e.section == 1
+                   for t in tables)
 
 
 # ------------------------------------------------------------------ the demo
@@ -109,7 +113,7 @@ def test_demo_without_faults(tmp_path, capsys, board):
     assert d["moves_planned"] == d["moves_executed"] == 5 and d["moves_aborted"] == 0
     with WearStore.open(tmp_path / "f.db") as store:
         assert store.robot("R").pose == (3, 14)
-        assert intent_log.positions(store, "R") == [70, 350, -140, 350]
+        assert intent_log.positions(store, "R") == [-210, 280, -140, 350]
         assert [i["state"] for i in intent_log.intents(store, "R")] == ["done"]
         (move,) = store.moves("R")
         assert move["params"]["intent"] == 1 and move["paths"] == PATHS
@@ -126,19 +130,23 @@ def test_demo_over_a_bad_line(tmp_path, capsys, faults, board):
     assert d["duplicates"] == 0 and d["resends"] > 0
 
 
+#: The demo's activations (board motor, steps): S1M2 -140, S1M1 +210, S1M2 +280,
+#: S1M1 -210, S2M2 +210, from (-210, 140, -140, 140).
+
+
 def test_demo_lost_steps_alarm_and_abort(tmp_path, capsys, board):
     code, d = demo(tmp_path, capsys, "--fault", "lost-steps=1:2:2:20", board=board)
-    assert code == 0 and d["moves_aborted"] == 1 and d["moves_executed"] == 2
+    assert code == 1 and d["moves_aborted"] == 1 and d["moves_executed"] == 2  # an alarm
     (alarm,) = d["alarms"]
     assert (alarm["section"], alarm["motor"], alarm["activation"]) == (1, 2, 3)
-    # activation 3 is section 1's motor 2, +350 steps: 20 of them lost
-    assert d["pulses"] == [[140, 490], [0, 0]]
-    assert d["encoders"] == [[-70, 330], [-140, 140]]
-    assert d["recorded_steps"] == [[140, 140 + 330], [0, 0]] != d["planned_steps"]
+    # activation 3 is section 1's motor 2, +280 steps from 0: 20 of them lost
+    assert d["pulses"] == [[210, 140 + 280], [0, 0]]
+    assert d["encoders"] == [[0, 260], [-140, 140]]
+    assert d["recorded_steps"] == [[210, 140 + 260], [0, 0]] != d["planned_steps"]
     with WearStore.open(tmp_path / "f.db") as store:
         (intent,) = intent_log.intents(store, "R")
         assert intent["state"] == "aborted"
-        assert intent_log.positions(store, "R") == [-70, 330, -140, 140]
+        assert intent_log.positions(store, "R") == [0, 260, -140, 140]
         assert store.moves("R")[0]["params"]["aborted"] is True
 
 
@@ -148,11 +156,11 @@ def test_no_move_after_an_alarm_until_cleared(tmp_path, capsys):
     code, d = demo(tmp_path, capsys, "--port", port, "--fault", "lost-steps=1:2:2:20")
     assert d["alarms"]
     args = ["--port", port, "--db", db, "--robot", "R", "--json"]
-    assert main(["robot", "execute", *args, "--goal", "3,14", "--preset", "7"]) == 2
+    assert main(["robot", "execute", *args, "--goal", "3,14", "--preset", "7"]) == 1
     assert "alarm" in capsys.readouterr().err
     assert main(["robot", "clear", *args]) == 0
     status = json.loads(capsys.readouterr().out)
-    assert status["alarm"] is None and status["encoders"] == [[-70, 330], [-140, 140]]
+    assert status["board"]["alarm"] is None and status["encoders"] == [[0, 260], [-140, 140]]
     with WearStore.open(db) as store:
         before = store.motor_steps("R")
     assert main(["robot", "execute", *args, "--goal", "3,14", "--preset", "7"]) == 0
@@ -168,22 +176,22 @@ def test_no_move_after_an_alarm_until_cleared(tmp_path, capsys):
 
 def test_demo_board_reset_mid_move(tmp_path, capsys, board):
     code, d = demo(tmp_path, capsys, "--fault", "reset=3", board=board)
-    assert code == 0 and d["moves_aborted"] == 1 and d["alarms"] == []
-    # the reset came after 35 pulses of activation 3 (motor 2 of section 1, +350 steps)
-    assert d["pulses"] == [[140, 140 + 35], [0, 0]]
+    assert code == 1 and d["moves_aborted"] == 1 and d["alarms"] == []
+    # the reset came after 35 pulses of activation 3 (motor 2 of section 1, +280 steps)
+    assert d["pulses"] == [[210, 140 + 35], [0, 0]]
     assert d["recorded_steps"] == d["pulses"]
-    assert d["encoders"] == [[-70, 35], [-140, 140]]
+    assert d["encoders"] == [[0, 35], [-140, 140]]
     with WearStore.open(tmp_path / "f.db") as store:
-        assert intent_log.positions(store, "R") == [-70, 35, -140, 140]
+        assert intent_log.positions(store, "R") == [0, 35, -140, 140]
         assert store.motor_steps("R").tolist() == d["recorded_steps"]
 
 
 def test_demo_encoder_check_bits(tmp_path, capsys, board):
     code, d = demo(tmp_path, capsys, "--fault", "encoder-misread=1:1:1", board=board)
-    assert code == 0 and d["moves_aborted"] == 1
+    assert code == 1 and d["moves_aborted"] == 1
     (alarm,) = d["alarms"]
     assert alarm["alarm"] == "encoder check bits failed" and alarm["activation"] == 2
-    assert d["recorded_steps"] == d["pulses"] == [[140, 140], [0, 0]]
+    assert d["recorded_steps"] == d["pulses"] == [[210, 140], [0, 0]]
 
 
 @pytest.fixture
@@ -236,7 +244,7 @@ def robot(tmp_path, env1):
     port = open_port("sim://?seed=5", start=grid_positions([env1, env1], [50, 47])[0])
     driver = BoardDriver(port).connect()
     driver.home()
-    yield store, driver, Executor(driver, store, "R", [env1, env1])
+    yield store, driver, Executor(driver, store, "R", Robot(store, "R").environment.sections)
     store.close()
 
 
@@ -276,13 +284,17 @@ def test_jog_is_recorded_with_its_steps(robot):
     # the next plan first goes back to the grid point (30 steps more), then moves
     result = executor.execute(PATHS, {"planner": "astar"})
     assert not result.aborted
-    assert store.motor_steps("R").tolist() == [[280, 490 + 60], [0, 210]]
+    assert store.motor_steps("R").tolist() == [[420, 420 + 60], [0, 210]]
+    # the moves' motor steps add up to the totals, the jogs' included
+    assert (sum(np.array(m["motor_steps"]) for m in store.moves("R"))
+            == store.motor_steps("R")).all()
+    assert [m["planner"] for m in store.moves("R")] == ["jog", "jog", "astar"]
 
 
 def test_refuses_a_robot_that_moved_unrecorded(robot):
     store, driver, executor = robot
     intent_log.set_positions(store, "R", [0, 0, 0, 0])
-    with pytest.raises(HardwareError, match="moved unrecorded"):
+    with pytest.raises(HardwareError, match="differ from the recorded motor positions"):
         executor.execute(PATHS, {"planner": "astar"})
 
 
@@ -311,7 +323,7 @@ def test_refuses_a_pose_moved_by_a_dry_run(robot, env1):
     store, driver, executor = robot
     executor.execute(PATHS, {"planner": "astar"})
     store.execute("R", [env1, env1], Move(paths=[[3, 2], [14]]))  # recorded, not driven
-    with pytest.raises(HardwareError, match="without driving it"):
+    with pytest.raises(HardwareError, match="differ from the recorded motor positions"):
         executor.execute([[2, 3], [14]], {"planner": "astar"})
 
 

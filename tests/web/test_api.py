@@ -13,7 +13,9 @@ def test_happy_path(client):
     robots = client.get("/api/robots").json()["robots"]
     assert robots[0]["name"] == "demo" and robots[0]["pose"] == [82, 82]
     view = client.get("/api/view", params={"robot_name": "demo"}).json()
-    assert view["points"] == [165, 165] and view["total_traversals"] == 0
+    # a robot's sections are its motor states: Environment 1's 165 points, 16 of them
+    # held two ways (crplan.geometry.motor_states)
+    assert view["points"] == [181, 181] and view["total_traversals"] == 0
     w = client.post("/api/ahp", json={"judgements": {"distance:motor": 3}}).json()
     assert w["weights"][0] > w["weights"][1] and w["consistent"]
     plans = client.post("/api/plan", json={"robot": "demo", "goal": [3, 14],

@@ -49,7 +49,8 @@ def build_parser() -> OneLineParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``crplan`` on ``argv``: exit code 0 (done), 1 (a negative answer such as an
-    invalid path, or a bug: "internal error"), 2 (bad input, one line on stderr)."""
+    invalid path, a refusal or an alarm of the robot's board, or a bug: "internal
+    error"), 2 (bad input, one line on stderr, nothing written)."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -57,9 +58,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 2
     try:
         return int(args.func(args) or 0)
-    except CrplanError as exc:
+    except CrplanError as exc:  # bad input (2); a refusal of the board says 1 itself
         print(f"crplan: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
+        return int(getattr(exc, "exit_code", 2))
     except OSError as exc:  # a file or folder the system refused: the user's to fix
         print(f"crplan: error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -35,10 +35,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Drive the robot's board over its port and record what "
                        "the encoders measured in the wear store.")
     rsub = p.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
-    for name, helptext in (("status", "connect, reconcile open intents, print the status"),
+    for name, helptext in (("status", "connect, reconcile open intents, print the board's "
+                            "state beside the store's (exit 1 where they disagree)"),
                            ("home", "read the absolute encoders into the board's counts"),
                            ("clear", "home, then clear a latched alarm or a stop"),
-                           ("stop", "emergency stop: halt now, drop the queue")):
+                           ("stop", "emergency stop: halt now, drop the queue"),
+                           ("sync", "take the encoders as the truth: the store's pose and "
+                            "motor positions set to theirs, the difference logged")):
         q = rsub.add_parser(name, help=helptext, description=helptext)
         _port_args(q, port_required=True)
         q.set_defaults(func=cmd_board)
@@ -91,16 +94,19 @@ def _plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
 
 
-def _connect(url: str, store: WearStore, robot: str, start: list[int] | None = None
-             ) -> tuple[BoardDriver, Executor]:
+def _connect(url: str, store: WearStore, robot: str, start: list[int] | None = None,
+             driver: BoardDriver | None = None) -> tuple[BoardDriver, Executor]:
+    """The board on ``url`` connected (or ``driver``), and an executor of ``robot`` on
+    it (its sections' motor-state graphs)."""
     from crplan.hardware.driver import BoardDriver
     from crplan.hardware.execution import Executor
+    from crplan.hardware.ports import open_port
     from crplan.robot import Robot
 
     envs = Robot(store, robot).environment.sections
-    from crplan.hardware.ports import open_port
-
-    driver = BoardDriver(open_port(url, start)).connect()
+    Executor.check_sections(robot, len(envs))  # before the board is touched
+    if driver is None:
+        driver = BoardDriver(open_port(url, start)).connect()
     return driver, Executor(driver, store, robot, envs)
 
 
@@ -118,11 +124,13 @@ def _split(values: list[int], sections: int) -> list[list[int]]:
 
 
 def cmd_board(args: argparse.Namespace) -> int:
-    from crplan.wear import intent_log
+    """status, home, clear, stop, sync: what the board and the store say, side by side
+    (exit 1 where they disagree, sync excepted: it makes them agree)."""
     from crplan.wear.store import WearStore
 
     with WearStore.open(args.db) as store:
         driver, executor = _connect(args.port, store, args.robot)
+        synced = None
         try:
             if args.robot_command in ("home", "clear"):
                 driver.home()
@@ -130,17 +138,42 @@ def cmd_board(args: argparse.Namespace) -> int:
                 driver.clear()
             if args.robot_command == "stop":
                 driver.stop()
+            if args.robot_command == "sync":
+                synced = executor.sync()
             reconciled = executor.reconcile() if args.robot_command != "stop" else []
             status = driver.status()
         finally:
             driver.close()
         sections = store.robot(args.robot).sections
+        mismatch = executor.mismatch(status["encoders"])
+        board = {k: v for k, v in status.items() if k not in ("encoders", "positions")}
         data = {"robot": args.robot, "reconciled": reconciled,
                 "pose": list(store.robot(args.robot).pose),
-                "positions": intent_log.positions(store, args.robot),
-                "motor_steps": store.motor_steps(args.robot).tolist(), **status,
-                "encoders": _split(status["encoders"], sections)}
-    emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
+                "recorded_positions": _split(executor.recorded_positions(), sections),
+                "encoders": _split(executor.mine(status["encoders"]), sections),
+                "board_counts": _split(status["positions"][:2 * sections], sections),
+                "in_sync": mismatch is None, "mismatch": mismatch,
+                "motor_steps": store.motor_steps(args.robot).tolist(), "board": board}
+        if synced is not None:
+            data["sync"] = synced
+    lines = [f"robot {args.robot}: pose {data['pose']} (store), motor positions "
+             f"{data['recorded_positions']} steps (store), encoders {data['encoders']} steps "
+             f"(board): {'in sync' if mismatch is None else 'NOT in sync'}",
+             f"motor totals {data['motor_steps']} steps; board: " + ", ".join(
+                 f"{k} {v}" for k, v in board.items())]
+    if reconciled:
+        lines.append(f"reconciled intents {reconciled}")
+    if synced is not None:
+        lines.append("sync: " + (f"pose {synced['from_pose']} -> {synced['pose']}, positions "
+                                 f"{synced['from_positions']} -> {synced['positions']} steps "
+                                 f"(move {synced['move']})" if synced["synced"]
+                                 else "already in sync, nothing recorded"))
+    emit(data, args.json, lines)
+    if mismatch is not None:
+        import sys
+
+        print(f"crplan: {mismatch}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -166,6 +199,8 @@ def cmd_jog(args: argparse.Namespace) -> int:
         if not 1 <= args.section <= sections:
             raise ParameterError(f"--section {args.section}: robot {args.robot!r} has "
                                  f"sections 1..{sections}")
+        if args.steps == 0:
+            raise ParameterError("--steps 0: expected a non-zero number of steps")
         driver, executor = _connect(args.port, store, args.robot)
         try:
             executor.reconcile()
@@ -225,26 +260,45 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from crplan.hardware.faults import parse_faults
     from crplan.wear.store import WearStore
 
-    faults = parse_faults(args.fault)  # checked before anything is created
+    from crplan.app.session import PlanQuery, Session
+    from crplan.app.validate import check_robot_name
+    from crplan.hardware.driver import BoardDriver
+    from crplan.hardware.execution import Executor
+    from crplan.hardware.ports import open_port
+    from crplan.robot import Robot
+
+    # everything checked before the store, the robot or the board is touched
+    faults = parse_faults(args.fault)
+    check_robot_name(args.robot)
     spec = environment_spec(args)
-    if spec.sections > 2:
-        raise ParameterError(f"--sections {spec.sections}: the board drives 4 motors, "
-                             f"at most 2 sections")
+    Executor.check_sections(args.robot, spec.sections)
     genv = spec.build()
-    with WearStore.create(args.db) as store:
+    with Session(genv) as bare:
+        bare.check(PlanQuery(planner=args.planner, goal=args.goal, start=args.start,
+                             weights=weights_from(args), seed=args.seed))
+    url = args.port or (f"sim://demo?seed={args.seed}" if args.board == "python"
+                        else f"simavr://?seed={args.seed}")
+    url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
+    envs = [Robot.section_graph(env) for env in genv.sections]
+    start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]
+    start += [0] * (4 - len(start))
+    driver = BoardDriver(open_port(url, start)).connect()
+    try:
+        store = WearStore.create(args.db)
+    except BaseException:
+        driver.close()
+        raise
+    with store:
         if args.robot not in [r.name for r in store.robots()]:
             store.add_robot(args.robot, genv.sections[0], genv.n_sections, genv.composition,
                             pose=args.start)
         pose = store.robot(args.robot).pose
         if list(pose) != list(args.start):
+            driver.close()
             raise ParameterError(f"--start {args.start}: robot {args.robot!r} is at "
                                  f"{list(pose)} in {args.db!r}")
-        envs = genv.sections
-        url = args.port or (f"sim://demo?seed={args.seed}" if args.board == "python"
-                            else f"simavr://?seed={args.seed}")
-        url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
-        driver, executor = _connect(url, store, args.robot,
-                                    start=grid_positions(envs, pose)[0] + [0, 0] * (2 - len(envs)))
+        driver, executor = _connect(url, store, args.robot, driver=driver)
+        envs = executor.envs
         counts = getattr(driver.port, "harness_counts", None)
         try:
             driver.home()
@@ -275,4 +329,4 @@ def cmd_demo(args: argparse.Namespace) -> int:
             "paths": done["paths"], "reason": outcome.reason,
         }
     emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
-    return 0
+    return 1 if outcome.aborted else 0

@@ -252,7 +252,7 @@ def _profile_twin(profile: Any, env_kind: int, sections: int) -> Any:
 
     store = WearStore.create(MEMORY)
     store.add_robot("robot", profile.environment(env_kind), sections)
-    return Robot(store, "robot")
+    return Robot(store, "robot", motor_states=False)  # the paper's graph, as published
 
 
 def unit_timing(env_kind: int, sections: int, runs: int) -> list[dict[str, Any]]:

@@ -8,7 +8,14 @@ from crplan.errors import CrplanError, ParameterError
 
 
 class HardwareError(CrplanError):
-    """The board did not do what was asked, or could not be reached."""
+    """The board did not do what was asked, or could not be reached (exit code 1: a
+    refusal of the board, not bad input)."""
+
+    exit_code = 1
+
+
+class StateMismatch(HardwareError):
+    """The encoders and the wear store disagree on the robot's motor positions."""
 
 
 class ProtocolError(HardwareError):

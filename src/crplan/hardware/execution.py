@@ -25,15 +25,18 @@ from typing import Any
 
 import numpy as np
 
-from crplan.errors import MotorRangeError
+from crplan.errors import MotorRangeError, ParameterError
 from crplan.geometry.workspace import NO_POSITION, Environment
 from crplan.hardware import protocol as P
 from crplan.hardware.driver import BoardDriver
-from crplan.hardware.errors import BoardReset, HardwareError
+from crplan.hardware.errors import BoardReset, HardwareError, StateMismatch
 from crplan.wear import intent_log
-from crplan.wear.store import Move, WearStore
+from crplan.wear.store import Move, WearStore, pose_positions
 
 HALF_RANGE = 350
+#: Steps an encoder may differ from where the board drove the motor (lost or gained
+#: steps) and the activation still count as done: the firmware's and the board's.
+TOLERANCE = P.POSITION_TOLERANCE_STEPS
 #: With no report for this long (port clock), the host asks for the status.
 KEEPALIVE_S = 2.0
 #: With no acknowledgement for this long, the board is gone.
@@ -128,36 +131,42 @@ class Progress:
 
 
 def measure(start: Sequence[int], edges: Sequence[Edge], encoders: Sequence[int],
-            at_least: int = 0) -> Progress:
+            at_least: int = 0, tolerance: int = 0) -> Progress:
     """Where ``encoders`` put the robot along ``edges`` from ``start``: the first state
-    (from ``at_least`` completed edges on) that they match, a grid point or part way
-    through one edge (only that edge's motor off its start).
+    (from ``at_least`` completed edges on) that they match, a grid point (every motor
+    within ``tolerance`` steps of it: steps lost or gained within what the board
+    accepts) or part way through one edge (only that edge's motor off its start, short
+    of its end by more than the tolerance).
 
     >>> edges = [Edge(0, 0, 1, 70), Edge(0, 1, 2, -70)]
     >>> measure([0, 0, 0, 0], edges, [70, -30, 0, 0])
     Progress(completed=1, partial=-30)
+    >>> measure([0, 0, 0, 0], edges, [69, -68, 0, 0], tolerance=2)
+    Progress(completed=2, partial=0)
     """
     enc = [int(x) for x in encoders]
     along = positions_along(start, edges)
     for i in range(at_least, len(edges) + 1):
         p = along[i]
-        if enc == p:
+        if all(abs(a - b) <= tolerance for a, b in zip(enc, p)):
             return Progress(i)
         if i == len(edges):
             break
         e = edges[i]
         m = e.board_motor
-        rest_equal = all(enc[j] == p[j] for j in range(len(p)) if j != m)
+        rest_near = all(abs(enc[j] - p[j]) <= tolerance for j in range(len(p)) if j != m)
         done = enc[m] - p[m]
-        if rest_equal and done != 0 and (done > 0) == (e.steps > 0) and abs(done) < abs(e.steps):
+        if rest_near and (done > 0) == (e.steps > 0) and abs(done) < abs(e.steps) - tolerance:
             return Progress(i, done)
     raise HardwareError(f"encoders {enc} are not on the path of the intent (from {list(start)}, "
-                        f"{len(edges)} edges): the robot moved outside it; nothing recorded")
+                        f"{len(edges)} edges, within {tolerance} steps): the robot moved "
+                        f"outside it; nothing recorded ('crplan robot sync' takes the "
+                        f"encoders as the truth)")
 
 
 def grid_positions(envs: Sequence[Environment], pose: Sequence[int]) -> list[list[int]]:
-    """Every way the pose's points are held by the motors (one list of four per choice
-    of motor-position table per section)."""
+    """Every way the pose's points are held by the motors (one list of two per section
+    per choice of motor-position table; a robot's motor-state graph has one)."""
     per_section = []
     for env, index in zip(envs, pose):
         options = [[int(x) for x in t[index]] for t in env.motor_position_tables()
@@ -166,6 +175,37 @@ def grid_positions(envs: Sequence[Environment], pose: Sequence[int]) -> list[lis
     out: list[list[int]] = [[]]
     for options in per_section:
         out = [a + b for a in out for b in options]
+    return out
+
+
+def off_grid_steps(start: Sequence[int], edges: Sequence[Edge], progress: Progress,
+                   encoders: Sequence[int]) -> list[tuple[int, int, int]]:
+    """The steps of an execution that its grid paths do not count, ``(section from 0,
+    motor from 1, steps)``: a jog's edges, the part of an activation cut short, and
+    where the encoders differ from the state ``progress`` names (within the tolerance),
+    that difference, signed by the way the motor last turned (steps lost are
+    subtracted, steps gained added). With these, the store's totals are what the
+    encoders say the motors turned.
+
+    >>> edges = [Edge(0, 0, 1, 70), Edge(0, 1, 2, -70)]
+    >>> off_grid_steps([0, 0], edges, Progress(2), [68, -69])
+    [(0, 1, -2), (0, 2, -1)]
+    """
+    out = [(e.section, e.motor, abs(e.steps)) for e in edges[:progress.completed]
+           if e.index < 0]
+    moved = list(edges[:progress.completed])
+    target = positions_along(start, edges)[progress.completed]
+    if progress.partial:
+        e = edges[progress.completed]
+        out.append((e.section, e.motor, abs(progress.partial)))
+        moved.append(Edge(e.section, e.index, e.motor, progress.partial))
+        target = list(target)
+        target[e.board_motor] += progress.partial
+    last_sign = {e.board_motor: (1 if e.steps > 0 else -1) for e in moved}
+    for m, (got, want) in enumerate(zip(encoders, target)):
+        if got != want:
+            out.append((m // 2, m % 2 + 1, (int(got) - int(want)) * last_sign.get(m, 1)
+                        if m in last_sign else abs(int(got) - int(want))))
     return out
 
 
@@ -189,7 +229,13 @@ class Outcome:
 
 
 class Executor:
-    """Executes plans of one robot of a store on one board, and reconciles its intents."""
+    """Executes plans of one robot of a store on one board, and reconciles its intents.
+
+    The robot's state is its motor positions: the recorded ones
+    (:meth:`WearStore.positions`) must equal the encoders' before anything is planned or
+    sent (:meth:`check_sync`); ``crplan robot sync`` takes the encoders as the truth
+    where they do not (:meth:`sync`).
+    """
 
     def __init__(self, driver: BoardDriver, store: WearStore, robot: str,
                  envs: Sequence[Environment]) -> None:
@@ -197,7 +243,84 @@ class Executor:
         self.store = store
         self.robot = robot
         self.envs = list(envs)
+        self.check_sections(robot, len(self.envs))
+        self.motors = 2 * len(self.envs)
         self.alarms: list[dict[str, Any]] = []
+
+    @staticmethod
+    def check_sections(robot: str, sections: int) -> None:
+        """Refuse a robot the board cannot drive (before the board is touched)."""
+        if 2 * sections > P.MOTORS:
+            raise ParameterError(f"robot {robot!r} has {sections} sections: the board "
+                                 f"drives {P.MOTORS} motors ({P.MOTORS // 2} sections)")
+
+    def mine(self, encoders: Sequence[int]) -> list[int]:
+        """The robot's motors' values of the board's (two per section); an unreadable
+        encoder is an error, never a position."""
+        out = [int(x) for x in encoders[:self.motors]]
+        if P.ENCODER_UNREADABLE in out:
+            m = out.index(P.ENCODER_UNREADABLE)
+            raise HardwareError(f"encoder of section {m // 2 + 1} motor {m % 2 + 1} is "
+                                f"unreadable ({P.ENCODER_UNREADABLE}): check its wiring; "
+                                f"nothing recorded")
+        return out
+
+    # ------------------------------------------------------------- the invariant
+    def recorded_positions(self) -> list[int]:
+        """The motor positions the store holds for the robot (steps, two per section)."""
+        return self.store.positions(self.robot, self.envs)
+
+    def mismatch(self, encoders: Sequence[int]) -> str | None:
+        """One line saying how the encoders and the store disagree, ``None`` if they do
+        not (the encoders' resolution is one step: equal means equal)."""
+        enc, rec = self.mine(encoders), self.recorded_positions()
+        if enc == rec:
+            return None
+        pose = list(self.store.robot(self.robot).pose)
+        return (f"robot {self.robot!r}: encoders {enc} differ from the recorded motor "
+                f"positions {rec} (pose {pose}) by {[a - b for a, b in zip(enc, rec)]} "
+                f"steps; nothing planned or sent ('crplan robot sync' takes the encoders "
+                f"as the truth)")
+
+    def check_sync(self, encoders: Sequence[int]) -> None:
+        """Refuse (:class:`StateMismatch`) unless the encoders equal the record."""
+        why = self.mismatch(encoders)
+        if why is not None:
+            raise StateMismatch(why)
+
+    def sync(self) -> dict[str, Any]:
+        """Take the encoders as the truth: open intents closed without wear (how far
+        they got is unknown), the pose set to the motor state the encoders hold (the
+        nearest grid point where they are between grid points: the next execution
+        drives back to it) and the difference logged as a ``sync`` move."""
+        from crplan.geometry.motor_states import nearest_node, nodes_at
+
+        status = self.driver.wait_idle()
+        enc = self.mine(status["encoders"])
+        closed = []
+        for intent in intent_log.open_intents(self.store, self.robot):
+            intent_log.close_intent(self.store, self.robot, intent["id"], "aborted",
+                                    {"reason": "closed by sync: the encoders taken as the "
+                                     "truth", "encoders": enc}, enc)
+            closed.append(intent["id"])
+        before, pose = self.recorded_positions(), list(self.store.robot(self.robot).pose)
+        if enc == before and not closed:
+            return {"synced": False, "pose": pose, "positions": enc, "closed_intents": []}
+        new_pose = []
+        for k, env in enumerate(self.envs):
+            here = enc[2 * k:2 * k + 2]
+            hits = nodes_at(env, here)
+            if pose[k] in hits:
+                new_pose.append(pose[k])
+            elif len(hits):  # several: Environment 1's families; the lowest (motor 1 first)
+                new_pose.append(int(hits[0]))
+            else:
+                new_pose.append(nearest_node(env, here, prefer=pose[k]))
+        move = self.store.sync(self.robot, self.envs, new_pose, enc, {
+            "from_pose": pose, "from_positions": before, "positions": enc,
+            "difference": [a - b for a, b in zip(enc, before)], "closed_intents": closed})
+        return {"synced": True, "move": move, "pose": new_pose, "positions": enc,
+                "from_pose": pose, "from_positions": before, "closed_intents": closed}
 
     # ------------------------------------------------------------- recording
     def _stored_move(self, intent: int) -> dict[str, Any] | None:
@@ -215,12 +338,17 @@ class Executor:
 
     def record(self, intent: dict[str, Any], progress: Progress, encoders: Sequence[int],
                reason: str | None) -> None:
-        """Record what the encoders measured of an intent (see the module docstring)."""
+        """Record what the encoders measured of an intent (see the module docstring).
+        Nothing moved (the board refused the first activation): the intent is closed and
+        no move recorded."""
         plan = intent["plan"]
         paths = plan["paths"]
         edges = self.edges_of(plan)
+        enc = self.mine(encoders)
+        start = self.mine(intent["start"])
         aborted = progress.completed < len(edges) or progress.partial != 0
-        if self._stored_move(intent["id"]) is None:
+        moved = progress.completed > 0 or progress.partial != 0 or enc != start
+        if moved and self._stored_move(intent["id"]) is None:
             reached = [0] * len(paths)
             for e in edges[:progress.completed]:
                 if e.index >= 0:
@@ -236,21 +364,14 @@ class Executor:
                 paths=[list(p[:r + 1]) for p, r in zip(paths, reached)],
                 planner=plan.get("planner", "manual"), params=params,
                 weights=plan.get("weights"), criteria=None if aborted else plan.get("criteria"),
-                fitness=0.0 if aborted else float(plan.get("fitness", 0.0))))
-        # steps the store cannot count from grid paths: a jog's, an activation cut short
-        extra = [(e.section, e.motor, e.steps) for e in edges[:progress.completed]
-                 if e.index < 0]
-        if progress.partial:
-            e = edges[progress.completed]
-            extra.append((e.section, e.motor, progress.partial))
-        grid = (intent.get("grid") if "jog" in plan
-                else positions_along(intent["start"], edges)[progress.completed])
+                fitness=0.0 if aborted else float(plan.get("fitness", 0.0)),
+                off_grid_steps=tuple(off_grid_steps(start, edges, progress, enc)),
+                positions=tuple(enc)))
         intent_log.close_intent(
             self.store, self.robot, intent["id"], "aborted" if aborted else "done",
             {"completed_edges": progress.completed, "partial_steps": progress.partial,
-             "reason": reason, "encoders": list(encoders), "grid": grid,
-             "pose": list(self.store.robot(self.robot).pose)},
-            encoders, extra)
+             "reason": reason, "encoders": enc, "recorded": moved,
+             "pose": list(self.store.robot(self.robot).pose)}, enc)
 
     def reconcile(self) -> list[int]:
         """Close every open intent of the robot from the encoders (after a host crash or
@@ -259,9 +380,8 @@ class Executor:
         closed = []
         for intent in intent_log.open_intents(self.store, self.robot):
             status = self.driver.wait_idle()
-            progress = measure(intent["start"], self.edges_of(intent["plan"]),
-                               status["encoders"])
-            intent["grid"] = intent["plan"].get("grid")
+            progress = measure(self.mine(intent["start"]), self.edges_of(intent["plan"]),
+                               self.mine(status["encoders"]), tolerance=TOLERANCE)
             self.record(intent, progress, status["encoders"], "reconciled after reconnect")
             closed.append(intent["id"])
         return closed
@@ -269,41 +389,32 @@ class Executor:
     # ------------------------------------------------------------- executing
     def grid(self, encoders: Sequence[int]) -> list[int]:
         """Where the motors hold the store's pose (steps), after checking that the
-        encoders agree with the store: the last measured positions must be theirs."""
-        recorded = intent_log.positions(self.store, self.robot)
-        pose = self.store.robot(self.robot).pose
-        if recorded is not None and list(encoders) != recorded:
-            raise HardwareError(f"encoders {list(encoders)} differ from the positions "
-                                f"recorded for robot {self.robot!r} ({recorded}): "
-                                f"it moved unrecorded; reconcile first")
-        last = intent_log.last_result(self.store, self.robot)
-        if last is not None and last.get("grid") is not None:
-            if list(last.get("pose", pose)) != list(pose):
-                raise HardwareError(f"robot {self.robot!r}'s pose in the store is {list(pose)} "
-                                    f"but the robot was last driven to {last['pose']}: a move "
-                                    f"was recorded without driving it (a dry run?)")
-            return [int(x) for x in last["grid"]]
-        if list(encoders) not in grid_positions(self.envs, pose):
-            raise HardwareError(f"encoders {list(encoders)} do not hold robot "
-                                f"{self.robot!r}'s pose {list(pose)} (motor positions "
-                                f"{grid_positions(self.envs, pose)})")
-        return list(encoders)
+        encoders agree with the store (:meth:`check_sync`)."""
+        self.check_sync(encoders)
+        return pose_positions(self.envs, self.store.robot(self.robot).pose)
 
-    def ready(self) -> list[int]:
-        """The encoders, once the board may move: no alarm, no stop, on the pose's grid
-        point (an activation cut short is first driven back to it, and recorded)."""
-        status = self.driver.status()
+    def _refuse_unless_ready(self, status: dict[str, Any]) -> None:
         if status["alarm"] or status["stopped"]:
             what = f"in alarm ({status['alarm']})" if status["alarm"] else "stopped"
             raise HardwareError(f"board is {what}: home and clear it first "
-                                f"('crplan robot clear')")
-        encoders = status["encoders"]
+                                f"('crplan robot clear'); nothing sent")
+        if not status.get("homed", True):
+            raise HardwareError("board is not homed: 'crplan robot home' first; nothing sent")
+
+    def ready(self) -> list[int]:
+        """The robot's encoders, once the board may move: no alarm, no stop, homed, in
+        sync with the store, on the pose's grid point (a robot stopped between grid
+        points, or off by steps lost within the tolerance, is first driven back to it,
+        and that recorded)."""
+        status = self.driver.status()
+        self._refuse_unless_ready(status)
+        encoders = self.mine(status["encoders"])
         grid = self.grid(encoders)
         for m in [m for m in range(len(grid)) if grid[m] != encoders[m]]:
-            out = self.jog(m, grid[m] - encoders[m], grid=grid, reason="back to the grid")
+            out = self._jog(m, grid[m] - encoders[m], encoders, reason="back to the grid")
             if out.aborted:
                 raise HardwareError(f"could not return to the grid point: {out.reason}")
-            encoders = out.encoders
+            encoders = self.mine(out.encoders)
         return encoders
 
     def record_manual(self) -> int:
@@ -313,30 +424,39 @@ class Executor:
         while self.driver.manual:
             report = self.driver.manual.pop(0)
             m, steps = int(report["motor"]), int(report["steps"])
-            encoders = [int(report[f"enc{i}"]) for i in range(len(self.envs) * 2)]
-            encoders += [int(report[f"enc{i}"]) for i in range(len(encoders), 4)]
+            encoders = [int(report[f"enc{i}"]) for i in range(self.motors)]
             start = list(encoders)
             start[m] -= steps
-            grid = self.grid(start)
             pose = self.store.robot(self.robot).pose
             plan = {"planner": "manual", "params": {"joystick": True},
-                    "paths": [[int(p)] for p in pose], "jog": [m, steps], "grid": grid}
+                    "paths": [[int(p)] for p in pose], "jog": [m, steps]}
             intent = intent_log.open_intent(self.store, self.robot, plan, [(m, steps)], start)
-            self.record({"id": intent, "plan": plan, "start": start, "grid": grid},
+            self.record({"id": intent, "plan": plan, "start": start},
                         Progress(1), encoders, "joystick")
             count += 1
         return count
 
-    def jog(self, board_motor: int, steps: int, grid: Sequence[int] | None = None,
-            reason: str = "jog") -> Outcome:
-        """Turn one motor off the grid (recorded as a manual move with its steps)."""
+    def jog(self, board_motor: int, steps: int, reason: str = "jog") -> Outcome:
+        """Turn one of the robot's motors off the grid (recorded as a manual move with
+        its steps, as the encoders measured them). Checked first: a motor of the robot,
+        a non-zero number of steps, within the range; the board ready and in sync."""
+        if not 0 <= board_motor < self.motors:
+            raise ParameterError(f"motor {board_motor}: robot {self.robot!r} has board "
+                                 f"motors 0..{self.motors - 1}")
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps == 0:
+            raise ParameterError(f"steps {steps!r}: expected a non-zero whole number of "
+                                 f"steps; nothing sent")
         status = self.driver.status()
-        grid = list(grid) if grid is not None else self.grid(status["encoders"])
+        self._refuse_unless_ready(status)
+        encoders = self.mine(status["encoders"])
+        self.check_sync(encoders)
+        return self._jog(board_motor, steps, encoders, reason)
+
+    def _jog(self, board_motor: int, steps: int, encoders: list[int], reason: str) -> Outcome:
         pose = self.store.robot(self.robot).pose
         plan = {"planner": "jog", "params": {"reason": reason},
-                "paths": [[int(p)] for p in pose], "jog": [int(board_motor), int(steps)],
-                "grid": grid}
-        return self._run(plan, status["encoders"])
+                "paths": [[int(p)] for p in pose], "jog": [int(board_motor), int(steps)]}
+        return self._run(plan, encoders)
 
     def execute(self, paths: Sequence[Sequence[int]], plan: dict[str, Any]) -> Outcome:
         """Drive the board along ``paths`` and record what happened (see the module
@@ -408,8 +528,9 @@ class Executor:
         if status["alarm"]:
             for a in self.alarms:
                 a.setdefault("alarm", status["alarm"])
-        progress = measure(start, edges, status["encoders"], at_least=edges_done)
-        intent = {"id": intent_id, "plan": plan, "start": start, "grid": plan.get("grid")}
+        progress = measure(start, edges, self.mine(status["encoders"]), at_least=edges_done,
+                           tolerance=TOLERANCE)
+        intent = {"id": intent_id, "plan": plan, "start": start}
         self.record(intent, progress, status["encoders"], reason)
         sections = len(self.envs)
         return Outcome(
@@ -417,4 +538,4 @@ class Executor:
             completed_edges=progress.completed, completed_activations=done,
             aborted=reason is not None or progress.completed < len(edges),
             reason=reason, steps=progress.steps(edges, sections).tolist(),
-            encoders=status["encoders"], alarms=list(self.alarms))
+            encoders=self.mine(status["encoders"]), alarms=list(self.alarms))

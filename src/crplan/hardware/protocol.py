@@ -67,6 +67,11 @@ RESEND_TIMEOUT_S = 0.05
 BOARD_RESEND_TIMEOUT_S = 0.2
 #: Motors on the board: section k's motor m is board motor 2 * (k - 1) + (m - 1).
 MOTORS = 4
+#: Steps an encoder may differ from the board's count at the end of an activation and it
+#: still count as done (beyond: alarm ENCODER_DISAGREES): firmware/main.c's TOLERANCE.
+POSITION_TOLERANCE_STEPS = 2
+#: An encoder value that is a read error (the AMT22's check bits failed), not a position.
+ENCODER_UNREADABLE = -32768
 
 
 def crc16(data: bytes | bytearray | memoryview, crc: int = 0xFFFF) -> int:

@@ -31,6 +31,7 @@ import numpy as np
 
 from crplan.errors import MotorRangeError, ParameterError, WearStoreError
 from crplan.geometry.environments import Environment
+from crplan.geometry.workspace import NO_POSITION
 
 APPLICATION = "crplan-wear-store"
 SCHEMA_VERSION = 1
@@ -129,6 +130,45 @@ class Move:
     weights: list[float] | None = None
     criteria: dict[str, float] | None = None
     fitness: float = 0.0
+    #: Steps the paths cannot count, as ``(section from 0, motor from 1, steps)``: a jog's
+    #: or an activation cut short between grid points (added as their size), and the
+    #: difference of the encoders from a grid point within the tolerance (signed: steps
+    #: lost are subtracted). In the move's ``motor_steps`` and the totals alike.
+    off_grid_steps: tuple[tuple[int, int, int], ...] = ()
+    #: The motor positions (steps, two per section) the move ended at, as measured;
+    #: default: the end points' (the motor-state graph's positions).
+    positions: tuple[int, ...] | None = None
+
+
+#: The robot's motor positions as last recorded (the truth when a robot stopped between
+#: grid points; the pose is the last grid point reached). Created by the first write.
+_POSITIONS_TABLE = """CREATE TABLE IF NOT EXISTS hw_positions (
+    robot TEXT PRIMARY KEY,
+    positions TEXT NOT NULL,
+    utc TEXT NOT NULL
+)"""
+
+
+def pose_positions(envs: Sequence[Environment], pose: Sequence[int]) -> list[int]:
+    """The motor positions (steps, two per section) that hold ``pose``: each point's
+    from the first motor-position table that has it (a robot's motor-state graph has
+    one table, so this is exact there).
+
+    >>> from crplan.geometry.environments import build_environment
+    >>> env = build_environment(2)
+    >>> pose_positions([env, env], [31, 30])
+    [70, 0, 0, 0]
+    """
+    out: list[int] = []
+    for env, i in zip(envs, pose):
+        for table in env.motor_position_tables():
+            row = table[int(i)]
+            if (row != NO_POSITION).all():
+                out += [int(x) for x in row]
+                break
+        else:
+            raise WearStoreError(f"point {i} of {env.name} has no motor positions")
+    return out
 
 
 class WearStore:
@@ -405,6 +445,9 @@ class WearStore:
                           env.edge_steps[eid])
                 a, b = np.minimum(p[:-1], p[1:]), np.maximum(p[:-1], p[1:])
                 traversed += [(k, int(x), int(y)) for x, y in zip(a, b)]
+        self._add_off_grid_steps(r, steps, move.off_grid_steps)
+        end = [int(p[-1]) for p in move.paths]
+        positions = self._end_positions(r, envs, end, move.positions)
         with _transaction(self._conn):
             pose = tuple(json.loads(self._conn.execute(
                 "SELECT pose FROM robots WHERE id = ?", (r.id,)).fetchone()[0]))
@@ -427,8 +470,81 @@ class WearStore:
                 (r.id, _utc(), move.planner, params_json, json.dumps(weights),
                  json.dumps(move.paths), json.dumps(steps.tolist()), json.dumps(criteria),
                  fitness))
+            totals = self.motor_steps(name)  # with this move's steps
+            if (totals < 0).any():
+                raise ParameterError(f"move would make motor totals negative "
+                                     f"({totals.tolist()}); nothing recorded")
             self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
-                               (json.dumps([int(p[-1]) for p in move.paths]), r.id))
+                               (json.dumps(end), r.id))
+            self._set_positions(name, positions)
+            return int(cur.lastrowid or 0)
+
+    @staticmethod
+    def _add_off_grid_steps(r: RobotRecord, steps: np.ndarray,
+                            items: Sequence[tuple[int, int, int]]) -> None:
+        """``Move.off_grid_steps`` checked and added to ``steps`` (nothing written)."""
+        for item in items:
+            if (len(item) != 3 or not all(isinstance(x, (int, np.integer))
+                                          and not isinstance(x, bool) for x in item)
+                    or not 0 <= item[0] < r.sections or not 1 <= item[1] <= steps.shape[1]):
+                raise ParameterError(f"off-grid steps {item!r}: expected (section 0.."
+                                     f"{r.sections - 1}, motor 1..{steps.shape[1]}, steps); "
+                                     f"nothing recorded")
+            steps[item[0], item[1] - 1] += int(item[2])
+
+    @staticmethod
+    def _end_positions(r: RobotRecord, envs: Sequence[Environment], end: list[int],
+                       measured: Sequence[int] | None) -> list[int]:
+        """The motor positions a move ends at: as measured, else its end points'."""
+        positions = (pose_positions(envs, end) if measured is None
+                     else [int(x) for x in measured])
+        if len(positions) != 2 * r.sections or any(abs(x) > 2**31 for x in positions):
+            raise ParameterError(f"positions {positions}: expected {2 * r.sections} motor "
+                                 f"positions in steps; nothing recorded")
+        return positions
+
+    def _set_positions(self, name: str, positions: Sequence[int]) -> None:
+        """Inside the caller's transaction."""
+        self._conn.execute(_POSITIONS_TABLE)
+        self._conn.execute(
+            "INSERT INTO hw_positions (robot, positions, utc) VALUES (?, ?, ?) "
+            "ON CONFLICT(robot) DO UPDATE SET positions = excluded.positions, "
+            "utc = excluded.utc", (name, json.dumps([int(x) for x in positions]), _utc()))
+
+    def positions(self, name: str, envs: Sequence[Environment]) -> list[int]:
+        """The robot's motor positions as recorded (steps, two per section): as last
+        measured, or, where nothing was measured yet, its pose's (:func:`pose_positions`).
+        """
+        r = self.robot(name)
+        row = None
+        if _has_table(self._conn, "hw_positions"):
+            row = self._conn.execute("SELECT positions FROM hw_positions WHERE robot = ?",
+                                     (name,)).fetchone()
+        if row is None:
+            return pose_positions(envs, r.pose)
+        values = [int(x) for x in json.loads(row[0])]
+        return values[:2 * r.sections]  # older stores kept all four of the board's
+
+    def sync(self, name: str, envs: Sequence[Environment], pose: Sequence[int],
+             positions: Sequence[int], params: dict[str, Any]) -> int:
+        """Take measured motor positions as the truth: the pose and positions set, and a
+        ``sync`` move logged with ``params`` (the difference), no wear counted (how the
+        motors got there is unknown). One transaction; returns the move's id."""
+        r = self.robot(name)
+        pose = [int(p) for p in pose]
+        for k, (env, i) in enumerate(zip(envs, pose)):
+            env.check_index(i, f"section {k + 1} pose")
+        params_json = _finite_json("sync parameters", params)
+        zeros = np.zeros((r.sections, 2), dtype=np.int64).tolist()
+        with _transaction(self._conn):
+            cur = self._conn.execute(
+                "INSERT INTO moves (robot_id, utc, planner, params, weights, paths, "
+                "motor_steps, criteria, fitness) VALUES (?,?,?,?,?,?,?,?,?)",
+                (r.id, _utc(), "sync", params_json, "[]", json.dumps([[p] for p in pose]),
+                 json.dumps(zeros), "{}", 0.0))
+            self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
+                               (json.dumps(pose), r.id))
+            self._set_positions(name, positions)
             return int(cur.lastrowid or 0)
 
     def reset(self, name: str) -> None:
@@ -445,6 +561,8 @@ class WearStore:
             self._conn.execute("DELETE FROM moves WHERE robot_id = ?", (r.id,))
             self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
                                (json.dumps([up] * r.sections), r.id))
+            if _has_table(self._conn, "hw_positions"):  # straight up: every motor at 0
+                self._conn.execute("DELETE FROM hw_positions WHERE robot = ?", (name,))
 
     def export(self) -> dict[str, Any]:
         """Everything in the store as plain data."""

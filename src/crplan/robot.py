@@ -103,9 +103,11 @@ class Robot:
         )
 
     def execute(self, result: PlanResult) -> int:
-        """Record an executed plan (one transaction); returns the move id."""
+        """Record a plan as planned, without a board (a dry run: ``dry_run`` in the
+        move's parameters; a board's moves are recorded as its encoders measured them,
+        by :class:`crplan.hardware.execution.Executor`); returns the move id."""
         return self.store.execute(
             self.name, self.environment.sections,
             Move(paths=[s.path for s in result.sections], planner=result.planner,
-                 params=result.params, weights=result.weights,
+                 params={**result.params, "dry_run": True}, weights=result.weights,
                  criteria=result.criteria_totals(), fitness=result.fitness))

@@ -84,8 +84,8 @@ def app_server(tmp_path):
 
     db = tmp_path / "app.db"
     port = _free_port()
-    server = uvicorn.Server(uvicorn.Config(create_app(db), host="127.0.0.1", port=port,
-                                           log_level="warning"))
+    server = uvicorn.Server(uvicorn.Config(create_app(db, board="sim://?seed=1"),
+                                           host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     deadline = time.time() + 20
@@ -102,6 +102,12 @@ def test_app_judgements_goal_plans_and_execute(browser, app_server):
     page, errors = _page(browser)
     page.goto(url)
     page.wait_for_function("window.crplanReady === true", timeout=30_000)
+    # the board boots not homed: the page offers to home it; then board and store agree
+    page.click("#home")
+    page.wait_for_function("document.querySelector('#status').textContent === 'board homed'",
+                           timeout=30_000)
+    assert "(in sync)" in page.text_content("#live")
+    assert page.get_attribute("#status", "class") == "ok"
     assert page.text_content("#weights").startswith("0.250, 0.250")
     # judgements update the weights live
     page.fill("#j-distance-motor", "2")
@@ -122,7 +128,10 @@ def test_app_judgements_goal_plans_and_execute(browser, app_server):
         before = int(s.segment_traversals("demo", 0, _env()).sum())
     page.click("button.execute[data-planner='optimal']")
     page.wait_for_function("document.querySelector('#status').textContent"
-                           ".startsWith('executed')", timeout=30_000)
+                           ".startsWith('executed optimal')", timeout=30_000)
+    assert page.get_attribute("#status", "class") == "ok"  # success is not an error
+    page.wait_for_function("document.querySelector('#live').textContent"
+                           ".includes('[[-210,280]')", timeout=30_000)  # point 3's motors
     with WearStore.open(db) as s:
         after = int(s.segment_traversals("demo", 0, _env()).sum())
         assert s.move_count("demo") == 1
@@ -136,8 +145,9 @@ def test_app_judgements_goal_plans_and_execute(browser, app_server):
 
 def _env():
     from crplan.geometry.environments import build_environment
+    from crplan.robot import Robot
 
-    return build_environment(1)
+    return Robot.section_graph(build_environment(1))  # the robot's motor states
 
 
 def test_a_script_in_a_plan_file_does_not_run_in_the_view(browser, tmp_path, capsys):

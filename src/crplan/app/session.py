@@ -227,13 +227,26 @@ class Session:
 
     def record(self, planner: str, paths: Sequence[Sequence[int]], weights: Sequence[float],
                fitness: float | None = None) -> int:
-        """Record paths executed from the pose; returns the move id. Each path is checked
-        here (whole numbers, at most as many points as its section's environment) and by
-        the store (the environment's edges, the pose, the motor range); its criteria and
-        F are evaluated here, with the robot's wear, never taken from the caller
-        (``fitness`` is accepted for compatibility and ignored)."""
-        from crplan.planners.robot_plan import section_objectives
+        """Record paths as executed from the pose without a board (a dry run, marked so
+        in the move's parameters); returns the move id. The paths are
+        checked and scored by :meth:`score` (``fitness`` is accepted for compatibility
+        and ignored) and by the store (the environment's edges, the pose, the motor
+        range)."""
         from crplan.wear.store import Move
+
+        robot = self._require_robot()
+        clean, criteria, total = self.score(paths, weights)
+        move = Move(paths=clean, planner=planner, weights=check_weights(weights),
+                    criteria=criteria, fitness=total, params={"dry_run": True})
+        return robot.store.execute(robot.name, robot.environment.sections, move)
+
+    def score(self, paths: Sequence[Sequence[int]], weights: Sequence[float]
+              ) -> tuple[list[list[int]], dict[str, float], float]:
+        """Paths from the robot's pose checked (whole numbers, at most as many points as
+        its section's environment, from the pose, neighbour to neighbour, within the
+        motor range) and scored with the robot's wear: ``(paths, criteria, F)``; never
+        taken from the caller. Nothing is written."""
+        from crplan.planners.robot_plan import section_objectives
 
         robot = self._require_robot()
         w = check_weights(weights)
@@ -242,6 +255,7 @@ class Session:
             raise ParameterError(f"{len(paths)} paths: robot {robot.name!r} has "
                                  f"{len(sections)} sections, one path each")
         clean = []
+        pose = robot.pose
         for k, (env, path) in enumerate(zip(sections, paths)):
             if not 0 < len(path) <= env.n_points:
                 raise ParameterError(f"section {k + 1} path of {len(path)} points: expected "
@@ -250,6 +264,17 @@ class Session:
             idx = _whole(f"section {k + 1} path", path)
             for i in idx:
                 env.check_index(i, f"section {k + 1} path index")
+            if idx[0] != pose[k]:
+                raise ParameterError(f"section {k + 1} path starts at {idx[0]} but robot "
+                                     f"{robot.name!r} is at {pose[k]}; nothing recorded")
+            bad = env.first_invalid_step(idx)
+            if bad is not None:
+                raise ParameterError(f"section {k + 1} path steps {bad[0]}->{bad[1]} between "
+                                     f"points that are not neighbours; nothing recorded")
+            if not env.within_motor_range(idx):
+                raise ParameterError(f"section {k + 1} path would drive a motor beyond "
+                                     f"+-{env.section.motor_range // 2} steps; nothing "
+                                     f"recorded")
             clean.append(idx)
         goal = [p[-1] for p in clean]
         objectives = section_objectives(robot.environment, goal, w, robot.wear())
@@ -258,9 +283,7 @@ class Session:
         for e in evals:
             for name, v in e.criteria.items():
                 totals[name] = totals.get(name, 0.0) + v
-        move = Move(paths=clean, planner=planner, weights=w, criteria=totals,
-                    fitness=float(sum(e.fitness for e in evals)))
-        return robot.store.execute(robot.name, sections, move)
+        return clean, totals, float(sum(e.fitness for e in evals))
 
     def segment_traversals(self) -> list[np.ndarray]:
         """How often each segment of each section has been traversed (the store's)."""

@@ -4,9 +4,12 @@ Pick a robot, set AHP judgements (live weights and CR), click a goal point, comp
 paths of ga, astar and optimal, and execute one: the wear store records it and the wear
 colours update. Every request is validated (pydantic models, then the application
 layer): bad input is a 4xx with a one-line message, never a 500. ``/api/execute``
-records a plan this server issued (by its ``plan_id``), or client paths that the
-session checks against the robot's environment, pose and motor range and scores
-itself.
+takes a plan this server issued (by its ``plan_id``; one that stops short of its goal
+is refused), or client paths that the session checks against the robot's environment,
+pose and motor range and scores itself; with ``--board`` it drives the board through
+the intent log and records what the encoders measured (the CLI's one execution path),
+without one it is a dry run and says so (recorded as planned, marked ``dry_run`` in
+the move's parameters, as ``crplan plan --execute`` without ``--port`` does).
 """
 
 from __future__ import annotations
@@ -148,7 +151,8 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
         fleet.add_robot("demo", EnvironmentSpec(1, sections=2))
     _add_error_handlers(app)
     _add_pages(app)
-    _add_live(app, fleet, lock, board)
+    live_board = _LiveBoard(app, board)
+    _add_live(app, fleet, lock, live_board)
     _add_scene(app, fleet, lock)
 
     @app.get("/api/robots")
@@ -196,6 +200,8 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
 
     @app.post("/api/execute")
     def execute(req: ExecuteRequest) -> dict[str, Any]:
+        """Everything checked first; with a board, driven through the intent log and
+        recorded as its encoders measured; without one, a dry run (nothing recorded)."""
         with lock:
             session = fleet.session(req.robot)
             if req.plan_id is not None:
@@ -203,16 +209,40 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
                 if robot != req.robot or result is None:
                     raise CrplanError(f"plan_id {req.plan_id!r}: not a plan this server "
                                       f"issued for robot {req.robot!r} (plan again)")
-                move_id = session.execute(result)
-                for key in [k for k, (r, _) in issued.items() if r == req.robot]:
-                    del issued[key]  # the pose moved: the robot's other plans are stale
+                if not result.reached:
+                    raise CrplanError(f"the {result.planner} plan stops short of its goal "
+                                      f"(the paper's GA may): nothing executed")
+                paths = [list(s.path) for s in result.sections]
+                plan = {"planner": result.planner, "params": result.params,
+                        "weights": result.weights, "criteria": result.criteria_totals(),
+                        "fitness": result.fitness}
             else:
                 if req.planner not in APP_PLANNERS:
                     raise CrplanError(f"planner {req.planner!r}: expected one of "
                                       f"{', '.join(APP_PLANNERS)}")
-                move_id = session.record(req.planner, req.paths or [], req.weights or [])
-            return {"move_id": move_id, "pose": list(session.start),
-                    "motor_steps": session.motor_steps().tolist()}
+                paths, criteria, fitness = session.score(req.paths or [], req.weights or [])
+                plan = {"planner": req.planner, "params": {}, "weights": req.weights,
+                        "criteria": criteria, "fitness": fitness}
+            out: dict[str, Any] = {"planner": plan["planner"], "paths": paths}
+            if board is None:  # the CLI's plan --execute without --port: as planned
+                if req.plan_id is not None:
+                    move_id = session.execute(result)
+                else:
+                    move_id = session.record(req.planner, paths, req.weights or [])
+                out.update(dry_run=True, move_id=move_id, message=(
+                    f"dry run of {plan['planner']}: no board (crplan serve --board URL "
+                    f"drives one); recorded as planned (move {move_id}), nothing driven"))
+            else:
+                outcome = live_board.execute(fleet.db, req.robot, session, paths, plan)
+                out.update(dry_run=False, execution=outcome.as_dict(),
+                           message=(f"executed {plan['planner']}: {outcome.completed_activations}"
+                                    f" of {outcome.activations} activations"
+                                    + (f"; aborted: {outcome.reason}" if outcome.aborted
+                                       else "")))
+            for key in [k for k, (r, _) in issued.items() if r == req.robot]:
+                del issued[key]  # the pose moved: the robot's other plans are stale
+            out.update(pose=list(session.start), motor_steps=session.motor_steps().tolist())
+            return out
 
     return app
 
@@ -220,7 +250,9 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
 def _add_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(CrplanError)
     async def crplan_error(_: Request, exc: CrplanError) -> JSONResponse:
-        return JSONResponse({"error": str(exc)}, status_code=400)
+        # bad input 400; the board's refusal, alarm or disagreement with the store 409
+        code = 409 if getattr(exc, "exit_code", 2) == 1 else 400
+        return JSONResponse({"error": str(exc)}, status_code=code)
 
     @app.exception_handler(HTTPException)
     async def http_error(_: Request, exc: HTTPException) -> JSONResponse:
@@ -240,39 +272,101 @@ def _add_error_handlers(app: FastAPI) -> None:
                             status_code=422)
 
 
-def _add_live(app: FastAPI, fleet: Fleet, lock: Any, board: str | None) -> None:
-    """``GET /api/live?robot_name=R``: the robot's stored pose and, where the app was
-    started with a board, the board's encoder counts per section, whether it is homed,
-    moving or in alarm (``{"connected": false}`` without a board). The board is opened
-    on the first request and kept open; an unreachable board answers 503."""
-    state: dict[str, Any] = {"driver": None}
+class _LiveBoard:
+    """The board the app drives (``crplan serve --board URL``), opened on first use and
+    kept open, closed with the app."""
+
+    def __init__(self, app: FastAPI, url: str | None) -> None:
+        self.app, self.url = app, url
+        self.driver: Any = None
+
+    def get(self) -> Any:
+        if self.driver is None:
+            from crplan.hardware.driver import BoardDriver
+            from crplan.hardware.ports import open_port
+
+            self.driver = driver = BoardDriver(open_port(self.url)).connect()
+            weakref.finalize(self.app, driver.close)  # the port closes with the app
+        return self.driver
+
+    def forget(self) -> None:
+        """After an error on the link: the next request reconnects."""
+        driver, self.driver = self.driver, None
+        if driver is not None:
+            try:
+                driver.close()
+            except (OSError, CrplanError):
+                pass
+
+    def executor(self, store: Any, robot: str, session: Any) -> Any:
+        from crplan.hardware.execution import Executor
+
+        return Executor(self.get(), store, robot, session.environment.sections)
+
+    def execute(self, db: Any, robot: str, session: Any, paths: list[list[int]],
+                plan: dict[str, Any]) -> Any:
+        """Reconcile, check the invariant, drive, record (the CLI's one path)."""
+        from crplan.hardware.errors import HardwareError, LinkTimeout, ProtocolError
+        from crplan.wear.store import WearStore
+
+        with WearStore.open(db) as store:
+            try:
+                executor = self.executor(store, robot, session)
+                executor.reconcile()
+                return executor.execute(paths, plan)
+            except (OSError, LinkTimeout, ProtocolError) as exc:  # the link: reconnect next
+                self.forget()
+                raise HardwareError(f"board {self.url!r}: {exc}") from None
+
+
+def _add_live(app: FastAPI, fleet: Fleet, lock: Any, board: _LiveBoard) -> None:
+    """``GET /api/live?robot_name=R``: the robot's stored pose and motor positions beside,
+    where the app was started with a board, the board's encoders per section, whether
+    they agree (the app refuses to execute where they do not), whether it is homed,
+    moving or in alarm (``{"connected": false}`` without a board). An unreachable board
+    answers 503."""
+
+    @app.post("/api/home")
+    def home() -> dict[str, Any]:
+        """Home the board (read its absolute encoders into its counts), as ``crplan robot
+        home`` does."""
+        if board.url is None:
+            raise CrplanError("no board: crplan serve --board URL drives one")
+        from crplan.hardware.errors import HardwareError
+
+        with lock:
+            try:
+                board.get().home()
+                return {"homed": bool(board.get().status()["homed"])}
+            except (HardwareError, OSError) as exc:
+                board.forget()
+                raise HardwareError(f"board {board.url!r}: {exc}") from None
 
     @app.get("/api/live")
     def live(robot_name: str = "demo") -> Any:
         if not 0 < len(robot_name) <= 128 or not robot_name.isprintable():
             raise CrplanError(f"robot name {robot_name[:80]!r}: expected 1..128 printable "
                               f"characters")
-        if board is None:
+        if board.url is None:
             return {"connected": False}
         from crplan.hardware.errors import HardwareError
 
         with lock:
             session = fleet.session(robot_name)
             try:
-                if state["driver"] is None:
-                    from crplan.hardware.driver import BoardDriver
-                    from crplan.hardware.ports import open_port
-
-                    state["driver"] = driver = BoardDriver(open_port(board)).connect()
-                    weakref.finalize(app, driver.close)  # the port closes with the app
-                status = state["driver"].status()
+                status = board.get().status()
+                executor = board.executor(session.robot.store, robot_name, session)
+                encoders = executor.mine(status["encoders"])
+                recorded = executor.recorded_positions()
+                mismatch = executor.mismatch(status["encoders"])
             except (HardwareError, OSError) as exc:
-                state["driver"] = None
-                return JSONResponse({"error": f"board {board!r}: {exc}"}, status_code=503)
-            enc = status["encoders"]
-            return {"connected": True, "board": board, "pose": list(session.start),
-                    "encoders": [enc[2 * k:2 * k + 2]
-                                 for k in range(session.environment.n_sections)],
+                board.forget()
+                return JSONResponse({"error": f"board {board.url!r}: {exc}"}, status_code=503)
+            n = session.environment.n_sections
+            return {"connected": True, "board": board.url, "pose": list(session.start),
+                    "recorded_positions": [recorded[2 * k:2 * k + 2] for k in range(n)],
+                    "encoders": [encoders[2 * k:2 * k + 2] for k in range(n)],
+                    "in_sync": mismatch is None, "mismatch": mismatch,
                     "homed": status["homed"], "moving": status["moving"],
                     "alarm": status["alarm"]}
 

@@ -256,16 +256,14 @@ def cmd_execute(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     """Why this long: the demo's contract is one JSON object assembled from the store,
     the plan, the board and the simulated machine; each field is one or two lines."""
-    from crplan.hardware.execution import Progress, grid_positions, plan_edges
-    from crplan.hardware.faults import parse_faults
-    from crplan.wear.store import WearStore
-
     from crplan.app.session import PlanQuery, Session
     from crplan.app.validate import check_robot_name
     from crplan.hardware.driver import BoardDriver
-    from crplan.hardware.execution import Executor
+    from crplan.hardware.execution import Executor, Progress, grid_positions, plan_edges
+    from crplan.hardware.faults import parse_faults
     from crplan.hardware.ports import open_port
     from crplan.robot import Robot
+    from crplan.wear.store import WearStore
 
     # everything checked before the store, the robot or the board is touched
     faults = parse_faults(args.fault)

@@ -400,6 +400,11 @@ class Executor:
                                 f"('crplan robot clear'); nothing sent")
         if not status.get("homed", True):
             raise HardwareError("board is not homed: 'crplan robot home' first; nothing sent")
+        if self.mine(status["positions"]) != self.mine(status["encoders"]):
+            # steps lost within the tolerance leave the board's counts off the shafts;
+            # homing reads the encoders into them, so the board's own check of the next
+            # activation starts from the truth (the offsets would add up otherwise)
+            self.driver.home()
 
     def ready(self) -> list[int]:
         """The robot's encoders, once the board may move: no alarm, no stop, homed, in

@@ -2,16 +2,33 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# Every package's exact version, as tested (make lock refreshes it; README: Locked installs)
+LOCK := requirements.lock
 
-.PHONY: run test bench clean chromium firmware avr-tools firmware-for-tests bench-hardware
+.PHONY: run test bench lock clean chromium firmware avr-tools firmware-for-tests bench-hardware
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+# pip itself comes from the lock too; -c pins every package, direct or not, to its line
+$(STAMP): $(BIN)/python pyproject.toml $(LOCK)
+	$(BIN)/python -m pip install --quiet -c $(LOCK) pip
+	$(BIN)/python -m pip install --quiet -c $(LOCK) -e ".[test]"
+	$(BIN)/python -m pip check
 	touch $(STAMP)
+
+# A fresh virtual environment in a temporary folder gets the newest releases that
+# pyproject.toml allows (test and dev extras); their versions become the lock.
+lock:
+	@set -e; tmp=$$(mktemp -d); trap 'rm -rf "$$tmp"' EXIT; \
+	$(PY) -m venv "$$tmp/venv"; \
+	"$$tmp/venv/bin/python" -m pip install --quiet --upgrade pip; \
+	"$$tmp/venv/bin/python" -m pip install --quiet -e ".[test,dev]"; \
+	{ echo "# The versions make run and make test install (pip install -c $(LOCK)):"; \
+	  echo "# made by 'make lock' with Python $$("$$tmp/venv/bin/python" -c \
+	    'import platform; print(platform.python_version())') on $$(uname -sm). Do not edit."; \
+	  "$$tmp/venv/bin/python" -m pip freeze --all --exclude-editable; } > $(LOCK).tmp; \
+	mv $(LOCK).tmp $(LOCK); echo "wrote $(LOCK): $$(grep -c '==' $(LOCK)) packages"
 
 run: $(STAMP)
 	$(BIN)/crplan reproduce --out results

@@ -36,6 +36,7 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.ga import GeneticPlanner
 from crplan.planners.robot_plan import plan_robot
+from crplan.provenance import provenance
 
 #: Tasks each engine plans before the other takes its turn.
 BLOCK = 25
@@ -144,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
             for kind in (1, 2) for sections in (2, 4)]
     lifetimes = time_lifetimes(args.lifetime_tasks) if args.lifetime_tasks > 0 else []
     result = json.dumps({"first_call_s": first, "clock": args.clock, "rows": rows,
-                         "lifetimes": lifetimes}, indent=1)
+                         "lifetimes": lifetimes, "provenance": provenance()}, indent=1)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(result + "\n")

@@ -4,6 +4,7 @@ Layers, lowest first (:data:`LAYERS`): a module imports from its own layer and l
 ones, never from a higher one (``tests/test_architecture.py`` checks every import).
 
 - :mod:`crplan.errors`      -- the one exception tree
+- :mod:`crplan.provenance`  -- what a result was computed with: source, commit, versions
 - :mod:`crplan.geometry`    -- section model, local environments, global environments
 - :mod:`crplan.decision`    -- AHP weights, criteria, the multi-fitness function
 - :mod:`crplan.planners`    -- GA-AHP, A*-AHP, optimal, Pareto and beyond-the-paper planners
@@ -37,12 +38,13 @@ TYPE_CHECKING = False  # typing is not imported for this (nor collections.abc)
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 #: The layers, lowest first; each is a module or package directly under ``crplan``.
 #: A new layer is one entry here, in its place (and its line in the list above).
 LAYERS: tuple[str, ...] = (
     "errors",
+    "provenance",
     "geometry",
     "decision",
     "planners",

@@ -449,9 +449,15 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
     return rows
 
 
-def machine() -> dict[str, str]:
+def machine() -> dict[str, Any]:
+    """The machine and what the timings were measured with: the platform, the processor
+    and :func:`crplan.provenance.provenance` (crplan's source digest and git commit,
+    Python's and the libraries' versions)."""
+    from crplan.provenance import provenance
+
     return {"python": platform.python_version(), "platform": platform.platform(),
-            "processor": platform.processor() or platform.machine()}
+            "processor": platform.processor() or platform.machine(),
+            "provenance": provenance()}
 
 
 def format_tables(rows: list[dict[str, Any]]) -> str:

@@ -26,6 +26,7 @@ from crplan.experiments import breakdown as B
 from crplan.experiments import paper as P
 from crplan.experiments import resilience as R
 from crplan.experiments.report import to_html, to_markdown
+from crplan.provenance import provenance
 
 EXPECTED_FILES = (
     "table4.csv", "table4_paper.csv", "replay.csv", "paths.csv", "diversity.csv",
@@ -91,6 +92,30 @@ def _gap(f: float, best: float) -> float:
     return (f - best) / best if best > 0 else 0.0
 
 
+def make_manifest(settings: P.Settings, jobs: int, timings: dict[str, float]
+                  ) -> dict[str, Any]:
+    """``manifest.json``'s content: crplan's version, what it ran with
+    (:func:`crplan.provenance.provenance`: the source digest, the git commit, Python's and
+    the libraries' versions), the settings, the machine, the stages' timings, the files.
+
+    Examples
+    --------
+    >>> m = make_manifest(P.Settings(), 2, {})
+    >>> m["provenance"]["numpy"] == np.__version__ and m["jobs"] == 2
+    True
+    """
+    return {
+        "crplan_version": __version__,
+        "provenance": provenance(),
+        "settings": dataclasses.asdict(settings),
+        "start": list(P.START), "goal": list(P.GOAL), "jobs": jobs,
+        "platform": {"python": platform.python_version(), "system": platform.platform(),
+                     "machine": platform.machine(), "cpus": os.cpu_count()},
+        "timings_s": timings,
+        "files": list(EXPECTED_FILES),
+    }
+
+
 def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
               progress: bool = True) -> dict[str, Any]:
     """Run the paper's experiments and write their tables, figures, report and manifest
@@ -130,15 +155,7 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                                              r["exponents"], r["cc"])
     _write_tables(out, r)
     _write_figures(out, r, raw4, settings)
-    manifest: dict[str, Any] = {
-        "crplan_version": __version__,
-        "settings": dataclasses.asdict(settings),
-        "start": list(P.START), "goal": list(P.GOAL), "jobs": n_jobs,
-        "platform": {"python": platform.python_version(), "system": platform.platform(),
-                     "machine": platform.machine(), "cpus": os.cpu_count()},
-        "timings_s": timings,
-        "files": list(EXPECTED_FILES),
-    }
+    manifest = make_manifest(settings, n_jobs, timings)
     blocks = _report_blocks(r["table4"], r["diversity"], r["figs"], r["t5_summary"],
                             r["resolution"], r["exponents"], r["claims"], settings, out,
                             r["table4_paper"], r["replay"])

@@ -27,7 +27,9 @@ from crplan.experiments.study.store import StudyFolder
 def run_cell(kind: str, cell_id: str, params: dict[str, Any], study: str = ""
              ) -> dict[str, Any]:
     """Run one cell of a study of ``kind`` and return its row (parameters, the package
-    version, metrics, and how it ran).
+    version and what it ran with (:func:`crplan.provenance.provenance`, one column
+    each: :data:`~crplan.experiments.study.store.PROVENANCE_COLUMNS`), metrics, and how
+    it ran).
 
     Runs wherever Dask puts it; depends on ``params`` alone (the seed is one of them).
     """
@@ -36,7 +38,7 @@ def run_cell(kind: str, cell_id: str, params: dict[str, Any], study: str = ""
     return {"cell_id": cell_id, "study": study, "kind": kind, "env": str(params["env"]),
             **{k: v for k, v in params.items() if k not in ("env", "planner_params")},
             "planner_params": json.dumps(params["planner_params"], sort_keys=True),
-            "crplan_version": _version(), **row,
+            "crplan_version": _version(), **_provenance_columns(), **row,
             "cell_seconds": time.perf_counter() - t0, "worker": _worker_name(),
             "finished_at": datetime.now(UTC).isoformat(timespec="seconds")}
 
@@ -45,6 +47,13 @@ def _version() -> str:
     from crplan import __version__
 
     return __version__
+
+
+def _provenance_columns() -> dict[str, Any]:
+    from crplan.experiments.study.store import PROVENANCE_COLUMNS
+    from crplan.provenance import provenance
+
+    return {column: provenance()[key] for column, key in PROVENANCE_COLUMNS.items()}
 
 
 #: A lifetime row's metrics from ``lifetime.simulate``'s result, by name.
@@ -178,27 +187,45 @@ def worker_ready() -> str:
     return _version()
 
 
-def worker_version() -> str:
-    """The crplan version that imports where this runs (a worker's own process:
-    :func:`check_workers`; the kernels are loaded where the cells run, by
-    :func:`warm_executors`)."""
-    return _version()
+def worker_version() -> dict[str, Any]:
+    """What crplan computes with where this runs (a worker's own process:
+    :func:`check_workers`): :func:`crplan.provenance.provenance` (the kernels are loaded
+    where the cells run, by :func:`warm_executors`)."""
+    from crplan.provenance import provenance
+
+    return provenance()
 
 
 def check_workers(client: Any) -> int:
-    """Every worker of ``client`` imports crplan at this client's version: else a
-    :class:`ParameterError` naming the first that does not (before any cell is sent).
-    Returns the number of workers."""
+    """Every worker of ``client`` runs crplan as this client does: the same version and
+    source (and git commit, where both are in a checkout), the same Python and library
+    versions (:func:`crplan.provenance.differences`); else a :class:`ParameterError`,
+    one line naming the first worker that differs and what differs (before any cell is
+    sent). Returns the number of workers.
+
+    A worker whose crplan predates 0.2.0 answers only its version string (so every such
+    worker is refused by its version).
+    """
+    from crplan.provenance import differences
+
     answers = client.run(worker_version, on_error="return")
-    mine = _version()
+    mine = worker_version()
     for address, answer in sorted(answers.items()):
         if isinstance(answer, BaseException):
             raise ParameterError(f"worker {address}: cannot import crplan "
                                  f"({type(answer).__name__}: {answer}); install crplan "
-                                 f"{mine} on every worker")
-        if answer != mine:
-            raise ParameterError(f"worker {address} runs crplan {answer}, this client "
-                                 f"{mine}: install the same version on every worker")
+                                 f"{mine['crplan']} on every worker")
+        version = answer.get("crplan") if isinstance(answer, dict) else answer
+        if version != mine["crplan"]:
+            raise ParameterError(f"worker {address} runs crplan {version}, this client "
+                                 f"{mine['crplan']}: install the same version on every "
+                                 f"worker")
+        differ = differences(answer, mine) if isinstance(answer, dict) else []
+        if differ:
+            raise ParameterError(f"worker {address} differs from this client (worker != "
+                                 f"client): {'; '.join(differ)}; install the same crplan "
+                                 f"commit and libraries on every worker (make lock's "
+                                 f"requirements.lock)")
     return len(answers)
 
 

@@ -22,14 +22,25 @@ from crplan.experiments.study.spec import ADDED_KEYS, Cell, StudySpec
 #: results are compared.
 TIMING_COLUMNS = ("seconds_per_task", "first_plan_seconds", "plan_seconds_mean",
                   "plan_seconds_median", "cell_seconds", "worker", "finished_at")
+#: A row's columns that record what it ran with -> their key in
+#: :func:`crplan.provenance.provenance` (crplan's version has its own column,
+#: ``crplan_version``).
+PROVENANCE_COLUMNS = {"crplan_source": "crplan_source", "git_commit": "git_commit",
+                      "git_dirty": "git_dirty", "python_version": "python",
+                      "numpy_version": "numpy", "scipy_version": "scipy",
+                      "numba_version": "numba", "llvmlite_version": "llvmlite",
+                      "dask_version": "dask"}
 
 
 def row_schema(kind: str) -> Any:
     """The Arrow schema of a cell's row of a study of ``kind``: its parameters, the
-    package version, its metrics and how it ran."""
+    package version, what it ran with (:data:`PROVENANCE_COLUMNS`), its metrics and how
+    it ran."""
     import pyarrow as pa
 
     ints, floats = pa.list_(pa.list_(pa.int64())), pa.float64()
+    ran_with = [(c, pa.bool_() if c == "git_dirty" else pa.string())
+                for c in PROVENANCE_COLUMNS]
     head = [("cell_id", pa.string()), ("study", pa.string()), ("kind", pa.string()),
             ("env", pa.string()), ("sections", pa.int64()), ("planner", pa.string()),
             ("combination", pa.int64()), ("weights", pa.list_(floats)),
@@ -39,6 +50,7 @@ def row_schema(kind: str) -> Any:
         return pa.schema(head + [
             ("steps_per_move", pa.int64()), ("queries", pa.int64()),
             ("planner_params", pa.string()), ("crplan_version", pa.string()),
+            *ran_with,
             ("n_points", pa.int64()), ("n_edges", pa.int64()),
             ("multi_path_share", floats), ("fitness_mean", floats),
             ("reached_share", floats), ("evaluations_mean", floats),
@@ -50,6 +62,7 @@ def row_schema(kind: str) -> Any:
         ("stop_at_maintenance", pa.bool_()), ("profile", pa.string()),
         ("steps_per_move", pa.int64()),
         ("planner_params", pa.string()), ("crplan_version", pa.string()),
+        *ran_with,
         ("tasks_run", pa.int64()),
         ("tasks_to_maintenance", pa.int64()), ("max_segment_wear", pa.int64()),
         ("mean_segment_wear", floats), ("segment_wear_gini", floats),
@@ -187,5 +200,5 @@ def comparable(row: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
 
 
-__all__ = ["Cell", "StudyFolder", "TIMING_COLUMNS", "comparable", "row_schema",
-           "write_atomic"]
+__all__ = ["Cell", "PROVENANCE_COLUMNS", "StudyFolder", "TIMING_COLUMNS", "comparable",
+           "row_schema", "write_atomic"]

@@ -144,9 +144,15 @@ def numba_cache_dir(environ: Mapping[str, str] | None = None) -> str:
     digest = source_digest()
     if user is not None:
         return os.path.join(user, digest)
-    base = env.get("CRPLAN_CACHE_DIR") or os.path.join(os.path.expanduser("~"), ".cache",
+    return os.path.join(cache_root(env), "numba", digest)
+
+
+def cache_root(environ: Mapping[str, str] | None = None) -> str:
+    """crplan's cache folder: ``$CRPLAN_CACHE_DIR``, else ``~/.cache/crplan`` (built
+    environments: :mod:`crplan.geometry.cache`; numba's: :func:`numba_cache_dir`)."""
+    env = os.environ if environ is None else environ
+    return env.get("CRPLAN_CACHE_DIR") or os.path.join(os.path.expanduser("~"), ".cache",
                                                          "crplan")
-    return os.path.join(base, "numba", digest)
 
 
 def _use_numba_cache_dir() -> None:

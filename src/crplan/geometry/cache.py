@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from crplan import cache_root
 from crplan.geometry.environments import Environment, build_environment, workspace_type
 from crplan.geometry.section import SectionParameters
 
@@ -30,9 +31,8 @@ _DERIVED = ("indptr", "neighbours", "edge_ids", "hop_landmarks")
 
 
 def cache_dir() -> Path:
-    """``$CRPLAN_CACHE_DIR``, else ``~/.cache/crplan``."""
-    env = os.environ.get("CRPLAN_CACHE_DIR")
-    return Path(env) if env else Path.home() / ".cache" / "crplan"
+    """``$CRPLAN_CACHE_DIR``, else ``~/.cache/crplan`` (:func:`crplan.cache_root`)."""
+    return Path(cache_root())
 
 
 def _params(kind: int | str, section: SectionParameters) -> dict[str, object]:

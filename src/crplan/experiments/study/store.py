@@ -196,8 +196,11 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 
 def comparable(row: dict[str, Any]) -> dict[str, Any]:
-    """A row without its :data:`TIMING_COLUMNS`: what must be equal between two runs."""
-    return {k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+    """A row without its :data:`TIMING_COLUMNS` and :data:`PROVENANCE_COLUMNS`: what must
+    be equal between two runs (what a run ran with is recorded, not compared: a run after
+    an edit of a docstring has another source digest and the same results)."""
+    return {k: v for k, v in row.items()
+            if k not in TIMING_COLUMNS and k not in PROVENANCE_COLUMNS}
 
 
 __all__ = ["Cell", "PROVENANCE_COLUMNS", "StudyFolder", "TIMING_COLUMNS", "comparable",

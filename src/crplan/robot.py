@@ -105,7 +105,16 @@ class Robot:
     def execute(self, result: PlanResult) -> int:
         """Record a plan as planned, without a board (a dry run: ``dry_run`` in the
         move's parameters; a board's moves are recorded as its encoders measured them,
-        by :class:`crplan.hardware.execution.Executor`); returns the move id."""
+        by :class:`crplan.hardware.execution.Executor`); returns the move id. Refused for
+        a robot a board has driven: its record is what the encoders measured, and a move
+        recorded as planned would count wear it never had."""
+        from crplan.errors import ParameterError
+        from crplan.wear import intent_log
+
+        if intent_log.driven_by_board(self.store, self.name):
+            raise ParameterError(f"robot {self.name!r} is driven by a board (its moves are "
+                                 f"measured): execute it with a port (--port URL; the web "
+                                 f"app: crplan serve --board URL); nothing recorded")
         return self.store.execute(
             self.name, self.environment.sections,
             Move(paths=[s.path for s in result.sections], planner=result.planner,

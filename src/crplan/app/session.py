@@ -232,10 +232,14 @@ class Session:
         checked and scored by :meth:`score` (``fitness`` is accepted for compatibility
         and ignored) and by the store (the environment's edges, the pose, the motor
         range)."""
+        from crplan.wear import intent_log
         from crplan.wear.store import Move
 
         robot = self._require_robot()
         clean, criteria, total = self.score(paths, weights)
+        if intent_log.driven_by_board(robot.store, robot.name):
+            raise ParameterError(f"robot {robot.name!r} is driven by a board (its moves are "
+                                 f"measured): execute it with a port; nothing recorded")
         move = Move(paths=clean, planner=planner, weights=check_weights(weights),
                     criteria=criteria, fitness=total, params={"dry_run": True})
         return robot.store.execute(robot.name, robot.environment.sections, move)

@@ -61,6 +61,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CrplanError as exc:  # bad input (2); a refusal of the board says 1 itself
         print(f"crplan: error: {_one_line(exc)}", file=sys.stderr)
         return int(getattr(exc, "exit_code", 2))
+    except BrokenPipeError:  # the reader went away (crplan ... | head): not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # nothing more to flush into the closed pipe
+        return 0
     except OSError as exc:  # a file or folder the system refused: the user's to fix
         print(f"crplan: error: {_one_line(exc)}", file=sys.stderr)
         return 2

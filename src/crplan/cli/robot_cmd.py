@@ -276,6 +276,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
                              weights=weights_from(args), seed=args.seed))
     url = args.port or (f"sim://demo?seed={args.seed}" if args.board == "python"
                         else f"simavr://?seed={args.seed}")
+    if faults.host_kill is not None and "state=" not in url:
+        raise ParameterError(f"--fault host-kill={faults.host_kill}: the killed host's move "
+                             f"can only be recovered on a board that outlives it: give "
+                             f"--port 'sim://?state=FILE' (python) or 'simavr://?state=PATH' "
+                             f"(firmware)")
     url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
     envs = [Robot.section_graph(env) for env in genv.sections]
     start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]

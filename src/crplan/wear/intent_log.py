@@ -138,6 +138,14 @@ def intents(store: WearStore, robot: str) -> list[dict[str, Any]]:
             for i, s, r in rows]
 
 
+def driven_by_board(store: WearStore, robot: str) -> bool:
+    """Whether a board has driven the robot (an intent was logged for it): its record is
+    then what its encoders measured, never a plan recorded as planned."""
+    if str(store.path) == MEMORY:
+        return False
+    return bool(_reading(store, "SELECT 1 FROM hw_intents WHERE robot = ? LIMIT 1", (robot,)))
+
+
 def last_result(store: WearStore, robot: str) -> dict[str, Any] | None:
     """The result of the robot's last closed intent (``None`` if there is none)."""
     rows = _reading(store, "SELECT result FROM hw_intents WHERE robot = ? AND state != "

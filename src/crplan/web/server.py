@@ -198,6 +198,16 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
                 issued.popitem(last=False)
             return out
 
+    _add_execute(app, fleet, lock, issued, live_board)
+
+    return app
+
+
+def _add_execute(app: FastAPI, fleet: Fleet, lock: Any,
+                 issued: OrderedDict[str, tuple[str, Any]], board: _LiveBoard) -> None:
+    """``POST /api/execute`` (see the module docstring)."""
+    live_board = board
+
     @app.post("/api/execute")
     def execute(req: ExecuteRequest) -> dict[str, Any]:
         """Everything checked first; with a board, driven through the intent log and
@@ -224,7 +234,7 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
                 plan = {"planner": req.planner, "params": {}, "weights": req.weights,
                         "criteria": criteria, "fitness": fitness}
             out: dict[str, Any] = {"planner": plan["planner"], "paths": paths}
-            if board is None:  # the CLI's plan --execute without --port: as planned
+            if board.url is None:  # the CLI's plan --execute without --port: as planned
                 if req.plan_id is not None:
                     move_id = session.execute(result)
                 else:
@@ -243,8 +253,6 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
                 del issued[key]  # the pose moved: the robot's other plans are stale
             out.update(pose=list(session.start), motor_steps=session.motor_steps().tolist())
             return out
-
-    return app
 
 
 def _add_error_handlers(app: FastAPI) -> None:

@@ -177,13 +177,28 @@ def cmd_board(args: argparse.Namespace) -> int:
     return 0
 
 
+def _query(args: argparse.Namespace) -> Any:
+    from crplan.app.session import PlanQuery
+
+    return PlanQuery(planner=args.planner, goal=args.goal, weights=weights_from(args),
+                     seed=args.seed)
+
+
+def _check_plan(args: argparse.Namespace) -> None:
+    """The plan's options checked against the robot before the board or the store is
+    touched (a bad goal or planner writes nothing, not even a reconciliation)."""
+    from crplan.app.session import Session
+
+    with Session.of_robot(args.db, args.robot, readonly=True) as session:
+        session.check(_query(args))
+
+
 def _plan_and_execute(args: argparse.Namespace, executor: Executor) -> dict[str, Any]:
     """Plan from the robot's pose (with its wear), then execute and record."""
-    from crplan.app.session import PlanQuery, Session
+    from crplan.app.session import Session
 
-    with Session.of_robot(args.db, args.robot) as session:
-        result = session.plan(PlanQuery(planner=args.planner, goal=args.goal,
-                                        weights=weights_from(args), seed=args.seed))
+    with Session.of_robot(args.db, args.robot, readonly=True) as session:
+        result = session.plan(_query(args))
     paths = [s.path for s in result.sections]
     plan = {"planner": result.planner, "params": result.params, "weights": result.weights,
             "criteria": result.criteria_totals(), "fitness": result.fitness}
@@ -241,6 +256,7 @@ def cmd_manual(args: argparse.Namespace) -> int:
 def cmd_execute(args: argparse.Namespace) -> int:
     from crplan.wear.store import WearStore
 
+    _check_plan(args)
     with WearStore.open(args.db) as store:
         driver, executor = _connect(args.port, store, args.robot)
         try:

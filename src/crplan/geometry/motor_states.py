@@ -144,12 +144,15 @@ def _split(env: Environment) -> MotorStateEnvironment | Environment:
     steps = env.edge_steps.astype(np.int64)
     nu = np.full(len(u), -1, dtype=np.int64)
     nv = np.full(len(u), -1, dtype=np.int64)
-    rows = np.arange(len(u))
     for k, (t, ok) in enumerate(zip(tables, present)):
-        d = t[v] - t[u]
-        one = (np.abs(d[rows, motor]) == steps) & ((d != 0).sum(axis=1) == 1)
-        fit = ok[u] & ok[v] & one & (nu < 0)
-        nu[fit], nv[fit] = node_of[k, u[fit]], node_of[k, v[fit]]
+        e = np.flatnonzero(nu < 0)  # the edges no earlier table joined
+        a, b = u[e], v[e]
+        d = t[b] - t[a]  # per motor (columns), only where both points are in this table
+        turned = np.abs(d[np.arange(len(e)), motor[e]]) == steps[e]
+        still = (d != 0).sum(axis=1) == 1
+        fit = ok[a] & ok[b] & turned & still
+        e, a, b = e[fit], a[fit], b[fit]
+        nu[e], nv[e] = node_of[k, a], node_of[k, b]
     if (nu < 0).any():
         e = int(np.flatnonzero(nu < 0)[0])
         raise ParameterError(f"{env.name}: edge {u[e]}->{v[e]} turns no motor by "

@@ -125,11 +125,16 @@ class Section:
         return arc_tip(*self.s)
 
 
+class HostKilled(BaseException):
+    """The host process dies here (as SIGKILL would: nothing of the host runs on)."""
+
+
 class Oracle:
     """Every shaft step of the machine, in order, per section."""
 
     def __init__(self, machine, sections: int, env_kind: int | str) -> None:
         self.env_kind = env_kind
+        self.kill_after: int | None = None  # shaft steps until the host dies
         self.sections = [Section(machine.shaft[2 * k], machine.shaft[2 * k + 1], None)
                          for k in range(sections)]
         for sec in self.sections:
@@ -140,6 +145,11 @@ class Oracle:
             real(motor, direction, turns)
             if turns and motor < 2 * len(self.sections):
                 self.sections[motor // 2].turn(motor % 2, direction, env_kind)
+            if self.kill_after is not None:
+                self.kill_after -= 1
+                if self.kill_after <= 0:
+                    self.kill_after = None
+                    raise HostKilled
 
         machine.pulse = pulse
 
@@ -150,7 +160,7 @@ class Oracle:
 # ----------------------------------------------------------------- the machine
 ENVIRONMENTS = (1, 2, "cc")
 #: Before a command: none (twice as likely), or one of these.
-FAULTS = (None, None, "lost-within", "lost-beyond", "noise", "reset")
+FAULTS = (None, None, "lost-within", "lost-beyond", "noise", "reset", "host-kill")
 
 
 class RobotCommands(RuleBasedStateMachine):
@@ -191,6 +201,7 @@ class RobotCommands(RuleBasedStateMachine):
         self.lost_within: tuple[int, int] | None = None  # lost steps armed: (motor, K)
         self.needs_home = False
         self.commands = 0
+        self.host_killed = 0
 
     def teardown(self) -> None:
         if self.store is not None:
@@ -222,6 +233,8 @@ class RobotCommands(RuleBasedStateMachine):
         elif fault == "reset":
             self._fault(reset=machine.total_activations
                         + data.draw(st.integers(1, 3), label="after"))
+        elif fault == "host-kill":
+            self.oracle.kill_after = data.draw(st.integers(1, 400), label="pulses")
 
     # ------------------------------------------------------------- commands
     @precondition(lambda self: self.needs_home)
@@ -291,6 +304,10 @@ class RobotCommands(RuleBasedStateMachine):
         boots = self.port.machine.boots
         try:
             return command()
+        except HostKilled:  # the next host finds the board where it went on to
+            self.host_killed += 1
+            self.reconnect()
+            return None
         except HardwareError as exc:
             if "could not return to the grid point" not in str(exc):
                 raise
@@ -316,7 +333,11 @@ class RobotCommands(RuleBasedStateMachine):
     def reconnect(self):
         """A new host session on the same board (the next command's connection)."""
         self._fault(uart_corrupt=0.0, uart_drop=0.0)
-        self.driver.close()
+        self.oracle.kill_after = None
+        try:
+            self.driver.close()
+        except HostKilled:  # pragma: no cover - a kill armed for a command never given
+            pass
         self.driver = BoardDriver(self.port).connect()
         if not self.driver.status()["homed"]:  # after a reset
             self.driver.home()

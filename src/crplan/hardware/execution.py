@@ -37,6 +37,8 @@ HALF_RANGE = 350
 #: Steps an encoder may differ from where the board drove the motor (lost or gained
 #: steps) and the activation still count as done: the firmware's and the board's.
 TOLERANCE = P.POSITION_TOLERANCE_STEPS
+#: Jogs toward the pose's grid point before a plan (steps lost on the way are retried).
+RETURN_TRIES = 8
 #: With no report for this long (port clock), the host asks for the status.
 KEEPALIVE_S = 2.0
 #: With no acknowledgement for this long, the board is gone.
@@ -415,12 +417,16 @@ class Executor:
         self._refuse_unless_ready(status)
         encoders = self.mine(status["encoders"])
         grid = self.grid(encoders)
-        for m in [m for m in range(len(grid)) if grid[m] != encoders[m]]:
+        for _ in range(RETURN_TRIES):
+            if encoders == grid:
+                return encoders
+            m = next(m for m in range(len(grid)) if grid[m] != encoders[m])
             out = self._jog(m, grid[m] - encoders[m], encoders, reason="back to the grid")
             if out.aborted:
                 raise HardwareError(f"could not return to the grid point: {out.reason}")
-            encoders = self.mine(out.encoders)
-        return encoders
+            encoders = self.mine(out.encoders)  # steps may be lost on the way back too
+        raise HardwareError(f"could not return to the grid point {grid} (encoders "
+                            f"{encoders} after {RETURN_TRIES} tries); nothing sent")
 
     def record_manual(self) -> int:
         """Record the board's MANUAL reports (joystick moves) as manual moves with their

@@ -485,3 +485,67 @@ def test_the_issues_sequence_keeps_pose_and_encoders_together_on_both_boards(tmp
     if unavailable():
         pytest.skip(f"the firmware half: {unavailable()}")
     assert _sequence_on("firmware", tmp_path) == python  # the same encoders and totals
+
+
+# ------------------------------------------------------------------ both boards
+@given(data=st.data())
+@settings(max_examples=3, deadline=None, derandomize=True, database=None,
+          suppress_health_check=list(HealthCheck))
+def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data):
+    """Shorter sequences through the CLI on the Python board and the firmware in simavr
+    with the same faults: the same encoders, motor totals and pose after every command
+    (the Python board's are checked against the oracle above)."""
+    from crplan.hardware.simavr_board import unavailable
+
+    if unavailable():
+        pytest.skip(f"the simavr board cannot run here: {unavailable()}")
+    env = data.draw(st.sampled_from([1, 2]), label="env")
+    sections = data.draw(st.sampled_from([1, 2]), label="sections")
+    graph_points = 181 if env == 1 else 61
+    steps = data.draw(st.lists(st.tuples(
+        st.lists(st.integers(0, graph_points - 1), min_size=sections, max_size=sections),
+        st.sampled_from(["astar", "optimal", "ga"]), st.integers(1, 15)),
+        min_size=2, max_size=4), label="commands")
+    faults = data.draw(st.sampled_from(["", "&uart-corrupt=0.01", "&lost-steps=1:1:2:1"]),
+                       label="faults")
+    seen = {}
+    for board in ("python", "firmware"):
+        tmp = tmp_path_factory.mktemp(board)
+        db = str(tmp / "f.db")
+        port = (f"sim://?state={tmp / 'board.json'}&seed=2{faults}" if board == "python"
+                else f"simavr://?state={tmp / 'harness'}&seed=2&speed=4{faults}")
+        args = ["--port", port, "--db", db, "--robot", "R"]
+        from crplan.cli.main import main
+
+        assert main(["wear", "init", "--db", db, "--robot", "R", "--env", str(env),
+                     "--sections", str(sections)]) == 0
+        try:
+            assert main(["robot", "home", *args]) == 0
+            out = []
+            for goal, planner, preset in steps:
+                code = main(["robot", "execute", *args, "--goal", ",".join(map(str, goal)),
+                             "--planner", planner, "--preset", str(preset), "--json"])
+                assert code in (0, 1)
+                status = _json_of_any(main, ["robot", "status", *args, "--json"])
+                assert status["in_sync"], status["mismatch"]
+                out.append((code, status["pose"], status["encoders"], status["motor_steps"]))
+            seen[board] = out
+        finally:
+            if board == "firmware" and (tmp / "harness.pty").exists():
+                from crplan.hardware.simavr_board import SimavrPort
+
+                p = SimavrPort(port)
+                p.shutdown()
+                p.close()
+    assert seen["firmware"] == seen["python"]
+
+
+def _json_of_any(main, argv):
+    import contextlib
+    import io
+    import json
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        main(argv)
+    return json.loads(buf.getvalue())

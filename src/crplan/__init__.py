@@ -5,6 +5,7 @@ ones, never from a higher one (``tests/test_architecture.py`` checks every impor
 
 - :mod:`crplan.errors`      -- the one exception tree
 - :mod:`crplan.provenance`  -- what a result was computed with: source, commit, versions
+- :mod:`crplan.ties`        -- ties between computed numbers decided by rule, not rounding
 - :mod:`crplan.geometry`    -- section model, local environments, global environments
 - :mod:`crplan.decision`    -- AHP weights, criteria, the multi-fitness function
 - :mod:`crplan.planners`    -- GA-AHP, A*-AHP, optimal, Pareto and beyond-the-paper planners
@@ -45,6 +46,7 @@ __version__ = "0.2.0"
 LAYERS: tuple[str, ...] = (
     "errors",
     "provenance",
+    "ties",
     "geometry",
     "decision",
     "planners",

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crplan import ties
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 from crplan.geometry.workspace import rotation_z_to  # noqa: F401 -- kept where it was
@@ -112,7 +113,11 @@ class GlobalEnvironment:
             idx = self._nearest_meet_in_middle(target, k)
         tips = self.tips(idx)
         err = np.linalg.norm(tips - target, axis=1)
-        order = np.lexsort(tuple(idx[:, c] for c in reversed(range(idx.shape[1]))) + (err,))
+        # errors equal to rounding are ties, broken by the index coordinates
+        rank = np.empty(len(idx), dtype=np.int64)
+        rank[np.lexsort(tuple(idx[:, c] for c in reversed(range(idx.shape[1]))))] = \
+            np.arange(len(idx))
+        order = ties.order(err, rank)
         return [
             (tuple(int(v) for v in idx[o]), tips[o], float(err[o])) for o in order[:k]
         ]

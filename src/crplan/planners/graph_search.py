@@ -25,6 +25,7 @@ import numpy as np
 
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.environments import Environment
+from crplan.ties import first_minimum
 
 if TYPE_CHECKING:  # pragma: no cover
     from crplan.planners import kernels
@@ -131,7 +132,7 @@ def bounded_length_minimum(
         parents.append(par)
         dist = new
     total = dist + terminal
-    end = int(np.argmin(total))
+    end = first_minimum(total)  # ties (to rounding): the lowest point index
     path = [end]
     for par in reversed(parents):
         p = int(par[path[-1]])

@@ -16,6 +16,7 @@ import numpy as np
 from crplan.decision.objective import MultiFitness
 from crplan.errors import NoPath, ParameterError
 from crplan.planners.base import Planner, SectionSearch
+from crplan.ties import first_minimum
 
 
 def pareto_paths(
@@ -87,5 +88,5 @@ class ParetoPlanner(Planner):
         front = pareto_paths(objective, start, goal)
         paths = [p for p, _ in front]
         f = objective.evaluate_batch(paths).fitness
-        best = int(np.argmin(f))
+        best = first_minimum(f)  # ties (to rounding): the first of the front's order
         return SectionSearch(paths[best], evaluations=len(paths), alternatives=paths)

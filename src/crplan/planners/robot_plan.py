@@ -31,6 +31,7 @@ from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import GlobalEnvironment
 from crplan.planners.base import Planner, PlanResult, SectionResult
+from crplan.ties import is_below
 
 
 def section_objectives(
@@ -117,7 +118,7 @@ def plan_robot(
     for index, _tip, error in genv.nearest(point, k=candidates):
         secs = _plan_sections(planner, start_t, index, objectives.toward(index), rng)
         total = sum(s.fitness for s in secs) + acc_weight * error
-        if best is None or total < best[0]:
+        if best is None or is_below(total, best[0]):  # ties: the nearer candidate
             best = (total, secs, error)
     assert best is not None
     return PlanResult(

@@ -62,15 +62,25 @@ class EnvironmentSpec:
 
     kind: int | str = 1
     sections: int = 1
-    composition: str = "translate"
+    #: ``None``: the workspace's (translation for the paper's, tip frames for ``cc``)
+    composition: str | None = None
     section: SectionParameters = field(default_factory=SectionParameters)
 
     def check(self) -> None:
         """Refuse sizes that would not fit (checked when built)."""
         check_count("sections", self.sections, 1, MAX_SECTIONS)
-        if self.composition not in ("translate", "rotate"):
+        if self.composition not in (None, "translate", "rotate"):
             raise ParameterError(f"composition {self.composition!r}: expected translate or "
                                  f"rotate")
+        if self.composition is not None:
+            from crplan.geometry.environments import parse_kind, workspace_type
+
+            fixed = workspace_type(parse_kind(self.kind)).composition
+            if fixed is not None and fixed != self.composition:
+                raise ParameterError(
+                    f"composition {self.composition!r}: {self.kind} composes its sections "
+                    f"by their tip frames (SPEC §10); --composition is for the paper's "
+                    f"environments (1, 2)")
         moves = self.section.motor_range // self.section.steps_per_move
         if moves > MAX_MOVES_PER_RANGE:
             raise ParameterError(

@@ -148,15 +148,16 @@ def add_environment_args(p: argparse.ArgumentParser, sections: bool = False,
     if sections:
         p.add_argument("--sections", type=int, default=2,
                        help="number of sections, 1..16 (default 2)")
-        p.add_argument("--composition", default="translate",
-                       help="how sections stack: translate (the paper's, default) or rotate")
+        p.add_argument("--composition", default=None,
+                       help="how the paper's sections stack (Environments 1 and 2): translate "
+                       "(the paper's, default) or rotate; cc composes by its tip frames")
 
 
 def environment_spec(args: argparse.Namespace) -> EnvironmentSpec:
     """The environment the arguments of :func:`add_environment_args` describe."""
     return EnvironmentSpec(
         kind=args.env, sections=getattr(args, "sections", 1),
-        composition=getattr(args, "composition", "translate"),
+        composition=getattr(args, "composition", None),
         section=SectionParameters(args.radius, args.motor_range, args.steps_per_move))
 
 

@@ -96,6 +96,8 @@ class ConstantCurvatureEnvironment(Environment):
     """
 
     kind: ClassVar[int | str] = "cc"
+    #: SPEC §10: section k's base frame is section k-1's tip frame (position and rotation)
+    composition: ClassVar[str | None] = "rotate"
     name: ClassVar[str] = "constant-curvature"
 
     grid_coordinates: np.ndarray

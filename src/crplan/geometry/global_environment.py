@@ -49,11 +49,15 @@ class GlobalEnvironment:
 
     @classmethod
     def uniform(
-        cls, env: Environment, n_sections: int, composition: str = "translate"
+        cls, env: Environment, n_sections: int, composition: str | None = None
     ) -> GlobalEnvironment:
+        """``n_sections`` sections of ``env``, composed as its model says
+        (:attr:`Environment.composition`: the arc model by its tip frames), else as
+        ``composition`` says (default translation, the paper's). A composition stored
+        with a robot of a model that decides is read as the model's."""
         if not isinstance(n_sections, int) or n_sections < 1:
             raise ParameterError(f"sections {n_sections!r}: expected a whole number >= 1")
-        return cls(tuple([env] * n_sections), composition)
+        return cls(tuple([env] * n_sections), env.composition or composition or "translate")
 
     @property
     def n_sections(self) -> int:

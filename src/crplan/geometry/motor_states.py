@@ -164,7 +164,8 @@ def _split(env: Environment) -> MotorStateEnvironment | Environment:
         point_class=env.point_class[point_of], point_of=point_of,
         positions=positions.astype(np.int64), _up=env.straight_up)
     # the workspace's names: a robot of Environment 1 is a robot of Environment 1
-    for attr in ("kind", "name", "class_names", "class_labels", "motors", "format_version"):
+    for attr in ("kind", "name", "class_names", "class_labels", "motors", "format_version",
+                 "composition"):
         setattr(out, attr, getattr(env, attr))
     return out
 

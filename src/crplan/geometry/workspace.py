@@ -151,6 +151,10 @@ class Environment:
     #: Bump when ``build`` changes what it makes: cache files of other versions are
     #: rebuilt.
     format_version: ClassVar[int] = 1
+    #: How the model composes its sections, if it decides (``"rotate"``: each section's
+    #: base is the previous one's tip frame, :meth:`tip_rotations`); ``None``: the user
+    #: chooses (the paper's rigid rods: translation by default, or rotation).
+    composition: ClassVar[str | None] = None
     #: Names and human labels of the point classes, indexed by ``point_class``.
     class_names: ClassVar[tuple[str, ...]] = ("point",)
     class_labels: ClassVar[tuple[str, ...]] = ("point",)

@@ -170,7 +170,24 @@ def _split(env: Environment) -> MotorStateEnvironment | Environment:
     return out
 
 
-motor_state_environment = per_environment(_split)
-motor_state_environment.__doc__ = """The workspace's motor-state graph (module docstring);
-the workspace itself where its points are one-to-one with motor positions. Built once
-per workspace."""
+_split_once = per_environment(_split)
+#: Graphs kept by what determines them (a workspace is rebuilt, or read from the cache,
+#: as a new object for every robot a process opens; at m = 1 a graph takes about 0.5 s)
+_BY_KEY: dict[tuple[object, ...], Environment] = {}
+_KEPT = 4
+
+
+def motor_state_environment(env: Environment) -> Environment:
+    """The workspace's motor-state graph (module docstring); the workspace itself where
+    its points are one-to-one with motor positions. Built once per workspace type,
+    section parameters and size in a process."""
+    key = (type(env), env.section, env.format_version, env.n_points, env.n_edges)
+    got = _BY_KEY.get(key)
+    if got is None:
+        got = _split_once(env)
+        if got is env:
+            return env
+        while len(_BY_KEY) >= _KEPT:
+            _BY_KEY.pop(next(iter(_BY_KEY)))
+        _BY_KEY[key] = got
+    return got

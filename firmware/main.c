@@ -22,11 +22,7 @@
 #include "amt22.h"
 #include "protocol.h"
 
-#define MOTORS 4
 #define QUEUE 8
-#define HALF_RANGE 350
-#define TOLERANCE 2
-#define UNREADABLE (-32768)
 #define TIMER1_HZ 2000000UL /* prescaler 8 */
 #define MAX_RATE 1000       /* steps/s */
 #define ACCEL 5000.0        /* steps/s^2 */
@@ -238,7 +234,8 @@ static void finish(uint8_t result)
                 alarm = A_CHECK_BITS;
             }
         int16_t d = enc[cur_motor] - pos[cur_motor];
-        if (result == DONE_OK && (d > TOLERANCE || d < -TOLERANCE)) {
+        if (result == DONE_OK
+            && (d > POSITION_TOLERANCE_STEPS || d < -POSITION_TOLERANCE_STEPS)) {
             result = DONE_ALARM;
             alarm = A_ENCODER_DISAGREES;
         }
@@ -314,7 +311,7 @@ static void finish_manual(uint8_t result)
     int16_t done = cur_dir > 0 ? (int16_t)cur_done : -(int16_t)cur_done;
     manual_steps[cur_motor] += done;
     int16_t e = read_encoder(cur_motor), d = e - pos[cur_motor];
-    if (e == UNREADABLE || d > TOLERANCE || d < -TOLERANCE) {
+    if (e == UNREADABLE || d > POSITION_TOLERANCE_STEPS || d < -POSITION_TOLERANCE_STEPS) {
         alarm = e == UNREADABLE ? A_CHECK_BITS : A_ENCODER_DISAGREES;
         rehomed = 0;
         manual = 0;
@@ -479,8 +476,8 @@ static void on_command(uint8_t seq, uint8_t type, const uint8_t *p, uint8_t n)
 
 static void on_frame(const uint8_t *f)
 {
-    uint8_t len = f[1], seq = f[2], type = f[3], n = len - MIN_FRAME;
-    const uint8_t *p = f + 4;
+    uint8_t len = f[0], seq = f[1], type = f[2], n = len - MIN_BODY;
+    const uint8_t *p = f + 3;
     uint32_t now = millis();
     if (type == T_ACK) {
         if (session >= 0)
@@ -543,7 +540,7 @@ int main(void)
     put16(b, boot);
     link_control(0, T_NOSESSION, b, 2);
 
-    uint8_t frame[MAX_FRAME];
+    uint8_t frame[MAX_BODY];
     for (;;) {
         while (rx_tail != rx_head) {
             uint8_t byte = rx_buf[rx_tail++];

@@ -1,18 +1,29 @@
 /* The board side of crplan's protocol: src/crplan/hardware/protocol.py is the one
- * description of the frame format (SYNC 0x7E, LEN, SEQ, TYPE, PAYLOAD, CRC-16/CCITT-FALSE
- * big-endian over LEN..PAYLOAD); this file mirrors its constants. */
+ * description of the frame format -- a body (LEN, SEQ, TYPE, PAYLOAD, CRC-16/CCITT-FALSE
+ * big-endian over LEN..PAYLOAD) COBS-encoded between two SYNC = 0x00 delimiters, so no
+ * delimiter is ever inside a frame. This file mirrors its constants; a test
+ * (tests/hardware/test_protocol.py) reads the #defines and enums below and compares them
+ * with protocol.py's. */
 #ifndef CRPLAN_PROTOCOL_H
 #define CRPLAN_PROTOCOL_H
 
 #include <stdint.h>
 
-#define SYNC 0x7E
-#define MIN_FRAME 6
+#define SYNC 0x00
+#define MIN_BODY 5
 #define MAX_PAYLOAD 32
-#define MAX_FRAME (MIN_FRAME + MAX_PAYLOAD)
+#define MAX_BODY (MIN_BODY + MAX_PAYLOAD)
+#define MAX_ENCODED (MAX_BODY + 1)
+#define MAX_FRAME (MAX_ENCODED + 2)
 #define WINDOW 4
 #define RESEND_MS 200 /* the host's is 50 ms: a host writing its store may ACK late */
-#define PROTOCOL_VERSION 1
+#define PROTOCOL_VERSION 2
+#define MOTORS 4
+/* An encoder may read this many steps from the commanded position before the alarm. */
+#define POSITION_TOLERANCE_STEPS 2
+/* What an encoder whose AMT22 check bits fail reads: an error, never a position. */
+#define UNREADABLE (-32768)
+#define HALF_RANGE 350
 
 enum {
     T_ACK = 0x00, T_CONNECT = 0x01, T_HELLO = 0x02, T_NOSESSION = 0x03,
@@ -27,19 +38,25 @@ enum { A_NONE, A_ENCODER_DISAGREES, A_CHECK_BITS };
 
 uint16_t crc16(const uint8_t *data, uint8_t n);
 
-/* The frame parser: feed bytes one by one; returns 1 when a checked frame is in
- * *frame (frame[2] = SEQ, frame[3] = TYPE, payload from frame[4], length frame[1]). */
+/* The frame parser: feed bytes one by one; returns 1 when a checked frame's body is in
+ * *body (body[0] = LEN, body[1] = SEQ, body[2] = TYPE, payload from body[3], LEN - MIN_BODY
+ * bytes of it; body must hold MAX_BODY bytes). Only what lies between two SYNC bytes is
+ * decoded: bytes before the first SYNC, and stretches longer than MAX_ENCODED, are
+ * dropped. */
 typedef struct {
-    uint8_t buf[MAX_FRAME];
+    uint8_t buf[MAX_ENCODED];
     uint8_t n;
+    uint8_t synced;   /* a SYNC seen: buf starts after a delimiter */
+    uint8_t overflow; /* this stretch ran past MAX_ENCODED: drop it at the next SYNC */
 } parser_t;
-uint8_t parser_feed(parser_t *p, uint8_t byte, uint8_t *frame);
+uint8_t parser_feed(parser_t *p, uint8_t byte, uint8_t *body);
 
-/* The reliable link's sender and receiver state. */
+/* The reliable link's sender and receiver state. Frames in flight are kept as bodies
+ * (body[0] = LEN, body[1] = SEQ), COBS-encoded as they are written. */
 typedef struct {
     uint8_t next_seq, expected;
     uint8_t unacked_n;                      /* frames in flight, oldest first */
-    uint8_t unacked[WINDOW][MAX_FRAME];
+    uint8_t unacked[WINDOW][MAX_BODY];
     uint8_t pending_n, pending_head;        /* queued, waiting for window room */
     uint8_t pending[12][MAX_PAYLOAD + 2];   /* [0] = type, [1] = payload length */
     uint32_t last_progress, last_resend;

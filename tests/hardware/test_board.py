@@ -174,6 +174,8 @@ def test_each_command_runs_once_over_a_bad_line(make, kind, faults):
     b = make(faults)
     b.driver.home()
     for act in range(1, 13):
+        if act > 8:  # the board queues 8: wait for room, as the executor does
+            b.finish(act - 8)
         assert b.move(act, (act - 1) // 2 % 4, -10 if act % 2 else 10) == P.OK
     b.finish(12)
     counts = b.counts()

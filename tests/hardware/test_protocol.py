@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from crplan.hardware import protocol as P
 from crplan.hardware.errors import ProtocolError
 from crplan.hardware.protocol import (
     MAX_FRAME,
@@ -17,16 +23,22 @@ from crplan.hardware.protocol import (
     Frame,
     FrameParser,
     Link,
+    cobs_decode,
+    cobs_encode,
     crc16,
     encode_frame,
 )
 
+FIRMWARE = Path(__file__).resolve().parents[2] / "firmware"
 SETTINGS = settings(max_examples=300, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])
 
+#: frames as sent: any SEQ, any message with a payload of its size (the parser refuses
+#: a payload of another size)
 frames = st.lists(
-    st.tuples(st.integers(0, 255), st.sampled_from([m.type for m in MESSAGES]),
-              st.binary(max_size=MAX_PAYLOAD)),
+    st.tuples(st.integers(0, 255), st.sampled_from(MESSAGES)).flatmap(
+        lambda sm: st.tuples(st.just(sm[0]), st.just(sm[1].type),
+                             st.binary(min_size=sm[1].size, max_size=sm[1].size))),
     min_size=1, max_size=6)
 
 
@@ -37,9 +49,23 @@ def test_crc_check_value():
 
 def test_frame_layout_by_hand():
     frame = encode_frame(3, 0x10)
-    assert frame[:4] == bytes((SYNC, 6, 3, 0x10))
-    assert int.from_bytes(frame[4:], "big") == crc16(bytes((6, 3, 0x10)))
+    crc = crc16(bytes((5, 3, 0x10)))
+    assert crc >> 8 and crc & 0xFF  # no zero in this body: one COBS block of 5 bytes
+    assert frame == bytes((SYNC, 6, 5, 3, 0x10, crc >> 8, crc & 0xFF, SYNC))
     assert list(FrameParser().feed(frame)) == [Frame(3, 0x10, b"")]
+    # an ACK for SEQ 0: the zero byte becomes a COBS code
+    ack = encode_frame(0, 0x00)
+    crc = crc16(bytes((5, 0, 0)))
+    assert ack == bytes((SYNC, 2, 5, 1, 3, crc >> 8, crc & 0xFF, SYNC))
+    assert SYNC not in ack[1:-1]
+
+
+@given(st.binary(max_size=600))
+@settings(max_examples=200, deadline=None, derandomize=True)
+def test_cobs_round_trip_has_no_zero(data):
+    encoded = cobs_encode(data)
+    assert 0 not in encoded and cobs_decode(encoded) == data
+    assert len(encoded) <= len(data) + 1 + len(data) // 254
 
 
 def test_payload_too_long_is_refused():
@@ -53,8 +79,7 @@ def test_payload_too_long_is_refused():
 @given(frames, st.binary(max_size=20), st.binary(max_size=20), st.integers(1, 7))
 def test_clean_stream_any_chunking(sent, before, after, chunk):
     """Noise around the frames and any chunking: every frame comes out, unchanged."""
-    wire = before.replace(bytes((SYNC,)), b"") + b"".join(
-        encode_frame(s, t, p) for s, t, p in sent) + after.replace(bytes((SYNC,)), b"")
+    wire = before + b"".join(encode_frame(s, t, p) for s, t, p in sent) + after
     parser = FrameParser()
     out = [f for i in range(0, len(wire), chunk) for f in parser.feed(wire[i:i + chunk])]
     assert out == [Frame(s, t, p) for s, t, p in sent]
@@ -103,7 +128,152 @@ def test_random_bytes_never_crash(noise):
     for f in parser.feed(noise):
         # a frame found in noise is one whose CRC matches: re-encoding gives its bytes
         assert encode_frame(f.seq, f.type, f.payload) in noise
-    assert len(parser.buffer) < MAX_FRAME
+    assert len(parser.buffer) <= MAX_FRAME
+
+
+# ------------------------------------------------------------------ splicing (issue 25)
+def _wire_of(sent: list[tuple[int, int, bytes]]) -> list[bytes]:
+    return [encode_frame(s, t, p) for s, t, p in sent]
+
+
+long_streams = st.lists(
+    st.tuples(st.integers(0, 255), st.sampled_from(MESSAGES)).flatmap(
+        lambda sm: st.tuples(st.just(sm[0]), st.just(sm[1].type),
+                             st.binary(min_size=sm[1].size, max_size=sm[1].size))),
+    min_size=1, max_size=24)
+
+
+@SETTINGS
+@given(long_streams, st.data())
+def test_truncated_frames_are_lost_whole_and_never_splice(sent, data):
+    """Frames cut short anywhere (their tail lost, the next frame following at once):
+    exactly the frames that arrived whole come out; nothing made of a cut frame's tail
+    and the next frame's head (the old 0x7E framing produced such CRC-valid frames)."""
+    wires = _wire_of(sent)
+    cut = [data.draw(st.one_of(st.none(), st.integers(0, len(w) - 2))) for w in wires]
+    stream = b"".join(w if c is None else w[:c] for w, c in zip(wires, cut))
+    out = list(FrameParser().feed(stream))
+    assert out == [Frame(*f) for f, c in zip(sent, cut) if c is None]
+
+
+@SETTINGS
+@given(long_streams, st.lists(st.tuples(st.integers(0, 10_000), st.integers(0, 10_000),
+                                        st.integers(0, 10_000)), min_size=1, max_size=30),
+       st.integers(1, 9))
+def test_spliced_pieces_of_frames_never_yield_a_frame_not_sent(sent, pieces, chunk):
+    """A stream spliced from pieces of real frames (any frame, any start, any end, in any
+    order, fed in chunks): every frame out is one that was sent."""
+    wires = _wire_of(sent)
+    stream = b"".join(wires[i % len(wires)][a % MAX_FRAME:b % MAX_FRAME]
+                      for i, a, b in pieces)
+    parser = FrameParser()
+    out = [f for i in range(0, len(stream), chunk) for f in parser.feed(stream[i:i + chunk])]
+    assert set(out) <= {Frame(*f) for f in sent}
+
+
+def _truncated_moves(rng: np.random.Generator, count: int) -> tuple[bytes, set[Frame]]:
+    """The issue's stream: MOVEs (random act, motor, steps), each cut short with
+    probability 1/2 at a random byte, and a few bytes of noise between some."""
+    out, sent = bytearray(), set()
+    for k in range(count):
+        payload = MSG["MOVE"].pack(act=int(rng.integers(1, 1 << 16)), motor=int(rng.integers(4)),
+                                   steps=int(rng.integers(-350, 351)))
+        frame = encode_frame(k & 0xFF, MSG["MOVE"].type, payload)
+        sent.add(Frame(k & 0xFF, MSG["MOVE"].type, payload))
+        out += frame if rng.random() < 0.5 else frame[:int(rng.integers(0, len(frame) - 1))]
+        if rng.random() < 0.1:
+            out += rng.integers(0, 256, int(rng.integers(1, 4)), dtype=np.uint8).tobytes()
+    return bytes(out), sent
+
+
+def _firmware_parser(tmp_path_factory) -> Path | None:
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    exe = tmp_path_factory.mktemp("parser") / "parser_host"
+    subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-Werror", "-I", str(FIRMWARE), "-o",
+                    str(exe), str(FIRMWARE / "sim" / "parser_host.c"),
+                    str(FIRMWARE / "protocol.c")], check=True)
+    return exe
+
+
+def test_firmware_parser_agrees_with_the_host_on_damaged_streams(tmp_path_factory):
+    """The firmware's own parser (firmware/protocol.c, compiled for the host) on the same
+    damaged streams as the host's: truncated MOVEs as in the issue, spliced pieces, noise
+    and single flipped bits. Both accept exactly the same frames, all of them sent."""
+    exe = _firmware_parser(tmp_path_factory)
+    if exe is None:
+        pytest.skip("no C compiler (cc) for the firmware's parser")
+    rng = np.random.default_rng(25)
+    streams: list[tuple[bytes, set[Frame]]] = []
+    for _ in range(40):
+        streams.append(_truncated_moves(rng, 150))
+    for _ in range(40):  # pieces of every kind of message
+        msgs = [MESSAGES[int(rng.integers(len(MESSAGES)))] for _ in range(30)]
+        sent = [(int(rng.integers(256)), m.type, rng.integers(0, 256, m.size, dtype=np.uint8)
+                 .tobytes()) for m in msgs]
+        wires = _wire_of(sent)
+        pieces = []
+        for _ in range(60):
+            w = wires[int(rng.integers(len(wires)))]
+            a = int(rng.integers(len(w)))
+            pieces.append(w if rng.random() < 0.4 else w[a:int(rng.integers(a, len(w) + 1))])
+        streams.append((b"".join(pieces), {Frame(*f) for f in sent}))
+    for _ in range(20):  # whole frames with single flipped bits
+        sent = [(k, MSG["STATE"].type, rng.integers(0, 256, MSG["STATE"].size, dtype=np.uint8)
+                 .tobytes()) for k in range(30)]
+        wire = bytearray(b"".join(_wire_of(sent)))
+        for i in rng.integers(0, len(wire), 10):
+            wire[i] ^= 1 << int(rng.integers(8))
+        streams.append((bytes(wire), {Frame(*f) for f in sent}))
+    records = b"".join(len(s).to_bytes(4, "little") + s for s, _ in streams)
+    lines = subprocess.run([str(exe)], input=records, capture_output=True, check=True
+                           ).stdout.decode().splitlines()
+    firmware: list[list[Frame]] = [[] for _ in streams]
+    for line in lines:
+        fields = line.split()
+        payload = bytes.fromhex(fields[3]) if len(fields) > 3 else b""
+        firmware[int(fields[0])].append(Frame(int(fields[1]), int(fields[2]), payload))
+    found = 0
+    for (stream, sent), board in zip(streams, firmware):
+        host = list(FrameParser().feed(stream))
+        assert board == host
+        assert set(host) <= sent
+        found += len(host)
+    assert found > 2000  # the whole frames among the damaged ones are found
+
+
+def test_the_firmware_header_agrees_with_protocol_py():
+    """firmware/protocol.h mirrors protocol.py's constants: its #defines and enums are
+    read here and compared (one position tolerance, one UNREADABLE, one frame format)."""
+    header = (FIRMWARE / "protocol.h").read_text()
+    defines = {}
+    for name, value in re.findall(r"^#define (\w+) (.+?)(?:\s*/\*.*)?$", header, re.M):
+        expr = re.sub(r"\b([A-Z_]+)\b", lambda m: str(defines.get(m.group(1), m.group(1))),
+                      value)
+        defines[name] = eval(expr, {"__builtins__": {}})  # integers and + only
+    for name in ("SYNC", "MIN_BODY", "MAX_PAYLOAD", "MAX_BODY", "MAX_ENCODED", "MAX_FRAME",
+                 "WINDOW", "PROTOCOL_VERSION", "MOTORS", "POSITION_TOLERANCE_STEPS",
+                 "UNREADABLE", "HALF_RANGE"):
+        assert defines[name] == getattr(P, name), name
+    assert defines["RESEND_MS"] == round(P.BOARD_RESEND_TIMEOUT_S * 1000)
+    enums = {}
+    for body in re.findall(r"enum \{(.*?)\};", header, re.S):
+        value = -1
+        for item in body.replace("\n", " ").split(","):
+            name, _, given_value = item.strip().partition(" = ")
+            value = int(given_value, 0) if given_value else value + 1
+            enums[name] = value
+    for m in MESSAGES:
+        assert enums["T_" + m.name] == m.type, m.name
+    for name in ("OK", "E_ALARM", "E_RANGE", "E_BAD", "E_QUEUE_FULL", "E_NOT_HOMED",
+                 "E_STOPPED", "DONE_OK", "DONE_ALARM", "DONE_STOPPED", "DONE_CANCELLED",
+                 "DONE_RANGE", "F_MOVING", "F_ALARM", "F_HOMED", "F_STOPPED", "F_MANUAL",
+                 "A_NONE", "A_ENCODER_DISAGREES", "A_CHECK_BITS"):
+        assert enums[name] == getattr(P, name), name
+    # the firmware's own code uses the shared tolerance, not a number of its own
+    main_c = (FIRMWARE / "main.c").read_text()
+    assert "POSITION_TOLERANCE_STEPS" in main_c and "#define TOLERANCE" not in main_c
 
 
 class LossyWire:

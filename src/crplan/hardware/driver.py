@@ -2,6 +2,12 @@
 replies, completion reports, status. It trusts no byte it has not checked (the parser's
 CRC) and no report it has not matched to a command or an activation it sent.
 
+Every wait ends: a command's reply within ``reply_timeout``, and any wait (a reply, an
+acknowledgement, the execution loop's pumping) with :class:`LinkStalled` once frames have
+been in flight for ``stall_timeout`` without the board acknowledging anything new (a
+frozen or vanished board; resending is not progress). An encoder the board could not
+read (``UNREADABLE``) is an :class:`EncoderError`, never a position.
+
 Examples
 --------
 >>> from crplan.hardware.ports import open_port
@@ -18,20 +24,56 @@ from collections.abc import Callable
 from typing import Any
 
 from crplan.hardware import protocol as P
-from crplan.hardware.errors import BoardReset, HardwareError, LinkTimeout
+from crplan.hardware.errors import (
+    BoardReset,
+    EncoderError,
+    HardwareError,
+    LinkStalled,
+    LinkTimeout,
+)
 from crplan.hardware.ports import Port
 
-#: How long (in the port's clock) a command may wait for its reply.
-REPLY_TIMEOUT_S = 5.0
+#: How long (in the port's clock) a command may wait for its reply. On a line losing or
+#: damaging 6 % of its bytes (the conformance tests' worst) replies took up to 5.8 s
+#: (36 seeded runs of the Python board); a live line answers within milliseconds.
+REPLY_TIMEOUT_S = 10.0
+#: How long (the port's clock) frames may be in flight with nothing new acknowledged
+#: before the board is taken for frozen or gone (on that 6 % line: up to 6.7 s).
+STALL_TIMEOUT_S = 10.0
 POLL_S = 0.02
+
+
+def encoder_positions(values: dict[str, int], motors: int = P.MOTORS) -> list[int]:
+    """The ``enc0``.. fields of a STATE, DONE or MANUAL report as positions (steps), or an
+    :class:`EncoderError` naming every encoder the board could not read.
+
+    >>> encoder_positions({"enc0": 70, "enc1": -3, "enc2": 0, "enc3": 350})
+    [70, -3, 0, 350]
+    >>> encoder_positions({"enc0": 70, "enc1": -32768, "enc2": 0, "enc3": 350}
+    ...                   )  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    crplan.hardware.errors.EncoderError: encoder of section 1 motor 2 (board motor 1) ...
+    """
+    out = [int(values[f"enc{i}"]) for i in range(motors)]
+    bad = tuple(i for i, e in enumerate(out) if e == P.UNREADABLE)
+    if bad:
+        names = ", ".join(f"section {m // 2 + 1} motor {m % 2 + 1} (board motor {m})"
+                          for m in bad)
+        raise EncoderError(f"encoder{'s' if len(bad) > 1 else ''} of {names} unreadable "
+                           f"(AMT22 check bits failed): {P.UNREADABLE} is an error, not a "
+                           f"position", motors=bad)
+    return out
 
 
 class BoardDriver:
     """One board on one port."""
 
-    def __init__(self, port: Port, reply_timeout: float = REPLY_TIMEOUT_S) -> None:
+    def __init__(self, port: Port, reply_timeout: float = REPLY_TIMEOUT_S,
+                 stall_timeout: float = STALL_TIMEOUT_S) -> None:
         self.port = port
         self.reply_timeout = reply_timeout
+        self.stall_timeout = stall_timeout
         self.link = P.Link(port.write, port.now, self._deliver, self._control, adaptive=True)
         self.nonce: int | None = None
         self.boot: int | None = None
@@ -47,6 +89,10 @@ class BoardDriver:
     def _control(self, frame: P.Frame) -> None:
         name, values = P.decode(frame)
         if name == "HELLO" and values["nonce"] == self.nonce and not self.in_session:
+            if values["version"] != P.PROTOCOL_VERSION:
+                raise HardwareError(f"board on {self.port.url!r} speaks protocol version "
+                                    f"{values['version']}, this host {P.PROTOCOL_VERSION}: "
+                                    f"flash firmware/build/crplan.hex ('make firmware')")
             self.in_session = True
             self.boot = values["boot"]
             self.queue_depth = values["queue"]
@@ -66,7 +112,9 @@ class BoardDriver:
             self.manual.append(values)
 
     def pump(self, timeout: float = POLL_S) -> None:
-        """Read what arrives within ``timeout`` (the port's clock) and resend if due."""
+        """Read what arrives within ``timeout`` (the port's clock) and resend if due;
+        :class:`LinkStalled` once the board has acknowledged nothing new for
+        ``stall_timeout`` while frames are in flight."""
         data = self.port.read(timeout)
         if self.in_session:
             self.link.receive(data)
@@ -80,6 +128,16 @@ class BoardDriver:
                         self.link.receive(rest)
                         break
         self.link.poll()
+        self.check_stall()
+
+    def check_stall(self) -> None:
+        """:class:`LinkStalled` if frames have waited ``stall_timeout`` for progress."""
+        stalled = self.link.stalled_for() if self.in_session else 0.0
+        if stalled > self.stall_timeout:
+            raise LinkStalled(
+                f"board on {self.port.url!r} acknowledged nothing for {stalled:.1f} s "
+                f"({len(self.link.unacked)} frames in flight, {self.link.resends} resends "
+                f"in all; at most {self.stall_timeout} s): it is frozen or gone")
 
     def wait_for(self, condition: Callable[[], bool], what: str,
                  timeout: float | None = None) -> None:
@@ -143,10 +201,12 @@ class BoardDriver:
         self.checked("CLEAR")
 
     def status(self) -> dict[str, Any]:
+        """The board's STATE; an :class:`EncoderError` (with the rest of the reading in its
+        ``status``) if an encoder could not be read."""
         name, v = self.reply(self.send("STATUS"))
         if name != "STATE":
             raise HardwareError(f"board answered STATUS with {name}")
-        return {
+        status = {
             "moving": bool(v["flags"] & P.F_MOVING), "alarm": P.ALARMS.get(v["alarm"], "?")
             if v["alarm"] else None, "homed": bool(v["flags"] & P.F_HOMED),
             "stopped": bool(v["flags"] & P.F_STOPPED), "queue_free": v["free"],
@@ -155,12 +215,24 @@ class BoardDriver:
             "encoders": [v[f"enc{i}"] for i in range(P.MOTORS)],
             "board_resends": v["resends"],
         }
+        try:
+            encoder_positions(v)
+        except EncoderError as exc:
+            exc.status = status
+            raise
+        return status
 
     def wait_idle(self, timeout: float = 60.0) -> dict[str, Any]:
-        """Status, once the board has nothing left to move."""
+        """Status, once the board has nothing left to move (an encoder unreadable while
+        the board moves is read again; once it has stopped, an :class:`EncoderError`)."""
         deadline = self.port.now() + timeout
         while True:
-            st = self.status()
+            try:
+                st = self.status()
+            except EncoderError as exc:
+                if not (exc.status and exc.status["moving"]) or self.port.now() > deadline:
+                    raise
+                st = exc.status
             if not st["moving"]:
                 return st
             if self.port.now() > deadline:

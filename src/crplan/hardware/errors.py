@@ -19,6 +19,28 @@ class LinkTimeout(HardwareError):
     """No answer from the board within the time allowed."""
 
 
+class LinkStalled(LinkTimeout):
+    """Frames in flight and nothing new acknowledged for too long: the board is frozen
+    or gone (resending to it is not progress)."""
+
+
+class PortBusy(HardwareError):
+    """Another host holds the board's port (its device or its state file)."""
+
+
+class EncoderError(HardwareError):
+    """An encoder read failed (the AMT22's check bits): an error, never a position.
+
+    ``motors``: the board motors that could not be read; ``status``: the rest of the
+    reading, where there was one."""
+
+    def __init__(self, message: str, motors: tuple[int, ...] = (),
+                 status: dict | None = None) -> None:
+        super().__init__(message)
+        self.motors = motors
+        self.status = status
+
+
 class BoardReset(HardwareError):
     """The board restarted (power, watchdog or reset line) during a session."""
 

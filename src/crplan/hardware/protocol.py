@@ -1,16 +1,28 @@
 """The host <-> board protocol: one module, used by the host driver and the Python board
-(the C firmware's ``firmware/protocol.c`` implements the same, byte for byte).
+(the C firmware's ``firmware/protocol.c`` implements the same, byte for byte; its header
+``firmware/protocol.h`` repeats the constants, and a test reads it to keep the two equal).
 
-Frame format (the one place it is written down)::
+Frame format (the one place it is written down). A frame's *body*::
 
     offset  size  field
-    0       1     SYNC = 0x7E
-    1       1     LEN  = length of the whole frame in bytes, 6..MAX_FRAME
-    2       1     SEQ  = sequence number (data frames) or next expected SEQ (ACK)
-    3       1     TYPE = message type (MESSAGES below)
-    4       LEN-6 PAYLOAD, little-endian fields as in MESSAGES
-    LEN-2   2     CRC  = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) of bytes 1..LEN-3,
+    0       1     LEN  = length of the body in bytes, MIN_BODY..MAX_BODY
+    1       1     SEQ  = sequence number (data frames) or next expected SEQ (ACK)
+    2       1     TYPE = message type (MESSAGES below)
+    3       LEN-5 PAYLOAD, little-endian fields as in MESSAGES
+    LEN-2   2     CRC  = CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) of bytes 0..LEN-3,
                          big-endian
+
+goes on the wire COBS-encoded (Consistent Overhead Byte Stuffing, Cheshire and Baker
+1999: no zero byte inside, one byte of overhead for bodies under 254 bytes) between two
+``SYNC = 0x00`` delimiters::
+
+    SYNC  COBS(body)  SYNC        (at most MAX_FRAME = 40 bytes)
+
+SYNC never occurs inside a frame, so a frame ends where the next one begins: the parser
+decodes only what lies between two delimiters. A frame cut short (its tail lost) ends at
+the next frame's leading SYNC and is refused whole (its COBS blocks or its LEN do not
+add up), the next frame is found intact, and no tail of one frame can form a frame with
+the head of another (the old format resynchronised on any 0x7E, so they could).
 
 Reliability (Klipper's sequence numbers and CRC16; go-back-N with a window):
 
@@ -27,20 +39,28 @@ Reliability (Klipper's sequence numbers and CRC16; go-back-N with a window):
   ``srtt + 4 rttvar``, never below ``RESEND_TIMEOUT_S``, doubled after each timeout
   until the next ACK that advances, at most 1 s, round trips of resent frames not
   sampled); the board's is fixed.
-- A frame with a bad CRC or length is never delivered: the parser drops its SYNC byte and
-  looks for the next one (a frame starting inside a damaged one is still found).
+- *Progress* (``Link.last_progress``) is the peer acknowledging a frame not acknowledged
+  before; resending is not progress, so a peer that has stopped answering is seen as
+  stalled (``Link.stalled_for``) however often its frames are resent.
+- A frame with a bad COBS encoding, length, CRC, TYPE or payload size is never
+  delivered (``FrameParser.rejected`` counts them).
 - ``CONNECT(nonce)`` opens a session: the board resets its sequence numbers and answers
   ``HELLO(nonce, boot id)``. A board without a session (after power-up or a reset)
   answers any data frame with ``NOSESSION(boot id)``, so the host learns of a reset.
+
+Shared with the firmware: ``POSITION_TOLERANCE_STEPS`` (how far an encoder may be from
+the commanded position before the board latches an alarm) and ``UNREADABLE`` (the
+encoder value a board sends when an AMT22 word fails its check bits: an error, never a
+position).
 
 Examples
 --------
 >>> frame = encode_frame(5, MSG["MOVE"].type, MSG["MOVE"].pack(act=7, motor=1, steps=-70))
 >>> frame.hex(" ")
-'7e 0b 05 12 07 00 01 ba ff b0 20'
+'00 05 0a 05 12 07 06 01 ba ff f7 f3 00'
 >>> parser = FrameParser()
 >>> [(f.seq, MSG_BY_TYPE[f.type].name, MSG_BY_TYPE[f.type].unpack(f.payload))
-...  for f in parser.feed(b"\\x00" + frame)]
+...  for f in parser.feed(b"\\x42" + frame)]
 [(5, 'MOVE', {'act': 7, 'motor': 1, 'steps': -70})]
 """
 
@@ -54,11 +74,15 @@ from typing import Any
 
 from crplan.hardware.errors import ProtocolError
 
-SYNC = 0x7E
-HEADER = 4  # SYNC, LEN, SEQ, TYPE
-MIN_FRAME = HEADER + 2
+#: The frame delimiter: never inside a frame (COBS), so frames cannot splice.
+SYNC = 0x00
+MIN_BODY = 5  # LEN, SEQ, TYPE, CRC
 MAX_PAYLOAD = 32
-MAX_FRAME = MIN_FRAME + MAX_PAYLOAD
+MAX_BODY = MIN_BODY + MAX_PAYLOAD
+#: COBS(body) is one byte longer than the body (bodies under 254 bytes).
+MAX_ENCODED = MAX_BODY + 1
+#: A frame on the wire: SYNC, COBS(body), SYNC.
+MAX_FRAME = MAX_ENCODED + 2
 #: Unacknowledged frames a sender may have in flight (the board buffers 4 frames).
 WINDOW = 4
 #: Without progress for this long, a sender resends its unacknowledged frames: the host
@@ -67,6 +91,24 @@ RESEND_TIMEOUT_S = 0.05
 BOARD_RESEND_TIMEOUT_S = 0.2
 #: Motors on the board: section k's motor m is board motor 2 * (k - 1) + (m - 1).
 MOTORS = 4
+#: An encoder may read this many steps from the commanded position (either way) before
+#: the board latches ``A_ENCODER_DISAGREES``; lost steps within it are not an alarm, so
+#: the host must take the encoders' reading, not the commanded one (the firmware's
+#: ``POSITION_TOLERANCE_STEPS`` in ``firmware/protocol.h``: a test keeps them equal).
+POSITION_TOLERANCE_STEPS = 2
+#: The encoder value a board reports for an AMT22 word whose check bits fail (and for
+#: the encoders of a cancelled activation): an error, never a position.
+UNREADABLE = -32768
+#: Steps either side of straight up a motor may be driven to.
+HALF_RANGE = 350
+
+_CRC_TABLE = []
+for _byte in range(256):
+    _crc = _byte << 8
+    for _ in range(8):
+        _crc = ((_crc << 1) ^ 0x1021) if _crc & 0x8000 else _crc << 1
+    _CRC_TABLE.append(_crc & 0xFFFF)
+del _byte, _crc
 
 
 def crc16(data: bytes | bytearray | memoryview, crc: int = 0xFFFF) -> int:
@@ -75,12 +117,53 @@ def crc16(data: bytes | bytearray | memoryview, crc: int = 0xFFFF) -> int:
     >>> hex(crc16(b"123456789"))
     '0x29b1'
     """
+    table = _CRC_TABLE
     for byte in bytes(data):
-        crc ^= byte << 8
-        for _ in range(8):
-            crc = ((crc << 1) ^ 0x1021) if crc & 0x8000 else crc << 1
-            crc &= 0xFFFF
+        crc = ((crc << 8) & 0xFFFF) ^ table[(crc >> 8) ^ byte]
     return crc
+
+
+def cobs_encode(data: bytes) -> bytes:
+    """``data`` without zero bytes: each zero replaced by the distance to the next one,
+    a leading code byte, a code of 0xFF for a block of 254 non-zero bytes.
+
+    >>> cobs_encode(bytes([0x11, 0x00, 0x22])).hex(" ")
+    '02 11 02 22'
+    """
+    out = bytearray(b"\x00")
+    code_at, code = 0, 1
+    for byte in data:
+        if byte:
+            out.append(byte)
+            code += 1
+        if not byte or code == 0xFF:
+            out[code_at] = code
+            code_at, code = len(out), 1
+            out.append(0)
+    out[code_at] = code
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes | None:
+    """The bytes ``cobs_encode`` made ``data`` of, or ``None`` where ``data`` is not a
+    whole COBS encoding (a zero inside, a block running past its end).
+
+    >>> cobs_decode(bytes([0x02, 0x11, 0x02, 0x22])).hex(" ")
+    '11 00 22'
+    >>> cobs_decode(bytes([0x02, 0x11, 0x03, 0x22])) is None   # cut short
+    True
+    """
+    out = bytearray()
+    i, n = 0, len(data)
+    while i < n:
+        code = data[i]
+        if code == 0 or i + code > n or 0 in data[i + 1:i + code]:
+            return None
+        out += data[i + 1:i + code]
+        i += code
+        if code < 0xFF and i < n:
+            out.append(0)
+    return bytes(out)
 
 
 @dataclass(frozen=True)
@@ -95,6 +178,11 @@ class Message:
     @property
     def format(self) -> str:
         return "<" + "".join(code for _, code in self.fields)
+
+    @property
+    def size(self) -> int:
+        """Payload bytes (every message has a fixed size)."""
+        return struct.calcsize(self.format)
 
     def pack(self, **values: int) -> bytes:
         try:
@@ -137,7 +225,8 @@ MESSAGES: tuple[Message, ...] = (
 )
 MSG: dict[str, Message] = {m.name: m for m in MESSAGES}
 MSG_BY_TYPE: dict[int, Message] = {m.type: m for m in MESSAGES}
-PROTOCOL_VERSION = 1
+#: 2: COBS framing between 0x00 delimiters (1: frames started by 0x7E).
+PROTOCOL_VERSION = 2
 
 # REPLY codes
 OK, E_ALARM, E_RANGE, E_BAD, E_QUEUE_FULL, E_NOT_HOMED, E_STOPPED = range(7)
@@ -157,11 +246,12 @@ ALARMS = {A_NONE: "none", A_ENCODER_DISAGREES: "encoder disagrees with commanded
 
 
 def encode_frame(seq: int, type_: int, payload: bytes = b"") -> bytes:
-    """The bytes of one frame (see the module docstring)."""
+    """The bytes of one frame on the wire (see the module docstring)."""
     if len(payload) > MAX_PAYLOAD:
         raise ProtocolError(f"payload of {len(payload)} bytes: at most {MAX_PAYLOAD}")
-    body = bytes((MIN_FRAME + len(payload), seq & 0xFF, type_ & 0xFF)) + payload
-    return bytes((SYNC,)) + body + crc16(body).to_bytes(2, "big")
+    body = bytes((MIN_BODY + len(payload), seq & 0xFF, type_ & 0xFF)) + payload
+    body += crc16(body).to_bytes(2, "big")
+    return bytes((SYNC,)) + cobs_encode(body) + bytes((SYNC,))
 
 
 @dataclass(frozen=True)
@@ -175,42 +265,56 @@ class Frame:
         return MSG_BY_TYPE.get(self.type)
 
 
+def decode_body(encoded: bytes) -> Frame | None:
+    """The frame whose COBS encoding lies between two delimiters, or ``None`` if it is
+    not one: not COBS, LEN not its length, CRC, TYPE or payload size wrong."""
+    if not MIN_BODY < len(encoded) <= MAX_ENCODED:
+        return None
+    body = cobs_decode(encoded)
+    if body is None or len(body) < MIN_BODY or body[0] != len(body):
+        return None
+    if crc16(body[:-2]) != int.from_bytes(body[-2:], "big"):
+        return None
+    msg = MSG_BY_TYPE.get(body[2])
+    if msg is None or len(body) - MIN_BODY != msg.size:
+        return None
+    return Frame(body[1], body[2], body[3:-2])
+
+
 @dataclass
 class FrameParser:
-    """Bytes in, checked frames out. A frame is returned only if its length is in range,
-    its CRC matches and its TYPE is known; anything else is skipped byte by byte."""
+    """Bytes in, checked frames out. Only what lies between two SYNC bytes is decoded (the
+    bytes before the first SYNC seen may be a frame's tail, and are dropped); a frame is
+    returned only if :func:`decode_body` accepts it. After a frame is yielded, ``buffer``
+    holds exactly the bytes not yet parsed."""
 
     buffer: bytearray = field(default_factory=bytearray)
-    rejected: int = 0  # SYNC bytes that did not start a good frame
+    rejected: int = 0  # stretches between delimiters that were not a good frame
+    synced: bool = False  # a SYNC seen: ``buffer`` starts after a delimiter
 
     def feed(self, data: bytes) -> Iterator[Frame]:
         self.buffer += data
         buf = self.buffer
         while True:
-            start = buf.find(SYNC)
-            if start < 0:
-                buf.clear()
+            end = buf.find(SYNC)
+            if end < 0:
+                if not self.synced:
+                    buf.clear()
+                elif len(buf) > MAX_ENCODED:  # no frame is this long: wait for a SYNC
+                    self.rejected += 1
+                    self.synced = False
+                    buf.clear()
                 return
-            del buf[:start]
-            if len(buf) < 2:
-                return
-            length = buf[1]
-            if not MIN_FRAME <= length <= MAX_FRAME:
-                self._skip()
+            chunk = bytes(buf[:end])
+            del buf[:end + 1]
+            was_synced, self.synced = self.synced, True
+            if not was_synced or not chunk:
                 continue
-            if len(buf) < length:
-                return
-            frame = bytes(buf[:length])
-            if (crc16(frame[1:-2]) != int.from_bytes(frame[-2:], "big")
-                    or frame[3] not in MSG_BY_TYPE):
-                self._skip()
+            frame = decode_body(chunk)
+            if frame is None:
+                self.rejected += 1
                 continue
-            del buf[:length]
-            yield Frame(frame[2], frame[3], frame[4:-2])
-
-    def _skip(self) -> None:
-        self.rejected += 1
-        del self.buffer[:1]
+            yield frame
 
 
 def seq_before(a: int, b: int) -> bool:
@@ -239,7 +343,12 @@ class Link:
     # (seq, frame, first sent, resent since)
     unacked: deque[tuple[int, bytes, float, bool]] = field(default_factory=deque)
     pending: deque[bytes] = field(default_factory=deque)  # waiting for room in the window
+    #: when the peer last acknowledged a frame not acknowledged before (or the link began
+    #: to wait: a session started, a frame sent with nothing in flight); resends never
+    #: move it, so ``stalled_for`` grows while a frozen peer is resent to
     last_progress: float = 0.0
+    #: when the retransmission timer was last started (progress, or a resend)
+    timer: float = 0.0
     last_resend: float = -1.0
     resends: int = 0
     duplicates_dropped: int = 0
@@ -256,7 +365,7 @@ class Link:
         self.next_seq, self.expected = send_seq & 0xFF, expected & 0xFF
         self.unacked.clear()
         self.pending.clear()
-        self.last_progress = self.clock()
+        self.last_progress = self.timer = self.clock()
 
     def send(self, name: str, **values: int) -> None:
         """Queue a data frame; it goes out when the window has room."""
@@ -276,7 +385,7 @@ class Link:
             frame = encode_frame(self.next_seq, body[0], body[1:])
             now = self.clock()
             if not self.unacked:
-                self.last_progress = now
+                self.last_progress = self.timer = now
             self.unacked.append((self.next_seq, frame, now, False))
             self.next_seq = (self.next_seq + 1) & 0xFF
             self.write(frame)
@@ -313,7 +422,7 @@ class Link:
             if self.adaptive and not resent:
                 self._sample(now - sent)
         if advanced:
-            self.last_progress = now
+            self.last_progress = self.timer = now
             if self.adaptive:  # progress ends the back-off
                 self.rto = self._base_rto()
             self._fill()
@@ -337,7 +446,12 @@ class Link:
     @property
     def resend_due(self) -> float:
         """When the unacknowledged frames will be resent if nothing arrives."""
-        return self.last_progress + self.rto if self.unacked else float("inf")
+        return self.timer + self.rto if self.unacked else float("inf")
+
+    def stalled_for(self) -> float:
+        """How long frames have been in flight without any progress (0 when none are):
+        what a stall detector reads."""
+        return self.clock() - self.last_progress if self.unacked else 0.0
 
     def poll(self) -> None:
         """Resend what has waited too long; call whenever time has passed."""
@@ -350,7 +464,7 @@ class Link:
             return
         if self.adaptive and not rate_limited:
             self.rto = min(self.rto * 2, 1.0)  # back off until an ACK gets through
-        self.last_resend = self.last_progress = now
+        self.last_resend = self.timer = now  # not progress: nothing new got through
         for i, (seq, frame, sent, _) in enumerate(self.unacked):
             self.unacked[i] = (seq, frame, sent, True)
             self.resends += 1

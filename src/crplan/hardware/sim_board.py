@@ -46,10 +46,10 @@ BYTE_TIME_S = 10 / 115200
 MAX_RATE = 1000.0
 ACCELERATION = 5000.0
 #: Encoder and commanded position may differ by this many steps before the alarm.
-TOLERANCE = 2
+TOLERANCE = P.POSITION_TOLERANCE_STEPS
 QUEUE = 8
-HALF_RANGE = 350
-UNREADABLE = -32768
+HALF_RANGE = P.HALF_RANGE
+UNREADABLE = P.UNREADABLE
 #: A ``reset`` or ``host-kill`` fault strikes after this many pulses of its activation
 #: (or at its last pulse, if it is shorter): the same moment on both boards.
 FAULT_AFTER_PULSES = 35

@@ -356,3 +356,18 @@ def test_adaptive_timeout_follows_the_round_trip():
     now[0] += link.rto
     link.poll()
     assert link.resends == 1
+
+
+def test_resends_are_not_progress():
+    """A peer that never answers: the frames are resent (with back-off) but the progress
+    clock stays where the wait began, so the stall grows with the clock."""
+    now = [0.0]
+    link = Link(lambda d: None, lambda: now[0], lambda f: None, lambda f: None, adaptive=True)
+    link.send("STATUS")
+    for _ in range(200):
+        now[0] += 0.05
+        link.poll()
+    assert link.resends >= 5 and link.last_progress == 0.0
+    assert link.stalled_for() == pytest.approx(10.0)
+    link.receive(encode_frame(1, MSG["ACK"].type))  # acknowledged at last: progress
+    assert link.last_progress == now[0] and link.stalled_for() == 0.0

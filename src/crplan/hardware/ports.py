@@ -4,16 +4,23 @@ else a serial device or a pyserial URL (``/dev/ttyACM0``, ``COM3``, ``socket://h
 
 A port offers ``write(bytes)``, ``read(timeout) -> bytes`` (returns as soon as bytes
 arrive), ``now()`` (its clock: simulated for ``sim://``), ``new_nonce()`` and ``close()``.
+
+One host per board: a port holds an exclusive lock (``flock``, not waited for) on its
+serial device (``simavr://``: the harness's pseudo-terminal) or, for ``sim://?state=FILE``,
+on ``FILE.lock``, from before it reads or sends anything until it is closed (or its
+process dies); a second host is refused with :class:`PortBusy`, having changed nothing.
+``socket://`` and ``loop://`` URLs have no device to lock.
 """
 
 from __future__ import annotations
 
+import fcntl
 import os
 import time
 from collections.abc import Sequence
 from typing import Any, Protocol
 
-from crplan.hardware.errors import HardwareError
+from crplan.hardware.errors import HardwareError, PortBusy
 
 BAUD = 115200
 
@@ -28,21 +35,54 @@ class Port(Protocol):
     def close(self) -> None: ...
 
 
+def lock_exclusive(fd: int, url: str, what: str) -> None:
+    """Take the one-host lock on ``fd`` (``what`` names it in the message), or
+    :class:`PortBusy` if another host holds it."""
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise PortBusy(f"port {url!r} is in use by another host ({what} is locked): one "
+                       f"host per board; close the other first") from None
+    except OSError as exc:
+        raise HardwareError(f"port {url!r}: cannot lock {what} ({exc.strerror})") from None
+
+
 class SerialPort:
     """A serial device through pyserial, on the wall clock."""
 
-    def __init__(self, url: str) -> None:
+    def __init__(self, url: str, name: str | None = None) -> None:
+        """``url``: a device path or a pyserial URL; ``name``: the port's URL in messages
+        (default ``url``)."""
         try:
             import serial  # noqa: PLC0415 - pyserial only when a real port is opened
         except ImportError:  # pragma: no cover - pyserial is a dependency
             raise HardwareError("pyserial is not installed: pip install 'pyserial>=3.5'"
                                 ) from None
-        self.url = url
+        self.url = name = name or url
+        # the lock comes first: opening with pyserial already flushes the device's input
+        self._lock: int | None = None
+        if os.path.exists(url):  # a device, not a pyserial URL
+            try:
+                self._lock = os.open(url, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+            except OSError as exc:
+                raise HardwareError(f"port {name!r} cannot be opened: {exc.strerror}"
+                                    ) from None
+            try:
+                lock_exclusive(self._lock, name, f"device {url}")
+            except HardwareError:
+                os.close(self._lock)
+                raise
         try:
             self._serial: Any = serial.serial_for_url(url, baudrate=BAUD, timeout=0)
         except (serial.SerialException, ValueError) as exc:
-            raise HardwareError(f"port {url!r} cannot be opened: {exc}") from None
+            self._unlock()
+            raise HardwareError(f"port {name!r} cannot be opened: {exc}") from None
         self._serial.reset_input_buffer()
+
+    def _unlock(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
 
     def write(self, data: bytes) -> None:
         self._serial.write(data)
@@ -62,7 +102,10 @@ class SerialPort:
         return int.from_bytes(os.urandom(2), "little") or 1
 
     def close(self) -> None:
-        self._serial.close()
+        try:
+            self._serial.close()
+        finally:
+            self._unlock()
 
 
 def open_port(url: str, start: Sequence[int] | None = None) -> Port:

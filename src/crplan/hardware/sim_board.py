@@ -16,16 +16,44 @@ Two parts, kept apart as on the real board:
   encoder check after every activation with a latched alarm, stop, clear, homing.
 
 Port URL: ``sim://[NAME][?state=FILE&seed=S&start=P0,P1,P2,P3&FAULT=VALUE...]`` (faults as
-in :mod:`crplan.hardware.faults`); with ``state`` the machine and the firmware are kept
-in FILE between connections, so a host that dies finds the board where it left it.
+in :mod:`crplan.hardware.faults`, their K counted from this port's opening); with
+``state`` the machine and the firmware live in FILE between connections, so a host that
+dies finds the board where it left it:
+
+- FILE is saved whenever the board has run (every ``read``, before its bytes reach the
+  host: the host can never have seen a state the file lacks) and on close, atomically (a
+  temporary file in the same folder, fsync, ``os.replace``): a SIGKILLed host leaves the
+  last state the board reached while it ran;
+- FILE must be a regular file or absent (a device, FIFO or directory is refused, nothing
+  written); an empty, corrupt, foreign or other-version file is refused in one line;
+- one host at a time: the port holds an exclusive lock on ``FILE.lock`` (kept beside it:
+  FILE itself is replaced at every save) until it is closed.
+
+FILE is JSON, never pickle (loading a pickle runs code)::
+
+    {"format": "crplan-sim-board", "version": 1,
+     "machine": {"seed", "time", "shaft", "pulses", "activations", "total_activations",
+                 "executions": {act: times started}, "boots", "misread_next", "adc",
+                 "rng": numpy PCG64 state},
+     "firmware": {"boot", "session", "pos", "homed", "alarm", "rehomed", "stopped",
+                  "queue": [[act, motor, steps]...], "current": null or {"act", "motor",
+                  "steps", "start", "done", "lost", "fault_at"}, "last_act", "manual",
+                  "manual_steps", "last_poll",
+                  "link": {"next_seq", "expected", "unacked": [[seq, frame hex, sent,
+                           resent]...], "pending": [hex...], "last_progress", "timer",
+                           "last_resend", "resends", "duplicates_dropped", "rto",
+                           "srtt", "rttvar", "parser": {"buffer": hex, "synced"}}}}
+
+Bytes on the wire are not kept (a host that dies loses them, as a cable would).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
-import pickle
 import signal
+import stat
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -39,6 +67,7 @@ from crplan.hardware import amt22
 from crplan.hardware import protocol as P
 from crplan.hardware.errors import HardwareError
 from crplan.hardware.faults import Faults, parse_faults
+from crplan.hardware.ports import lock_exclusive
 
 #: 115200 baud, 8N1: ten bit times per byte.
 BYTE_TIME_S = 10 / 115200
@@ -351,6 +380,9 @@ class Machine:
     pulses: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
     activations: list[int] = field(default_factory=lambda: [0] * P.MOTORS)
     total_activations: int = 0
+    #: activations (all, and per motor) before this port opened: a fault's K counts
+    #: from there (not kept in the state file)
+    fault_base: list[int] = field(default_factory=lambda: [0] * (P.MOTORS + 1))
     executions: dict[int, int] = field(default_factory=dict)  # act id -> times started
     boots: int = 0
     host_killed: bool = False
@@ -400,13 +432,15 @@ class Machine:
         self.executions[act] = self.executions.get(act, 0) + 1
         n = abs(steps)
         a = Activation(act, motor, steps, step_times(n), self.time)
+        kth = self.activations[motor] - self.fault_base[motor]
         for m, k, lost in self.faults.lost_steps:
-            if m == motor and k == self.activations[motor]:
+            if m == motor and k == kth:
                 a.lost = lost
         for m, k in self.faults.encoder_misread:
-            if m == motor and k == self.activations[motor]:
+            if m == motor and k == kth:
                 self.misread_next.add(motor)
-        if self.total_activations in (self.faults.reset, self.faults.host_kill):
+        if self.total_activations - self.fault_base[P.MOTORS] in (self.faults.reset,
+                                                                  self.faults.host_kill):
             a.fault_at = min(FAULT_AFTER_PULSES, n)
         return a
 
@@ -423,7 +457,7 @@ class Machine:
         return word
 
     def fault_now(self) -> None:
-        if self.total_activations == self.faults.reset:
+        if self.total_activations - self.fault_base[P.MOTORS] == self.faults.reset:
             self.power_on()  # the reset line: the firmware starts again, shafts stay
         else:
             self.host_killed = True
@@ -456,13 +490,250 @@ class Machine:
         return b""
 
 
+STATE_FORMAT = "crplan-sim-board"
+STATE_VERSION = 1
+
+
+def _hex(data: bytes | bytearray) -> str:
+    return bytes(data).hex()
+
+
+def state_of(machine: Machine) -> dict[str, Any]:
+    """The machine and its firmware as the state file's JSON object (module docstring)."""
+    fw, link = machine.firmware, machine.firmware.link
+    c = fw.current
+    return {
+        "format": STATE_FORMAT, "version": STATE_VERSION,
+        "machine": {
+            "seed": machine.seed, "time": machine.time, "shaft": list(machine.shaft),
+            "pulses": list(machine.pulses), "activations": list(machine.activations),
+            "total_activations": machine.total_activations,
+            "executions": {str(k): v for k, v in machine.executions.items()},
+            "boots": machine.boots, "misread_next": sorted(machine.misread_next),
+            "adc": list(machine.adc), "rng": machine.rng.bit_generator.state},
+        "firmware": {
+            "boot": fw.boot, "session": fw.session, "pos": list(fw.pos), "homed": fw.homed,
+            "alarm": fw.alarm, "rehomed": fw.rehomed, "stopped": fw.stopped,
+            "queue": [list(q) for q in fw.queue],
+            "current": None if c is None else {
+                "act": c.act, "motor": c.motor, "steps": c.steps, "start": c.start,
+                "done": c.done, "lost": c.lost, "fault_at": c.fault_at},
+            "last_act": fw.last_act, "manual": fw.manual,
+            "manual_steps": list(fw.manual_steps), "last_poll": fw.last_poll,
+            "link": {
+                "next_seq": link.next_seq, "expected": link.expected,
+                "unacked": [[q, _hex(f), t, r] for q, f, t, r in link.unacked],
+                "pending": [_hex(b) for b in link.pending],
+                "last_progress": link.last_progress, "timer": link.timer,
+                "last_resend": link.last_resend, "resends": link.resends,
+                "duplicates_dropped": link.duplicates_dropped, "rto": link.rto,
+                "srtt": link.srtt, "rttvar": link.rttvar,
+                "parser": {"buffer": _hex(link.parser.buffer),
+                           "synced": link.parser.synced}}},
+    }
+
+
+class _Reader:
+    """Typed reads from a decoded state file; any bad value is a ``ValueError`` naming
+    its key."""
+
+    def __init__(self, data: Any, where: str) -> None:
+        if not isinstance(data, dict):
+            raise ValueError(f"{where or 'the top level'} is not an object")
+        self.data, self.where = data, where
+
+    def _get(self, key: str) -> Any:
+        if key not in self.data:
+            raise ValueError(f"{self.where}{key} is missing")
+        return self.data[key]
+
+    def int(self, key: str, lo: float = -math.inf, hi: float = math.inf) -> int:
+        v = self._get(key)
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ValueError(f"{self.where}{key} = {v!r} is not a whole number in {lo}..{hi}")
+        return v
+
+    def number(self, key: str) -> float:
+        v = self._get(key)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValueError(f"{self.where}{key} = {v!r} is not a finite number")
+        return float(v)
+
+    def flag(self, key: str) -> bool:
+        v = self._get(key)
+        if not isinstance(v, bool):
+            raise ValueError(f"{self.where}{key} = {v!r} is not true or false")
+        return v
+
+    def ints(self, key: str, n: int | None = P.MOTORS) -> list[int]:
+        v = self._get(key)
+        if (not isinstance(v, list) or (n is not None and len(v) != n)
+                or any(isinstance(x, bool) or not isinstance(x, int) for x in v)):
+            raise ValueError(f"{self.where}{key} = {v!r} is not a list of "
+                             f"{n if n is not None else 'any number of'} whole numbers")
+        return list(v)
+
+    def hex(self, value: Any, key: str) -> bytes:
+        try:
+            return bytes.fromhex(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.where}{key} = {value!r} is not hexadecimal") from None
+
+    def sub(self, key: str) -> _Reader:
+        return _Reader(self._get(key), f"{self.where}{key}.")
+
+    def list(self, key: str) -> list[Any]:
+        v = self._get(key)
+        if not isinstance(v, list):
+            raise ValueError(f"{self.where}{key} = {v!r} is not a list")
+        return v
+
+
+def machine_of(data: Any, faults: Faults) -> Machine:
+    """The machine a state file's JSON describes (``ValueError`` naming the first bad
+    value); ``faults``: this opening's."""
+    top = _Reader(data, "")
+    if top._get("format") != STATE_FORMAT:
+        raise ValueError(f"format = {top.data.get('format')!r}, not {STATE_FORMAT!r}")
+    if top._get("version") != STATE_VERSION:
+        raise ValueError(f"version {top.data.get('version')!r}: this crplan reads version "
+                         f"{STATE_VERSION}")
+    m, f = top.sub("machine"), top.sub("firmware")
+    machine = Machine(faults=faults, seed=m.int("seed", 0))
+    machine.time = m.number("time")
+    machine.shaft = m.ints("shaft")
+    machine.pulses = m.ints("pulses")
+    machine.activations = m.ints("activations")
+    machine.total_activations = m.int("total_activations", 0)
+    executions = m.sub("executions")
+    for k in executions.data:
+        if not k.isdigit():
+            raise ValueError(f"machine.executions key {k!r} is not an activation id")
+        machine.executions[int(k)] = executions.int(k, 0)
+    machine.boots = m.int("boots", 1)
+    machine.misread_next = {x for x in m.ints("misread_next", None) if 0 <= x < P.MOTORS}
+    machine.adc = m.ints("adc")
+    try:
+        machine.rng.bit_generator.state = m._get("rng")
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ValueError(f"machine.rng is not a PCG64 state ({exc})") from None
+    fw = Firmware(machine, f.int("boot", 0, 0xFFFF))
+    session = f._get("session")
+    fw.session = None if session is None else f.int("session", 0, 0xFFFF)
+    fw.pos = f.ints("pos")
+    fw.homed, fw.rehomed = f.flag("homed"), f.flag("rehomed")
+    fw.alarm = f.int("alarm", 0, 255)
+    fw.stopped, fw.manual = f.flag("stopped"), f.flag("manual")
+    for item in f.list("queue"):
+        q = _Reader({"item": item}, "firmware.queue.").ints("item", 3)
+        fw.queue.append((q[0], q[1], q[2]))
+    if f._get("current") is not None:
+        c = f.sub("current")
+        steps = c.int("steps", -0xFFFF, 0xFFFF)
+        fw.current = Activation(c.int("act", 0, 0xFFFF), c.int("motor", 0, P.MOTORS - 1),
+                                steps, step_times(abs(steps)), c.number("start"),
+                                c.int("done", 0, abs(steps)), c.int("lost", 0),
+                                c.int("fault_at", 0))
+    fw.last_act = f.int("last_act", 0, 0xFFFF)
+    fw.manual_steps = f.ints("manual_steps")
+    fw.last_poll = f.number("last_poll")
+    link = f.sub("link")
+    fw.link.next_seq, fw.link.expected = link.int("next_seq", 0, 255), link.int("expected",
+                                                                                0, 255)
+    for item in link.list("unacked"):
+        if not isinstance(item, list) or len(item) != 4:
+            raise ValueError(f"firmware.link.unacked item {item!r} is not [seq, hex, t, r]")
+        u = _Reader(dict(zip(("seq", "frame", "sent", "resent"), item)),
+                    "firmware.link.unacked.")
+        fw.link.unacked.append((u.int("seq", 0, 255), u.hex(item[1], "frame"),
+                                u.number("sent"), u.flag("resent")))
+    fw.link.pending.extend(link.hex(b, "pending") for b in link.list("pending"))
+    fw.link.last_progress, fw.link.timer = link.number("last_progress"), link.number("timer")
+    fw.link.last_resend = link.number("last_resend")
+    fw.link.resends = link.int("resends", 0)
+    fw.link.duplicates_dropped = link.int("duplicates_dropped", 0)
+    fw.link.rto = link.number("rto")
+    srtt = link._get("srtt")
+    fw.link.srtt = None if srtt is None else link.number("srtt")
+    fw.link.rttvar = link.number("rttvar")
+    parser = link.sub("parser")
+    fw.link.parser.buffer = bytearray(parser.hex(parser._get("buffer"), "buffer"))
+    fw.link.parser.synced = parser.flag("synced")
+    machine.firmware = fw
+    machine.to_board.clear()
+    machine.to_host_q.clear()
+    return machine
+
+
+def _check_state_path(path: Path, url: str) -> bool:
+    """Whether ``path`` exists (a regular file); refuses anything else but absence."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return False
+    except OSError as exc:
+        raise HardwareError(f"port {url!r}: state file {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(mode):
+        kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        raise HardwareError(f"port {url!r}: state file {path} is {kind}: expected a regular "
+                            f"file or a path that does not exist yet")
+    return True
+
+
+def load_state(path: Path, url: str, faults: Faults) -> Machine:
+    """The machine in the state file ``path`` (a regular file), or one line saying why
+    it is not a Python board's state."""
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(4 << 20)
+        data = json.loads(raw.decode("utf-8"))
+        return machine_of(data, faults)
+    except OSError as exc:
+        raise HardwareError(f"port {url!r}: state file {path}: {exc.strerror}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        why = "empty" if not raw else "not JSON (truncated, or not a crplan board's state)"
+    except (ValueError, TypeError, KeyError, OverflowError) as exc:
+        why = str(exc)
+    raise HardwareError(f"port {url!r}: state file {path} is not a Python board's state: "
+                        f"{why}; expected JSON with format {STATE_FORMAT!r}, version "
+                        f"{STATE_VERSION} (crplan.hardware.sim_board)")
+
+
+def save_state(machine: Machine, path: Path, state: dict[str, Any] | None = None) -> None:
+    """Write ``machine`` (``state``: its :func:`state_of`, if made already) to ``path``
+    atomically: a temporary file in the same folder, fsync, ``os.replace``, fsync of the
+    folder."""
+    text = json.dumps(state_of(machine) if state is None else state, separators=(",", ":"))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    folder = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(folder)
+    finally:
+        os.close(folder)
+
+
 class SimPort:
     """A ``sim://`` port: the host's end of the simulated UART."""
 
-    def __init__(self, machine: Machine, state: Path | None = None) -> None:
+    def __init__(self, machine: Machine, state: Path | None = None,
+                 lock: int | None = None) -> None:
         self.machine = machine
         self.state = state
+        self.lock = lock
         self.url = "sim://"
+        self._saved: dict[str, Any] | None = None  # what the state file holds, less the clock
 
     @classmethod
     def open(cls, url: str, start: Sequence[int] | None = None) -> SimPort:
@@ -477,31 +748,55 @@ class SimPort:
         if "start" in query:
             start = [int(x) for x in query.pop("start").split(",")]
         faults = parse_faults(f"{k}={v}" for k, v in query.items())
-        if state is not None and state.exists() and state.stat().st_size:
-            with state.open("rb") as f:
-                machine = pickle.load(f)
-            machine.faults = faults
-            machine.host_killed = False
-            machine.to_board.clear()
-            machine.to_host_q.clear()
-        else:
-            machine = Machine(faults=faults, seed=seed)
-            if start is not None:
-                if len(start) != P.MOTORS or any(abs(s) > HALF_RANGE for s in start):
-                    raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "
-                                        f"in -{HALF_RANGE}..{HALF_RANGE} steps")
-                machine.shaft = [int(s) for s in start]
-        port = cls(machine, state)
-        port.url = url
+        if start is not None and (len(start) != P.MOTORS
+                                  or any(abs(s) > HALF_RANGE for s in start)):
+            raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "
+                                f"in -{HALF_RANGE}..{HALF_RANGE} steps")
+        lock = None
+        if state is not None:
+            if _check_state_path(state, url):
+                load_state(state, url, faults)  # refused before the lock file is made
+            lock = cls._lock(state, url)
+        try:
+            if state is not None and _check_state_path(state, url):
+                machine = load_state(state, url, faults)  # again: now no one else writes it
+            else:
+                machine = Machine(faults=faults, seed=seed)
+                if start is not None:
+                    machine.shaft = [int(s) for s in start]
+            machine.fault_base = [*machine.activations, machine.total_activations]
+            port = cls(machine, state, lock)
+            port.url = url
+            port.save()  # a new board exists from now on; an unwritable folder fails here
+        except BaseException:
+            if lock is not None:
+                os.close(lock)
+            raise
         return port
+
+    @staticmethod
+    def _lock(state: Path, url: str) -> int:
+        path = state.with_name(state.name + ".lock")
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise HardwareError(f"port {url!r}: cannot create the lock file {path} "
+                                f"({exc.strerror})") from None
+        try:
+            lock_exclusive(fd, url, f"state file {state}")
+        except HardwareError:
+            os.close(fd)
+            raise
+        return fd
 
     def write(self, data: bytes) -> None:
         self.machine.from_host(data)
 
     def read(self, timeout: float) -> bytes:
         data = self.machine.run_until_host_data(self.machine.time + timeout)
+        if data or self.machine.host_killed:
+            self.save()  # before the host can see (or miss, dying) what the board did
         if self.machine.host_killed:
-            self.save()
             self.kill_host()
         return data
 
@@ -524,17 +819,32 @@ class SimPort:
         """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
         (0..1023, 512 centred)."""
         self.machine.adc[axis] = int(counts)
+        self.save()
 
     def kill_host(self) -> None:
         """The ``host-kill`` fault: this process dies as a SIGKILLed host would."""
         os.kill(os.getpid(), signal.SIGKILL)
 
     def save(self) -> None:
-        if self.state is not None:
-            tmp = self.state.with_suffix(self.state.suffix + ".tmp")
-            with tmp.open("wb") as f:
-                pickle.dump(self.machine, f)
-            os.replace(tmp, self.state)
+        """The board's state into its state file (atomically), if it has one and the
+        board has changed since the last save (the clock alone is no change)."""
+        if self.state is not None and self.lock is not None:
+            state = state_of(self.machine)
+            clock = state["machine"].pop("time")
+            if state == self._saved:
+                return
+            self._saved = state
+            try:
+                save_state(self.machine, self.state, {**state, "machine": {
+                    **state["machine"], "time": clock}})
+            except OSError as exc:
+                raise HardwareError(f"port {self.url!r}: cannot save the board's state to "
+                                    f"{self.state} ({exc.strerror})") from None
 
     def close(self) -> None:
-        self.save()
+        try:
+            self.save()
+        finally:
+            if self.lock is not None:
+                os.close(self.lock)
+                self.lock = None

@@ -56,8 +56,7 @@ class SimavrPort(SerialPort):
         self.process: subprocess.Popen[str] | None = None
         running = self._running()
         if running is not None:
-            super().__init__(running)
-            self.url = url
+            super().__init__(running, url)
             return
         args = ["--seed", query.pop("seed", "0"), "--speed", query.pop("speed", "1")]
         if "start" in query:
@@ -94,8 +93,7 @@ class SimavrPort(SerialPort):
                 if time.monotonic() > deadline:
                     raise HardwareError(f"port {url!r}: the simavr harness did not start")
                 time.sleep(0.01)
-            super().__init__(running)
-            self.url = url
+            super().__init__(running, url)
             return
         self.process = subprocess.Popen(command, stdin=subprocess.PIPE,
                                         stdout=subprocess.PIPE, text=True)
@@ -106,8 +104,7 @@ class SimavrPort(SerialPort):
         if not line:
             raise HardwareError(f"port {url!r}: the simavr harness did not start "
                                 f"(exit {self.process.wait()})")
-        super().__init__(line.split()[1])
-        self.url = url
+        super().__init__(line.split()[1], url)
 
     def _running(self) -> str | None:
         """The pty of a detached harness of ``state`` that is still running."""

@@ -227,3 +227,17 @@ def test_joystick_stops_at_the_range(board):
     board.driver.checked("MANUAL_MODE", on=0)
     board.driver.wait_idle()
     assert board.pulses[1] == 280 and board.shaft[1] == 350
+
+
+def test_cut_frames_never_move_a_motor(board):
+    """MOVEs cut short at every byte, each followed at once by the next frame (the
+    splices the old framing decoded as MOVEs never sent): the board runs none of them,
+    and the whole STATUS after each is still understood."""
+    board.driver.home()
+    for cut in range(1, len(P.encode_frame(0, P.MSG["MOVE"].type, bytes(5))) - 1):
+        seq = board.driver.link.next_seq
+        move = P.encode_frame(seq, P.MSG["MOVE"].type,
+                              P.MSG["MOVE"].pack(act=1, motor=0, steps=70 + cut))
+        board.port.write(move[:cut])
+        assert board.driver.status()["queue_free"] == 8  # the STATUS went out as seq
+    assert board.pulses == [0, 0, 0, 0] and 1 not in board.driver.done

@@ -547,7 +547,7 @@ class _Reader:
             raise ValueError(f"{self.where}{key} is missing")
         return self.data[key]
 
-    def int(self, key: str, lo: float = -math.inf, hi: float = math.inf) -> int:
+    def whole(self, key: str, lo: float = -math.inf, hi: float = math.inf) -> int:
         v = self._get(key)
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
             raise ValueError(f"{self.where}{key} = {v!r} is not a whole number in {lo}..{hi}")
@@ -573,7 +573,7 @@ class _Reader:
                              f"{n if n is not None else 'any number of'} whole numbers")
         return list(v)
 
-    def hex(self, value: Any, key: str) -> bytes:
+    def hex_bytes(self, value: Any, key: str) -> bytes:
         try:
             return bytes.fromhex(value)
         except (TypeError, ValueError):
@@ -582,7 +582,7 @@ class _Reader:
     def sub(self, key: str) -> _Reader:
         return _Reader(self._get(key), f"{self.where}{key}.")
 
-    def list(self, key: str) -> list[Any]:
+    def array(self, key: str) -> list[Any]:
         v = self._get(key)
         if not isinstance(v, list):
             raise ValueError(f"{self.where}{key} = {v!r} is not a list")
@@ -599,65 +599,65 @@ def machine_of(data: Any, faults: Faults) -> Machine:
         raise ValueError(f"version {top.data.get('version')!r}: this crplan reads version "
                          f"{STATE_VERSION}")
     m, f = top.sub("machine"), top.sub("firmware")
-    machine = Machine(faults=faults, seed=m.int("seed", 0))
+    machine = Machine(faults=faults, seed=m.whole("seed", 0))
     machine.time = m.number("time")
     machine.shaft = m.ints("shaft")
     machine.pulses = m.ints("pulses")
     machine.activations = m.ints("activations")
-    machine.total_activations = m.int("total_activations", 0)
+    machine.total_activations = m.whole("total_activations", 0)
     executions = m.sub("executions")
     for k in executions.data:
         if not k.isdigit():
             raise ValueError(f"machine.executions key {k!r} is not an activation id")
-        machine.executions[int(k)] = executions.int(k, 0)
-    machine.boots = m.int("boots", 1)
+        machine.executions[int(k)] = executions.whole(k, 0)
+    machine.boots = m.whole("boots", 1)
     machine.misread_next = {x for x in m.ints("misread_next", None) if 0 <= x < P.MOTORS}
     machine.adc = m.ints("adc")
     try:
         machine.rng.bit_generator.state = m._get("rng")
     except (TypeError, ValueError, KeyError) as exc:
         raise ValueError(f"machine.rng is not a PCG64 state ({exc})") from None
-    fw = Firmware(machine, f.int("boot", 0, 0xFFFF))
+    fw = Firmware(machine, f.whole("boot", 0, 0xFFFF))
     session = f._get("session")
-    fw.session = None if session is None else f.int("session", 0, 0xFFFF)
+    fw.session = None if session is None else f.whole("session", 0, 0xFFFF)
     fw.pos = f.ints("pos")
     fw.homed, fw.rehomed = f.flag("homed"), f.flag("rehomed")
-    fw.alarm = f.int("alarm", 0, 255)
+    fw.alarm = f.whole("alarm", 0, 255)
     fw.stopped, fw.manual = f.flag("stopped"), f.flag("manual")
-    for item in f.list("queue"):
+    for item in f.array("queue"):
         q = _Reader({"item": item}, "firmware.queue.").ints("item", 3)
         fw.queue.append((q[0], q[1], q[2]))
     if f._get("current") is not None:
         c = f.sub("current")
-        steps = c.int("steps", -0xFFFF, 0xFFFF)
-        fw.current = Activation(c.int("act", 0, 0xFFFF), c.int("motor", 0, P.MOTORS - 1),
+        steps = c.whole("steps", -0xFFFF, 0xFFFF)
+        fw.current = Activation(c.whole("act", 0, 0xFFFF), c.whole("motor", 0, P.MOTORS - 1),
                                 steps, step_times(abs(steps)), c.number("start"),
-                                c.int("done", 0, abs(steps)), c.int("lost", 0),
-                                c.int("fault_at", 0))
-    fw.last_act = f.int("last_act", 0, 0xFFFF)
+                                c.whole("done", 0, abs(steps)), c.whole("lost", 0),
+                                c.whole("fault_at", 0))
+    fw.last_act = f.whole("last_act", 0, 0xFFFF)
     fw.manual_steps = f.ints("manual_steps")
     fw.last_poll = f.number("last_poll")
     link = f.sub("link")
-    fw.link.next_seq, fw.link.expected = link.int("next_seq", 0, 255), link.int("expected",
+    fw.link.next_seq, fw.link.expected = link.whole("next_seq", 0, 255), link.whole("expected",
                                                                                 0, 255)
-    for item in link.list("unacked"):
+    for item in link.array("unacked"):
         if not isinstance(item, list) or len(item) != 4:
             raise ValueError(f"firmware.link.unacked item {item!r} is not [seq, hex, t, r]")
         u = _Reader(dict(zip(("seq", "frame", "sent", "resent"), item)),
                     "firmware.link.unacked.")
-        fw.link.unacked.append((u.int("seq", 0, 255), u.hex(item[1], "frame"),
+        fw.link.unacked.append((u.whole("seq", 0, 255), u.hex_bytes(item[1], "frame"),
                                 u.number("sent"), u.flag("resent")))
-    fw.link.pending.extend(link.hex(b, "pending") for b in link.list("pending"))
+    fw.link.pending.extend(link.hex_bytes(b, "pending") for b in link.array("pending"))
     fw.link.last_progress, fw.link.timer = link.number("last_progress"), link.number("timer")
     fw.link.last_resend = link.number("last_resend")
-    fw.link.resends = link.int("resends", 0)
-    fw.link.duplicates_dropped = link.int("duplicates_dropped", 0)
+    fw.link.resends = link.whole("resends", 0)
+    fw.link.duplicates_dropped = link.whole("duplicates_dropped", 0)
     fw.link.rto = link.number("rto")
     srtt = link._get("srtt")
     fw.link.srtt = None if srtt is None else link.number("srtt")
     fw.link.rttvar = link.number("rttvar")
     parser = link.sub("parser")
-    fw.link.parser.buffer = bytearray(parser.hex(parser._get("buffer"), "buffer"))
+    fw.link.parser.buffer = bytearray(parser.hex_bytes(parser._get("buffer"), "buffer"))
     fw.link.parser.synced = parser.flag("synced")
     machine.firmware = fw
     machine.to_board.clear()

@@ -25,7 +25,7 @@ from urllib.parse import parse_qsl, urlsplit
 
 from crplan.hardware.errors import HardwareError
 from crplan.hardware.faults import parse_faults
-from crplan.hardware.ports import SerialPort
+from crplan.hardware.ports import SerialPort, lock_exclusive
 
 
 def firmware_dir() -> Path:
@@ -54,6 +54,26 @@ class SimavrPort(SerialPort):
         query = dict(parse_qsl(urlsplit(url).query))
         self.control = Path(query.pop("state")) if "state" in query else None
         self.process: subprocess.Popen[str] | None = None
+        self._control_lock: int | None = None
+        if self.control is not None:  # one host finds or starts the detached harness
+            self._control_lock = os.open(f"{self.control}.lock", os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                lock_exclusive(self._control_lock, url, f"state {self.control}.lock")
+            except HardwareError:
+                os.close(self._control_lock)
+                raise
+        try:
+            self._open(url, query, start)
+        except BaseException:
+            self._release_control()
+            raise
+
+    def _release_control(self) -> None:
+        if self._control_lock is not None:
+            os.close(self._control_lock)
+            self._control_lock = None
+
+    def _open(self, url: str, query: dict[str, str], start: Sequence[int] | None) -> None:
         running = self._running()
         if running is not None:
             super().__init__(running, url)
@@ -163,7 +183,10 @@ class SimavrPort(SerialPort):
             self._command("quit")
 
     def close(self) -> None:
-        super().close()
+        try:
+            super().close()
+        finally:
+            self._release_control()
         if self.process is not None and self.process.poll() is None:
             assert self.process.stdin is not None
             self.process.stdin.write("quit\n")

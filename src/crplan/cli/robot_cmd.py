@@ -106,7 +106,12 @@ def _connect(url: str, store: WearStore, robot: str, start: list[int] | None = N
     envs = Robot(store, robot).environment.sections
     Executor.check_sections(robot, len(envs))  # before the board is touched
     if driver is None:
-        driver = BoardDriver(open_port(url, start)).connect()
+        driver = BoardDriver(open_port(url, start))
+        try:
+            driver.connect()
+        except BaseException:
+            driver.close()  # the port's lock too
+            raise
     return driver, Executor(driver, store, robot, envs)
 
 
@@ -301,8 +306,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     envs = [Robot.section_graph(env) for env in genv.sections]
     start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]
     start += [0] * (4 - len(start))
-    driver = BoardDriver(open_port(url, start)).connect()
+    driver = BoardDriver(open_port(url, start))
     try:
+        driver.connect()
         store = WearStore.create(args.db)
     except BaseException:
         driver.close()

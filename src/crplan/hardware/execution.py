@@ -28,12 +28,12 @@ import numpy as np
 from crplan.errors import MotorRangeError, ParameterError
 from crplan.geometry.workspace import NO_POSITION, Environment
 from crplan.hardware import protocol as P
-from crplan.hardware.driver import BoardDriver
-from crplan.hardware.errors import BoardReset, HardwareError, StateMismatch
+from crplan.hardware.driver import BoardDriver, encoder_positions
+from crplan.hardware.errors import BoardReset, HardwareError, LinkStalled, StateMismatch
 from crplan.wear import intent_log
 from crplan.wear.store import Move, WearStore, pose_positions
 
-HALF_RANGE = 350
+HALF_RANGE = P.HALF_RANGE
 #: Steps an encoder may differ from where the board drove the motor (lost or gained
 #: steps) and the activation still count as done: the firmware's and the board's.
 TOLERANCE = P.POSITION_TOLERANCE_STEPS
@@ -41,8 +41,6 @@ TOLERANCE = P.POSITION_TOLERANCE_STEPS
 RETURN_TRIES = 8
 #: With no report for this long (port clock), the host asks for the status.
 KEEPALIVE_S = 2.0
-#: With no acknowledgement for this long, the board is gone.
-STALL_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -435,7 +433,7 @@ class Executor:
         while self.driver.manual:
             report = self.driver.manual.pop(0)
             m, steps = int(report["motor"]), int(report["steps"])
-            encoders = [int(report[f"enc{i}"]) for i in range(self.motors)]
+            encoders = encoder_positions(report)[:self.motors]
             start = list(encoders)
             start[m] -= steps
             pose = self.store.robot(self.robot).pose
@@ -510,8 +508,6 @@ class Executor:
                     # a data frame the board must answer: a reset board says NOSESSION
                     driver.replies.pop(driver.send("STATUS"), None)
                     quiet_since = driver.port.now()
-                    if driver.port.now() - driver.link.last_progress > STALL_S:
-                        raise HardwareError(f"board on {driver.port.url!r} stopped answering")
                 for seq in [q for q in move_seqs if q in driver.replies]:
                     code = driver.replies.pop(seq)[1]["code"]
                     if code != P.OK and reason is None:
@@ -536,6 +532,10 @@ class Executor:
             reason = f"board reset during activation {done + 1}"
             driver.connect()
             status = driver.wait_idle()
+        except LinkStalled as exc:  # a frozen board: nothing can be measured now
+            raise LinkStalled(f"{exc}; intent {intent_id} stays open: the next connection "
+                              f"('crplan robot status') measures and records what the board "
+                              f"did") from None
         if status["alarm"]:
             for a in self.alarms:
                 a.setdefault("alarm", status["alarm"])

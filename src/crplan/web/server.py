@@ -293,7 +293,13 @@ class _LiveBoard:
             from crplan.hardware.driver import BoardDriver
             from crplan.hardware.ports import open_port
 
-            self.driver = driver = BoardDriver(open_port(self.url)).connect()
+            driver = BoardDriver(open_port(self.url))
+            try:
+                driver.connect()
+            except BaseException:
+                driver.close()  # the port's lock too: the next request opens it again
+                raise
+            self.driver = driver
             weakref.finalize(self.app, driver.close)  # the port closes with the app
         return self.driver
 

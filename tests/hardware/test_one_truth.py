@@ -492,10 +492,13 @@ def test_the_issues_sequence_keeps_pose_and_encoders_together_on_both_boards(tmp
 @settings(max_examples=3, deadline=None, derandomize=True, database=None,
           suppress_health_check=list(HealthCheck))
 def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data):
-    """Shorter sequences through the CLI on the Python board and the firmware in simavr
-    with the same faults: the same encoders, motor totals and pose after every command
-    (the Python board's are checked against the oracle above)."""
+    """Shorter sequences on the Python board and the firmware in simavr, each opened once
+    with the same faults (counted from that opening on both): the same pose, encoders,
+    motor totals and outcome after every command, in sync (the Python board's are checked
+    against the oracle above)."""
+    from crplan.app.session import EnvironmentSpec
     from crplan.hardware.simavr_board import unavailable
+    from crplan.robot import Robot
 
     if unavailable():
         pytest.skip(f"the simavr board cannot run here: {unavailable()}")
@@ -510,42 +513,29 @@ def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data
                        label="faults")
     seen = {}
     for board in ("python", "firmware"):
-        tmp = tmp_path_factory.mktemp(board)
-        db = str(tmp / "f.db")
-        port = (f"sim://?state={tmp / 'board.json'}&seed=2{faults}" if board == "python"
-                else f"simavr://?state={tmp / 'harness'}&seed=2&speed=4{faults}")
-        args = ["--port", port, "--db", db, "--robot", "R"]
-        from crplan.cli.main import main
-
-        assert main(["wear", "init", "--db", db, "--robot", "R", "--env", str(env),
-                     "--sections", str(sections)]) == 0
-        try:
-            assert main(["robot", "home", *args]) == 0
-            out = []
-            for goal, planner, preset in steps:
-                code = main(["robot", "execute", *args, "--goal", ",".join(map(str, goal)),
-                             "--planner", planner, "--preset", str(preset), "--json"])
-                assert code in (0, 1)
-                status = _json_of_any(main, ["robot", "status", *args, "--json"])
-                assert status["in_sync"], status["mismatch"]
-                out.append((code, status["pose"], status["encoders"], status["motor_steps"]))
-            seen[board] = out
-        finally:
-            if board == "firmware" and (tmp / "harness.pty").exists():
-                from crplan.hardware.simavr_board import SimavrPort
-
-                p = SimavrPort(port)
-                p.shutdown()
-                p.close()
+        db = tmp_path_factory.mktemp(board) / "f.db"
+        with WearStore.create(db) as store:
+            genv = EnvironmentSpec(env, sections=sections).build()
+            store.add_robot("R", genv.sections[0], sections)
+            url = (f"sim://?seed=2{faults}" if board == "python"
+                   else f"simavr://?seed=2&speed=4{faults}")
+            driver = BoardDriver(open_port(url, start=[0, 0, 0, 0])).connect()
+            try:
+                driver.home()
+                executor = Executor(driver, store, "R", Robot(store, "R").environment.sections)
+                out = []
+                for goal, planner, preset in steps:
+                    with Session.of_robot(db, "R", readonly=True) as session:
+                        result = session.plan(PlanQuery(
+                            planner=planner, goal=goal, seed=1,
+                            weights=preset_weights(preset).tolist()))
+                    outcome = executor.execute([s.path for s in result.sections], {
+                        "planner": result.planner, "weights": result.weights})
+                    encoders = executor.mine(driver.wait_idle()["encoders"])
+                    assert executor.mismatch(encoders) is None
+                    out.append((outcome.aborted, list(store.robot("R").pose), encoders,
+                                store.motor_steps("R").tolist()))
+                seen[board] = out
+            finally:
+                driver.close()
     assert seen["firmware"] == seen["python"]
-
-
-def _json_of_any(main, argv):
-    import contextlib
-    import io
-    import json
-
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        main(argv)
-    return json.loads(buf.getvalue())

@@ -1,14 +1,12 @@
-"""Whole-body planning in the product space against brute force on tiny grids."""
+"""Whole-body planning in the product space against brute force on tiny grids (the
+brute force: tests/planners/whole_body_oracle.py)."""
 
-import itertools
 from pathlib import Path
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.sparse.csgraph import dijkstra
 
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.body import Body
@@ -21,6 +19,7 @@ from crplan.planners.whole_body import (
     evaluate_path,
     plan_whole_body,
 )
+from tests.planners.whole_body_oracle import brute_force
 
 TINY = build_environment("cc", SectionParameters(steps_per_move=175))  # 5 x 5 stops
 W = [1.0, 1.0, 1.0, 1.0]
@@ -28,40 +27,6 @@ W = [1.0, 1.0, 1.0, 1.0]
 
 def at(env, i, j):
     return int(np.flatnonzero((env.grid_coordinates == [i, j]).all(axis=1))[0])
-
-
-def brute_force(body, weights, start, goal=None, goal_point=None):
-    """The product graph enumerated explicitly (every state, every move checked at every
-    intermediate motor step by move_clearance), and scipy's Dijkstra on it."""
-    env, n = body.env, body.env.n_points
-    states = list(itertools.product(range(n), repeat=body.n_sections))
-    code = {s: k for k, s in enumerate(states)}
-    tips = np.array([body.backbone_of_indices(list(s))[-1] for s in states])
-    free = np.array([body.clearance_of_indices(list(s)) >= 0 for s in states])
-    rows, cols, vals = [], [], []
-    w_dist, w_mot, w_mech, w_acc = weights
-    for s in states:
-        if not free[code[s]]:
-            continue
-        for k in range(body.n_sections):
-            for b in env.neighbours(s[k]):
-                t = s[:k] + (int(b),) + s[k + 1:]
-                if not free[code[t]]:
-                    continue
-                if body.move_clearance(list(s), k, int(b)) < 0:
-                    continue
-                e = int(env.edge_ids([s[k]], [b])[0])
-                cost = (w_dist * np.linalg.norm(tips[code[t]] - tips[code[s]])
-                        + w_mot * env.edge_steps[e] + w_mech * 1.0)
-                rows.append(code[s])
-                cols.append(code[t])
-                vals.append(cost)
-    graph = sp.csr_matrix((vals, (rows, cols)), shape=(len(states), len(states)))
-    dist = dijkstra(graph, indices=code[tuple(start)])
-    if goal is not None:
-        return dist[code[tuple(goal)]]
-    ends = dist + w_acc * np.linalg.norm(tips - np.asarray(goal_point), axis=1)
-    return ends[free].min()
 
 
 def check_path(body, result):

@@ -20,7 +20,7 @@ def test_reproduce_quick_writes_every_file(quick_report):
     for name in EXPECTED_FILES:
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 0, name
-    table4 = list(csv.DictReader((out / "table4.csv").open()))
+    table4 = _rows(out, "table4.csv")
     assert len(table4) == 60
     assert {(r["environment"], r["sections"]) for r in table4} == {
         ("1", "2"), ("1", "4"), ("2", "2"), ("2", "4")}
@@ -29,25 +29,25 @@ def test_reproduce_quick_writes_every_file(quick_report):
         # the exact optimum bounds A*; the relaxed optimum bounds every GA run
         assert float(r["optimal"]) <= float(r["astar"]) * (1 + 1e-9)
         assert float(r["optimal_relaxed"]) <= float(r["ga_min"]) * (1 + 1e-9)
-    figs = list(csv.DictReader((out / "figs19_20.csv").open()))
+    figs = _rows(out, "figs19_20.csv")
     assert len(figs) == 60
     for r in figs:
         total = float(r["astar_better_mean"]) + float(r["equal_mean"]) + float(r["ga_better_mean"])
         assert abs(total - float(r["tasks"])) < 1e-9
-    table5 = list(csv.DictReader((out / "table5.csv").open()))
+    table5 = _rows(out, "table5.csv")
     assert len(table5) == 4 * 15 * 3
-    claims = list(csv.DictReader((out / "claims.csv").open()))
+    claims = _rows(out, "claims.csv")
     assert len(claims) == 3 and all(c["verdict"] in ("holds", "does not hold",
                                                      "not shown (sign test p >= 0.05)")
                                     for c in claims)
     assert "sign test p " in claims[0]["numbers"]
-    paper4 = list(csv.DictReader((out / "table4_paper.csv").open()))
+    paper4 = _rows(out, "table4_paper.csv")
     assert len(paper4) == 60
     for r in paper4:  # the exact optimum bounds A* under the paper profile too
         assert float(r["optimal"]) <= float(r["astar"]) * (1 + 1e-9)
-    replay = list(csv.DictReader((out / "replay.csv").open()))
+    replay = _rows(out, "replay.csv")
     assert len(replay) == 240 and {r["profile"] for r in replay} == {"paper", "default"}
-    table5 = list(csv.DictReader((out / "table5.csv").open()))
+    table5 = _rows(out, "table5.csv")
     assert all(float(r["p10_seconds"]) <= float(r["median_seconds"]) <= float(r["p90_seconds"])
                for r in table5)
     manifest = json.loads((out / "manifest.json").read_text())
@@ -57,24 +57,60 @@ def test_reproduce_quick_writes_every_file(quick_report):
     assert html.count("data:image/png;base64,") == pngs and "http" not in html
 
 
+def _seeded_tables(settings, jobs, out):
+    """The tables of ``reproduce`` that its seeds decide, each made by the stage function
+    that ``reproduce`` calls, and written as it writes them (CSV, 6 significant digits);
+    not run: what no seed enters (the replay of the published paths, Table 5's timings,
+    the figures and the report)."""
+    from crplan.experiments import breakdown as B
+    from crplan.experiments import paper as P
+    from crplan.experiments import reproduce as R
+    from crplan.experiments import resilience as L
+
+    table4, paths, raw4 = R._table4(settings, jobs, False)
+    raw_paper = [x for u in R._run_jobs([(P.unit_table4, (e, s, settings.seeds, "paper"))
+                                         for e, s in P.ROBOTS], jobs, "", False) for x in u]
+    figs, shares = R._figs19_20(settings, jobs, False)
+    _, shares_paper = R._figs19_20(settings, jobs, False, "paper",
+                                   settings.seeds[:settings.paper_task_seeds])
+    lifetimes, _ = L.lifetime_tables(R._run_jobs(L.lifetime_jobs(
+        settings.lifetime_envs, 2, tuple(range(settings.lifetime_seeds)),
+        settings.lifetime_tasks, settings.lifetime_segment_limit), jobs, "", False))
+    cc = R._cc_rerun(settings, jobs, False)
+    tables = {"table4.csv": table4, "paths.csv": paths,
+              "diversity.csv": R._diversity(raw4, settings), "figs19_20.csv": figs,
+              "figs19_20_shares.csv": shares + shares_paper,
+              "f_breakdown.csv": B.breakdown_rows(raw4, "default")
+              + B.breakdown_rows(raw_paper, "paper"),
+              "lifetimes.csv": lifetimes, "cc_table4.csv": cc["table4"],
+              "cc_figs19_20.csv": cc["figs"]}
+    out.mkdir()
+    for name, rows in tables.items():
+        assert name in EXPECTED_FILES, name
+        R._write_csv(out / name, rows)
+    return {name: (out / name).read_text() for name in tables}
+
+
 def test_same_seeds_same_tables(tmp_path):
+    """Stage by stage, the tables the seeds decide are the same whether the units run
+    in two worker processes or one after another in this one (each unit seeded by its
+    own arguments, whatever ran before it in the process)."""
     from crplan.experiments.paper import Settings
-    from crplan.experiments.reproduce import reproduce
 
     s = Settings(seeds=(0,), tasks=3, timing_runs=1, resolutions=(11, 21), resolution_pairs=1,
                  lifetime_seeds=1, lifetime_tasks=5, lifetime_segment_limit=2,
                  lifetime_envs=(2,), cc_seeds=1)
-    a, b = tmp_path / "a", tmp_path / "b"
-    reproduce(a, s, jobs=2, progress=False)
-    reproduce(b, s, jobs=1, progress=False)
-    for name in ("table4.csv", "paths.csv", "diversity.csv", "figs19_20.csv",
-                 "figs19_20_shares.csv", "f_breakdown.csv", "lifetimes.csv", "cc_table4.csv",
-                 "cc_figs19_20.csv"):
-        assert (a / name).read_text() == (b / name).read_text(), name
+    a = _seeded_tables(s, 2, tmp_path / "a")
+    b = _seeded_tables(s, 1, tmp_path / "b")
+    for name in a:
+        assert a[name] == b[name], name
+    # the tables hold results (the comparison can fail): GA runs, paths, lifetimes
+    assert all(text.count("\n") > 1 for text in a.values())
 
 
 def _rows(out, name):
-    return list(csv.DictReader((out / name).open()))
+    with (out / name).open(newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def test_quick_report_has_the_lifetime_block(quick_report):

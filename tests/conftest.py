@@ -1,13 +1,37 @@
 from __future__ import annotations
 
+import gc
 import json
+import os
+import re
+import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from crplan.geometry.environments import build_environment
 
 DATA = Path(__file__).parent / "data"
+
+# Hypothesis profiles (issue 28). ``ci``, the default: the examples are drawn from a fixed
+# seed (derandomize) and nothing is stored (no ``.hypothesis/`` in the checkout), so two
+# runs try the very same examples; each test says how many in its own ``@settings``.
+# ``explore`` draws fresh examples each run, for looking for new counterexamples by hand:
+# ``HYPOTHESIS_PROFILE=explore pytest tests/planners``.
+# Hypothesis keeps a cache of the constants in the code under test in its storage folder,
+# ``.hypothesis/`` in the working folder: moved out of the checkout, kept between runs.
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY",
+                      str(Path(tempfile.gettempdir()) / "crplan-hypothesis"))
+settings.register_profile("ci", derandomize=True, database=None, deadline=None,
+                          print_blob=True)
+settings.register_profile("explore", derandomize=False, database=None, deadline=None,
+                          print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+#: Examples hypothesis ran (passing, failing, invalid) over the session, by test.
+EXAMPLES: dict[str, int] = {}
+_CASES = re.compile(r"(\d+) passing, (\d+) failing, and (\d+) invalid")
 
 
 @pytest.fixture(scope="session")
@@ -31,3 +55,59 @@ def validate_path(env, path, start, goal=None):
     if goal is not None:
         assert path[-1] == goal
     assert env.first_invalid_step(path) is None
+
+
+def pytest_runtest_teardown(item):
+    stats = getattr(item, "hypothesis_statistics", None)  # set by hypothesis's plugin
+    if stats:
+        EXAMPLES[item.nodeid] = sum(int(n) for m in _CASES.finditer(stats) for n in m.groups())
+
+
+def _open_files() -> list[str]:
+    """Regular files this process holds open (Linux: /proc/self/fd), but its own
+    standard streams and pytest's capture files (deleted temporary files)."""
+    out = []
+    try:
+        fds = os.listdir("/proc/self/fd")
+    except OSError:
+        return out
+    for fd in fds:
+        try:
+            target = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith("/") and not target.endswith(" (deleted)") \
+                and not target.startswith(("/dev/", "/proc/")) and os.path.isfile(target):
+            out.append(target)
+    return out
+
+
+_FILES_AT_START: set[str] = set()
+
+
+def pytest_sessionstart(session):
+    _FILES_AT_START.update(_open_files())
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """No test leaves a file open (issue 28: unclosed stores). Python 3.11's sqlite3 gives
+    no ResourceWarning for a connection never closed, so this asks the OS: whatever is
+    still open once garbage is collected fails the run."""
+    gc.collect()
+    left = sorted(set(_open_files()) - _FILES_AT_START)
+    left = [f for f in left if not f.endswith((".so", ".pyc")) and "/site-packages/" not in f]
+    session.config._crplan_files_left_open = left
+    if left and session.exitstatus == 0:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    if EXAMPLES:
+        profile = settings.get_current_profile_name()
+        terminalreporter.write_line(
+            f"hypothesis (profile {profile}): {len(EXAMPLES)} tests, "
+            f"{sum(EXAMPLES.values())} examples")
+    left = getattr(config, "_crplan_files_left_open", [])
+    if left:
+        terminalreporter.write_line(f"FAILED: {len(left)} files left open by the tests: "
+                                    + ", ".join(left[:30]), red=True)

@@ -18,7 +18,8 @@ CASES = [
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     db = tmp_path_factory.mktemp("web") / "app.db"
-    return TestClient(create_app(db), raise_server_exceptions=False)
+    with TestClient(create_app(db), raise_server_exceptions=False) as c:
+        yield c
 
 
 def _argv(judgements):

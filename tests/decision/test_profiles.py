@@ -30,7 +30,7 @@ GOAL = (3, 14, 60, 29)
 
 
 def _weights():
-    rows = csv.DictReader((DATA / "table3_weights.csv").open())
+    rows = csv.DictReader((DATA / "table3_weights.csv").read_text().splitlines())
     return {int(r["combination"]): np.array([float(r[k]) for k in
                                              ("distance", "motor", "mechanical", "accuracy")])
             for r in rows}
@@ -38,7 +38,7 @@ def _weights():
 
 def _fitness():
     out = {}
-    for r in csv.DictReader((DATA / "table4_fitness.csv").open()):
+    for r in csv.DictReader((DATA / "table4_fitness.csv").read_text().splitlines()):
         for e in (1, 2):
             out[(e, int(r["sections"]), int(r["combination"]))] = float(r[f"env{e}_astar"])
     return out

@@ -22,7 +22,7 @@ def paper_replay():
 
 def _table4():
     out = {}
-    for r in csv.DictReader((DATA / "table4_fitness.csv").open()):
+    for r in csv.DictReader((DATA / "table4_fitness.csv").read_text().splitlines()):
         for e in (1, 2):
             for planner in ("ga", "astar"):
                 out[(e, int(r["sections"]), int(r["combination"]), planner)] = float(

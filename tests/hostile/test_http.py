@@ -31,6 +31,13 @@ class App:
         self.db = root / "app.db"
         self.client = TestClient(create_app(self.db), raise_server_exceptions=False)
 
+    def __enter__(self) -> App:
+        self.client.__enter__()  # the app's lifespan: its stores close at __exit__
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.client.__exit__(*exc)
+
     def content(self):
         with WearStore.open(self.db, readonly=True) as s:
             return s.export()
@@ -68,7 +75,8 @@ class App:
 
 @pytest.fixture
 def app(tmp_path):
-    return App(tmp_path)
+    with App(tmp_path) as a:
+        yield a
 
 
 GOOD_PLAN = {"robot": "demo", "goal": [3, 14], "weights": [1, 1, 1, 1], "planners": ["astar"]}
@@ -239,42 +247,42 @@ ROBOT_BODIES = fields({"name": "arm2", "env": 1, "sections": 2},
     ("/api/plan", PLAN_BODIES), ("/api/execute", EXECUTE_BODIES), ("/api/ahp", AHP_BODIES),
     ("/api/robots", ROBOT_BODIES)], ids=["plan", "execute", "ahp", "robots"])
 def test_request_fields(tmp_path, url, bodies):
-    app = App(tmp_path)  # one app for all examples: what they record accumulates
+    with App(tmp_path) as app:  # one app for all examples: what they record accumulates
 
-    @SETTINGS
-    @given(body=bodies)
-    def case(body):
-        app.send("post", url, body)
+        @SETTINGS
+        @given(body=bodies)
+        def case(body):
+            app.send("post", url, body)
 
-    case()
+        case()
 
 
 def test_raw_bodies(tmp_path):
-    app = App(tmp_path)
+    with App(tmp_path) as app:
 
-    @settings(max_examples=20, deadline=None, derandomize=True, database=None,
-              suppress_health_check=list(HealthCheck))
-    @given(raw=st.one_of(st.binary(max_size=60), st.text(max_size=60).map(str.encode)),
-           url=st.sampled_from(["/api/plan", "/api/execute", "/api/ahp", "/api/robots"]),
-           content_type=st.sampled_from(["application/json", "text/plain", "",
-                                         "multipart/form-data"]))
-    def case(raw, url, content_type):
-        app.send("post", url, raw=raw, content_type=content_type)
+        @settings(max_examples=20, deadline=None, derandomize=True, database=None,
+                  suppress_health_check=list(HealthCheck))
+        @given(raw=st.one_of(st.binary(max_size=60), st.text(max_size=60).map(str.encode)),
+               url=st.sampled_from(["/api/plan", "/api/execute", "/api/ahp", "/api/robots"]),
+               content_type=st.sampled_from(["application/json", "text/plain", "",
+                                             "multipart/form-data"]))
+        def case(raw, url, content_type):
+            app.send("post", url, raw=raw, content_type=content_type)
 
-    case()
+        case()
 
 
 def test_view_and_other_routes(tmp_path):
-    app = App(tmp_path)
+    with App(tmp_path) as app:
 
-    @SETTINGS
-    @given(name=st.one_of(st.text(max_size=200), st.sampled_from(
-               ["demo", "ghost", "../../etc/passwd", "<script>", "a" * 5000, "%00"])),
-           route=st.sampled_from([("get", "/api/view"), ("get", "/api/robots"),
-                                  ("get", "/api/nope"), ("delete", "/api/robots"),
-                                  ("put", "/api/plan")]))
-    def case(name, route):
-        method, url = route
-        app.send(method, url, {"robot_name": name} if method == "get" else {"x": name})
+        @SETTINGS
+        @given(name=st.one_of(st.text(max_size=200), st.sampled_from(
+                   ["demo", "ghost", "../../etc/passwd", "<script>", "a" * 5000, "%00"])),
+               route=st.sampled_from([("get", "/api/view"), ("get", "/api/robots"),
+                                      ("get", "/api/nope"), ("delete", "/api/robots"),
+                                      ("put", "/api/plan")]))
+        def case(name, route):
+            method, url = route
+            app.send(method, url, {"robot_name": name} if method == "get" else {"x": name})
 
-    case()
+        case()

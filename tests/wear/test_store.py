@@ -151,7 +151,8 @@ class _Lines:
     def __init__(self, proc):
         self.proc = proc
         self.lines = queue.Queue()
-        threading.Thread(target=self._read, daemon=True).start()
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
 
     def _read(self):
         for line in self.proc.stdout:
@@ -174,11 +175,14 @@ class _Lines:
     def expect(self, text):
         self.next((text,))
 
-
-def _kill(proc):
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL
+    def kill(self):
+        """SIGKILL the child; its pipes closed once the reader has seen their end."""
+        self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait()
+        self.reader.join(timeout=60)
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        assert self.proc.returncode == -signal.SIGKILL
 
 
 def test_sigkill_never_leaves_a_half_recorded_move(tmp_path, env2):
@@ -203,7 +207,7 @@ def test_sigkill_never_leaves_a_half_recorded_move(tmp_path, env2):
             lines.expect("complete")
         with WearStore.open(db) as s:  # what others see of a move under way: nothing
             assert s.move_count("r") == committed + before + complete
-        _kill(proc)
+        lines.kill()
         with WearStore.open(db) as s:
             count = assert_consistent(s, "r", [env2, env2])
         assert count == committed + before + complete, statement
@@ -218,7 +222,7 @@ def test_sigkill_never_leaves_a_half_recorded_move(tmp_path, env2):
         lines = _Lines(proc)
         for _ in range(n):
             lines.expect("moved")
-        _kill(proc)  # anywhere in a later move, or between two
+        lines.kill()  # anywhere in a later move, or between two
         with WearStore.open(db) as s:
             count = assert_consistent(s, "r", [env2, env2])
         assert count >= committed + n

@@ -6,7 +6,8 @@ from crplan.web.server import create_app
 
 @pytest.fixture
 def client(tmp_path):
-    return TestClient(create_app(tmp_path / "app.db"), raise_server_exceptions=False)
+    with TestClient(create_app(tmp_path / "app.db"), raise_server_exceptions=False) as c:
+        yield c
 
 
 def test_happy_path(client):

@@ -1,11 +1,14 @@
 """Browser tests in headless Chromium (Debian's, driven by Playwright; no browser download).
 
-`make test` installs Debian's chromium when it is missing. Screenshots are saved under
-test-artifacts/ for a person to look at.
+`make test` installs Debian's chromium when it is missing. Screenshots are saved for a
+person to look at under ``$CRPLAN_TEST_ARTIFACTS``, else ``crplan-test-artifacts`` in the
+system's temporary folder (nothing is written into the checkout).
 """
 
+import os
 import shutil
 import socket
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -15,7 +18,8 @@ import pytest
 from crplan.cli.main import main
 from crplan.wear.store import WearStore
 
-ARTIFACTS = Path(__file__).parents[2] / "test-artifacts"
+ARTIFACTS = Path(os.environ.get("CRPLAN_TEST_ARTIFACTS")
+                 or Path(tempfile.gettempdir()) / "crplan-test-artifacts")
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--no-first-run", "--disable-sync",
@@ -65,7 +69,7 @@ def test_static_view_opens_without_errors_and_shows_every_point(browser, tmp_pat
     assert any(n.startswith("ga F=") for n in names)
     assert any(n.startswith("astar F=") for n in names)
     page.wait_for_timeout(500)
-    ARTIFACTS.mkdir(exist_ok=True)
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "static_view.png"))
     assert errors == []
 

@@ -146,7 +146,8 @@ def test_bad_scene_files_are_one_line_errors(tmp_path, capsys, scene, says):
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     db = tmp_path_factory.mktemp("scene") / "app.db"
-    return TestClient(create_app(db), raise_server_exceptions=False)
+    with TestClient(create_app(db), raise_server_exceptions=False) as c:
+        yield c
 
 
 def test_api_draws_the_scene_and_plans_around_it(client):
@@ -222,7 +223,7 @@ def test_static_scene_view_animates_in_chromium(body, tmp_path, capsys):
                       f"{{duration: 0, redraw: true}}, transition: {{duration: 0}}}})")
         page.wait_for_function("document.querySelector('#view').layout.title.text"
                                f".includes('step {last},')")
-        ARTIFACTS.mkdir(exist_ok=True)
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(ARTIFACTS / "scene_view.png"))
         b.close()
     assert frames == len(states)

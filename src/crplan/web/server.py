@@ -11,12 +11,15 @@ itself.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import secrets
 import threading
 import weakref
 from collections import OrderedDict
+from collections.abc import AsyncIterator, Callable
+from contextlib import AbstractAsyncContextManager
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
@@ -139,10 +142,12 @@ def _page() -> str:
 def create_app(db: str | Path, board: str | None = None) -> FastAPI:
     """The app on wear store ``db`` (created, with a demo robot, if it has none); with
     ``board`` (a port URL: /dev/ttyACM0, sim://, simavr://), ``/api/live`` reports the
-    board's encoders live."""
-    app = FastAPI(title="crplan", docs_url=None, redoc_url=None)
+    board's encoders live. The app's robots' stores close when it shuts down (its
+    lifespan: ``with TestClient(app)``, or the server stopping)."""
     lock = threading.RLock()  # worker threads share the stores: one request at a time
     fleet = Fleet.create(db)
+    app = FastAPI(title="crplan", docs_url=None, redoc_url=None,
+                  lifespan=_closing(fleet, lock))
     issued: OrderedDict[str, tuple[str, Any]] = OrderedDict()  # plan id -> (robot, plan)
     if not fleet.robots():
         fleet.add_robot("demo", EnvironmentSpec(1, sections=2))
@@ -215,6 +220,20 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
                     "motor_steps": session.motor_steps().tolist()}
 
     return app
+
+
+def _closing(fleet: Fleet, lock: Any) -> Callable[[FastAPI], AbstractAsyncContextManager[None]]:
+    """The app's lifespan: the fleet's stores are closed when the app shuts down."""
+
+    @contextlib.asynccontextmanager
+    async def lifespan(_: FastAPI) -> AsyncIterator[None]:
+        try:
+            yield
+        finally:
+            with lock:
+                fleet.close()
+
+    return lifespan
 
 
 def _add_error_handlers(app: FastAPI) -> None:

@@ -22,6 +22,10 @@ from crplan.planners.whole_body import (
 from tests.planners.whole_body_oracle import brute_force
 
 TINY = build_environment("cc", SectionParameters(steps_per_move=175))  # 5 x 5 stops
+#: TINY's 5 x 5 stops (the same points, edges and indices) with 35 motor steps a move
+#: instead of 175 (a motor range of 140 steps a half circle): the property tests check
+#: every intermediate step of every move of the product graph, five times fewer here.
+COARSE = build_environment("cc", SectionParameters(motor_range=140, steps_per_move=35))
 W = [1.0, 1.0, 1.0, 1.0]
 
 
@@ -60,7 +64,7 @@ obstacles = st.lists(st.tuples(st.floats(-200, 200), st.floats(-200, 200),
 @given(obstacles, st.integers(0, 24), st.integers(0, 24), st.integers(0, 24),
        st.integers(0, 24), st.lists(st.floats(0, 2), min_size=4, max_size=4))
 def test_optimal_is_no_worse_than_brute_force(obs, s1, s2, g1, g2, weights):
-    body = Body(TINY, 2, spheres(obs))
+    body = Body(COARSE, 2, spheres(obs))
     if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
         return
     best = brute_force(body, weights, (s1, s2), goal=(g1, g2))
@@ -82,7 +86,7 @@ def test_optimal_is_no_worse_than_brute_force(obs, s1, s2, g1, g2, weights):
        st.lists(st.floats(-250, 250), min_size=3, max_size=3),
        st.lists(st.floats(0.01, 2), min_size=4, max_size=4))
 def test_optimal_to_a_goal_point_is_no_worse_than_brute_force(obs, s1, s2, point, weights):
-    body = Body(TINY, 2, spheres(obs))
+    body = Body(COARSE, 2, spheres(obs))
     if body.clearance_of_indices([s1, s2]) < 0:
         return
     best = brute_force(body, weights, (s1, s2), goal_point=point)
@@ -102,7 +106,7 @@ def test_eager_and_lazy_edge_checks_find_the_same_optimum(obs, s1, s2, g1, g2, p
     """lazy=False checks every improving neighbour before queueing it; the default
     checks an entry only when popped. Both are the brute-force optimum, to a goal
     configuration and to a goal point."""
-    body = Body(TINY, 2, spheres(obs))
+    body = Body(COARSE, 2, spheres(obs))
     if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
         return
     for kw in ({"goal": (g1, g2)}, {"goal_point": point}):
@@ -265,20 +269,20 @@ def test_a_loop_of_parents_raises_instead_of_running_forever():
 def test_many_moves_that_collide_between_free_ends_against_brute_force():
     """Small spheres placed on the body half way through random moves, so that those
     moves collide while their ends are free (where the lazy search may requeue): the
-    optimum against brute force on twelve such scenes (fixed seed)."""
+    optimum against brute force on twelve such scenes (fixed seed; COARSE's moves)."""
     rng = np.random.default_rng(7)
-    probe = Body(TINY, 2, spheres([]))
+    probe = Body(COARSE, 2, spheres([]))
     checked = 0
     while checked < 12:
         a = [int(rng.integers(25)), int(rng.integers(25))]
         k = int(rng.integers(2))
-        nb = TINY.neighbours(a[k])
+        nb = COARSE.neighbours(a[k])
         b = int(nb[rng.integers(len(nb))])
         cfg = probe.stop_steps[a].copy()
         cfg[k] = (probe.stop_steps[a[k]] + probe.stop_steps[b]) / 2
         pts = probe.backbone(cfg)
-        body = Body(TINY, 2, spheres([(*pts[rng.integers(len(pts) // 2, len(pts))],
-                                       float(rng.uniform(2, 8)))]))
+        body = Body(COARSE, 2, spheres([(*pts[rng.integers(len(pts) // 2, len(pts))],
+                                         float(rng.uniform(2, 8)))]))
         moved = list(a)
         moved[k] = b
         if (body.clearance_of_indices(a) < 0 or body.clearance_of_indices(moved) < 0

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import ctypes
 import gc
 import json
 import os
@@ -11,6 +12,33 @@ import pytest
 from hypothesis import settings
 
 from crplan.geometry.environments import build_environment
+
+
+def _one_blas_thread() -> None:
+    """One OpenBLAS thread in the test processes: on a machine whose cores are busy,
+    OpenBLAS's spinning threads made small SVDs (the paper profile's rank tests) five
+    times slower than one thread; the suite multiplies no matrix large enough to gain
+    from more. numpy's OpenBLAS is loaded before this file (a plugin imports numpy), so
+    it is told through its own call; scipy's and the worker processes' read the
+    variable when they load."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if os.environ["OPENBLAS_NUM_THREADS"] != "1":
+        return
+    try:
+        with open("/proc/self/maps") as maps:
+            libraries = {line.split()[-1] for line in maps if "openblas" in line}
+    except OSError:
+        return
+    for path in libraries:
+        library = ctypes.CDLL(path)
+        for name in ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
+                     "openblas_set_num_threads64_", "openblas_set_num_threads"):
+            if hasattr(library, name):
+                getattr(library, name)(1)
+                break
+
+
+_one_blas_thread()
 
 DATA = Path(__file__).parent / "data"
 

@@ -103,6 +103,7 @@ def test_kept_terminal_arrays_are_those_computed_afresh(kind):
     for goal in (5, 9, 5, 11, 12, 5, 9):  # hits, and drops beyond three goals
         got = base.with_goal(env.points[goal]).terminal_all()
         want = MultiFitness(env, [0.3, 0.2, 0.1, 0.4], env.points[goal]).terminal_all()
+        # exact, by design: the kept array is a copy of the one computed for that goal
         assert got.tobytes() == want.tobytes()
         got[:] = -1.0  # each caller's own copy: the kept array is untouched
     # 9 is kept (the last three: 12, 5, 9), its array as computed

@@ -41,7 +41,9 @@ ALPHA = 1e-3
 class Run:
     path: tuple[int, ...]
     evaluations: int
-    next_draw: float  # the generator's next number: equal iff the same draws were taken
+    #: the bit generator's state after the plan (its integers, exactly): equal iff the
+    #: same draws were taken
+    next_draw: str
     fitness: float
     reached: bool
 
@@ -62,8 +64,14 @@ def run(planner, obj, start, goal, seed) -> Run:
     rng = np.random.default_rng(seed)
     search = planner.plan_section(obj, start, goal, rng)
     validate_path(obj.env, search.path, start)
-    return Run(tuple(search.path), search.evaluations, float(rng.random()),
+    return Run(tuple(search.path), search.evaluations, _state(rng),
                float(obj.evaluate(search.path).fitness), search.path[-1] == goal)
+
+
+def _state(rng: np.random.Generator) -> str:
+    """The generator's bit-generator state as text (integers only: no float is
+    compared bit for bit)."""
+    return repr(sorted(rng.bit_generator.state.items()))
 
 
 def runs(planner, env1, env2) -> dict[tuple, list[Run]]:
@@ -189,7 +197,7 @@ def test_every_bit_generator_gives_the_plain_engines_draws(env1, bit_generator):
         b = np.random.Generator(bit_generator(seed))
         x = GeneticPlanner(compiled=False).plan_section(obj, 50, 3, a)
         y = GeneticPlanner().plan_section(obj, 50, 3, b)
-        assert (x.path, x.evaluations, a.random()) == (y.path, y.evaluations, b.random())
+        assert (x.path, x.evaluations, _state(a)) == (y.path, y.evaluations, _state(b))
 
 
 def test_the_kernel_takes_the_generator_itself_as_well(env2):

@@ -15,6 +15,9 @@ from crplan.planners.robot_plan import _BASES, plan_robot
 
 
 def _same(a, b):
+    # exact, by design: a kept objective is one built by the same code from the same
+    # weights' bits (robot_plan keys them so), so it must give the very floats a fresh
+    # one gives; repr tells -0.0 from 0.0
     assert repr(a.fitness) == repr(b.fitness)
     for x, y in zip(a.sections, b.sections, strict=True):
         assert (x.path, x.criteria, repr(x.fitness), x.evaluations, x.expansions) == (

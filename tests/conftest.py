@@ -42,15 +42,15 @@ _one_blas_thread()
 
 DATA = Path(__file__).parent / "data"
 
-# Hypothesis profiles (issue 28). ``ci``, the default: the examples are drawn from a fixed
-# seed (derandomize) and nothing is stored (no ``.hypothesis/`` in the checkout), so two
-# runs try the very same examples; each test says how many in its own ``@settings``.
-# ``explore`` draws fresh examples each run, for looking for new counterexamples by hand:
-# ``HYPOTHESIS_PROFILE=explore pytest tests/planners``.
 # Hypothesis keeps a cache of the constants in the code under test in its storage folder,
 # ``.hypothesis/`` in the working folder: moved out of the checkout, kept between runs.
 os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY",
                       str(Path(tempfile.gettempdir()) / "crplan-hypothesis"))
+# Hypothesis profiles (issue 28). ``ci``, the default: the examples are drawn from a fixed
+# seed (derandomize) and no example database is kept, so two runs try the very same
+# examples; each test says how many in its own ``@settings``, and the total run is
+# printed after the tests. ``explore`` draws fresh examples each run, for looking for new
+# counterexamples by hand: ``HYPOTHESIS_PROFILE=explore pytest tests/planners``.
 settings.register_profile("ci", derandomize=True, database=None, deadline=None,
                           print_blob=True)
 settings.register_profile("explore", derandomize=False, database=None, deadline=None,

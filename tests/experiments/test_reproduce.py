@@ -9,9 +9,12 @@ from crplan.experiments.reproduce import EXPECTED_FILES
 
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
-    """One ``crplan reproduce --quick`` run, shared by the tests that read its outputs."""
+    """One ``crplan reproduce --quick`` run, shared by the tests that read its outputs.
+    In this process (``--jobs 1``): a pool of two workers per stage cost this run 50 s
+    of CPU against 31 s (and, on two busy cores, 83 s against 45 s); the stages' units
+    in worker processes are test_same_seeds_same_tables's."""
     out = tmp_path_factory.mktemp("reproduce") / "results"
-    assert main(["reproduce", "--quick", "--out", str(out), "--no-progress", "--jobs", "2"]) == 0
+    assert main(["reproduce", "--quick", "--out", str(out), "--no-progress", "--jobs", "1"]) == 0
     return out
 
 

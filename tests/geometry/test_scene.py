@@ -149,7 +149,14 @@ def test_bad_files_are_refused(tmp_path):
         Scene.load(big)
 
 
-def test_a_file_without_a_size_is_read_no_further_than_the_limit():
-    # a device reports size 0: the limit holds on what is read, not on what stat says
-    with pytest.raises(SceneError, match="more than"):
+def test_a_device_or_a_fifo_is_refused_without_reading_it(tmp_path):
+    # a device reports size 0 and never ends; a FIFO blocks its reader (issue 29)
+    with pytest.raises(SceneError, match="not a regular file"):
         Scene.load("/dev/zero")
+    import os
+
+    os.mkfifo(tmp_path / "fifo")
+    with pytest.raises(SceneError, match="not a regular file"):
+        Scene.load(tmp_path / "fifo")
+    with pytest.raises(SceneError, match="not a regular file"):
+        Scene.load(tmp_path)

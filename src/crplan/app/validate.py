@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import stat
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,6 +56,7 @@ MAX_PLAN_FILE_BYTES = 16 * 2**20
 __all__ = ["FIGURE_EXTENSIONS", "MAX_CANDIDATES", "MAX_COORDINATE_MM", "MAX_NEIGHBOURS",
            "MAX_PATH_POINTS", "MAX_SEED", "PLANNER_PARAMETERS", "ROBOT_NAME_RULE",
            "check_count", "check_input_file", "check_nearest", "check_output_file",
+           "check_regular_or_absent", "path_kind",
            "check_output_folder", "check_planner_memory", "check_planner_params",
            "check_point", "check_robot_name",
            "check_seed", "parse_bool"]
@@ -271,13 +273,60 @@ def check_planner_memory(planner: str, params: Mapping[str, Any],
             f"allowed; use fewer genes or a coarser --steps-per-move")
 
 
+def path_kind(path: str | Path) -> str | None:
+    """What is at ``path`` (symbolic links followed): ``None`` (nothing), ``"file"`` (a
+    regular file), else ``"folder"``, ``"FIFO"``, ``"device"``, ``"socket"`` or
+    ``"special file"``. Only ``stat``: nothing is opened, so a FIFO cannot block.
+
+    Examples
+    --------
+    >>> path_kind("/dev/null"), path_kind("/nonexistent/x")
+    ('device', None)
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except (OSError, ValueError) as exc:  # a name too long, a NUL, no permission
+        raise ParameterError(f"{str(path)[:200]!r}: cannot be examined "
+                             f"({getattr(exc, 'strerror', None) or exc})") from None
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISDIR(mode):
+        return "folder"
+    if stat.S_ISFIFO(mode):
+        return "FIFO"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "device"
+    return "socket" if stat.S_ISSOCK(mode) else "special file"
+
+
+def check_regular_or_absent(path: str | Path, what: str) -> Path:
+    """``path`` if nothing is there or a regular file; a folder, a device, a FIFO or a
+    socket is a :class:`ParameterError` (crplan reads and writes only regular files:
+    SQLite would leave a ``-journal`` beside a device, a FIFO would block the reader).
+
+    Examples
+    --------
+    >>> check_regular_or_absent("/nonexistent/fleet.db", "--db").name
+    'fleet.db'
+    """
+    if str(path) == "":
+        raise ParameterError(f"{what} '': expected a file name")
+    kind = path_kind(path)
+    if kind not in (None, "file"):
+        raise ParameterError(f"{what} {str(path)!r} is a {kind}: expected a regular file "
+                             f"(or a name that does not exist yet)")
+    return Path(path)
+
+
 def check_input_file(path: str | Path, what: str, max_bytes: int = MAX_PLAN_FILE_BYTES
                      ) -> Path:
-    """An existing regular file of at most ``max_bytes``."""
-    p = Path(path)
+    """An existing regular file of at most ``max_bytes`` (a folder, a device or a FIFO
+    is refused by what it is, without opening it)."""
+    p = check_regular_or_absent(path, what)
     if not p.is_file():
-        state = "is a folder" if p.is_dir() else "does not exist"
-        raise ParameterError(f"{what} {str(p)!r} {state}: expected a file")
+        raise ParameterError(f"{what} {str(p)!r} does not exist: expected a file")
     size = p.stat().st_size
     if size > max_bytes:
         raise ParameterError(f"{what} {str(p)!r} has {size:,} bytes: expected at most "
@@ -313,6 +362,7 @@ def check_output_file(path: str | Path, what: str,
                              f"{', '.join(extensions)}")
     if p.is_dir():
         raise ParameterError(f"{what} {str(p)!r} is a folder: expected a file name")
+    check_regular_or_absent(p, what)
     if p.exists() and not os.access(p, os.W_OK):
         raise ParameterError(f"{what} {str(p)!r} is not writable")
     _writable_ancestor(p, what)
@@ -325,8 +375,9 @@ def check_output_folder(path: str | Path, what: str) -> Path:
     p = Path(path)
     if str(path) == "":
         raise ParameterError(f"{what} '': expected a folder name")
-    if p.exists() and not p.is_dir():
-        raise ParameterError(f"{what} {str(p)!r} is a file: expected a folder")
+    kind = path_kind(p)
+    if kind not in (None, "folder"):
+        raise ParameterError(f"{what} {str(p)!r} is a {kind}: expected a folder")
     if p.is_dir():
         if not os.access(p, os.W_OK | os.X_OK):
             raise ParameterError(f"{what} {str(p)!r} is not writable")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -26,8 +27,20 @@ if TYPE_CHECKING:
     from crplan.geometry.global_environment import GlobalEnvironment
 
 
+#: What argparse takes for a value rather than an option: a negative number or a list of
+#: numbers starting with one (``-140,0,0,0``, ``-50,20,230``, ``-1e3``). Motor positions
+#: (+-350 steps) and coordinates are negative every day; argparse's own rule (``-1``,
+#: ``-.5``) leaves lists out, and no option of crplan looks like a number.
+NEGATIVE_NUMBERS = re.compile(r"^-(\d|\.\d)[\d.eE+-]*(,\s*[+-]?[\d.eE+-]*)*$")
+
+
 class OneLineParser(argparse.ArgumentParser):
-    """argparse whose errors are one line on stderr and exit code 2."""
+    """argparse whose errors are one line on stderr and exit code 2, and which takes a
+    value that starts with a negative number (:data:`NEGATIVE_NUMBERS`) as a value."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBERS
 
     def error(self, message: str) -> NoReturn:
         text = " ".join(message.split())

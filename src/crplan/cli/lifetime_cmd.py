@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from crplan.app.catalog import PLANNER_NAMES
-from crplan.app.validate import MAX_SEED, check_output_folder
+from crplan.app.validate import MAX_SEED, check_output_folder, check_regular_or_absent
 from crplan.cli.common import (
     add_weight_args,
     bounded_int,
@@ -133,6 +133,11 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
         raise ParameterError(f"segment-limit {args.segment_limit}: expected >= 1")
     if args.out:
         check_output_folder(args.out, "out")
+    if args.db:
+        check_regular_or_absent(args.db, "--db")
+    if args.baseline is not None and args.mode != "compare":
+        raise ParameterError(f"--baseline {args.baseline!r}: only 'crplan lifetime compare' "
+                             f"has a baseline (a run has one setting)")
     settings = _settings(args)
     base = _baseline(settings, args.baseline) if args.mode == "compare" else None
     options = {"stop_at_maintenance": args.stop_at_maintenance, "profile": args.profile,

@@ -12,6 +12,7 @@ from crplan.app.validate import (
     FIGURE_EXTENSIONS,
     MAX_CANDIDATES,
     MAX_SEED,
+    check_input_file,
     check_output_file,
     describe_parameters,
 )
@@ -169,7 +170,7 @@ def _motor_steps(genv: Any, paths: list[list[int]]) -> list[list[list[int]]]:
 def cmd_plan_scene(args: argparse.Namespace) -> int:
     """``--scene``: the whole body planned around the obstacles in the product space."""
     from crplan.geometry.body import Body
-    from crplan.geometry.scene import Scene
+    from crplan.geometry.scene import MAX_SCENE_BYTES, Scene
     from crplan.planners.whole_body import check_product_size, plan_whole_body
 
     for flag, given in (("--db", args.db), ("--robot", args.robot), ("--execute", args.execute),
@@ -182,6 +183,7 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
                              f"{', '.join(SCENE_PLANNERS)}")
     spec = environment_spec(args)
     spec.check()
+    check_input_file(args.scene, "scene file", MAX_SCENE_BYTES)
     scene = Scene.load(args.scene)
     weights = weights_from(args, args.criteria)
     env = spec.local()

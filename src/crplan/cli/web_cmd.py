@@ -70,11 +70,13 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 def _view_scene(args: argparse.Namespace, genv: Any, pose: Any) -> int:
     """``crplan view --scene F``: the body among the obstacles, plans animated."""
+    from crplan.app.validate import check_input_file
     from crplan.geometry.body import Body
-    from crplan.geometry.scene import Scene
+    from crplan.geometry.scene import MAX_SCENE_BYTES, Scene
     from crplan.web.scene_view import check_view_size, load_body_plans, scene_figure
     from crplan.web.static import write_figure
 
+    check_input_file(args.scene, "scene file", MAX_SCENE_BYTES)
     scene = Scene.load(args.scene)
     check_view_size(genv.sections[0])
     body = Body(genv.sections[0], genv.n_sections, scene)

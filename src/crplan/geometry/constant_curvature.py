@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from crplan.errors import ParameterError
 from crplan.geometry.section import SectionParameters
 from crplan.geometry.workspace import Environment, HopBound, merge_edges, merge_points
 
@@ -161,6 +162,10 @@ def compare_models(rigid: Environment) -> dict[str, Any]:
     >>> r["pairs"], round(r["mean_mm"], 1), round(r["max_mm"], 1)
     (242, 79.2, 111.0)
     """
+    if isinstance(rigid, ConstantCurvatureEnvironment):
+        raise ParameterError(f"environment {rigid.kind!r} is the constant-curvature model "
+                             f"itself (every distance 0): expected a rigid-rod workspace, "
+                             f"e.g. --env 1 or --env 2")
     steps, rod = rigid.motor_pairs()
     arc = tips(steps, rigid.section)
     d = np.linalg.norm(rod - arc, axis=1)

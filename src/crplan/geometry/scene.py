@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -118,8 +120,10 @@ class Scene:
         """Read and check a scene file (JSON, SPEC §10)."""
         p = Path(path)
         try:
-            with p.open("rb") as f:  # at most one byte more than accepted: a device or
-                raw = f.read(MAX_SCENE_BYTES + 1)  # a pipe has no size to check first
+            raw = _read_regular(p, MAX_SCENE_BYTES + 1)
+            if raw is None:
+                raise SceneError(f"scene file {str(p)!r} is not a regular file (a folder, a "
+                                 f"device or a FIFO): expected a JSON file")
             if len(raw) > MAX_SCENE_BYTES:
                 raise SceneError(f"scene file {str(p)!r} has more than {MAX_SCENE_BYTES} "
                                  f"bytes: expected at most {MAX_SCENE_BYTES}")
@@ -210,13 +214,30 @@ class Scene:
         return best
 
 
+def _read_regular(path: Path, limit: int) -> bytes | None:
+    """At most ``limit`` bytes of ``path``, or ``None`` if it is not a regular file:
+    opened without blocking (a FIFO would wait for a writer) and checked on the open
+    descriptor, so what is read is what was checked."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        chunks, size = [], 0
+        while size < limit and (chunk := os.read(fd, min(1 << 20, limit - size))):
+            chunks.append(chunk)
+            size += len(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
+
+
 def _obstacle(ob: Any, what: str) -> tuple[str, np.ndarray]:
     """One obstacle's kind and packed row, or a :class:`SceneError` naming the value."""
     if not isinstance(ob, dict):
         raise SceneError(f"{what} {ob!r}: expected an object with a 'type'")
     kind = ob.get("type")
-    if kind not in _KEYS:
-        raise SceneError(f"{what} type {kind!r}: expected one of {', '.join(_KEYS)}")
+    if not isinstance(kind, str) or kind not in _KEYS:
+        raise SceneError(f"{what} type {_shown(kind)}: expected one of {', '.join(_KEYS)}")
     keys = _KEYS[kind]
     unknown = sorted(set(ob) - set(keys) - {"type"})
     if unknown:

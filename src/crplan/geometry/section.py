@@ -11,6 +11,10 @@ from crplan.errors import ParameterError
 DEFAULT_RADIUS = 140.0
 DEFAULT_MOTOR_RANGE = 700
 DEFAULT_STEPS_PER_MOVE = 70
+#: Shortest section accepted (mm): the stop points of a shorter rod lie closer than the
+#: merge tolerance of the workspaces (1e-9 mm at 700 moves per range starts near 1e-4 mm),
+#: and no tendon-driven section is shorter than a millimetre.
+MIN_RADIUS = 1.0
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,14 @@ class SectionParameters:
             raise ParameterError(
                 f"steps_per_move {self.steps_per_move!r}: expected a whole number of steps > 0"
             )
+        if self.radius < MIN_RADIUS:
+            raise ParameterError(f"radius {self.radius!r} mm: expected at least "
+                                 f"{MIN_RADIUS:g} mm (shorter sections' stop points merge)")
+        if self.motor_range < 2 * self.steps_per_move:
+            raise ParameterError(
+                f"motor_range {self.motor_range} with steps_per_move {self.steps_per_move}: "
+                f"expected a motor range of at least 2 * steps_per_move = "
+                f"{2 * self.steps_per_move} steps (a whole number of moves to each side)")
         if self.motor_range % (2 * self.steps_per_move) != 0:
             raise ParameterError(
                 f"steps_per_move {self.steps_per_move}: motor_range / (2 * steps_per_move) = "

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import sqlite3
+import stat
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -205,6 +206,7 @@ class WearStore:
         p = Path(path)
         if p.is_dir():
             raise WearStoreError(f"wear store {str(p)!r} is a folder, not a file")
+        _refuse_special(p)
         if p.exists() and p.stat().st_size > 0:
             return cls.open(p)
         if p.parent and not p.parent.is_dir():
@@ -232,6 +234,7 @@ class WearStore:
         if not p.exists():
             raise WearStoreError(f"wear store {str(p)!r} does not exist (create it with "
                                  f"'crplan wear init')")
+        _refuse_special(p)
         if not p.is_file():
             raise WearStoreError(f"wear store {str(p)!r} is not a file")
         probe = cls(p, _connect_readonly(p))
@@ -272,6 +275,9 @@ class WearStore:
         except ValueError:
             raise WearStoreError(f"{where} has schema version {raw!r}; expected a whole "
                                  f"number up to {SCHEMA_VERSION}") from None
+        if version < 1:
+            raise WearStoreError(f"{where} has schema version {raw!r}; expected a whole "
+                                 f"number 1..{SCHEMA_VERSION}: not a crplan wear store")
         if version > SCHEMA_VERSION:
             raise WearStoreError(
                 f"{where} has schema version {version}; this crplan reads versions "
@@ -583,13 +589,30 @@ class WearStore:
         return out
 
 
+def _refuse_special(path: Path) -> None:
+    """A device, a FIFO or a socket is never opened as a store: SQLite would write a
+    ``-journal`` beside it, or block on it (``crplan.app.validate.path_kind`` names
+    these for the CLI's other paths; the store, a lower layer, checks for itself)."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    except (OSError, ValueError) as exc:
+        raise WearStoreError(f"wear store {str(path)[:200]!r} cannot be examined: "
+                             f"{getattr(exc, 'strerror', None) or exc}") from None
+    if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+        raise WearStoreError(f"wear store {str(path)!r} is not a regular file (a device, "
+                             f"a FIFO or a socket): expected a file")
+
+
 def _connect_readonly(path: Path) -> sqlite3.Connection:
     """A connection that never writes and leaves nothing behind.
 
     A rollback-journal file is opened ``mode=ro``. A WAL file read ``mode=ro`` keeps its
     ``-wal`` and ``-shm`` side files after closing, so a WAL file that may be written is
     opened ``mode=rw`` with ``query_only`` (SQLite then removes its side files on close
-    and the database file is not touched).
+    and the database file is not touched), and one that may not (0444), with no ``-wal``
+    beside it, ``immutable=1``.
     """
     try:
         with path.open("rb") as f:
@@ -598,6 +621,11 @@ def _connect_readonly(path: Path) -> sqlite3.Connection:
         raise WearStoreError(f"wear store {str(path)!r} cannot be read: {exc}") from None
     wal = len(header) == 100 and header[:16] == b"SQLite format 3\x00" and header[18] == 2
     mode = "rw" if wal and os.access(path, os.W_OK) else "ro"
+    if wal and mode == "ro" and not Path(str(path) + "-wal").exists():
+        # a WAL file we may not write (0444) read mode=ro would leave -wal and -shm in
+        # its (writable) folder; with no -wal beside it every page is in the file itself,
+        # and immutable=1 reads it without either side file
+        mode = "ro&immutable=1"
     uri = "file:" + _uri_path(path) + f"?mode={mode}"
     try:
         conn = sqlite3.connect(uri, uri=True, timeout=BUSY_TIMEOUT_S, isolation_level=None,

@@ -57,9 +57,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from crplan.experiments.study.runner import run_study
+    from crplan.app.validate import check_output_folder
+    from crplan.experiments.study.runner import check_scheduler, run_study
     from crplan.experiments.study.spec import load_spec
 
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+    check_output_folder(args.out, "--out")
     spec = load_spec(args.spec, quick=args.quick)  # every error before anything runs
     result = run_study(spec, args.out, workers=args.workers, scheduler=args.scheduler,
                        progress=not args.no_progress)
@@ -82,9 +86,11 @@ def cmd_status(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from crplan.app.validate import check_output_folder
     from crplan.experiments.study.report import report_lines, study_report, write_report
 
-    report = study_report(args.dir, compare=args.compare)
-    write_report(report, args.out or Path(args.dir) / "report")
+    out = check_output_folder(args.out or Path(args.dir) / "report", "--out")
+    report = study_report(args.dir, compare=args.compare)  # checked before the work
+    write_report(report, out)
     emit(report, args.json, report_lines(report))
     return 0

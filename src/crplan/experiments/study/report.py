@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -73,16 +74,25 @@ def _value(row: dict[str, Any], key: str) -> Any:
     """A row's value of a grid key (``ga.population`` from its planner parameters)."""
     if "." in key:
         planner, param = key.split(".", 1)
-        return (json.loads(row["planner_params"]).get(param)
-                if row["planner"] == planner else None)
-    return row[key]
+        if row.get("planner") != planner:
+            return None
+        try:
+            params = json.loads(row.get("planner_params") or "{}")
+        except (TypeError, ValueError, RecursionError):
+            return None
+        return params.get(param) if isinstance(params, dict) else None
+    return row.get(key)
 
 
 def _metric(row: dict[str, Any], metric: str) -> float | None:
-    if metric == "tasks_to_maintenance" and row[metric] is None:
-        return float(row["tasks"])  # never due: censored at the run's length
-    value = row.get(metric)  # None in a cell written before the metric existed
-    return None if value is None else float(value)
+    """A row's metric as a finite number, else ``None`` (a cell written before the
+    metric existed; a value that is not a finite number is not averaged)."""
+    value = row.get(metric)
+    if metric == "tasks_to_maintenance" and value is None:
+        value = row.get("tasks")  # never due: censored at the run's length
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    return float(value) if math.isfinite(value) else None
 
 
 def study_report(path: str | Path, compare: str | None = None) -> dict[str, Any]:
@@ -95,9 +105,9 @@ def study_report(path: str | Path, compare: str | None = None) -> dict[str, Any]
     ``low``, ``high`` (``None`` where no cell of the group has the metric).
     """
     folder = StudyFolder.open(path)
-    manifest = json.loads((Path(path) / "study.json").read_text())
-    kind = manifest["spec"]["kind"]
-    grid_keys = [k for k in manifest["spec"]["grid"] if k != "seed"]
+    spec = folder.spec or {}
+    kind = folder.kind
+    grid_keys = [k for k in spec.get("grid", {}) if k != "seed"]
     if compare is not None and compare not in grid_keys:
         raise ParameterError(f"--compare {compare!r}: not a key to pair (pairs are made on "
                              f"the seed); expected one of this study's grid keys: "
@@ -113,13 +123,19 @@ def study_report(path: str | Path, compare: str | None = None) -> dict[str, Any]
                            else (grid_keys[0] if grid_keys else None))
     paired = (_paired(rows, grid_keys, compared, PAIRED_METRIC[kind], rng)
               if compared else [])
-    return {"study": manifest["spec"]["name"], "kind": kind, "cells_done": len(rows),
+    return {"study": spec.get("name", ""), "kind": kind, "cells_done": len(rows),
             "group_keys": grid_keys, "compared": compared, "groups": table,
             "paired": paired}
 
 
 def _json_key(value: Any) -> Any:
-    return tuple(value) if isinstance(value, list) else value
+    """A grid value as a hashable key (lists as tuples; anything else unhashable as its
+    JSON text)."""
+    if isinstance(value, list):
+        return tuple(_json_key(v) for v in value)
+    if isinstance(value, (dict, set, bytearray)):
+        return json.dumps(value, sort_keys=True, default=str)
+    return value
 
 
 def _group_summary(keys: dict[str, Any], members: list[dict[str, Any]],
@@ -148,15 +164,15 @@ def _paired(rows: list[dict[str, Any]], grid_keys: list[str], compared: str,
         lambda: defaultdict(dict))
     for row in rows:
         setting = tuple(_json_key(_value(row, k)) for k in others)
-        value = row[metric]
-        if metric == "tasks_to_maintenance" and value is None:
-            value = row["tasks"]  # censored at the run's length
+        value = _metric(row, metric)  # tasks_to_maintenance censored at the run's length
+        if value is None or not isinstance(row.get("seed"), int):
+            continue
         label = _json_key(_value(row, compared))
         params = [f"{k.split('.', 1)[1]}={_value(row, k)}" for k in own
                   if _value(row, k) is not None]
         if params:
             label = " ".join([str(label), *params])
-        by_setting[setting][label][row["seed"]] = float(value)
+        by_setting[setting][label][row["seed"]] = value
     out = []
     for setting, by_value in by_setting.items():
         for a, b in itertools.combinations(by_value, 2):
@@ -219,6 +235,17 @@ def report_lines(report: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _finite(o: Any) -> Any:
+    """``o`` with every float that is not finite as ``None`` (JSON has no NaN)."""
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    return o
+
+
 def _scaled(m: dict[str, Any] | None, factor: float) -> dict[str, Any] | None:
     return None if m is None else {k: v * factor for k, v in m.items()}
 
@@ -228,7 +255,8 @@ def write_report(report: dict[str, Any], out: str | Path) -> list[Path]:
     (``tasks_to_maintenance.png`` or ``plan_seconds_mean.png``) into ``out``."""
     o = Path(out)
     o.mkdir(parents=True, exist_ok=True)
-    (o / "report.json").write_text(json.dumps(report, indent=1, default=str))
+    (o / "report.json").write_text(json.dumps(_finite(report), indent=1, default=str,
+                                              allow_nan=False))
     (o / "report.md").write_text("```\n" + "\n".join(report_lines(report)) + "\n```\n")
     written = [o / "report.json", o / "report.md"]
     if report["groups"]:

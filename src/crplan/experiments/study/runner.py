@@ -150,9 +150,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
     if workers is not None and workers < 1:
         raise ParameterError(f"workers {workers}: expected a whole number >= 1")
     if scheduler is not None:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout=10)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             raise ParameterError(f"scheduler {scheduler!r}: cannot connect ({exc})") from None
         with client:
             yield client
@@ -172,6 +173,36 @@ def dask_client(workers: int | None = None, scheduler: str | None = None
         # each worker runs its cells in a child process (executor.py says why)
         client.register_plugin(ChildProcessCells())
         yield client
+
+
+#: Dask's transports: what a scheduler's address may start with.
+SCHEDULER_SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+
+
+def check_scheduler(address: object) -> str:
+    """A scheduler's address, ``[SCHEME://]HOST[:PORT]`` (schemes:
+    :data:`SCHEDULER_SCHEMES`), else a :class:`ParameterError`; checked before anything
+    runs or is written (an empty address would start a cluster of its own).
+
+    Examples
+    --------
+    >>> check_scheduler("tcp://10.0.0.5:8786")
+    'tcp://10.0.0.5:8786'
+    """
+    import re
+
+    text = address if isinstance(address, str) else ""
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    ok = scheme in SCHEDULER_SCHEMES and re.fullmatch(
+        r"(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(:\d{1,5})?(/[A-Za-z0-9._/-]*)?", rest)
+    port = re.search(r":(\d{1,5})(/|$)", rest) if ok and not rest.startswith("[") else None
+    if not ok or (port and not 0 < int(port.group(1)) < 65536):
+        raise ParameterError(f"scheduler {str(address)[:200]!r}: expected an address "
+                             f"[SCHEME://]HOST[:PORT], e.g. tcp://10.0.0.5:8786 (schemes "
+                             f"{', '.join(SCHEDULER_SCHEMES)})")
+    return text
 
 
 def worker_ready() -> str:
@@ -256,6 +287,8 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
     from crplan.app.validate import check_output_folder
 
     t0 = time.perf_counter()
+    if scheduler is not None:
+        check_scheduler(scheduler)
     folder = StudyFolder.for_spec(check_output_folder(out, "--out"), spec)
     done = folder.done_ids()
     todo = [c for c in folder.cells if c["cell_id"] not in done]

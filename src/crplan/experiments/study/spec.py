@@ -82,6 +82,9 @@ MAX_CELLS = 1_000_000
 MAX_TASKS = 10_000_000
 MAX_QUERIES = 1_000_000
 
+#: The largest study file read (bytes): a spec is a few tables of keys.
+MAX_SPEC_BYTES = 1_000_000
+
 #: Largest whole number a cell's row can hold (Parquet int64).
 MAX_INT64 = 2**63 - 1
 
@@ -129,11 +132,16 @@ def load_spec(path: str | Path, quick: bool = False) -> StudySpec:
 
     A missing file or bad TOML is a :class:`ParameterError` too (one line, exit 2).
     """
-    p = Path(path)
+    from crplan.app.validate import check_input_file
+
+    p = check_input_file(path, "study spec", MAX_SPEC_BYTES)
     try:
-        text = p.read_text()
+        text = p.read_bytes().decode("utf-8")
     except OSError as exc:
         raise ParameterError(f"study spec {str(p)!r}: cannot read it ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"study spec {str(p)!r}: not UTF-8 text (byte {exc.start}); "
+                             f"expected a TOML file") from None
     return parse_spec(text, source=p.name, quick=quick)
 
 
@@ -166,8 +174,13 @@ stop_at_maintenance, profile, steps_per_move or a planner's table (e.g. ga.popul
         if key not in STUDY_KEYS:
             raise ParameterError(f"{source}: [study] {key}: unknown key; expected one of "
                                  f"{', '.join(STUDY_KEYS)}")
+    for key in ("name", "description"):
+        if key in study and not (isinstance(study[key], str) and study[key].strip()
+                                 and len(study[key]) <= 10_000):
+            raise ParameterError(f"{source}: [study] {key} = {_toml(study[key])}: expected "
+                                 f"a non-empty text in quotes")
     kind = study.get("kind")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise ParameterError(f"{source}: [study] kind = {kind!r}: expected one of "
                              f"{', '.join(repr(k) for k in KINDS)}")
     keys = DEFAULTS[kind]

@@ -80,6 +80,8 @@ class StudyFolder:
     path: Path
     cells: list[dict[str, Any]]
     grown: bool = False  # the manifest on disk lists fewer cells than these
+    kind: str = "lifetime"
+    spec: dict[str, Any] | None = None  # the manifest's spec (study.json's "spec")
 
     @property
     def cells_dir(self) -> Path:
@@ -108,10 +110,11 @@ class StudyFolder:
                     f"--out {str(p)!r} holds another study ({len(missing)} of its "
                     f"{len(old)} cells are not in this spec); give a new folder, or a spec "
                     f"with all of its cells (a grown one: more seeds, more values)")
-            return cls(p, cells, grown=len(old) < len(cells))
+            return cls(p, cells, grown=len(old) < len(cells), kind=spec.kind,
+                       spec=spec.to_json())
         if p.exists() and not p.is_dir():
             raise ParameterError(f"--out {str(p)!r}: a file, not a folder")
-        return cls(p, cells)
+        return cls(p, cells, kind=spec.kind, spec=spec.to_json())
 
     def materialise(self, spec: StudySpec) -> None:
         """Write ``study.json`` if absent or grown, make ``cells/``, remove temporary
@@ -127,25 +130,48 @@ class StudyFolder:
 
     @classmethod
     def open(cls, path: str | Path) -> StudyFolder:
+        """The folder of a study run before, its ``study.json`` checked: a damaged or
+        foreign manifest is a :class:`ParameterError` naming what is wrong."""
+        from crplan.app.validate import check_input_file
+
         p = Path(path)
+        where = f"study folder {str(p)!r}"
+        manifest = p / "study.json"
+        if not manifest.exists() and not manifest.is_symlink():
+            raise ParameterError(f"{where}: no study.json; expected the --out folder of "
+                                 f"'crplan study run'")
+        check_input_file(manifest, f"{where}: study.json", MAX_MANIFEST_BYTES)
         try:
-            manifest = json.loads((p / "study.json").read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"study folder {str(p)!r}: no study.json; expected the "
-                                 f"--out folder of 'crplan study run'") from None
-        except json.JSONDecodeError as exc:
-            raise ParameterError(f"study folder {str(p)!r}: study.json is not JSON "
-                                 f"({exc})") from None
-        return cls(p, manifest["cells"])
+            data = json.loads(manifest.read_bytes().decode("utf-8"))
+        except UnicodeDecodeError:
+            raise ParameterError(f"{where}: study.json is not UTF-8 text") from None
+        except (json.JSONDecodeError, RecursionError) as exc:
+            raise ParameterError(f"{where}: study.json is not JSON "
+                                 f"({getattr(exc, 'msg', type(exc).__name__)})") from None
+        spec, cells = _checked_manifest(data, where)
+        return cls(p, cells, kind=spec["kind"], spec=spec)
 
     def cell_file(self, cell_id: str) -> Path:
         return self.cells_dir / f"{cell_id}.parquet"
 
     def done_ids(self) -> set[str]:
-        """Ids of the cells whose file exists (names, not contents: cheap at any size)."""
-        if not self.cells_dir.exists():
-            return set()
-        return {f.stem for f in self.cells_dir.glob("*.parquet")}
+        """Ids of the declared cells whose file holds that cell's row (its ``cell_id``
+        and ``kind`` columns read, not the rest: cheap at any size). A file that is not
+        one (junk, another program's Parquet, a folder named ``x.parquet``) is not done,
+        and is replaced when the cell runs."""
+        declared = {c["cell_id"] for c in self.cells}
+        done = set()
+        for f in self._files():
+            if f.stem in declared:
+                rows = _cell_rows(f, self.kind, ["cell_id", "kind"])
+                if rows is not None and [r["cell_id"] for r in rows] == [f.stem]:
+                    done.add(f.stem)
+        return done
+
+    def _files(self) -> list[Path]:
+        if not self.cells_dir.is_dir():
+            return []
+        return sorted(self.cells_dir.glob("*.parquet"))
 
     def write(self, row: dict[str, Any]) -> Path:
         """Write one cell's row as its file, atomically."""
@@ -161,29 +187,73 @@ class StudyFolder:
         return final
 
     def rows(self) -> list[dict[str, Any]]:
-        """Every row of every cell file, in the study's cell order (then file order)."""
-        import pyarrow.parquet as pq
-
+        """Every row of a declared cell in the cell files, in the study's cell order (then
+        file order); files that are not cell files of this study, and rows of cells it
+        does not declare, are left out (never mixed into a report)."""
         order = {c["cell_id"]: i for i, c in enumerate(self.cells)}
-        files = sorted(self.cells_dir.glob("*.parquet"))
-        rows = [r for f in files for r in pq.read_table(f).to_pylist()]
+        rows = [r for f in self._files() for r in _cell_rows(f, self.kind) or []
+                if r["cell_id"] in order]
         for r in rows:  # a cell written before its kind gained a key ran at the default
             for key, default in ADDED_KEYS.get(r.get("kind", ""), {}).items():
                 r.setdefault(key, default)
-        return sorted(rows, key=lambda r: order.get(r["cell_id"], len(order)))
+        return sorted(rows, key=lambda r: order[r["cell_id"]])
 
     def status(self) -> dict[str, int]:
         """``cells_total`` (declared), ``cells_done`` (declared cells with a row) and
-        ``duplicates`` (rows beyond the first of a cell), read from the files' rows."""
-        import pyarrow.parquet as pq
-
-        ids: list[str] = []
-        for f in self.cells_dir.glob("*.parquet") if self.cells_dir.exists() else []:
-            ids.extend(pq.read_table(f, columns=["cell_id"]).column("cell_id").to_pylist())
+        ``duplicates`` (rows beyond the first of a declared cell), read from the files'
+        rows (files that are not cell files of this study are not counted)."""
         declared = {c["cell_id"] for c in self.cells}
+        ids = [r["cell_id"] for f in self._files()
+               for r in _cell_rows(f, self.kind, ["cell_id", "kind"]) or []
+               if r["cell_id"] in declared]
         return {"cells_total": len(self.cells),
-                "cells_done": len(declared & set(ids)),
+                "cells_done": len(set(ids)),
                 "duplicates": len(ids) - len(set(ids))}
+
+
+#: The largest ``study.json`` read (a million cells' ids and parameters).
+MAX_MANIFEST_BYTES = 2**31
+
+
+def _checked_manifest(data: Any, where: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """``study.json``'s spec and cells, each checked for the shape
+    :meth:`StudyFolder.materialise` writes, else a :class:`ParameterError`."""
+    from crplan.experiments.study.spec import KINDS
+
+    expected = ('expected {"spec": {"kind", "name", "grid", "fixed"}, "cells": [{"cell_id", '
+                '"params"}, ...]} as \'crplan study run\' writes it')
+    if not isinstance(data, dict) or not isinstance(data.get("spec"), dict):
+        raise ParameterError(f"{where}: study.json holds no study spec; {expected}")
+    spec, cells = data["spec"], data.get("cells")
+    if spec.get("kind") not in KINDS:
+        raise ParameterError(f"{where}: study.json's kind {spec.get('kind')!r}: expected one "
+                             f"of {', '.join(KINDS)}")
+    if not isinstance(spec.get("name"), str) or not isinstance(spec.get("grid"), dict):
+        raise ParameterError(f"{where}: study.json's spec lacks its name or grid; {expected}")
+    if not isinstance(cells, list) or not all(
+            isinstance(c, dict) and isinstance(c.get("cell_id"), str)
+            and isinstance(c.get("params"), dict) for c in cells):
+        raise ParameterError(f"{where}: study.json's cells are damaged; {expected}")
+    return spec, cells
+
+
+def _cell_rows(path: Path, kind: str, columns: list[str] | None = None
+               ) -> list[dict[str, Any]] | None:
+    """The rows of a cell file of a study of ``kind`` (``columns`` only, when given), or
+    ``None`` when ``path`` is not one: not a regular file, not Parquet, without a text
+    ``cell_id`` on every row, or of another kind."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    if not path.is_file():
+        return None
+    try:
+        rows = pq.read_table(path, columns=columns).to_pylist()
+    except (pa.ArrowException, OSError, ValueError, TypeError, KeyError):
+        return None
+    if not all(isinstance(r.get("cell_id"), str) and r.get("kind") == kind for r in rows):
+        return None
+    return rows
 
 
 def write_atomic(path: Path, data: bytes) -> None:

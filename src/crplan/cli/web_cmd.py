@@ -90,13 +90,28 @@ def _view_scene(args: argparse.Namespace, genv: Any, pose: Any) -> int:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from crplan.app.session import Fleet
-    from crplan.web.server import serve
+    from crplan.app.validate import check_regular_or_absent
+    from crplan.wear.store import WearStore
+    from crplan.web.server import listen, serve
 
     if not 0 < args.port < 65536:
         raise ParameterError(f"port {args.port}: expected 1..65535")
-    Fleet.create(args.db).close()  # a foreign or newer file is refused here, unchanged
+    if not args.host.strip():
+        raise ParameterError(f"--host {args.host!r}: expected an address to listen on, e.g. "
+                             f"127.0.0.1 (loopback) or 0.0.0.0 (every interface, on purpose)")
+    check_regular_or_absent(args.db, "--db")
+    if Path(args.db).exists():  # a foreign or newer file is refused here, unchanged
+        WearStore.open(args.db, readonly=True).close()
+    sock = listen(args.host, args.port)  # a port in use: refused before the store is made
+    try:
+        Fleet.create(args.db).close()
+    except BaseException:
+        sock.close()
+        raise
     print(f"crplan serving on http://{args.host}:{args.port}/ (wear store {args.db})",
           file=sys.stderr)
-    serve(args.db, args.host, args.port, args.board)
+    serve(args.db, args.host, args.port, args.board, sock=sock)
     return 0

@@ -27,7 +27,16 @@ from typing import Annotated, Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse, Response
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictInt,
+    StrictStr,
+    field_validator,
+    model_validator,
+)
 from starlette.exceptions import HTTPException
 
 from crplan.app.session import EnvironmentSpec, Fleet, PlanQuery
@@ -44,9 +53,10 @@ APP_PLANNERS = ("ga", "astar", "optimal")
 #: Plans kept for ``/api/execute`` by id (the oldest are forgotten first).
 MAX_ISSUED_PLANS = 256
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT, allow_inf_nan=False)]
-Index = Annotated[int, Field(ge=0, le=2**31)]
+# strict: JSON true is not 1, and 3.0 is not the index 3 (a whole number is still a float)
+Finite = Annotated[float, Field(allow_inf_nan=False, strict=True)]
+Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT, allow_inf_nan=False, strict=True)]
+Index = Annotated[int, Field(ge=0, le=2**31, strict=True)]
 #: Robot names in requests: the fleet's rule (new robots) or any printable name of at
 #: most 128 characters (robots made by other programs); unknown names are a 400.
 RobotName = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[^\x00-\x1f\x7f]+$")]
@@ -57,7 +67,7 @@ class Judgements(BaseModel):
     judgements: dict[str, Finite] = Field(
         description='pairs "A:B" -> V (A is V times as important as B); missing pairs = 1',
         max_length=MAX_JUDGEMENTS)
-    allow_inconsistent: bool = False
+    allow_inconsistent: StrictBool = False
 
 
 class PlanRequest(BaseModel):
@@ -67,7 +77,7 @@ class PlanRequest(BaseModel):
     judgements: dict[str, Finite] | None = Field(None, max_length=MAX_JUDGEMENTS)
     weights: list[Weight] | None = Field(None, max_length=64)
     planners: list[str] = Field(list(APP_PLANNERS), max_length=len(APP_PLANNERS))
-    seed: int = Field(1, ge=0, le=MAX_SEED)
+    seed: int = Field(1, ge=0, le=MAX_SEED, strict=True)
 
 
 class ExecuteRequest(BaseModel):
@@ -104,8 +114,8 @@ class ExecuteRequest(BaseModel):
 class NewRobot(BaseModel):
     model_config = ConfigDict(extra="forbid")
     name: str = Field(min_length=1, max_length=64, description=ROBOT_NAME_RULE)
-    env: int | str
-    sections: int = Field(ge=1, le=4)
+    env: StrictInt | StrictStr
+    sections: int = Field(ge=1, le=4, strict=True)
 
     @field_validator("name")
     @classmethod
@@ -479,8 +489,45 @@ def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
              "plans": out}, results)
 
 
+def listen(host: str, port: int) -> Any:
+    """A socket bound to ``host:port`` and listening, or a :class:`CrplanError` naming
+    why not (an empty or unknown host, a port in use or not allowed): checked before
+    the store is made, and handed to the server, so it binds only where asked.
+
+    Examples
+    --------
+    >>> sock = listen("127.0.0.1", 0); sock.close()
+    """
+    import socket
+
+    if not isinstance(host, str) or not host.strip() or host != host.strip():
+        raise CrplanError(f"host {host!r}: expected an address to listen on, e.g. 127.0.0.1 "
+                          f"(loopback) or 0.0.0.0 (every interface, on purpose)")
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port < 65536:
+        raise CrplanError(f"port {port!r}: expected 1..65535")
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(
+            host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
+    except (OSError, UnicodeError, ValueError) as exc:
+        raise CrplanError(f"host {host!r}: cannot be resolved "
+                          f"({getattr(exc, 'strerror', None) or exc})") from None
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+        sock.listen(128)
+    except OSError as exc:
+        sock.close()
+        raise CrplanError(f"cannot listen on {host}:{port}: "
+                          f"{exc.strerror or exc}") from None
+    return sock
+
+
 def serve(db: str | Path, host: str = "127.0.0.1", port: int = 8765,
-          board: str | None = None) -> None:
+          board: str | None = None, sock: Any = None) -> None:
+    """Serve the app on ``sock`` (from :func:`listen`; made here when not given)."""
     import uvicorn
 
-    uvicorn.run(create_app(db, board), host=host, port=port, log_level="warning")
+    sock = sock if sock is not None else listen(host, port)
+    config = uvicorn.Config(create_app(db, board), log_level="warning")
+    uvicorn.Server(config).run(sockets=[sock])

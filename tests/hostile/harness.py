@@ -120,11 +120,19 @@ def _cwd(path: Path) -> Iterator[None]:
 
 
 def snapshot(root: Path) -> dict[str, str]:
-    """Every file under ``root`` (relative name) with its SHA-256; folders as ``dir``."""
+    """Every file under ``root`` (relative name) with its SHA-256; folders as ``dir``,
+    FIFOs and links by their kind (issue 29: a FIFO must not block the snapshot)."""
     out = {}
     for p in sorted(root.rglob("*")):
         rel = str(p.relative_to(root))
-        out[rel] = "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
+        if p.is_symlink():
+            out[rel] = "link " + os.readlink(p)
+        elif p.is_dir():
+            out[rel] = "dir"
+        elif p.is_file():
+            out[rel] = hashlib.sha256(p.read_bytes()).hexdigest()
+        else:  # a FIFO or a socket a case placed: its kind, never its (blocking) bytes
+            out[rel] = f"special {oct(p.stat().st_mode)}"
     return out
 
 

@@ -4,6 +4,7 @@ exit code the shell sees, one line on stderr, no traceback (issue 14)."""
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -25,7 +26,9 @@ CASES = [
                                                   for i, (a, _) in enumerate(CASES)])
 def test_exit_code_and_one_line(argv, code):
     with Workspace() as ws:
-        env = {**os.environ, "CRPLAN_DEBUG": ""}
+        # this checkout's package, not whatever "src" means in the case's folder
+        src = str(Path(__import__("crplan").__file__).resolve().parents[1])
+        env = {**os.environ, "CRPLAN_DEBUG": "", "PYTHONPATH": src}
         r = subprocess.run([sys.executable, "-m", "crplan.cli.main", *argv], cwd=ws.root,
                            capture_output=True, text=True, timeout=60, env=env)
         COUNTS["cli"] += 1

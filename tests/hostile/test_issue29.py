@@ -322,6 +322,17 @@ def test_an_undeclared_row_is_left_out_and_no_nan_is_written(study_dir):
     assert all(g["tasks_to_maintenance"]["mean"] <= 2 for g in report["groups"])
 
 
+def test_a_folder_named_after_a_cell_is_refused_before_any_work(study_dir):
+    def make(root):
+        _study(study_dir)(root)
+        (root / "s.toml").write_text(SPEC)
+        first = next((root / "st/cells").glob("*.parquet"))
+        first.unlink()
+        first.mkdir()
+    run_case(["study", "run", "s.toml", "--out", "st", "--workers", "1"], 2, "is a folder",
+             make)
+
+
 def test_report_out_is_checked_before_the_work(study_dir):
     run_case(["study", "report", "st", "--out", "notes.txt"], 2, "is a file",
              _study(study_dir))

@@ -290,6 +290,7 @@ def run_study(spec: StudySpec, out: str | Path, workers: int | None = None,
     if scheduler is not None:
         check_scheduler(scheduler)
     folder = StudyFolder.for_spec(check_output_folder(out, "--out"), spec)
+    folder.check_cell_paths()
     done = folder.done_ids()
     todo = [c for c in folder.cells if c["cell_id"] not in done]
     failures: dict[str, str] = {}

@@ -168,6 +168,17 @@ class StudyFolder:
                     done.add(f.stem)
         return done
 
+    def check_cell_paths(self) -> None:
+        """Refuse, before any cell runs, a declared cell whose file's name is taken by a
+        folder, a device or a FIFO (a cell's result could not be written there)."""
+        from crplan.app.validate import path_kind
+
+        for c in self.cells:
+            kind = path_kind(self.cell_file(c["cell_id"]))
+            if kind not in (None, "file"):
+                raise ParameterError(f"{str(self.cell_file(c['cell_id']))!r} is a {kind}: "
+                                     f"expected a cell's file or nothing; remove it")
+
     def _files(self) -> list[Path]:
         if not self.cells_dir.is_dir():
             return []

@@ -317,6 +317,28 @@ class Session:
         self.close()
 
 
+def plan_motor_steps(environment: GlobalEnvironment, result: PlanResult
+                     ) -> list[list[list[int]]]:
+    """Each step's ``[s1, s2]`` (motor positions, steps) per section of a plan made section
+    by section: step k has every section at its path's k-th point (its last once it has
+    arrived). What ``crplan plan --json`` and :func:`crplan.api.plan` report as
+    ``motor_steps``.
+
+    Examples
+    --------
+    >>> with Session.open(environment=EnvironmentSpec(2, sections=2)) as s:
+    ...     r = s.plan(PlanQuery("optimal", start=(30, 30), goal=(31, 30)))
+    ...     plan_motor_steps(s.environment, r)
+    [[[0, 0], [0, 0]], [[70, 0], [0, 0]]]
+    """
+    from crplan.geometry.motor_positions import path_motor_steps
+
+    per = [path_motor_steps(env, sec.path)
+           for env, sec in zip(environment.sections, result.sections)]
+    steps = max(len(p) for p in per)
+    return [[p[min(k, len(p) - 1)] for p in per] for k in range(steps)]
+
+
 def _whole(label: str, values: Sequence[object] | None) -> list[int]:
     """Index coordinates as ints: whole numbers only (no floats, booleans or text)."""
     import numbers

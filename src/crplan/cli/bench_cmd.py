@@ -6,7 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
-from crplan.experiments.bench import SUITES
+#: The benchmark suites (``crplan.experiments.bench.SUITES``; kept here so that building
+#: the parser imports no experiment: a test keeps the two equal).
+SUITES: tuple[str, ...] = ("paper", "hardware", "resolution", "startup", "whole-body")
 
 
 def register(sub: argparse._SubParsersAction) -> None:

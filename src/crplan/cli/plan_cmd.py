@@ -103,7 +103,7 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
     """``--execute --port``: everything checked, then the board connected and the robot's
     intents reconciled with its encoders, the plan made from the reconciled pose and wear,
     driven, and recorded as the encoders measured it (exit 1 if the move was aborted)."""
-    from crplan.app.session import Session
+    from crplan.app.session import Session, plan_motor_steps
     from crplan.cli.robot_cmd import _connect
     from crplan.wear.store import WearStore
 
@@ -123,7 +123,7 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
         finally:
             driver.close()
     data = {**result.as_dict(), "environment": genv.sections[0].kind,
-            "motor_steps": _motor_steps(genv, [s.path for s in result.sections]),
+            "motor_steps": plan_motor_steps(genv, result),
             "execution": outcome.as_dict()}
     if plot is not None:
         from crplan.plots.environment import plot_paths
@@ -139,7 +139,7 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
 
 def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
     """``--start-steps`` as index coordinates (``None`` without it)."""
-    from crplan.geometry.body import stops_of_steps
+    from crplan.geometry.motor_positions import stops_of_steps
 
     if args.start_steps is None:
         return args.start
@@ -154,16 +154,6 @@ def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
                              f"steps within +-{half}")
     return [int(i) for i in stops_of_steps(env, [steps[k:k + 2]
                                                  for k in range(0, len(steps), 2)])]
-
-
-def _motor_steps(genv: Any, paths: list[list[int]]) -> list[list[list[int]]]:
-    """Each step's ``[s1, s2]`` per section for paths planned section by section: step k
-    has every section at its path's k-th point (its last once it has arrived)."""
-    from crplan.geometry.body import path_motor_steps
-
-    per = [path_motor_steps(env, p) for env, p in zip(genv.sections, paths)]
-    steps = max(len(p) for p in per)
-    return [[p[min(k, len(p) - 1)] for p in per] for k in range(steps)]
 
 
 def cmd_plan_scene(args: argparse.Namespace) -> int:
@@ -211,7 +201,7 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from crplan.app.session import PlanQuery, Session
+    from crplan.app.session import PlanQuery, Session, plan_motor_steps
 
     if args.scene is not None:
         return cmd_plan_scene(args)
@@ -242,7 +232,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     genv = session.environment
     data = result.as_dict()
     data["environment"] = genv.sections[0].kind
-    data["motor_steps"] = _motor_steps(genv, [s.path for s in result.sections])
+    data["motor_steps"] = plan_motor_steps(genv, result)
     if report is not None:
         data["reach"] = report["reach"]
         data["goal_outside_workspace"] = report["outside_workspace"]

@@ -57,8 +57,9 @@ from numba import njit
 
 from crplan.errors import ParameterError
 from crplan.geometry.constant_curvature import ConstantCurvatureEnvironment
+from crplan.geometry.motor_positions import path_motor_steps, stop_steps, stops_of_steps
 from crplan.geometry.scene import Scene, point_distance, point_distance_inlined
-from crplan.geometry.workspace import NO_POSITION, Environment
+from crplan.geometry.workspace import Environment
 
 #: Largest distance (mm) between consecutive backbone samples.
 SAMPLE_SPACING_MM = 2.0
@@ -95,7 +96,7 @@ class Body:
         self.length = float(self.env.section.radius)
         self.n_samples = int(math.ceil(self.length / self.spacing - 1e-9))
         n = self.env.n_points
-        self.stop_steps = _stop_steps(self.env)
+        self.stop_steps = stop_steps(self.env)
         self.samples = np.empty((n, self.n_samples, 3))
         self.tips = np.empty((n, 3))
         self.rotations = np.empty((n, 3, 3))
@@ -227,61 +228,6 @@ class Body:
                                  f"{self.n_sections} indices, one per section")
         return np.array([self.env.check_index(v, f"section {k + 1} index")
                          for k, v in enumerate(indices)], dtype=np.int64)
-
-
-def stops_of_steps(env: Environment, steps: Any) -> np.ndarray:
-    """The stops of ``env`` at motor positions ``steps`` (S, 2), one per section, which
-    must be on the workspace's grid; a :class:`ParameterError` names the first that is
-    not. Where a workspace reaches different points at the same motor positions by
-    different motor orders (Environment 1's two families), the first table's point is
-    taken: give such configurations as indices."""
-    s = np.asarray(steps, dtype=float).reshape(-1, 2)
-    out = np.empty(len(s), dtype=np.int64)
-    tables = env.motor_position_tables()
-    for k in range(len(s)):
-        hit = -1
-        for table in tables:
-            found = np.flatnonzero((table == s[k]).all(axis=1))
-            if found.size:
-                hit = int(found[0])
-                break
-        if hit < 0:
-            m = env.section.steps_per_move
-            raise ParameterError(
-                f"section {k + 1} motor steps {[float(v) for v in s[k]]}: not a stop of "
-                f"Environment {env.kind} at steps_per_move {m} (accepted: multiples of {m} "
-                f"within +-{env.section.motor_range // 2} that the workspace reaches)")
-        out[k] = hit
-    return out
-
-
-def path_motor_steps(env: Environment, path: Any) -> list[list[int]]:
-    """Motor positions (steps) ``[s1, s2]`` at each point of a section's ``path``: where
-    a point has several (Environment 1's two families), the one nearest (fewest steps)
-    to the previous point's, so that each move turns one motor."""
-    tables = env.motor_position_tables()
-    out: list[list[int]] = []
-    prev: np.ndarray | None = None
-    for i in path:
-        cands = [t[int(i)] for t in tables if (t[int(i)] != NO_POSITION).all()]
-        if not cands:
-            out.append([])
-            continue
-        pick = cands[0] if prev is None else min(
-            cands, key=lambda c: int(np.abs(c.astype(np.int64) - prev).sum()))
-        prev = pick.astype(np.int64)
-        out.append([int(v) for v in pick])
-    return out
-
-
-def _stop_steps(env: Environment) -> np.ndarray:
-    """Every stop's motor positions (steps) from the first table that has it (NaN where
-    none does)."""
-    out = np.full((env.n_points, 2), np.nan)
-    for table in reversed(env.motor_position_tables()):
-        present = (table != NO_POSITION).all(axis=1)
-        out[present] = table[present]
-    return out
 
 
 # ------------------------------------------------------------------ compiled parts

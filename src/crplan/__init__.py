@@ -13,6 +13,8 @@ ones, never from a higher one (``tests/test_architecture.py`` checks every impor
 - :mod:`crplan.robot`       -- a robot that plans, executes and records
 - :mod:`crplan.app`         -- the application layer: requests normalised once, for the
   CLI and the web server alike
+- :mod:`crplan.api`         -- the Python API: plan, evaluate, execute, read wear in a few
+  lines
 - :mod:`crplan.plots`       -- figures
 - :mod:`crplan.experiments` -- the paper's experiments and lifetime simulation
 - :mod:`crplan.web`         -- the browser viewer and the HTTP server
@@ -52,6 +54,7 @@ LAYERS: tuple[str, ...] = (
     "hardware",
     "robot",
     "app",
+    "api",
     "plots",
     "experiments",
     "web",

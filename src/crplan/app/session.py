@@ -129,6 +129,7 @@ class Session:
     def __init__(self, environment: GlobalEnvironment, robot: Robot | None = None) -> None:
         self.environment = environment
         self.robot = robot
+        self._warm: set[tuple[str, str]] = set()
 
     @classmethod
     def of_robot(cls, db: str | Path, name: str, readonly: bool = False) -> Session:
@@ -207,6 +208,35 @@ class Session:
                                  f"{self.robot.name!r}'s pose {list(self.robot.pose)}; plan "
                                  f"from the pose (give no start)")
         return self.robot.plan(planner, query.goal, weights, **options)
+
+    def warm_up(self, query: PlanQuery) -> float:
+        """Pay the start-up of ``query``'s planner here, apart from its plan: a plan of the
+        same planner, parameters, weights and criteria from the start to a neighbour of
+        it (each section one move), which builds the environment's search layout and
+        loads (or compiles) the planner's compiled kernels. Returns its seconds, measured;
+        ``0.0`` when this session already warmed that planner up. Nothing is recorded.
+
+        The first plan of a process otherwise reports the start-up as its own time
+        (1-2 s where kernels load, against 0.5 ms for the plan itself at the paper's
+        scale).
+        """
+        import json
+        import time
+
+        key = (query.planner, json.dumps(dict(query.params), sort_keys=True, default=str))
+        if key in self._warm:
+            return 0.0
+        start = self.start if query.start is None else tuple(query.start)
+        near = [int(env.neighbours(int(i))[0]) if len(env.neighbours(int(i))) else int(i)
+                for env, i in zip(self.environment.sections, start)]
+        warm = PlanQuery(planner=query.planner, params=query.params, goal=near,
+                         start=query.start, weights=query.weights, seed=query.seed,
+                         criteria=query.criteria)
+        t = time.perf_counter()
+        self.plan(warm)
+        seconds = time.perf_counter() - t
+        self._warm.add(key)
+        return seconds
 
     def goal_report(self, result: PlanResult) -> dict[str, Any] | None:
         """For a plan to a spatial goal: the tip error (mm), the robot's reach from its

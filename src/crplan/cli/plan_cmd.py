@@ -103,23 +103,21 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
     """``--execute --port``: everything checked, then the board connected and the robot's
     intents reconciled with its encoders, the plan made from the reconciled pose and wear,
     driven, and recorded as the encoders measured it (exit 1 if the move was aborted)."""
+    from crplan.app.board import connect, recorded_plan
     from crplan.app.session import Session, plan_motor_steps
-    from crplan.cli.robot_cmd import _connect
     from crplan.wear.store import WearStore
 
     with Session.open(args.db, args.robot, None, readonly=True) as session:
         session.check(query)  # before the board is touched
     with WearStore.open(args.db) as store:
-        driver, executor = _connect(args.port, store, args.robot)
+        driver, executor = connect(args.port, store, args.robot)
         try:
             executor.reconcile()
             with Session.open(args.db, args.robot, None, readonly=True) as session:
                 result = session.plan(query)
                 genv = session.environment
-            outcome = executor.execute(
-                [s.path for s in result.sections],
-                {"planner": result.planner, "params": result.params, "weights": result.weights,
-                 "criteria": result.criteria_totals(), "fitness": result.fitness})
+            outcome = executor.execute([s.path for s in result.sections],
+                                       recorded_plan(result))
         finally:
             driver.close()
     data = {**result.as_dict(), "environment": genv.sections[0].kind,

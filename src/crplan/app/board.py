@@ -1,0 +1,39 @@
+"""A robot's board, for the callers that drive one: the port connected and an executor of
+the robot on it (its sections' motor-state graphs), and a plan as the executor records it.
+
+Used by ``crplan plan --execute --port`` and :func:`crplan.api.execute`; ``crplan robot``
+does the same in its own module (``cli/robot_cmd.py``, ``_connect``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from crplan.hardware.driver import BoardDriver
+    from crplan.hardware.execution import Executor
+    from crplan.planners.base import PlanResult
+    from crplan.wear.store import WearStore
+
+
+def connect(url: str, store: WearStore, robot: str, start: Sequence[int] | None = None
+            ) -> tuple[BoardDriver, Executor]:
+    """The board on ``url`` connected, and an executor of ``robot`` on it; the robot's
+    sections are checked against the board's motors before the board is touched."""
+    from crplan.hardware.driver import BoardDriver
+    from crplan.hardware.execution import Executor
+    from crplan.hardware.ports import open_port
+    from crplan.robot import Robot
+
+    envs = Robot(store, robot).environment.sections
+    Executor.check_sections(robot, len(envs))
+    driver = BoardDriver(open_port(url, start)).connect()
+    return driver, Executor(driver, store, robot, envs)
+
+
+def recorded_plan(result: PlanResult) -> dict[str, Any]:
+    """What :meth:`~crplan.hardware.execution.Executor.execute` records of a plan besides
+    its paths: planner, parameters, weights, criteria totals and F."""
+    return {"planner": result.planner, "params": result.params, "weights": result.weights,
+            "criteria": result.criteria_totals(), "fitness": result.fitness}

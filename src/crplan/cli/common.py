@@ -220,3 +220,61 @@ def _jsonable(o: Any) -> Any:
     if isinstance(o, (np.floating,)):
         return float(o) if np.isfinite(o) else None
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+# ------------------------------------------------------------------ text a person reads
+#: The unit of each built-in criterion's value in text output (a criterion not listed
+#: is printed without one): path length, motor steps turned (weighted by the motors'
+#: wear), segment traversals (weighted by the segments' wear), the tip's distance to
+#: its goal.
+CRITERION_UNITS = {"distance": "mm", "motor": "steps", "mechanical": "traversals",
+                   "accuracy": "mm"}
+#: Paths longer than this are summarised in text (``--json`` has them whole).
+PATH_TEXT_POINTS = 20
+
+
+def criteria_text(criteria: dict[str, float]) -> str:
+    """``distance 374.46 mm, motor 770 steps, ...``: each criterion with its unit.
+
+    Examples
+    --------
+    >>> criteria_text({"distance": 374.456, "motor": 770.0, "wear_spreading": 0.5})
+    'distance 374.46 mm, motor 770.00 steps, wear_spreading 0.50'
+    """
+    return ", ".join(f"{n} {v:.2f}" + (f" {CRITERION_UNITS[n]}" if n in CRITERION_UNITS
+                                        else "") for n, v in criteria.items())
+
+
+def path_text(path: Sequence[int], limit: int = PATH_TEXT_POINTS) -> str:
+    """A path's indices, or, beyond ``limit`` points, its first and last five and the
+    count (the whole path is in ``--json``).
+
+    Examples
+    --------
+    >>> path_text([50, 72, 79])
+    '50 72 79 (3 points)'
+    >>> path_text(list(range(30)))
+    '0 1 2 3 4 ... 25 26 27 28 29 (30 points; all of them with --json)'
+    """
+    if len(path) <= limit:
+        return f"{' '.join(map(str, path))} ({len(path)} points)"
+    return (f"{' '.join(map(str, path[:5]))} ... {' '.join(map(str, path[-5:]))} "
+            f"({len(path)} points; all of them with --json)")
+
+
+def milliseconds(seconds: float) -> str:
+    """A duration for text: ``0.52 ms``, ``1182 ms``, ``12.3 s``.
+
+    Examples
+    --------
+    >>> milliseconds(0.000524), milliseconds(1.18256), milliseconds(12.34)
+    ('0.52 ms', '1183 ms', '12.3 s')
+    """
+    if seconds >= 10:
+        return f"{seconds:.1f} s"
+    return f"{seconds * 1000:.0f} ms" if seconds >= 0.1 else f"{seconds * 1000:.2f} ms"
+
+
+def yes_no(flag: object) -> str:
+    """``yes`` / ``no`` for a flag in text (not Python's ``True`` / ``None``)."""
+    return "yes" if flag else "no"

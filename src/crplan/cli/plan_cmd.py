@@ -20,11 +20,15 @@ from crplan.cli.common import (
     add_weight_args,
     bounded_int,
     criteria_names,
+    criteria_text,
     emit,
     environment_spec,
     int_list,
+    milliseconds,
+    path_text,
     point3,
     weights_from,
+    yes_no,
 )
 from crplan.decision.criteria import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
@@ -114,13 +118,15 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
         try:
             executor.reconcile()
             with Session.open(args.db, args.robot, None, readonly=True) as session:
+                startup = session.warm_up(query)
                 result = session.plan(query)
                 genv = session.environment
             outcome = executor.execute([s.path for s in result.sections],
                                        recorded_plan(result))
         finally:
             driver.close()
-    data = {**result.as_dict(), "environment": genv.sections[0].kind,
+    data = {**result.as_dict(), "startup_seconds": startup,
+            "environment": genv.sections[0].kind,
             "motor_steps": plan_motor_steps(genv, result),
             "execution": outcome.as_dict()}
     if plot is not None:
@@ -129,10 +135,48 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
                    goals=[sec.goal for sec in result.sections])
-    lines = [f"{result.planner}: F = {result.fitness:.3f}, reached {result.reached}; driven: "
-             + ", ".join(f"{k} {v}" for k, v in outcome.as_dict().items())]
+    lines = plan_lines(result, startup, None) + ["  driven: " + ", ".join(
+        f"{k.replace('_', ' ')} {text_value(v)}" for k, v in outcome.as_dict().items())]
     emit(data, args.json, lines)
     return 1 if outcome.aborted else 0
+
+
+def plan_lines(result: Any, startup: float, report: dict[str, Any] | None) -> list[str]:
+    """A plan in text: F (the weighted sum of the criteria, no unit), the plan's own
+    time and, apart, the start-up this process paid first; each section's path (long
+    ones summarised), criteria with their units and F; for a goal point, the tip's
+    error, which the sections' accuracy (to their own goals) does not show."""
+    timing = milliseconds(result.seconds)
+    if startup > 0:
+        timing += f"; start-up {milliseconds(startup)}"
+    lines = [f"{result.planner}: F = {result.fitness:.3f} ({timing}), reached the goal: "
+             f"{yes_no(result.reached)}"]
+    for k, s in enumerate(result.sections):
+        crit = criteria_text(s.criteria)
+        if report is not None and "accuracy" in s.criteria:
+            crit = crit.replace(f"accuracy {s.criteria['accuracy']:.2f} mm",
+                                f"accuracy {s.criteria['accuracy']:.2f} mm to its goal "
+                                f"{s.goal}")
+        lines.append(f"  section {k + 1}: {path_text(s.path)}  [{crit}; F {s.fitness:.3f}]")
+    if report is not None:
+        lines.append(f"  tip error {report['tip_error']:.3f} mm: the tip at the sections' "
+                     f"goals from the goal point "
+                     f"({', '.join(f'{v:g}' for v in result.goal_point or [])}) mm")
+    return lines
+
+
+def text_value(value: Any) -> str:
+    """A value in text: ``yes``/``no`` for flags, ``none`` for a missing one, lists as
+    their items, dicts as ``key value`` pairs (no Python reprs)."""
+    if isinstance(value, bool):
+        return yes_no(value)
+    if value is None:
+        return "none"
+    if isinstance(value, dict):
+        return "; ".join(f"{k} {text_value(v)}" for k, v in value.items()) or "none"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(text_value(v) for v in value) + "]"
+    return str(value)
 
 
 def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
@@ -224,11 +268,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
     # command records nothing (and a retried one records once)
     with Session.open(args.db, args.robot, spec, readonly=not args.execute) as session:
         session.check(query)
+        startup = session.warm_up(query)
         result = session.plan(query)
         executed = session.execute(result) if args.execute else None
         report = session.goal_report(result)
     genv = session.environment
     data = result.as_dict()
+    data["startup_seconds"] = startup
     data["environment"] = genv.sections[0].kind
     data["motor_steps"] = plan_motor_steps(genv, result)
     if report is not None:
@@ -242,19 +288,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
                    goals=[sec.goal for sec in result.sections])
-    lines = [f"{result.planner}: F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms), "
-             f"reached {result.reached}"]
-    for k, s in enumerate(result.sections):
-        crit = ", ".join(f"{n} {v:.2f}" for n, v in s.criteria.items())
-        path = " ".join(map(str, s.path))
-        lines.append(f"  section {k + 1}: {path}  [{crit}; F {s.fitness:.3f}]")
-    if report is not None:
-        lines.append(f"  tip error {report['tip_error']:.3f} mm from the goal point "
-                     f"({', '.join(f'{v:g}' for v in result.goal_point or [])})")
-        if report["outside_workspace"]:
-            print(f"crplan: warning: goal point lies outside the workspace (farther than the "
-                  f"robot's reach, {report['reach']:g} mm, from its base); the nearest tip "
-                  f"is {report['tip_error']:.1f} mm away", file=sys.stderr)
+    lines = plan_lines(result, startup, report)
+    if report is not None and report["outside_workspace"]:
+        print(f"crplan: warning: goal point lies outside the workspace (farther than the "
+              f"robot's reach, {report['reach']:g} mm, from its base); the nearest tip "
+              f"is {report['tip_error']:.1f} mm away", file=sys.stderr)
     emit(data, args.json, lines)
     if executed is not None and not args.json:
         print(f"recorded as move {executed}", file=sys.stderr)

@@ -33,8 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     q = s.add_parser("show", help="a robot's motors, most-worn segments, moves and pose")
     q.add_argument("--db", required=True)
     q.add_argument("--robot", required=True)
-    q.add_argument("--top", type=bounded_int(0, MAX_TOP), default=10,
-                   help=f"how many segments, 0..{MAX_TOP} (default 10)")
+    t = q.add_mutually_exclusive_group()
+    t.add_argument("--top", type=bounded_int(0, MAX_TOP), default=10,
+                   help=f"how many of the most-traversed segments, 0..{MAX_TOP} (default 10; "
+                   f"the text says how many it leaves out)")
+    t.add_argument("--all", action="store_true", help="every traversed segment")
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=cmd_show)
 
@@ -59,24 +62,29 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    from crplan.wear.store import WearStore
+    from crplan.wear.store import SQLITE_MAX_INT, WearStore
 
     with WearStore.open(args.db, readonly=True) as store:
         r = store.robot(args.robot)
         steps = store.motor_steps(args.robot)
+        worn = store.top_segments(args.robot, SQLITE_MAX_INT)
+        shown = worn if args.all else worn[:args.top]
         data = {
             "robot": r.name, "environment": r.environment, "sections": r.sections,
             "steps_per_move": r.steps_per_move, "pose": list(r.pose),
             "motor_steps": steps.tolist(), "moves": store.move_count(args.robot),
-            "top_segments": store.top_segments(args.robot, args.top),
+            "top_segments": shown, "segments_traversed": len(worn),
         }
     lines = [f"robot {r.name}: Environment {r.environment}, {r.sections} sections, pose "
              f"{list(r.pose)}, {data['moves']} moves"]
     for k, row in enumerate(steps):
         lines.append(f"  section {k + 1}: " + ", ".join(
             f"motor {m + 1} {n} steps" for m, n in enumerate(row)))
-    lines += [f"  segment s{t['section']} {t['u']}-{t['v']}: {t['traversals']}"
-              for t in data["top_segments"]]
+    lines.append(f"  segments traversed: {len(worn)}" + (
+        f"; the {len(shown)} most traversed (--all lists every one):" if len(shown) < len(worn)
+        else ":" if worn else ""))
+    lines += [f"  segment s{t['section']} {t['u']}-{t['v']}: {t['traversals']} traversals"
+              for t in shown]
     emit(data, args.json, lines)
     return 0
 

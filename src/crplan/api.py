@@ -104,9 +104,11 @@ class Plan:
     """A plan: F, one path per section (index coordinates; a robot's: motor states), each
     step's motor positions, the criteria summed over the sections.
 
-    ``seconds`` is the plan's own time; ``startup_seconds`` what this process paid first
-    for the planner (search layout, compiled kernels loaded or compiled), measured apart
-    (0.0 once paid). ``result`` is the planner's full :class:`~crplan.planners.base.
+    ``seconds`` is the plan's own time; ``startup_seconds`` what was paid first for the
+    planner, measured apart (:meth:`~crplan.app.session.Session.warm_up`): the
+    environment's search layout (each call builds its environment afresh) and the
+    compiled kernels, loaded from numba's cache or compiled (once per process). In a
+    :func:`session`, warm up once and plan many times. ``result`` is the planner's full :class:`~crplan.planners.base.
     PlanResult` (per section: criteria, F, evaluations, alternatives).
     """
 

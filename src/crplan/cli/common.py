@@ -278,3 +278,23 @@ def milliseconds(seconds: float) -> str:
 def yes_no(flag: object) -> str:
     """``yes`` / ``no`` for a flag in text (not Python's ``True`` / ``None``)."""
     return "yes" if flag else "no"
+
+
+def text_value(value: Any) -> str:
+    """A value in text: ``yes``/``no`` for flags, ``none`` for a missing one, lists as
+    their items, dicts as ``key value`` pairs (no Python reprs).
+
+    Examples
+    --------
+    >>> text_value({"aborted": False, "reason": None, "steps": [[1, 2]]})
+    'aborted no; reason none; steps [[1, 2]]'
+    """
+    if isinstance(value, bool):
+        return yes_no(value)
+    if value is None:
+        return "none"
+    if isinstance(value, dict):
+        return "; ".join(f"{k} {text_value(v)}" for k, v in value.items()) or "none"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(text_value(v) for v in value) + "]"
+    return str(value)

@@ -21,6 +21,7 @@ from crplan.cli.common import (
     global_environment_from,
     int_list,
     point3,
+    text_value,
 )
 from crplan.errors import ParameterError
 
@@ -141,7 +142,10 @@ def cmd_show(args: argparse.Namespace) -> int:
         ],
     }
     text = [f"point {i}: ({', '.join(f'{v:.3f}' for v in data['point'])}) mm, "
-            f"class {data['class']}, motor coordinates {data['motor_coordinates']}",
+            f"class {data['class']}, motor coordinates (moves of "
+            f"{env.section.steps_per_move} steps) " + ", ".join(
+                f"{k} {text_value(v)}" for k, v in data["motor_coordinates"].items()
+                if v is not None),
             "neighbours: " + ", ".join(f"{n['index']} (motor {n['motor']}, {n['steps']} steps)"
                                        for n in data["neighbours"])]
     emit(data, args.json, text)

@@ -15,6 +15,7 @@ from crplan.cli.common import (
     bounded_int,
     emit,
     kinds_help,
+    text_value,
     weights_from,
     workspace_kind,
 )
@@ -144,7 +145,7 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
         _write(Path(args.out), results, args)
     if args.mode == "run":
         data = {k: results[0][k] for k in METRICS}
-        emit(data, args.json, [f"{k}: {v}" for k, v in data.items()])
+        emit(data, args.json, [f"{k}: {text_value(v)}" for k, v in data.items()])
     else:
         rows = [_summary_row(r) for r in results]
         emit(rows, args.json, [_table(rows)])

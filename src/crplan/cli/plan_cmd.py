@@ -27,6 +27,7 @@ from crplan.cli.common import (
     milliseconds,
     path_text,
     point3,
+    text_value,
     weights_from,
     yes_no,
 )
@@ -163,20 +164,6 @@ def plan_lines(result: Any, startup: float, report: dict[str, Any] | None) -> li
                      f"goals from the goal point "
                      f"({', '.join(f'{v:g}' for v in result.goal_point or [])}) mm")
     return lines
-
-
-def text_value(value: Any) -> str:
-    """A value in text: ``yes``/``no`` for flags, ``none`` for a missing one, lists as
-    their items, dicts as ``key value`` pairs (no Python reprs)."""
-    if isinstance(value, bool):
-        return yes_no(value)
-    if value is None:
-        return "none"
-    if isinstance(value, dict):
-        return "; ".join(f"{k} {text_value(v)}" for k, v in value.items()) or "none"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(text_value(v) for v in value) + "]"
-    return str(value)
 
 
 def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from crplan.cli.common import bounded_int, emit
+from crplan.cli.common import bounded_int, emit, text_value
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -75,7 +75,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     from crplan.experiments.study.store import StudyFolder
 
     status = StudyFolder.open(args.dir).status()
-    emit(status, args.json, [f"{k}: {v}" for k, v in status.items()])
+    emit(status, args.json, [f"{k}: {text_value(v)}" for k, v in status.items()])
     return 0
 
 

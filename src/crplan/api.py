@@ -108,8 +108,9 @@ class Plan:
     planner, measured apart (:meth:`~crplan.app.session.Session.warm_up`): the
     environment's search layout (each call builds its environment afresh) and the
     compiled kernels, loaded from numba's cache or compiled (once per process). In a
-    :func:`session`, warm up once and plan many times. ``result`` is the planner's full :class:`~crplan.planners.base.
-    PlanResult` (per section: criteria, F, evaluations, alternatives).
+    :func:`session`, warm up once and plan many times. ``result`` is the planner's full
+    :class:`~crplan.planners.base.PlanResult` (per section: criteria, F, evaluations,
+    alternatives).
     """
 
     planner: str

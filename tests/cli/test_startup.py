@@ -23,9 +23,10 @@ HEAVY = ("crplan.geometry.body", "crplan.geometry.scene", "crplan.planners.whole
          "crplan.planners.kernels", "numba", "crplan.experiments", "crplan.experiments.bench",
          "crplan.plots", "matplotlib", "crplan.web", "fastapi", "plotly", "crplan.hardware",
          "crplan.wear.store", "scipy", "networkx", "dask")
-#: Not used by ``env info`` either: the planners and the objective.
-NOT_FOR_ENV_INFO = ("crplan.planners", "crplan.decision.objective", "crplan.decision.ahp",
-                    "crplan.geometry.global_environment")
+#: Not used by ``env info`` either: the planners, the criteria (the parsers take their
+#: names from crplan.decision.names), AHP and the objective.
+NOT_FOR_ENV_INFO = ("crplan.planners", "crplan.decision.criteria", "crplan.decision.objective",
+                    "crplan.decision.ahp", "crplan.geometry.global_environment")
 
 PAPER_PLAN = ["plan", "--env", "1", "--sections", "2", "--start", "50,47", "--goal", "3,14",
               "--preset", "7", "--planner", "astar", "--json"]
@@ -71,3 +72,17 @@ def test_the_parser_names_the_benchmark_suites():
     from crplan.experiments.bench import SUITES
 
     assert bench_cmd.SUITES == SUITES
+
+
+def test_the_parsers_default_criteria_are_registered():
+    from crplan.decision.criteria import CRITERION_TYPES, DEFAULT_CRITERIA, Distance
+    from crplan.decision.names import DISTANCE
+
+    assert DEFAULT_CRITERIA == names_default() and set(DEFAULT_CRITERIA) <= set(CRITERION_TYPES)
+    assert Distance.name == DISTANCE
+
+
+def names_default() -> tuple[str, ...]:
+    from crplan.decision.names import DEFAULT_CRITERIA
+
+    return DEFAULT_CRITERIA

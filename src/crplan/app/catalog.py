@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from crplan.decision.criteria import CRITERION_TYPES, DEFAULT_CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
 
 #: The built-in planners' registry names, for help texts (a test keeps this equal to
@@ -51,6 +51,8 @@ def parse_criteria(names: str | Sequence[str] | None) -> tuple[str, ...]:
     >>> parse_criteria(None) == DEFAULT_CRITERIA
     True
     """
+    from crplan.decision.criteria import CRITERION_TYPES
+
     if names is None:
         return DEFAULT_CRITERIA
     items = names.split(",") if isinstance(names, str) else list(names)

@@ -26,7 +26,7 @@ from crplan.app.validate import (
     check_seed,
 )
 from crplan.app.weights import check_weights, resolve_weights
-from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import CrplanError, ParameterError
 from crplan.geometry.section import SectionParameters
 

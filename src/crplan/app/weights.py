@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
-from crplan.decision.criteria import DEFAULT_CRITERIA, Distance
+from crplan.decision.names import DEFAULT_CRITERIA, DISTANCE
 from crplan.errors import AHPError, ParameterError
 
 if TYPE_CHECKING:
@@ -224,15 +224,15 @@ def distance_only_weights(criteria: Sequence[str] = DEFAULT_CRITERIA) -> tuple[f
     >>> distance_only_weights()
     (1.0, 0.0, 0.0, 0.0)
     """
-    if Distance.name not in criteria:
-        raise ParameterError(f"criteria {list(criteria)}: no {Distance.name!r} criterion to "
+    if DISTANCE not in criteria:
+        raise ParameterError(f"criteria {list(criteria)}: no {DISTANCE!r} criterion to "
                              f"weight")
-    return tuple(1.0 if c == Distance.name else 0.0 for c in criteria)
+    return tuple(1.0 if c == DISTANCE else 0.0 for c in criteria)
 
 
 def is_distance_only(weights: Sequence[float], criteria: Sequence[str] = DEFAULT_CRITERIA
                      ) -> bool:
     """Whether ``weights`` weight distance alone (any positive weight, the rest 0)."""
-    if Distance.name not in criteria or len(weights) != len(criteria):
+    if DISTANCE not in criteria or len(weights) != len(criteria):
         return False
-    return all((w > 0) if c == Distance.name else (w == 0) for c, w in zip(criteria, weights))
+    return all((w > 0) if c == DISTANCE else (w == 0) for c, w in zip(criteria, weights))

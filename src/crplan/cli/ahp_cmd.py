@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from crplan.cli.common import emit
-from crplan.decision.criteria import DEFAULT_CRITERIA as CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA as CRITERIA
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from crplan.app.catalog import parse_criteria
 from crplan.app.session import EnvironmentSpec
 from crplan.app.weights import resolve_weights
-from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
 from crplan.geometry.environments import parse_kind, workspace_kinds, workspace_name
 from crplan.geometry.section import SectionParameters

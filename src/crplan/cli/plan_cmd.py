@@ -31,7 +31,7 @@ from crplan.cli.common import (
     weights_from,
     yes_no,
 )
-from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
 
 #: Planners of the whole body in a scene (crplan.planners.whole_body.WHOLE_BODY_PLANNERS;

@@ -16,6 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
+from crplan.decision.names import DEFAULT_CRITERIA, DISTANCE
 from crplan.errors import ParameterError
 from crplan.geometry.environments import Environment
 
@@ -103,7 +104,7 @@ class Criterion(Protocol):
 class Distance:
     """``f_dist``: sum of Euclidean distances between consecutive points (mm)."""
 
-    name = "distance"
+    name = DISTANCE
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return env.edge_lengths()
@@ -272,9 +273,6 @@ def register_criterion(cls: type) -> type:
 for _cls in (Distance, MotorDamage, MechanicalDamage, Accuracy, WearSpreading):
     register_criterion(_cls)
 
-#: The default criteria: the paper's four, in Table 3's order (its weight vectors and
-#: presets are in this order).
-DEFAULT_CRITERIA: tuple[str, ...] = ("distance", "motor", "mechanical", "accuracy")
 
 
 def make_criteria(names: tuple[str, ...] | list[str] = DEFAULT_CRITERIA

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from crplan.cli.common import emit
+from crplan.cli.common import emit, yes_no
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,6 +46,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     lines.append(f"invalid published paths: {len(s['invalid_paths'])}")
     cols = ("environment", "sections", "combination", "planner", "paper_fitness",
             "replayed_fitness", "relative_error", "path_valid")
-    lines += ["", format_table([{k: row[k] for k in cols} for row in result["rows"]])]
+    lines += ["", format_table([{k: yes_no(row[k]) if isinstance(row[k], bool) else row[k]
+                                 for k in cols} for row in result["rows"]])]
     emit(result, args.json, lines)
     return 0

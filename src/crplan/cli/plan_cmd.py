@@ -16,6 +16,7 @@ from crplan.app.validate import (
     describe_parameters,
 )
 from crplan.cli.common import (
+    PATH_TEXT_POINTS,
     add_environment_args,
     add_weight_args,
     bounded_int,
@@ -214,17 +215,20 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
                              criteria=args.criteria, candidates=args.candidates)
     data = {**result.as_dict(), "environment": env.kind, "scene": args.scene,
             "section_paths": [[st[k] for st in result.states] for k in range(spec.sections)]}
-    crit = ", ".join(f"{n} {v:.2f}" for n, v in result.criteria.items())
     lines = [f"{result.planner} (whole body, {spec.sections} sections in {args.scene}): "
-             f"F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms, {result.expansions} "
+             f"F = {result.fitness:.3f} ({milliseconds(result.seconds)}, {result.expansions} "
              f"expansions), {len(result.states) - 1} moves",
-             f"  {crit}",
+             f"  {criteria_text(result.criteria)}",
              f"  collision-free {'yes' if result.collision_free else 'NO'}, clearance "
              f"{result.clearance_mm:.2f} mm (every motor step; body radius "
              f"{scene.body_radius:g} mm)"]
-    for k, (st, ms) in enumerate(zip(result.states, result.motor_steps)):
-        lines.append(f"  {k:3d}: {' '.join(f'{i:6d}' for i in st)}   motor steps "
-                     + " ".join(f"[{int(a)},{int(b)}]" for a, b in ms))
+    rows = [f"  {k:3d}: {' '.join(f'{i:6d}' for i in st)}   motor steps "
+            + " ".join(f"[{int(a)},{int(b)}]" for a, b in ms)
+            for k, (st, ms) in enumerate(zip(result.states, result.motor_steps))]
+    if len(rows) > PATH_TEXT_POINTS:  # the whole path is in --json
+        rows = rows[:5] + [f"  ... ({len(rows)} configurations; all of them with --json)"] \
+            + rows[-5:]
+    lines += rows
     emit(data, args.json, lines)
     return 0
 

@@ -212,8 +212,9 @@ class Session:
     def warm_up(self, query: PlanQuery) -> float:
         """Pay the start-up of ``query``'s planner here, apart from its plan: a plan of the
         same planner, parameters, weights and criteria from the start to a neighbour of
-        it (each section one move), which builds the environment's search layout and
-        loads (or compiles) the planner's compiled kernels. Returns its seconds, measured;
+        it (each section one move; for a goal point, to that neighbour's tip), which
+        builds the environment's search layout and loads (or compiles) the planner's
+        compiled kernels. Returns its seconds, measured;
         ``0.0`` when this session already warmed that planner up. Nothing is recorded.
 
         The first plan of a process otherwise reports the start-up as its own time
@@ -229,9 +230,13 @@ class Session:
         start = self.start if query.start is None else tuple(query.start)
         near = [int(env.neighbours(int(i))[0]) if len(env.neighbours(int(i))) else int(i)
                 for env, i in zip(self.environment.sections, start)]
-        warm = PlanQuery(planner=query.planner, params=query.params, goal=near,
-                         start=query.start, weights=query.weights, seed=query.seed,
-                         criteria=query.criteria)
+        goal: dict[str, Any] = {"goal": near}
+        if query.goal_point is not None:  # the goal-point search's own parts too
+            tip = self.environment.tip(near)
+            goal = {"goal_point": [float(v) for v in tip], "candidates": query.candidates}
+        warm = PlanQuery(planner=query.planner, params=query.params, start=query.start,
+                         weights=query.weights, seed=query.seed, criteria=query.criteria,
+                         **goal)
         t = time.perf_counter()
         self.plan(warm)
         seconds = time.perf_counter() - t

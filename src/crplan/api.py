@@ -134,7 +134,9 @@ class Plan:
 @dataclass(frozen=True)
 class Evaluation:
     """Paths scored by the one multi-fitness function: F, the criteria summed over the
-    sections, each section's F, and whether every path steps neighbour to neighbour."""
+    sections, each section's F (empty for a robot's paths: its session scores them
+    together, :meth:`~crplan.app.session.Session.score`), and whether every path steps
+    neighbour to neighbour (a robot's invalid paths are refused instead)."""
 
     fitness: float
     criteria: dict[str, float]

@@ -26,7 +26,7 @@ from crplan.app.validate import (
     check_seed,
 )
 from crplan.app.weights import check_weights, resolve_weights
-from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import CrplanError, ParameterError
 from crplan.geometry.section import SectionParameters
 
@@ -139,6 +139,7 @@ class Session:
     def __init__(self, environment: GlobalEnvironment, robot: Robot | None = None) -> None:
         self.environment = environment
         self.robot = robot
+        self._warm: set[tuple[str, str]] = set()
 
     @classmethod
     def of_robot(cls, db: str | Path, name: str, readonly: bool = False) -> Session:
@@ -217,6 +218,40 @@ class Session:
                                  f"{self.robot.name!r}'s pose {list(self.robot.pose)}; plan "
                                  f"from the pose (give no start)")
         return self.robot.plan(planner, query.goal, weights, **options)
+
+    def warm_up(self, query: PlanQuery) -> float:
+        """Pay the start-up of ``query``'s planner here, apart from its plan: a plan of the
+        same planner, parameters, weights and criteria from the start to a neighbour of
+        it (each section one move; for a goal point, to that neighbour's tip), which
+        builds the environment's search layout and loads (or compiles) the planner's
+        compiled kernels. Returns its seconds, measured;
+        ``0.0`` when this session already warmed that planner up. Nothing is recorded.
+
+        The first plan of a process otherwise reports the start-up as its own time
+        (1-2 s where kernels load, against 0.5 ms for the plan itself at the paper's
+        scale).
+        """
+        import json
+        import time
+
+        key = (query.planner, json.dumps(dict(query.params), sort_keys=True, default=str))
+        if key in self._warm:
+            return 0.0
+        start = self.start if query.start is None else tuple(query.start)
+        near = [int(env.neighbours(int(i))[0]) if len(env.neighbours(int(i))) else int(i)
+                for env, i in zip(self.environment.sections, start)]
+        goal: dict[str, Any] = {"goal": near}
+        if query.goal_point is not None:  # the goal-point search's own parts too
+            tip = self.environment.tip(near)
+            goal = {"goal_point": [float(v) for v in tip], "candidates": query.candidates}
+        warm = PlanQuery(planner=query.planner, params=query.params, start=query.start,
+                         weights=query.weights, seed=query.seed, criteria=query.criteria,
+                         **goal)
+        t = time.perf_counter()
+        self.plan(warm)
+        seconds = time.perf_counter() - t
+        self._warm.add(key)
+        return seconds
 
     def goal_report(self, result: PlanResult) -> dict[str, Any] | None:
         """For a plan to a spatial goal: the tip error (mm), the robot's reach from its
@@ -325,6 +360,28 @@ class Session:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def plan_motor_steps(environment: GlobalEnvironment, result: PlanResult
+                     ) -> list[list[list[int]]]:
+    """Each step's ``[s1, s2]`` (motor positions, steps) per section of a plan made section
+    by section: step k has every section at its path's k-th point (its last once it has
+    arrived). What ``crplan plan --json`` and :func:`crplan.api.plan` report as
+    ``motor_steps``.
+
+    Examples
+    --------
+    >>> with Session.open(environment=EnvironmentSpec(2, sections=2)) as s:
+    ...     r = s.plan(PlanQuery("optimal", start=(30, 30), goal=(31, 30)))
+    ...     plan_motor_steps(s.environment, r)
+    [[[0, 0], [0, 0]], [[70, 0], [0, 0]]]
+    """
+    from crplan.geometry.motor_positions import path_motor_steps
+
+    per = [path_motor_steps(env, sec.path)
+           for env, sec in zip(environment.sections, result.sections)]
+    steps = max(len(p) for p in per)
+    return [[p[min(k, len(p) - 1)] for p in per] for k in range(steps)]
 
 
 def _whole(label: str, values: Sequence[object] | None) -> list[int]:

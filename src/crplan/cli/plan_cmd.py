@@ -17,17 +17,23 @@ from crplan.app.validate import (
     describe_parameters,
 )
 from crplan.cli.common import (
+    PATH_TEXT_POINTS,
     add_environment_args,
     add_weight_args,
     bounded_int,
     criteria_names,
+    criteria_text,
     emit,
     environment_spec,
     int_list,
+    milliseconds,
+    path_text,
     point3,
+    text_value,
     weights_from,
+    yes_no,
 )
-from crplan.decision.criteria import DEFAULT_CRITERIA
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
 
 #: Planners of the whole body in a scene (crplan.planners.whole_body.WHOLE_BODY_PLANNERS;
@@ -104,27 +110,27 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
     """``--execute --port``: everything checked, then the board connected and the robot's
     intents reconciled with its encoders, the plan made from the reconciled pose and wear,
     driven, and recorded as the encoders measured it (exit 1 if the move was aborted)."""
-    from crplan.app.session import Session
-    from crplan.cli.robot_cmd import _connect
+    from crplan.app.board import connect, recorded_plan
+    from crplan.app.session import Session, plan_motor_steps
     from crplan.wear.store import WearStore
 
     with Session.open(args.db, args.robot, None, readonly=True) as session:
         session.check(query)  # before the board is touched
     with WearStore.open(args.db) as store:
-        driver, executor = _connect(args.port, store, args.robot)
+        driver, executor = connect(args.port, store, args.robot)
         try:
             executor.reconcile()
             with Session.open(args.db, args.robot, None, readonly=True) as session:
+                startup = session.warm_up(query)
                 result = session.plan(query)
                 genv = session.environment
-            outcome = executor.execute(
-                [s.path for s in result.sections],
-                {"planner": result.planner, "params": result.params, "weights": result.weights,
-                 "criteria": result.criteria_totals(), "fitness": result.fitness})
+            outcome = executor.execute([s.path for s in result.sections],
+                                       recorded_plan(result))
         finally:
             driver.close()
-    data = {**result.as_dict(), "environment": genv.sections[0].kind,
-            "motor_steps": _motor_steps(genv, [s.path for s in result.sections]),
+    data = {**result.as_dict(), "startup_seconds": startup,
+            "environment": genv.sections[0].kind,
+            "motor_steps": plan_motor_steps(genv, result),
             "execution": outcome.as_dict()}
     if plot is not None:
         from crplan.plots.environment import plot_paths
@@ -132,15 +138,39 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
                    goals=[sec.goal for sec in result.sections])
-    lines = [f"{result.planner}: F = {result.fitness:.3f}, reached {result.reached}; driven: "
-             + ", ".join(f"{k} {v}" for k, v in outcome.as_dict().items())]
+    lines = plan_lines(result, startup, None) + ["  driven: " + ", ".join(
+        f"{k.replace('_', ' ')} {text_value(v)}" for k, v in outcome.as_dict().items())]
     emit(data, args.json, lines)
     return 1 if outcome.aborted else 0
 
 
+def plan_lines(result: Any, startup: float, report: dict[str, Any] | None) -> list[str]:
+    """A plan in text: F (the weighted sum of the criteria, no unit), the plan's own
+    time and, apart, the start-up this process paid first; each section's path (long
+    ones summarised), criteria with their units and F; for a goal point, the tip's
+    error, which the sections' accuracy (to their own goals) does not show."""
+    timing = milliseconds(result.seconds)
+    if startup > 0:
+        timing += f"; start-up {milliseconds(startup)}"
+    lines = [f"{result.planner}: F = {result.fitness:.3f} ({timing}), reached the goal: "
+             f"{yes_no(result.reached)}"]
+    for k, s in enumerate(result.sections):
+        crit = criteria_text(s.criteria)
+        if report is not None and "accuracy" in s.criteria:
+            crit = crit.replace(f"accuracy {s.criteria['accuracy']:.2f} mm",
+                                f"accuracy {s.criteria['accuracy']:.2f} mm to its goal "
+                                f"{s.goal}")
+        lines.append(f"  section {k + 1}: {path_text(s.path)}  [{crit}; F {s.fitness:.3f}]")
+    if report is not None:
+        lines.append(f"  tip error {report['tip_error']:.3f} mm: the tip at the sections' "
+                     f"goals from the goal point "
+                     f"({', '.join(f'{v:g}' for v in result.goal_point or [])}) mm")
+    return lines
+
+
 def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
     """``--start-steps`` as index coordinates (``None`` without it)."""
-    from crplan.geometry.body import stops_of_steps
+    from crplan.geometry.motor_positions import stops_of_steps
 
     if args.start_steps is None:
         return args.start
@@ -155,16 +185,6 @@ def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
                              f"steps within +-{half}")
     return [int(i) for i in stops_of_steps(env, [steps[k:k + 2]
                                                  for k in range(0, len(steps), 2)])]
-
-
-def _motor_steps(genv: Any, paths: list[list[int]]) -> list[list[list[int]]]:
-    """Each step's ``[s1, s2]`` per section for paths planned section by section: step k
-    has every section at its path's k-th point (its last once it has arrived)."""
-    from crplan.geometry.body import path_motor_steps
-
-    per = [path_motor_steps(env, p) for env, p in zip(genv.sections, paths)]
-    steps = max(len(p) for p in per)
-    return [[p[min(k, len(p) - 1)] for p in per] for k in range(steps)]
 
 
 def cmd_plan_scene(args: argparse.Namespace) -> int:
@@ -197,23 +217,26 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
                              criteria=args.criteria, candidates=args.candidates)
     data = {**result.as_dict(), "environment": env.kind, "scene": args.scene,
             "section_paths": [[st[k] for st in result.states] for k in range(spec.sections)]}
-    crit = ", ".join(f"{n} {v:.2f}" for n, v in result.criteria.items())
     lines = [f"{result.planner} (whole body, {spec.sections} sections in {args.scene}): "
-             f"F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms, {result.expansions} "
+             f"F = {result.fitness:.3f} ({milliseconds(result.seconds)}, {result.expansions} "
              f"expansions), {len(result.states) - 1} moves",
-             f"  {crit}",
+             f"  {criteria_text(result.criteria)}",
              f"  collision-free {'yes' if result.collision_free else 'NO'}, clearance "
              f"{result.clearance_mm:.2f} mm (every motor step; body radius "
              f"{scene.body_radius:g} mm)"]
-    for k, (st, ms) in enumerate(zip(result.states, result.motor_steps)):
-        lines.append(f"  {k:3d}: {' '.join(f'{i:6d}' for i in st)}   motor steps "
-                     + " ".join(f"[{int(a)},{int(b)}]" for a, b in ms))
+    rows = [f"  {k:3d}: {' '.join(f'{i:6d}' for i in st)}   motor steps "
+            + " ".join(f"[{int(a)},{int(b)}]" for a, b in ms)
+            for k, (st, ms) in enumerate(zip(result.states, result.motor_steps))]
+    if len(rows) > PATH_TEXT_POINTS:  # the whole path is in --json
+        rows = rows[:5] + [f"  ... ({len(rows)} configurations; all of them with --json)"] \
+            + rows[-5:]
+    lines += rows
     emit(data, args.json, lines)
     return 0
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from crplan.app.session import PlanQuery, Session
+    from crplan.app.session import PlanQuery, Session, plan_motor_steps
 
     if args.scene is not None:
         return cmd_plan_scene(args)
@@ -238,13 +261,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
     # command records nothing (and a retried one records once)
     with Session.open(args.db, args.robot, spec, readonly=not args.execute) as session:
         session.check(query)
+        startup = session.warm_up(query)
         result = session.plan(query)
         executed = session.execute(result) if args.execute else None
         report = session.goal_report(result)
     genv = session.environment
     data = result.as_dict()
+    data["startup_seconds"] = startup
     data["environment"] = genv.sections[0].kind
-    data["motor_steps"] = _motor_steps(genv, [s.path for s in result.sections])
+    data["motor_steps"] = plan_motor_steps(genv, result)
     if report is not None:
         data["reach"] = report["reach"]
         data["goal_outside_workspace"] = report["outside_workspace"]
@@ -256,19 +281,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
                    goals=[sec.goal for sec in result.sections])
-    lines = [f"{result.planner}: F = {result.fitness:.3f} ({result.seconds * 1000:.2f} ms), "
-             f"reached {result.reached}"]
-    for k, s in enumerate(result.sections):
-        crit = ", ".join(f"{n} {v:.2f}" for n, v in s.criteria.items())
-        path = " ".join(map(str, s.path))
-        lines.append(f"  section {k + 1}: {path}  [{crit}; F {s.fitness:.3f}]")
-    if report is not None:
-        lines.append(f"  tip error {report['tip_error']:.3f} mm from the goal point "
-                     f"({', '.join(f'{v:g}' for v in result.goal_point or [])})")
-        if report["outside_workspace"]:
-            print(f"crplan: warning: goal point lies outside the workspace (farther than the "
-                  f"robot's reach, {report['reach']:g} mm, from its base); the nearest tip "
-                  f"is {report['tip_error']:.1f} mm away", file=sys.stderr)
+    lines = plan_lines(result, startup, report)
+    if report is not None and report["outside_workspace"]:
+        print(f"crplan: warning: goal point lies outside the workspace (farther than the "
+              f"robot's reach, {report['reach']:g} mm, from its base); the nearest tip "
+              f"is {report['tip_error']:.1f} mm away", file=sys.stderr)
     emit(data, args.json, lines)
     if executed is not None and not args.json:
         print(f"recorded as move {executed}", file=sys.stderr)

@@ -1,8 +1,7 @@
 """A robot's board, for the callers that drive one: the port connected and an executor of
 the robot on it (its sections' motor-state graphs), and a plan as the executor records it.
 
-Used by ``crplan plan --execute --port`` and :func:`crplan.api.execute`; ``crplan robot``
-does the same in its own module (``cli/robot_cmd.py``, ``_connect``).
+Used by ``crplan robot``, ``crplan plan --execute --port`` and :func:`crplan.api.execute`.
 """
 
 from __future__ import annotations
@@ -17,10 +16,11 @@ if TYPE_CHECKING:
     from crplan.wear.store import WearStore
 
 
-def connect(url: str, store: WearStore, robot: str, start: Sequence[int] | None = None
-            ) -> tuple[BoardDriver, Executor]:
-    """The board on ``url`` connected, and an executor of ``robot`` on it; the robot's
-    sections are checked against the board's motors before the board is touched."""
+def connect(url: str, store: WearStore, robot: str, start: Sequence[int] | None = None,
+            driver: BoardDriver | None = None) -> tuple[BoardDriver, Executor]:
+    """The board on ``url`` connected (or ``driver``, connected already), and an executor
+    of ``robot`` on it; the robot's sections are checked against the board's motors
+    before the board is touched; a port whose connect fails is closed (its lock too)."""
     from crplan.hardware.driver import BoardDriver
     from crplan.hardware.execution import Executor
     from crplan.hardware.ports import open_port
@@ -28,7 +28,13 @@ def connect(url: str, store: WearStore, robot: str, start: Sequence[int] | None 
 
     envs = Robot(store, robot).environment.sections
     Executor.check_sections(robot, len(envs))
-    driver = BoardDriver(open_port(url, start)).connect()
+    if driver is None:
+        driver = BoardDriver(open_port(url, start))
+        try:
+            driver.connect()
+        except BaseException:
+            driver.close()
+            raise
     return driver, Executor(driver, store, robot, envs)
 
 

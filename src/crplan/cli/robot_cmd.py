@@ -96,23 +96,10 @@ def _plan_args(p: argparse.ArgumentParser) -> None:
 
 def _connect(url: str, store: WearStore, robot: str, start: list[int] | None = None,
              driver: BoardDriver | None = None) -> tuple[BoardDriver, Executor]:
-    """The board on ``url`` connected (or ``driver``), and an executor of ``robot`` on
-    it (its sections' motor-state graphs)."""
-    from crplan.hardware.driver import BoardDriver
-    from crplan.hardware.execution import Executor
-    from crplan.hardware.ports import open_port
-    from crplan.robot import Robot
+    """The board connected and an executor of the robot (:func:`crplan.app.board.connect`)."""
+    from crplan.app.board import connect
 
-    envs = Robot(store, robot).environment.sections
-    Executor.check_sections(robot, len(envs))  # before the board is touched
-    if driver is None:
-        driver = BoardDriver(open_port(url, start))
-        try:
-            driver.connect()
-        except BaseException:
-            driver.close()  # the port's lock too
-            raise
-    return driver, Executor(driver, store, robot, envs)
+    return connect(url, store, robot, start, driver)
 
 
 def _executed_twice(first: dict[str, Any] | None, last: dict[str, Any] | None) -> int:

@@ -104,10 +104,15 @@ class SimavrPort(SerialPort):
         build = firmware_dir() / "build"
         command = [str(build / "harness"), str(build / "crplan.elf"), *args]
         if self.control is not None:
-            with open(f"{self.control}.log", "w") as log:  # not our stderr: it outlives us
-                subprocess.Popen([*command, "--control", str(self.control)],
-                                 stdin=subprocess.DEVNULL, stdout=log, stderr=log,
-                                 start_new_session=True)
+            # not our child to wait for: it outlives us (its own session, its log for its
+            # output); spawned without a Popen object, which would warn when collected
+            log = f"{self.control}.log"
+            os.posix_spawn(command[0], [*command, "--control", str(self.control)],
+                           os.environ, setsid=True, file_actions=[
+                               (os.POSIX_SPAWN_OPEN, 0, os.devnull, os.O_RDONLY, 0),
+                               (os.POSIX_SPAWN_OPEN, 1, log,
+                                os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644),
+                               (os.POSIX_SPAWN_DUP2, 1, 2)])
             deadline = time.monotonic() + 10
             while (running := self._running()) is None:
                 if time.monotonic() > deadline:
@@ -196,3 +201,5 @@ class SimavrPort(SerialPort):
             except subprocess.TimeoutExpired:  # pragma: no cover
                 self.process.kill()
                 self.process.wait()
+        if self.process is not None and self.process.stdout is not None:
+            self.process.stdout.close()

@@ -371,7 +371,8 @@ def test_serve_on_a_host_that_does_not_resolve_creates_no_store():
 def app(tmp_path):
     from tests.hostile.test_http import App
 
-    return App(tmp_path)
+    with App(tmp_path) as running:  # the app's lifespan: its stores close at the end
+        yield running
 
 
 STRICT = {

@@ -159,14 +159,16 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
     lifespan: ``with TestClient(app)``, or the server stopping)."""
     lock = threading.RLock()  # worker threads share the stores: one request at a time
     fleet = Fleet.create(db)
+    on_close: list[Callable[[], None]] = []
     app = FastAPI(title="crplan", docs_url=None, redoc_url=None,
-                  lifespan=_closing(fleet, lock))
+                  lifespan=_closing(fleet, lock, on_close))
     issued: OrderedDict[str, tuple[str, Any]] = OrderedDict()  # plan id -> (robot, plan)
     if not fleet.robots():
         fleet.add_robot("demo", EnvironmentSpec(1, sections=2))
     _add_error_handlers(app)
     _add_pages(app)
     live_board = _LiveBoard(app, board)
+    on_close.append(live_board.forget)  # the board's port (and its lock) too
     _add_live(app, fleet, lock, live_board)
     _add_scene(app, fleet, lock)
 
@@ -270,8 +272,10 @@ def _add_execute(app: FastAPI, fleet: Fleet, lock: Any,
             return out
 
 
-def _closing(fleet: Fleet, lock: Any) -> Callable[[FastAPI], AbstractAsyncContextManager[None]]:
-    """The app's lifespan: the fleet's stores are closed when the app shuts down."""
+def _closing(fleet: Fleet, lock: Any, on_close: list[Callable[[], None]]
+             ) -> Callable[[FastAPI], AbstractAsyncContextManager[None]]:
+    """The app's lifespan: the fleet's stores (and ``on_close``'s) are closed when the app
+    shuts down."""
 
     @contextlib.asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
@@ -279,6 +283,8 @@ def _closing(fleet: Fleet, lock: Any) -> Callable[[FastAPI], AbstractAsyncContex
             yield
         finally:
             with lock:
+                for close in on_close:
+                    close()
                 fleet.close()
 
     return lifespan

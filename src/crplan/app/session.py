@@ -296,6 +296,7 @@ class Session:
         motor range) and scored with the robot's wear: ``(paths, criteria, F)``; never
         taken from the caller. Nothing is written."""
         from crplan.planners.robot_plan import section_objectives
+        from crplan.wear.store import check_section_path
 
         robot = self._require_robot()
         w = check_weights(weights)
@@ -316,14 +317,7 @@ class Session:
             if idx[0] != pose[k]:
                 raise ParameterError(f"section {k + 1} path starts at {idx[0]} but robot "
                                      f"{robot.name!r} is at {pose[k]}; nothing recorded")
-            bad = env.first_invalid_step(idx)
-            if bad is not None:
-                raise ParameterError(f"section {k + 1} path steps {bad[0]}->{bad[1]} between "
-                                     f"points that are not neighbours; nothing recorded")
-            if not env.within_motor_range(idx):
-                raise ParameterError(f"section {k + 1} path would drive a motor beyond "
-                                     f"+-{env.section.motor_range // 2} steps; nothing "
-                                     f"recorded")
+            check_section_path(k, env, idx)
             clean.append(idx)
         goal = [p[-1] for p in clean]
         objectives = section_objectives(robot.environment, goal, w, robot.wear())

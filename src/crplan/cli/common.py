@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from crplan.app.catalog import parse_criteria
 from crplan.app.session import EnvironmentSpec
+from crplan.app.tables import finite_or_none
 from crplan.app.weights import resolve_weights
 from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
@@ -213,15 +214,7 @@ def emit(data: Any, as_json: bool, text: str | Sequence[str] | None = None) -> N
         print(text if isinstance(text, str) else "\n".join(text))
 
 
-def _finite(o: Any) -> Any:
-    """``o`` with every float that is not finite replaced by ``None`` (JSON has no NaN)."""
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_finite(v) for v in o]
-    return o
+_finite = finite_or_none  # crplan.app.tables: one rule for JSON output
 
 
 def _jsonable(o: Any) -> Any:

@@ -172,6 +172,18 @@ def pose_positions(envs: Sequence[Environment], pose: Sequence[int]) -> list[int
     return out
 
 
+def check_section_path(k: int, env: Environment, path: Sequence[int]) -> None:
+    """Refuse a section's path (``k`` from 0) that steps between points that are not
+    neighbours or drives a motor beyond the range (nothing recorded)."""
+    bad = env.first_invalid_step(path)
+    if bad is not None:
+        raise ParameterError(f"section {k + 1} path steps {bad[0]}->{bad[1]} between "
+                             f"points that are not neighbours; nothing recorded")
+    if not env.within_motor_range(path):
+        raise MotorRangeError(f"section {k + 1} path would drive a motor beyond "
+                              f"+-{env.section.motor_range // 2} steps; nothing recorded")
+
+
 class WearStore:
     """A crplan wear store file.
 
@@ -436,14 +448,7 @@ class WearStore:
         steps = np.zeros((r.sections, envs[0].motors if envs else 2), dtype=np.int64)
         traversed: list[tuple[int, int, int]] = []
         for k, (env, path) in enumerate(zip(envs, move.paths)):
-            bad = env.first_invalid_step(path)
-            if bad is not None:
-                raise ParameterError(f"section {k + 1} path steps {bad[0]}->{bad[1]} between "
-                                     f"points that are not neighbours; nothing recorded")
-            if not env.within_motor_range(path):
-                raise MotorRangeError(f"section {k + 1} path would drive a motor beyond "
-                                      f"+-{env.section.motor_range // 2} steps; nothing "
-                                      f"recorded")
+            check_section_path(k, env, path)
             p = np.asarray(path, dtype=np.int64)
             if len(p) > 1:
                 eid = env.edge_ids(p[:-1], p[1:])

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from crplan.app.tables import finite_or_none
 from crplan.errors import ParameterError
 from crplan.experiments.study.store import StudyFolder
 
@@ -235,15 +236,7 @@ def report_lines(report: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _finite(o: Any) -> Any:
-    """``o`` with every float that is not finite as ``None`` (JSON has no NaN)."""
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_finite(v) for v in o]
-    return o
+_finite = finite_or_none  # crplan.app.tables: one rule for JSON output
 
 
 def _scaled(m: dict[str, Any] | None, factor: float) -> dict[str, Any] | None:

@@ -123,7 +123,12 @@ def pytest_sessionfinish(session, exitstatus):
     still open once garbage is collected fails the run."""
     gc.collect()
     left = sorted(set(_open_files()) - _FILES_AT_START)
-    left = [f for f in left if not f.endswith((".so", ".pyc")) and "/site-packages/" not in f]
+    # the files tests make (stores, state files, locks: under the temporary folder or the
+    # checkout); a library's own (matplotlib's fonts under /usr/share) are not ours
+    ours = (os.path.realpath(tempfile.gettempdir()) + os.sep,
+            os.path.realpath(os.path.dirname(os.path.dirname(__file__))) + os.sep)
+    left = [f for f in left if f.startswith(ours) and not f.endswith((".so", ".pyc"))
+            and "/site-packages/" not in f and "/.venv/" not in f]
     session.config._crplan_files_left_open = left
     if left and session.exitstatus == 0:
         session.exitstatus = pytest.ExitCode.TESTS_FAILED

@@ -135,6 +135,7 @@ class Oracle:
     def __init__(self, machine, sections: int, env_kind: int | str) -> None:
         self.env_kind = env_kind
         self.kill_after: int | None = None  # shaft steps until the host dies
+        self.turned = [0] * (2 * sections)  # steps each shaft turned, either way
         self.sections = [Section(machine.shaft[2 * k], machine.shaft[2 * k + 1], None)
                          for k in range(sections)]
         for sec in self.sections:
@@ -145,6 +146,7 @@ class Oracle:
             real(motor, direction, turns)
             if turns and motor < 2 * len(self.sections):
                 self.sections[motor // 2].turn(motor % 2, direction, env_kind)
+                self.turned[motor] += 1
             if self.kill_after is not None:
                 self.kill_after -= 1
                 if self.kill_after <= 0:
@@ -372,6 +374,12 @@ class RobotCommands(RuleBasedStateMachine):
                 assert np.allclose(tip, point, atol=1e-9), (k, tip, point)
 
     @invariant()
+    def the_wear_is_what_the_shafts_turned(self):
+        if self.store is None:
+            return
+        assert self.store.motor_steps("R").ravel().tolist() == self.oracle.turned
+
+    @invariant()
     def the_export_adds_up(self):
         if self.store is None:
             return
@@ -539,3 +547,79 @@ def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data
             finally:
                 driver.close()
     assert seen["firmware"] == seen["python"]
+
+
+def test_steps_lost_before_a_motor_reverses_are_counted_as_the_shaft_turned(tmp_path):
+    """The review's case: motor 1 loses 2 steps in its first activation (+140), then the
+    plan turns it back (-70) in the same execution; the store counts what the shaft
+    turned (138 + 70 = 208), not the end state's difference signed by the last turn."""
+    from crplan.app.session import EnvironmentSpec
+    from crplan.geometry.motor_states import nodes_at
+    from crplan.robot import Robot
+
+    with WearStore.create(tmp_path / "f.db") as store:
+        genv = EnvironmentSpec(2, sections=1).build()
+        store.add_robot("R", genv.sections[0], 1)
+        port = open_port("sim://?seed=1&lost-steps=1:1:1:2", start=[0, 0, 0, 0])
+        oracle = Oracle(port.machine, 1, 2)
+        driver = BoardDriver(port).connect()
+        try:
+            driver.home()
+            graph = Robot(store, "R").environment.sections[0]
+            path = [int(nodes_at(graph, p)[0]) for p in
+                    ([0, 0], [70, 0], [140, 0], [140, 70], [70, 70])]
+            out = Executor(driver, store, "R", [graph]).execute([path], {"planner": "test"})
+            assert not out.aborted
+            assert oracle.turned[:2] == [140 - 2 + 70, 70]
+            assert store.motor_steps("R").ravel().tolist() == oracle.turned
+        finally:
+            driver.close()
+
+
+def _robot_on_a_board(tmp_path, env=1, sections=2):
+    from crplan.app.session import EnvironmentSpec
+    from crplan.robot import Robot
+
+    store = WearStore.create(tmp_path / "f.db")
+    genv = EnvironmentSpec(env, sections=sections).build()
+    store.add_robot("R", genv.sections[0], sections)
+    port = open_port("sim://?seed=1", start=[0, 0, 0, 0])
+    oracle = Oracle(port.machine, sections, env)
+    driver = BoardDriver(port).connect()
+    driver.home()
+    graphs = Robot(store, "R").environment.sections
+    return store, port, oracle, driver, Executor(driver, store, "R", graphs)
+
+
+def test_a_plan_that_does_not_start_at_the_pose_is_refused_before_anything_moves(tmp_path):
+    from crplan.errors import ParameterError
+    from crplan.wear import intent_log
+
+    store, port, oracle, driver, executor = _robot_on_a_board(tmp_path)
+    try:
+        with pytest.raises(ParameterError, match="plan from the pose; nothing sent"):
+            executor.execute([[81, 64], [82]], {"planner": "test"})  # the pose is 82, 82
+        assert port.machine.pulses == [0, 0, 0, 0]
+        assert intent_log.intents(store, "R") == [] and store.move_count("R") == 0
+    finally:
+        driver.close()
+        store.close()
+
+
+def test_sync_records_what_it_can_measure_of_an_open_intent(tmp_path):
+    """A host killed mid-move, then sync (not status): the intent's wear is measured and
+    recorded, as a reconciliation would, not thrown away."""
+    store, port, oracle, driver, executor = _robot_on_a_board(tmp_path)
+    try:
+        oracle.kill_after = 100
+        with pytest.raises(HostKilled):
+            executor.execute([[82, 57, 36, 19], [82]], {"planner": "test"})
+        driver = BoardDriver(port).connect()
+        executor = Executor(driver, store, "R", executor.envs)
+        out = executor.sync()
+        assert store.motor_steps("R").ravel().tolist() == oracle.turned
+        assert executor.mismatch(driver.status()["encoders"]) is None
+        assert out["closed_intents"] == []  # measured, not closed without wear
+    finally:
+        driver.close()
+        store.close()

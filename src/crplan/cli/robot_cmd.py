@@ -227,6 +227,7 @@ def cmd_manual(args: argparse.Namespace) -> int:
             executor.reconcile()
             if not driver.status()["homed"]:
                 driver.home()
+            executor.check_sync(driver.status()["encoders"])  # the invariant, as everywhere
             driver.checked("MANUAL_MODE", on=1)
             recorded = 0
             end = driver.port.now() + args.seconds

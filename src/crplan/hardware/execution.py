@@ -31,7 +31,7 @@ from crplan.hardware import protocol as P
 from crplan.hardware.driver import BoardDriver, encoder_positions
 from crplan.hardware.errors import BoardReset, HardwareError, LinkStalled, StateMismatch
 from crplan.wear import intent_log
-from crplan.wear.store import Move, WearStore, pose_positions
+from crplan.wear.store import Move, WearStore, check_section_path, pose_positions
 
 HALF_RANGE = P.HALF_RANGE
 #: Steps an encoder may differ from where the board drove the motor (lost or gained
@@ -209,6 +209,40 @@ def off_grid_steps(start: Sequence[int], edges: Sequence[Edge], progress: Progre
     return out
 
 
+def travelled(start: Sequence[int], done: Sequence[tuple[int, int, int]],
+              reports: Sequence[Sequence[int]], final: Sequence[int],
+              cut: tuple[int, int, int] | None) -> list[int]:
+    """Steps each motor turned, measured: each completed activation's own travel (its
+    DONE report's encoders against the state before it), then the travel of the
+    activation cut short (``cut``, the final encoders), so that a motor that reverses
+    within one execution after losing steps is counted as its shaft turned.
+
+    >>> travelled([0, 0], [(0, 70, 1), (0, -70, 1)], [[68, 0], [-2, 0]], [-2, 0], None)
+    [138, 0]
+    """
+    out = [0] * len(start)
+    before = [int(x) for x in start]
+    for (motor, _steps, _edges), after in zip(done, reports):
+        out[motor] += abs(int(after[motor]) - before[motor])
+        before = [int(x) for x in after]
+    if cut is not None:
+        out[cut[0]] += abs(int(final[cut[0]]) - before[cut[0]])
+    return out
+
+
+def travel_beyond_paths(travel: Sequence[int], edges: Sequence[Edge],
+                        progress: Progress) -> list[tuple[int, int, int]]:
+    """``Move.off_grid_steps`` from measured travel: what each motor turned beyond the
+    steps the recorded grid paths count (a jog's steps, a cut activation's part, steps
+    lost (negative) or gained within the tolerance)."""
+    counted = [0] * len(travel)
+    for e in edges[:progress.completed]:
+        if e.index >= 0:
+            counted[e.board_motor] += abs(e.steps)
+    return [(m // 2, m % 2 + 1, t - c) for m, (t, c) in enumerate(zip(travel, counted))
+            if t != c]
+
+
 @dataclass
 class Outcome:
     """What an execution did."""
@@ -289,20 +323,27 @@ class Executor:
             raise StateMismatch(why)
 
     def sync(self) -> dict[str, Any]:
-        """Take the encoders as the truth: open intents closed without wear (how far
-        they got is unknown), the pose set to the motor state the encoders hold (the
-        nearest grid point where they are between grid points: the next execution
-        drives back to it) and the difference logged as a ``sync`` move."""
+        """Take the encoders as the truth: open intents recorded where the encoders are
+        on their path (as a reconciliation does), closed without wear where they are not
+        (how far they got is unknown), then the pose set to the motor state the encoders
+        hold (the nearest grid point where they are between grid points: the next
+        execution drives back to it) and the difference logged as a ``sync`` move."""
         from crplan.geometry.motor_states import nearest_node, nodes_at
 
         status = self.driver.wait_idle()
         enc = self.mine(status["encoders"])
         closed = []
         for intent in intent_log.open_intents(self.store, self.robot):
-            intent_log.close_intent(self.store, self.robot, intent["id"], "aborted",
-                                    {"reason": "closed by sync: the encoders taken as the "
-                                     "truth", "encoders": enc}, enc)
-            closed.append(intent["id"])
+            try:  # what can be measured along the intent is recorded, with its wear
+                progress = measure(self.mine(intent["start"]), self.edges_of(intent["plan"]),
+                                   enc, tolerance=TOLERANCE)
+                self.record(intent, progress, enc, "reconciled by sync")
+            except HardwareError:  # off its path: how far it got is unknown
+                intent_log.close_intent(self.store, self.robot, intent["id"], "aborted",
+                                        {"reason": "closed by sync: the encoders taken as "
+                                         "the truth", "encoders": enc}, enc,
+                                        keep_positions=True)
+                closed.append(intent["id"])
         before, pose = self.recorded_positions(), list(self.store.robot(self.robot).pose)
         if enc == before and not closed:
             return {"synced": False, "pose": pose, "positions": enc, "closed_intents": []}
@@ -337,10 +378,12 @@ class Executor:
         return plan_edges(self.envs, plan["paths"])
 
     def record(self, intent: dict[str, Any], progress: Progress, encoders: Sequence[int],
-               reason: str | None) -> None:
+               reason: str | None, travel: list[int] | None = None) -> None:
         """Record what the encoders measured of an intent (see the module docstring).
         Nothing moved (the board refused the first activation): the intent is closed and
-        no move recorded."""
+        no move recorded. ``travel``: the steps each motor turned, measured activation by
+        activation (:func:`travelled`); without it (a reconciliation) they are inferred
+        from the end state (:func:`off_grid_steps`)."""
         plan = intent["plan"]
         paths = plan["paths"]
         edges = self.edges_of(plan)
@@ -365,7 +408,9 @@ class Executor:
                 planner=plan.get("planner", "manual"), params=params,
                 weights=plan.get("weights"), criteria=None if aborted else plan.get("criteria"),
                 fitness=0.0 if aborted else float(plan.get("fitness", 0.0)),
-                off_grid_steps=tuple(off_grid_steps(start, edges, progress, enc)),
+                off_grid_steps=tuple(
+                    off_grid_steps(start, edges, progress, enc) if travel is None
+                    else travel_beyond_paths(travel, edges, progress)),
                 positions=tuple(enc)))
         intent_log.close_intent(
             self.store, self.robot, intent["id"], "aborted" if aborted else "done",
@@ -470,9 +515,25 @@ class Executor:
     def execute(self, paths: Sequence[Sequence[int]], plan: dict[str, Any]) -> Outcome:
         """Drive the board along ``paths`` and record what happened (see the module
         docstring). ``plan``: planner, params, weights, criteria, fitness (recorded)."""
-        start = self.ready()
         plan = {**plan, "paths": [[int(i) for i in p] for p in paths]}
+        pose = self.store.robot(self.robot).pose
+        if len(plan["paths"]) != len(self.envs) or any(
+                not p or p[0] != q for p, q in zip(plan["paths"], pose)):
+            raise ParameterError(f"plan starts at {[p[0] if p else None for p in plan['paths']]}"
+                                 f" but robot {self.robot!r} is at {list(pose)}: plan from the "
+                                 f"pose; nothing sent")
+        for k, (env, path) in enumerate(zip(self.envs, plan["paths"])):
+            check_section_path(k, env, path)
+        self._check_range(pose_positions(self.envs, pose), self.edges_of(plan))
+        start = self.ready()  # only now may the board move (back to the grid point)
         return self._run(plan, start)
+
+    @staticmethod
+    def _check_range(start: Sequence[int], edges: Sequence[Edge]) -> None:
+        worst = max((abs(x) for p in positions_along(start, edges) for x in p), default=0)
+        if worst > HALF_RANGE:
+            raise MotorRangeError(f"plan would drive a motor to {worst} steps from straight "
+                                  f"up (at most {HALF_RANGE}); nothing sent")
 
     def _run(self, plan: dict[str, Any], start: list[int]) -> Outcome:
         """Why this long: the send/receive loop, the abort paths (refusal, alarm, stop,
@@ -480,11 +541,7 @@ class Executor:
         all around.
         """
         edges = self.edges_of(plan)
-        along = positions_along(start, edges)
-        worst = max((abs(x) for p in along for x in p), default=0)
-        if worst > HALF_RANGE:
-            raise MotorRangeError(f"plan would drive a motor to {worst} steps from straight "
-                                  f"up (at most {HALF_RANGE}); nothing sent")
+        self._check_range(start, edges)
         acts = activations(edges)
         intent_id = intent_log.open_intent(
             self.store, self.robot, plan, [(e.board_motor, e.steps) for e in edges], start)
@@ -539,10 +596,13 @@ class Executor:
         if status["alarm"]:
             for a in self.alarms:
                 a.setdefault("alarm", status["alarm"])
-        progress = measure(start, edges, self.mine(status["encoders"]), at_least=edges_done,
-                           tolerance=TOLERANCE)
+        final = self.mine(status["encoders"])
+        progress = measure(start, edges, final, at_least=edges_done, tolerance=TOLERANCE)
         intent = {"id": intent_id, "plan": plan, "start": start}
-        self.record(intent, progress, status["encoders"], reason)
+        reports = [encoder_positions(driver.done[a])[:self.motors] for a in range(1, done + 1)]
+        self.record(intent, progress, status["encoders"], reason,
+                    travel=travelled(start, acts[:done], reports, final,
+                                     acts[done] if done < len(acts) else None))
         sections = len(self.envs)
         return Outcome(
             intent=intent_id, edges=len(edges), activations=len(acts),

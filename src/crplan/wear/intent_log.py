@@ -13,9 +13,9 @@ Tables, in the wear store's file, created by the first write (inside its transac
 
 The wear of a move is recorded by the store (:meth:`WearStore.execute`, one transaction),
 with the intent's id in the move's parameters; that row is the move's commit point, so
-closing an intent twice, or after a crash between the two, never counts a move twice. The
-steps of an activation cut short (between grid points) are added to the store's motor
-totals by :func:`close_intent` in the same transaction that closes the intent.
+closing an intent twice, or after a crash between the two, never counts a move twice.
+Steps off the grid (a jog, an activation cut short, steps lost within the tolerance) are
+part of that move (``Move.off_grid_steps``), so the moves add up to the totals.
 
 Examples
 --------
@@ -29,10 +29,9 @@ Examples
 >>> i = open_intent(store, "r", {"paths": [[30, 31]]}, [(0, 70)], [0, 0, 0, 0])
 >>> [x["id"] for x in open_intents(store, "r")]
 [1]
->>> close_intent(store, "r", i, "aborted", {"steps": [[40, 0]]}, [40, 0, 0, 0],
-...              extra_steps=[(0, 1, 40)])
+>>> close_intent(store, "r", i, "aborted", {"steps": [[40, 0]]}, [40, 0, 0, 0])
 >>> store.motor_steps("r").tolist(), open_intents(store, "r"), positions(store, "r")
-([[40, 0]], [], [40, 0, 0, 0])
+([[0, 0]], [], [40, 0, 0, 0])
 """
 
 from __future__ import annotations
@@ -155,14 +154,15 @@ def last_result(store: WearStore, robot: str) -> dict[str, Any] | None:
 
 def close_intent(store: WearStore, robot: str, intent: int, state: str,
                  result: dict[str, Any], measured_positions: Sequence[int],
-                 extra_steps: Sequence[tuple[int, int, int]] = ()) -> None:
-    """Close an open intent (``done`` or ``aborted``), store the measured positions and
-    add ``extra_steps`` ((section from 0, motor from 1, steps) of an activation cut
-    short) to the store's motor totals: one transaction. Closing a closed intent does
-    nothing (so a reconciliation may run twice)."""
+                 keep_positions: bool = False) -> None:
+    """Close an open intent (``done`` or ``aborted``) and store the measured positions
+    (unless ``keep_positions``: a sync logs the difference from the recorded ones
+    first): one transaction. Closing a closed intent does nothing (so a reconciliation
+    may run twice). The wear of what the intent did is the store's move
+    (:meth:`WearStore.execute`), never added here."""
     if state not in ("done", "aborted"):
         raise WearStoreError(f"intent state {state!r}: expected 'done' or 'aborted'")
-    rid = store.robot(robot).id
+    store.robot(robot)  # the robot exists, or a clear error
     with _writing(store) as conn:
         row = conn.execute("SELECT state FROM hw_intents WHERE id = ? AND robot = ?",
                            (intent, robot)).fetchone()
@@ -172,13 +172,8 @@ def close_intent(store: WearStore, robot: str, intent: int, state: str,
             return
         conn.execute("UPDATE hw_intents SET state = ?, result = ?, closed_utc = ? "
                      "WHERE id = ?", (state, json.dumps(result), _utc(), intent))
-        _set_positions(conn, robot, measured_positions)
-        # The store has no method for steps between grid points yet (see decisions.md):
-        # its motor totals are updated here, in this transaction, by the same rule.
-        conn.executemany(
-            "UPDATE motors SET steps = steps + ? WHERE robot_id = ? AND section = ? "
-            "AND motor = ?", [(int(abs(n)), rid, int(k), int(m)) for k, m, n in extra_steps
-                              if n])
+        if not keep_positions:
+            _set_positions(conn, robot, measured_positions)
 
 
 def set_positions(store: WearStore, robot: str, measured: Sequence[int]) -> None:

@@ -228,7 +228,8 @@ def _add_execute(app: FastAPI, fleet: Fleet, lock: Any,
     @app.post("/api/execute")
     def execute(req: ExecuteRequest) -> dict[str, Any]:
         """Everything checked first; with a board, driven through the intent log and
-        recorded as its encoders measured; without one, a dry run (nothing recorded)."""
+        recorded as its encoders measured; without one, a dry run (recorded as planned,
+        marked ``dry_run``; refused for a robot a board has driven)."""
         with lock:
             session = fleet.session(req.robot)
             if req.plan_id is not None:

@@ -551,8 +551,10 @@ def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data
 
 def test_steps_lost_before_a_motor_reverses_are_counted_as_the_shaft_turned(tmp_path):
     """The review's case: motor 1 loses 2 steps in its first activation (+140), then the
-    plan turns it back (-70) in the same execution; the store counts what the shaft
-    turned (138 + 70 = 208), not the end state's difference signed by the last turn."""
+    plan turns it back in the same execution; the host sends that activation to its
+    absolute target from the measured 138 (-68 steps), and the store counts what the
+    shaft turned (138 + 68 = 206), not the end state's difference signed by the last
+    turn (which over-counted)."""
     from crplan.app.session import EnvironmentSpec
     from crplan.geometry.motor_states import nodes_at
     from crplan.robot import Robot
@@ -570,7 +572,8 @@ def test_steps_lost_before_a_motor_reverses_are_counted_as_the_shaft_turned(tmp_
                     ([0, 0], [70, 0], [140, 0], [140, 70], [70, 70])]
             out = Executor(driver, store, "R", [graph]).execute([path], {"planner": "test"})
             assert not out.aborted
-            assert oracle.turned[:2] == [140 - 2 + 70, 70]
+            assert oracle.turned[:2] == [140 - 2 + 68, 70]
+            assert port.machine.shaft[:2] == [70, 70]  # on the goal's grid point
             assert store.motor_steps("R").ravel().tolist() == oracle.turned
         finally:
             driver.close()

@@ -209,6 +209,37 @@ def off_grid_steps(start: Sequence[int], edges: Sequence[Edge], progress: Progre
     return out
 
 
+def activation_targets(start: Sequence[int], acts: Sequence[tuple[int, int, int]]
+                       ) -> list[int]:
+    """Each activation's absolute target (its motor's position after it, steps)."""
+    here = [int(x) for x in start]
+    out = []
+    for motor, steps, _ in acts:
+        here[motor] += steps
+        out.append(here[motor])
+    return out
+
+
+def move_steps(act: tuple[int, int, int], target: int, start: Sequence[int],
+               done: Sequence[tuple[int, int, int]], reports: Sequence[Sequence[int]]
+               ) -> int:
+    """The steps to send for an activation: to its absolute target from where the encoders
+    last put its motor (steps lost within the tolerance by an earlier activation of the
+    motor are made up, never carried past the range); the planned steps where that would
+    be none.
+
+    >>> move_steps((0, 350, 5), 350, [0, 0], [(0, -70, 1), (0, 70, 1)], [[-70, 0], [-1, 0]])
+    351
+    """
+    motor, planned, _ = act
+    here = int(start[motor])
+    for (m, _steps, _edges), after in zip(done, reports):
+        if m == motor:
+            here = int(after[motor])
+    steps = target - here
+    return steps if steps != 0 and (steps > 0) == (planned > 0) else planned
+
+
 def travelled(start: Sequence[int], done: Sequence[tuple[int, int, int]],
               reports: Sequence[Sequence[int]], final: Sequence[int],
               cut: tuple[int, int, int] | None) -> list[int]:
@@ -551,10 +582,16 @@ class Executor:
         move_seqs: dict[int, int] = {}
         reason: str | None = None
         quiet_since = driver.port.now()
+        targets = activation_targets(start, acts)
         try:
             while done < len(acts) and reason is None:
                 while sent < len(acts) and sent - done < driver.queue_depth:
-                    m, s, _ = acts[sent]
+                    m = acts[sent][0]
+                    if any(acts[j][0] == m for j in range(done, sent)):
+                        break  # its motor's last activation not measured yet
+                    s = move_steps(acts[sent], targets[sent], start, acts[:done],
+                                   [encoder_positions(driver.done[a])[:self.motors]
+                                    for a in range(1, done + 1)])
                     move_seqs[driver.send("MOVE", act=sent + 1, motor=m, steps=s)] = sent
                     sent += 1
                 before = len(driver.done)

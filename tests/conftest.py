@@ -6,6 +6,7 @@ import json
 import os
 import re
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -57,9 +58,20 @@ settings.register_profile("explore", derandomize=False, database=None, deadline=
                           print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-#: Examples hypothesis ran (passing, failing, invalid) over the session, by test.
-EXAMPLES: dict[str, int] = {}
+#: What the session ran, counted where the summary is printed: ``{kind: {key: n}}``.
+#: Tests count in their own process (``tally``); the counts travel to the printing
+#: process with each test's teardown report (``user_properties``), so they add up the
+#: same whether pytest-xdist spreads the tests over workers or not.
+TALLIES: dict[str, Counter[str]] = {}
+_PENDING: Counter[tuple[str, str]] = Counter()
+_TALLY = "crplan-tally"
 _CASES = re.compile(r"(\d+) passing, (\d+) failing, and (\d+) invalid")
+
+
+def tally(kind: str, key: str, n: int = 1) -> None:
+    """Count ``n`` more of ``key`` under ``kind`` (e.g. hostile inputs by area); printed
+    after the run."""
+    _PENDING[(kind, key)] += n
 
 
 @pytest.fixture(scope="session")
@@ -85,10 +97,25 @@ def validate_path(env, path, start, goal=None):
     assert env.first_invalid_step(path) is None
 
 
-def pytest_runtest_teardown(item):
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    report = (yield).get_result()
+    if report.when != "teardown":
+        return
     stats = getattr(item, "hypothesis_statistics", None)  # set by hypothesis's plugin
     if stats:
-        EXAMPLES[item.nodeid] = sum(int(n) for m in _CASES.finditer(stats) for n in m.groups())
+        tally("hypothesis examples", item.nodeid,
+              sum(int(n) for m in _CASES.finditer(stats) for n in m.groups()))
+    if _PENDING:
+        report.user_properties.append((_TALLY, [[k, key, n] for (k, key), n in _PENDING.items()]))
+        _PENDING.clear()
+
+
+def pytest_runtest_logreport(report):
+    for name, value in report.user_properties:
+        if name == _TALLY:
+            for kind, key, n in value:
+                TALLIES.setdefault(kind, Counter())[key] += n
 
 
 def _open_files() -> list[str]:
@@ -110,37 +137,45 @@ def _open_files() -> list[str]:
     return out
 
 
-_FILES_AT_START: set[str] = set()
-
-
-def pytest_sessionstart(session):
-    _FILES_AT_START.update(_open_files())
-
-
-def pytest_sessionfinish(session, exitstatus):
+@pytest.fixture(scope="session", autouse=True)
+def _no_file_left_open():
     """No test leaves a file open (issue 28: unclosed stores). Python 3.11's sqlite3 gives
-    no ResourceWarning for a connection never closed, so this asks the OS: whatever is
-    still open once garbage is collected fails the run."""
+    no ResourceWarning for a connection never closed, so this asks the OS, once every
+    test of this process has run and garbage is collected: what is still open fails the
+    run, as an error of the process's last test (a fixture's teardown, so it reaches the
+    summary from a pytest-xdist worker as well)."""
+    at_start = set(_open_files())
+    yield
     gc.collect()
-    left = sorted(set(_open_files()) - _FILES_AT_START)
+    left = sorted(set(_open_files()) - at_start)
     # the files tests make (stores, state files, locks: under the temporary folder or the
     # checkout); a library's own (matplotlib's fonts under /usr/share) are not ours
     ours = (os.path.realpath(tempfile.gettempdir()) + os.sep,
             os.path.realpath(os.path.dirname(os.path.dirname(__file__))) + os.sep)
     left = [f for f in left if f.startswith(ours) and not f.endswith((".so", ".pyc"))
             and "/site-packages/" not in f and "/.venv/" not in f]
-    session.config._crplan_files_left_open = left
-    if left and session.exitstatus == 0:
-        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+    if left:
+        pytest.fail(f"{len(left)} files left open by the tests: " + ", ".join(left[:30]),
+                    pytrace=False)
 
 
 def pytest_terminal_summary(terminalreporter, config):
-    if EXAMPLES:
+    examples = TALLIES.get("hypothesis examples")
+    if examples:
         profile = settings.get_current_profile_name()
         terminalreporter.write_line(
-            f"hypothesis (profile {profile}): {len(EXAMPLES)} tests, "
-            f"{sum(EXAMPLES.values())} examples")
-    left = getattr(config, "_crplan_files_left_open", [])
-    if left:
-        terminalreporter.write_line(f"FAILED: {len(left)} files left open by the tests: "
-                                    + ", ".join(left[:30]), red=True)
+            f"hypothesis (profile {profile}): {len(examples)} tests, "
+            f"{sum(examples.values())} examples")
+    # tests/hostile (issue 14's target: >= 300 hostile inputs)
+    counts = TALLIES.get("hostile inputs")
+    if counts:
+        parts = ", ".join(f"{area} {n}" for area, n in sorted(counts.items()))
+        terminalreporter.write_line(f"hostile inputs run: {parts}; total {sum(counts.values())}")
+    outcomes = TALLIES.get("fuzzed calls")
+    if outcomes:
+        by: dict[str, list[str]] = {}
+        for key, n in sorted(outcomes.items()):
+            name, code = key.split("\t")
+            by.setdefault(name, []).append(f"exit {code}: {n}")
+        terminalreporter.write_line("fuzzed CLI calls: " + "; ".join(
+            f"{name} ({', '.join(v)})" for name, v in by.items()))

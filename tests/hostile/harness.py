@@ -14,7 +14,7 @@ one CLI call in it, in process, under a time limit; then:
 - the store passes ``integrity_check`` and its wear invariants (motor totals = sum of
   logged moves, segment counts = steps of logged paths, pose = end of the last move).
 
-Every case is counted by area (``COUNTS``); the session prints the totals.
+Every case is counted by area (``count``); the session prints the totals.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import shutil
 import signal
 import sqlite3
 import tempfile
-from collections import Counter
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,11 +35,19 @@ from pathlib import Path
 import numpy as np
 
 from crplan.cli.main import main
+from tests.conftest import tally
 
-#: Hostile inputs run, by area (cli, api, http), printed at the end of the session.
-COUNTS: Counter[str] = Counter()
-#: Fuzzed calls by (command, exit code): how many got past validation (exit 0).
-OUTCOMES: Counter[tuple[str, int]] = Counter()
+
+def count(area: str, n: int = 1) -> None:
+    """``n`` more hostile inputs run in ``area`` (cli, api, http, scene, study), printed at
+    the end of the session (from every pytest-xdist worker: ``tests.conftest.tally``)."""
+    tally("hostile inputs", area, n)
+
+
+def outcome(command: str, code: int) -> None:
+    """One more fuzzed call of ``command`` that exited ``code`` (how many got past
+    validation: exit 0), printed at the end of the session."""
+    tally("fuzzed calls", f"{command}\t{code}")
 #: Seconds one case may take (each is milliseconds to a second; a hang fails).
 CASE_LIMIT_S = 30
 
@@ -160,7 +167,7 @@ class Workspace:
                 code = main(list(argv))
             except SystemExit as exc:  # argparse: --help (0) and usage errors (2)
                 code = exc.code if isinstance(exc.code, int) else 2
-        COUNTS["cli"] += 1
+        count("cli")
         return Result(int(code), out.getvalue(), err.getvalue())
 
     def check(self, r: Result, argv: Sequence[str], may_change: Sequence[str] = ()) -> None:

@@ -17,7 +17,7 @@ from crplan.app.weights import resolve_weights
 from crplan.errors import CrplanError
 from crplan.geometry.section import SectionParameters
 from crplan.wear.store import Move, WearStore
-from tests.hostile.harness import COUNTS, assert_wear_invariants, time_limit
+from tests.hostile.harness import assert_wear_invariants, count, time_limit
 
 SETTINGS = settings(max_examples=30, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
@@ -31,7 +31,7 @@ ANY = st.one_of(
 
 def refused_or_done(call, *args, **kwargs):
     """``call`` returns or raises a CrplanError with a one-line message."""
-    COUNTS["api"] += 1
+    count("api")
     with time_limit():
         try:
             return call(*args, **kwargs)

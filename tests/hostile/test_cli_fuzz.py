@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.hostile.harness import OUTCOMES, Workspace, _template, snapshot
+from tests.hostile.harness import Workspace, _template, outcome, snapshot
 
 SETTINGS = settings(max_examples=20, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
@@ -180,7 +180,7 @@ def test_any_arguments_keep_the_promises(name):
         with Workspace() as ws:
             r = ws.cli(argv)
             ws.check(r, argv, may_change=may_change(name, argv))
-            OUTCOMES[(name, r.code)] += 1
+            outcome(name, r.code)
 
     case()
 
@@ -224,7 +224,7 @@ def test_any_plan_file_for_view(text):
         ws.before = snapshot(ws.root)
         r = ws.cli(argv)
         ws.check(r, argv, may_change=["v.html"])
-        OUTCOMES[("view-plan-file", r.code)] += 1
+        outcome("view-plan-file", r.code)
         if r.code == 0:
             html = (ws.root / "v.html").read_text()
             assert "<script>alert(1)" not in html and "<img src=x>" not in html

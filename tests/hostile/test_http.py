@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from crplan.wear.store import WearStore
 from crplan.web.server import create_app
-from tests.hostile.harness import COUNTS, assert_wear_invariants, time_limit
+from tests.hostile.harness import assert_wear_invariants, count, time_limit
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
@@ -54,7 +54,7 @@ class App:
             else:
                 r = self.client.request(method, url, content=json.dumps(body, allow_nan=True),
                                         headers={"content-type": content_type})
-        COUNTS["http"] += 1
+        count("http")
         assert r.status_code < 500, (url, body, raw, r.status_code, r.text[:300])
         if r.status_code >= 400:
             error = r.json()["error"]

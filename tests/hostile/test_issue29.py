@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.hostile.harness import COUNTS, Result, Workspace, snapshot
+from tests.hostile.harness import Result, Workspace, count, snapshot
 
 ARM = ["--db", "fleet.db", "--robot", "arm"]
 #: This checkout's package folder, for a child process that runs in another folder.
@@ -290,7 +290,7 @@ def test_a_junk_file_named_after_a_cell_is_not_done(study_dir, tmp_path):
     (folder.cells_dir / f"{first}.parquet").write_bytes(b"junk")
     assert first not in folder.done_ids()
     assert folder.status()["cells_done"] == 1
-    COUNTS["study"] += 1
+    count("study")
 
 
 def _undeclared_row_with_nan(d):
@@ -356,7 +356,7 @@ def test_serve_on_a_port_in_use_is_one_line_and_creates_no_store():
                                 "new.db", "--port", str(port)], cwd=ws.root,
                                capture_output=True, text=True, timeout=60,
                                env={**os.environ, "CRPLAN_DEBUG": "", "PYTHONPATH": SRC})
-            COUNTS["cli"] += 1
+            count("cli")
             ws.check(Result(r.returncode, r.stdout, r.stderr), ["serve"])
             assert r.returncode == 2 and "in use" in r.stderr and "serving" not in r.stderr
             assert not (ws.root / "new.db").exists()

@@ -3,7 +3,7 @@ CLI's ``view --scene`` and ``POST /api/scene``), the study spec (TOML text and r
 through ``parse_spec`` and ``crplan study run`` refused before any work), the study
 folder (``study.json`` and ``cells/`` damaged, then ``status`` and ``report``), and the
 server's request models (JSON ``true``, floats where whole numbers go). Counted by area
-in ``COUNTS`` like the first round's; every CLI case is held to
+with ``count`` like the first round's; every CLI case is held to
 :meth:`tests.hostile.harness.Workspace.check`'s promises, every HTTP case to no 500 and
 nothing recorded from a refusal."""
 
@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from crplan.errors import CrplanError
-from tests.hostile.harness import COUNTS, OUTCOMES, Workspace, snapshot, time_limit
+from tests.hostile.harness import Workspace, count, outcome, snapshot, time_limit
 
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
@@ -60,7 +60,7 @@ def _dumps(value) -> str:
 def test_scene_dictionaries(data):
     from crplan.geometry.scene import Scene
 
-    COUNTS["scene"] += 1
+    count("scene")
     with time_limit():
         try:
             scene = Scene.from_dict(data)
@@ -81,7 +81,7 @@ def test_scene_files_for_view(data, raw):
         ws.before = snapshot(ws.root)
         r = ws.cli(argv)
         ws.check(r, argv, may_change=["v.html"])
-        OUTCOMES[("view-scene-file", r.code)] += 1
+        outcome("view-scene-file", r.code)
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +143,7 @@ def spec_texts(draw) -> str:
 def test_spec_texts(text):
     from crplan.experiments.study.spec import parse_spec
 
-    COUNTS["study"] += 1
+    count("study")
     with time_limit():
         try:
             spec = parse_spec(text)
@@ -180,7 +180,7 @@ def test_study_run_with_any_spec_file_is_refused_or_runs_nothing_here(raw, sched
         r = ws.cli(argv)
         ws.check(r, argv)
         assert r.code == 2, (raw, scheduler, r.err)
-        OUTCOMES[("study-run-spec", r.code)] += 1
+        outcome("study-run-spec", r.code)
 
 
 # ------------------------------------------------------------------ study folder
@@ -228,7 +228,9 @@ CELL_FILE = st.one_of(
     st.just(("row", "nan")), st.just(("row", "undeclared")), st.just(("row", "other-kind")))
 
 
-def _write_cell_file(folder, name: str, what) -> None:
+def _write_cell_file(folder, name: str, what, template: dict) -> None:
+    """Damage one cell file; ``template`` is a good cell's row, read before any damage
+    (the folder's first file may be one this damage already replaced)."""
     import pyarrow.parquet as pq
 
     kind, value = what
@@ -241,7 +243,7 @@ def _write_cell_file(folder, name: str, what) -> None:
     elif kind == "parquet":
         foreign_parquet(path, {k: [v] for k, v in value.items()})
     else:
-        row = pq.read_table(sorted(folder.cells_dir.glob("*.parquet"))[0]).to_pylist()[0]
+        row = template
         if value == "nan":
             row = {**row, "fitness_mean": math.nan, "segment_wear_gini": math.inf}
         elif value == "undeclared":
@@ -267,13 +269,16 @@ def study_damage(draw):
 
 
 def _damage(root: Path, manifest, files) -> None:
+    import pyarrow.parquet as pq
+
     from crplan.experiments.study.store import StudyFolder
 
     folder = StudyFolder.open(root)
     ids = [c["cell_id"] for c in folder.cells]
+    template = pq.read_table(folder.cells_dir / f"{ids[0]}.parquet").to_pylist()[0]
     for name, what in files:
         name = {"cell0": ids[0], "cell1": ids[1]}.get(name, name)
-        _write_cell_file(folder, name, what)
+        _write_cell_file(folder, name, what, template)
     if manifest is None:
         return
     kind, value = manifest
@@ -312,8 +317,8 @@ def test_damaged_study_folders(damage, command):
         ws.before = snapshot(ws.root)
         r = ws.cli(argv)
         ws.check(r, argv, may_change=REPORT_FILES if name == "report" else [])
-        OUTCOMES[(f"study-{name}", r.code)] += 1
-        COUNTS["study"] += 1
+        outcome(f"study-{name}", r.code)
+        count("study")
         if r.code == 0 and name == "report":
             text = (ws.root / "st/report/report.json").read_text()
             json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in report.json"))

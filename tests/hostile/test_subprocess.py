@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.hostile.harness import COUNTS, Workspace
+from tests.hostile.harness import Workspace, count
 
 CASES = [
     (["plan", "--env", "1", "--goal", "3,14", "--plot", "p.txt"], 2),
@@ -31,7 +31,7 @@ def test_exit_code_and_one_line(argv, code):
         env = {**os.environ, "CRPLAN_DEBUG": "", "PYTHONPATH": src}
         r = subprocess.run([sys.executable, "-m", "crplan.cli.main", *argv], cwd=ws.root,
                            capture_output=True, text=True, timeout=60, env=env)
-        COUNTS["cli"] += 1
+        count("cli")
         assert r.returncode == code, r.stderr
         assert "Traceback" not in r.stderr
         if code == 2:

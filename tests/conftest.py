@@ -179,3 +179,7 @@ def pytest_terminal_summary(terminalreporter, config):
             by.setdefault(name, []).append(f"exit {code}: {n}")
         terminalreporter.write_line("fuzzed CLI calls: " + "; ".join(
             f"{name} ({', '.join(v)})" for name, v in by.items()))
+    for kind, counts in sorted(TALLIES.items()):
+        if kind not in ("hypothesis examples", "hostile inputs", "fuzzed calls"):
+            terminalreporter.write_line(f"{kind}: " + ", ".join(
+                f"{key} {n}" for key, n in sorted(counts.items())))

@@ -17,6 +17,8 @@ counts; no goal within the motors' range is refused.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 
@@ -34,12 +36,14 @@ from hypothesis.stateful import (
 )
 
 from crplan.app.session import PlanQuery, Session
+from crplan.cli.main import main
 from crplan.decision.ahp import preset_weights
 from crplan.hardware.driver import BoardDriver
-from crplan.hardware.errors import HardwareError
+from crplan.hardware.errors import HardwareError, LinkStalled, PortBusy
 from crplan.hardware.execution import Executor
 from crplan.hardware.ports import open_port
 from crplan.wear.store import WearStore
+from tests.conftest import tally
 
 R_MM = 140.0  # SPEC §1: the section's length (rigid rod and arc alike)
 HALF_CIRCLE_STEPS = 700  # SPEC §1: M, steps to pass a half circle
@@ -140,12 +144,17 @@ class Oracle:
                          for k in range(sections)]
         for sec in self.sections:
             assert sec.s == [0, 0], "sequences start straight up"
+        self.attach(machine)
+
+    def attach(self, machine) -> None:
+        """Follow ``machine``'s shafts (the board as a new host's port loaded it)."""
+        assert machine.shaft[:2 * len(self.sections)] == self.positions()
         real = machine.pulse
 
         def pulse(motor: int, direction: int, turns: bool) -> None:
             real(motor, direction, turns)
             if turns and motor < 2 * len(self.sections):
-                self.sections[motor // 2].turn(motor % 2, direction, env_kind)
+                self.sections[motor // 2].turn(motor % 2, direction, self.env_kind)
                 self.turned[motor] += 1
             if self.kill_after is not None:
                 self.kill_after -= 1
@@ -162,7 +171,7 @@ class Oracle:
 # ----------------------------------------------------------------- the machine
 ENVIRONMENTS = (1, 2, "cc")
 #: Before a command: none (twice as likely), or one of these.
-FAULTS = (None, None, "lost-within", "lost-beyond", "noise", "reset", "host-kill")
+FAULTS = (None, None, "lost-within", "lost-beyond", "noise", "reset", "host-kill", "freeze")
 
 
 class RobotCommands(RuleBasedStateMachine):
@@ -173,8 +182,8 @@ class RobotCommands(RuleBasedStateMachine):
         self.store: WearStore | None = None
 
     @initialize(env=st.sampled_from(ENVIRONMENTS), sections=st.sampled_from([1, 2]),
-                seed=st.integers(0, 2**16))
-    def boot(self, env, sections, seed):
+                seed=st.integers(0, 2**16), state_file=st.booleans())
+    def boot(self, env, sections, seed, state_file):
         import tempfile
         from pathlib import Path
 
@@ -186,7 +195,10 @@ class RobotCommands(RuleBasedStateMachine):
 
         genv = EnvironmentSpec(env, sections=sections).build()
         self.store.add_robot("R", genv.sections[0], sections)
-        self.port = open_port(f"sim://?seed={seed}", start=[0, 0, 0, 0])
+        # a board with a state file is locked by its host: a second host is refused
+        self.url = f"sim://?seed={seed}" + (
+            f"&state={Path(self.dir.name) / 'board.json'}" if state_file else "")
+        self.port = open_port(self.url, start=[0, 0, 0, 0])
         self.oracle = Oracle(self.port.machine, sections, env)
         self.driver = BoardDriver(self.port).connect()
         self.driver.home()
@@ -204,8 +216,14 @@ class RobotCommands(RuleBasedStateMachine):
         self.needs_home = False
         self.commands = 0
         self.host_killed = 0
+        self.frozen = 0
+        self.second_hosts = 0
 
     def teardown(self) -> None:
+        for what, n in (("commands", self.commands), ("hosts killed", self.host_killed),
+                        ("boards frozen", self.frozen), ("second hosts refused",
+                                                         self.second_hosts)):
+            tally("generated robot sequences", what, n)
         if self.store is not None:
             self.driver.close()
             self.store.close()
@@ -226,17 +244,20 @@ class RobotCommands(RuleBasedStateMachine):
             m = data.draw(st.integers(0, 2 * self.n - 1), label="motor")
             lost = data.draw(st.integers(1, TOLERANCE_STEPS) if fault == "lost-within"
                              else st.integers(TOLERANCE_STEPS + 1, 30), label="lost")
-            k = machine.activations[m] + 1
-            self._fault(lost_steps=((m, k, lost),))
-            self.lost_within = (m, k)  # a short activation loses at most its steps
+            k = machine.activations[m] - machine.fault_base[m] + 1  # K counts from the
+            self._fault(lost_steps=((m, k, lost),))  # port's opening, as --fault does
+            self.lost_within = (m, machine.activations[m] + 1)  # at most its steps
         elif fault == "noise":
             self._fault(uart_corrupt=data.draw(st.sampled_from([0.01, 0.02]), label="p"),
                         uart_drop=data.draw(st.sampled_from([0.0, 0.01]), label="q"))
         elif fault == "reset":
-            self._fault(reset=machine.total_activations
+            self._fault(reset=machine.total_activations - machine.fault_base[-1]
                         + data.draw(st.integers(1, 3), label="after"))
         elif fault == "host-kill":
             self.oracle.kill_after = data.draw(st.integers(1, 400), label="pulses")
+        elif fault == "freeze":  # the board hangs in one of the command's activations
+            self._fault(freeze=machine.total_activations - machine.fault_base[-1]
+                        + data.draw(st.integers(1, 3), label="after"))
 
     # ------------------------------------------------------------- commands
     @precondition(lambda self: self.needs_home)
@@ -310,6 +331,17 @@ class RobotCommands(RuleBasedStateMachine):
             self.host_killed += 1
             self.reconnect()
             return None
+        except LinkStalled as exc:  # the board hung: power-cycled, then a new host
+            assert self.port.machine.frozen, exc
+            assert "frozen or gone" in str(exc), exc
+            self.frozen += 1
+            self._fault(freeze=None)
+            boots = self.port.machine.boots
+            if "state=" not in self.url:  # a board with a state file is power-cycled by
+                self.port.machine.power_cycle()  # the next opening (what it saved)
+            self.reconnect()
+            assert self.port.machine.boots == boots + 1 and not self.port.machine.frozen
+            return None
         except HardwareError as exc:
             if "could not return to the grid point" not in str(exc):
                 raise
@@ -321,6 +353,8 @@ class RobotCommands(RuleBasedStateMachine):
             else:
                 raise
             return None
+        finally:
+            self._fault(freeze=None)  # a freeze armed for this command only
 
     @precondition(lambda self: self.alarm)
     @rule()
@@ -331,6 +365,25 @@ class RobotCommands(RuleBasedStateMachine):
         self.executor.reconcile()
         self.alarm = bool(self.driver.status()["alarm"])
 
+    @precondition(lambda self: "state=" in self.url)
+    @rule()
+    def a_second_host_is_refused(self):
+        """Another host (a second terminal's ``crplan robot status``) while this one holds
+        the board: refused in one line, exit 1, nothing sent, nothing recorded."""
+        moves, shafts = self.store.move_count("R"), list(self.port.machine.shaft)
+        with pytest.raises(PortBusy, match="in use by another host"):
+            open_port(self.url)
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(["robot", "status", "--port", self.url, "--db", str(self.db),
+                         "--robot", "R"])
+        assert code == 1, err.getvalue()
+        assert "in use by another host" in err.getvalue()
+        assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+        assert self.store.move_count("R") == moves
+        assert self.port.machine.shaft == shafts
+        self.second_hosts += 1
+
     @rule()
     def reconnect(self):
         """A new host session on the same board (the next command's connection)."""
@@ -340,6 +393,9 @@ class RobotCommands(RuleBasedStateMachine):
             self.driver.close()
         except HostKilled:  # pragma: no cover - a kill armed for a command never given
             pass
+        if "state=" in self.url:  # the new host's port loads the board from its file
+            self.port = open_port(self.url)
+            self.oracle.attach(self.port.machine)
         self.driver = BoardDriver(self.port).connect()
         if not self.driver.status()["homed"]:  # after a reset
             self.driver.home()
@@ -626,3 +682,25 @@ def test_sync_records_what_it_can_measure_of_an_open_intent(tmp_path):
     finally:
         driver.close()
         store.close()
+
+
+@pytest.mark.parametrize("order", [(2, 3), (3, 2)])
+def test_the_way_back_to_the_grid_undoes_the_jogs_last_first(order):
+    """Environment 1, from straight up: jog one motor of section 2, then the other; the
+    two-stage model puts the tip by that order, so the drive back to the grid point
+    (before the next plan) must turn the last-jogged motor first (the oracle fails any
+    other order: it was motor 1 of the section first, whatever the jogs' order)."""
+    machine = RobotCommands()
+    machine.boot(env=1, sections=2, seed=0, state_file=False)
+    try:
+        for m in order:
+            machine.jog(motor=m, steps=20)
+        assert machine.oracle.positions() == [0, 0, 20, 20]
+        assert machine.store.left_grid("R") == list(order)
+        assert machine.executor.ready() == [0, 0, 0, 0]
+        assert machine.store.left_grid("R") == []
+        machine.the_record_is_what_the_encoders_measured()
+        machine.the_wear_is_what_the_shafts_turned()
+        machine.the_export_adds_up()
+    finally:
+        machine.teardown()

@@ -494,7 +494,10 @@ class Executor:
         for _ in range(RETURN_TRIES):
             if encoders == grid:
                 return encoders
-            m = next(m for m in range(len(grid)) if grid[m] != encoders[m])
+            # the motor that left the grid last goes back first: Environment 1's two-stage
+            # model defines the tip by the order the motors turned (SPEC §2)
+            last_first = [*reversed(self.store.left_grid(self.robot)), *range(len(grid))]
+            m = next(m for m in last_first if 0 <= m < len(grid) and grid[m] != encoders[m])
             out = self._jog(m, grid[m] - encoders[m], encoders, reason="back to the grid")
             if out.aborted:
                 raise HardwareError(f"could not return to the grid point: {out.reason}")

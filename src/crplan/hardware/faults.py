@@ -17,6 +17,10 @@ spec                                    effect
 ``host-kill=K``                         the *host* process is killed (SIGKILL) after 35
                                         pulses of the K-th activation (ports with
                                         ``state=PATH``: the board lives on)
+``freeze=K``                            the board hangs after 35 pulses of the K-th
+                                        activation: no pulse, no byte, until it is
+                                        power-cycled (``sim://`` only; with
+                                        ``state=PATH`` the next opening powers it on)
 ======================================  =================================================
 
 >>> f = parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
@@ -32,7 +36,7 @@ from dataclasses import dataclass, replace
 from crplan.hardware.errors import FaultSpecError
 
 FORMS = ("uart-corrupt=P", "uart-drop=P", "lost-steps=SECTION:MOTOR:K:N", "reset=K",
-         "encoder-misread=SECTION:MOTOR:K", "host-kill=K")
+         "encoder-misread=SECTION:MOTOR:K", "host-kill=K", "freeze=K")
 #: Sections on the board (4 motors, two per section).
 SECTIONS = 2
 
@@ -45,6 +49,7 @@ class Faults:
     reset: int | None = None
     encoder_misread: tuple[tuple[int, int], ...] = ()  # (board motor, K)
     host_kill: int | None = None
+    freeze: int | None = None
 
     def specs(self) -> list[str]:
         """The specs that give these faults back (``parse_faults(f.specs()) == f``)."""
@@ -59,6 +64,8 @@ class Faults:
         out += [f"encoder-misread={m // 2 + 1}:{m % 2 + 1}:{k}" for m, k in self.encoder_misread]
         if self.host_kill is not None:
             out.append(f"host-kill={self.host_kill}")
+        if self.freeze is not None:
+            out.append(f"freeze={self.freeze}")
         return out
 
 
@@ -101,9 +108,9 @@ def parse_fault(spec: str, faults: Faults = Faults()) -> Faults:
     if name == "encoder-misread":
         s, m, k = _numbers(spec, value, 3)
         return replace(faults, encoder_misread=(*faults.encoder_misread, (_motor(spec, s, m), k)))
-    if name in ("reset", "host-kill"):
+    if name in ("reset", "host-kill", "freeze"):
         (k,) = _numbers(spec, value, 1)
-        return replace(faults, reset=k) if name == "reset" else replace(faults, host_kill=k)
+        return replace(faults, **{name.replace("-", "_"): k})
     raise FaultSpecError(f"fault {spec!r}: unknown fault {name!r}; accepted forms: "
                          f"{', '.join(FORMS)}")
 

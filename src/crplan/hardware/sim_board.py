@@ -33,7 +33,8 @@ FILE is JSON, never pickle (loading a pickle runs code)::
 
     {"format": "crplan-sim-board", "version": 1,
      "machine": {"seed", "time", "shaft", "pulses", "activations", "total_activations",
-                 "executions": {act: times started}, "boots", "misread_next", "adc",
+                 "executions": {act: times started}, "boots", "frozen" (optional:
+                 false), "misread_next", "adc",
                  "rng": numpy PCG64 state},
      "firmware": {"boot", "session", "pos", "homed", "alarm", "rehomed", "stopped",
                   "queue": [[act, motor, steps]...], "current": null or {"act", "motor",
@@ -386,6 +387,7 @@ class Machine:
     executions: dict[int, int] = field(default_factory=dict)  # act id -> times started
     boots: int = 0
     host_killed: bool = False
+    frozen: bool = False  # the freeze fault: the board answers nothing until power-cycled
     misread_next: set[int] = field(default_factory=set)
     adc: list[int] = field(default_factory=lambda: [512] * P.MOTORS)
     to_board: deque[tuple[float, bytes]] = field(default_factory=deque)
@@ -395,6 +397,14 @@ class Machine:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
+        self.power_on()
+
+    def power_cycle(self) -> None:
+        """Off and on again, as a lab user does to a hung board: what was on the wire is
+        lost, the firmware starts afresh (not homed), the shafts stay where they are."""
+        self.frozen = False
+        self.to_board.clear()
+        self.to_host_q.clear()
         self.power_on()
 
     def power_on(self) -> None:
@@ -439,8 +449,8 @@ class Machine:
         for m, k in self.faults.encoder_misread:
             if m == motor and k == kth:
                 self.misread_next.add(motor)
-        if self.total_activations - self.fault_base[P.MOTORS] in (self.faults.reset,
-                                                                  self.faults.host_kill):
+        if self.total_activations - self.fault_base[P.MOTORS] in (
+                self.faults.reset, self.faults.host_kill, self.faults.freeze):
             a.fault_at = min(FAULT_AFTER_PULSES, n)
         return a
 
@@ -457,15 +467,18 @@ class Machine:
         return word
 
     def fault_now(self) -> None:
-        if self.total_activations - self.fault_base[P.MOTORS] == self.faults.reset:
+        k = self.total_activations - self.fault_base[P.MOTORS]
+        if k == self.faults.reset:
             self.power_on()  # the reset line: the firmware starts again, shafts stay
+        elif k == self.faults.freeze:
+            self.frozen = True
         else:
             self.host_killed = True
 
     # ------------------------------------------------------------- time
     def run_until_host_data(self, until: float) -> bytes:
         """Advance to the first bytes reaching the host (returned) or to ``until``."""
-        while not self.host_killed:
+        while not self.host_killed and not self.frozen:
             fw = self.firmware
             t_host = self.to_host_q[0][0] if self.to_host_q else math.inf
             t_board = self.to_board[0][0] if self.to_board else math.inf
@@ -486,6 +499,9 @@ class Machine:
                 fw.poll_joysticks()
             else:
                 fw.link.poll()
+        if self.frozen:  # a hung board: what the host sends is lost, nothing comes back
+            self.to_board.clear()
+            self.to_host_q.clear()
         self.time = max(self.time, until)
         return b""
 
@@ -509,7 +525,8 @@ def state_of(machine: Machine) -> dict[str, Any]:
             "pulses": list(machine.pulses), "activations": list(machine.activations),
             "total_activations": machine.total_activations,
             "executions": {str(k): v for k, v in machine.executions.items()},
-            "boots": machine.boots, "misread_next": sorted(machine.misread_next),
+            "boots": machine.boots, "frozen": machine.frozen,
+            "misread_next": sorted(machine.misread_next),
             "adc": list(machine.adc), "rng": machine.rng.bit_generator.state},
         "firmware": {
             "boot": fw.boot, "session": fw.session, "pos": list(fw.pos), "homed": fw.homed,
@@ -611,6 +628,9 @@ def machine_of(data: Any, faults: Faults) -> Machine:
             raise ValueError(f"machine.executions key {k!r} is not an activation id")
         machine.executions[int(k)] = executions.whole(k, 0)
     machine.boots = m.whole("boots", 1)
+    # hung when its last host left: this opening finds it power-cycled (a state file
+    # written before the freeze fault existed has no "frozen": never frozen)
+    frozen = "frozen" in m.data and m.flag("frozen")
     machine.misread_next = {x for x in m.ints("misread_next", None) if 0 <= x < P.MOTORS}
     machine.adc = m.ints("adc")
     try:
@@ -662,6 +682,8 @@ def machine_of(data: Any, faults: Faults) -> Machine:
     machine.firmware = fw
     machine.to_board.clear()
     machine.to_host_q.clear()
+    if frozen:
+        machine.power_cycle()
     return machine
 
 

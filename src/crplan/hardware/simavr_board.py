@@ -89,6 +89,9 @@ class SimavrPort(SerialPort):
             raise HardwareError(f"port {url!r}: the simavr board takes host-kill only with "
                                 f"state=PATH, and at most one lost-steps and one "
                                 f"encoder-misread fault")
+        if faults.freeze is not None:
+            raise HardwareError(f"port {url!r}: the simavr board has no freeze fault (its "
+                                f"harness cannot hang the AVR); use sim://")
         if faults.host_kill is not None:
             args += ["--host-kill", str(faults.host_kill), "--host-pid", str(os.getpid())]
         if faults.uart_corrupt:

@@ -44,7 +44,13 @@ from datetime import UTC, datetime
 from typing import Any
 
 from crplan.errors import WearStoreError
-from crplan.wear.store import BUSY_TIMEOUT_S, MEMORY, WearStore
+from crplan.wear.store import (
+    BUSY_TIMEOUT_S,
+    MEMORY,
+    WearStore,
+    read_positions_record,
+    write_positions_record,
+)
 
 _TABLES = """
 CREATE TABLE IF NOT EXISTS hw_intents (
@@ -183,21 +189,16 @@ def set_positions(store: WearStore, robot: str, measured: Sequence[int]) -> None
 
 
 def _set_positions(conn: sqlite3.Connection, robot: str, measured: Sequence[int]) -> None:
-    conn.execute("INSERT INTO hw_positions (robot, positions, utc) VALUES (?, ?, ?) "
-                 "ON CONFLICT(robot) DO UPDATE SET positions = excluded.positions, "
-                 "utc = excluded.utc", (robot, json.dumps([int(x) for x in measured]), _utc()))
+    """The store's record of the positions (its format), the off-grid order kept: the
+    store's move of the same measurement wrote it."""
+    write_positions_record(conn, robot, measured, read_positions_record(conn, robot)[1])
 
 
 def positions(store: WearStore, robot: str) -> list[int] | None:
     """The robot's last measured motor positions in steps, if any were recorded."""
     conn = _connect(store)
     try:
-        if not conn.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND "
-                            "name='hw_positions'").fetchone():
-            return None
-        row = conn.execute("SELECT positions FROM hw_positions WHERE robot = ?",
-                           (robot,)).fetchone()
-        return None if row is None else [int(x) for x in json.loads(row[0])]
+        return read_positions_record(conn, robot)[0]
     finally:
         conn.close()
 

@@ -143,11 +143,41 @@ class Move:
 
 #: The robot's motor positions as last recorded (the truth when a robot stopped between
 #: grid points; the pose is the last grid point reached). Created by the first write.
+#: ``positions`` is JSON ``{"steps": [...], "left_grid": [board motor, ...]}``: the
+#: motors off the pose's grid positions, in the order they last turned (Environment 1's
+#: two-stage model puts the tip by that order, so a way back to the grid point undoes
+#: it, last first); older stores hold the list of steps alone.
 _POSITIONS_TABLE = """CREATE TABLE IF NOT EXISTS hw_positions (
     robot TEXT PRIMARY KEY,
     positions TEXT NOT NULL,
     utc TEXT NOT NULL
 )"""
+
+
+def read_positions_record(conn: sqlite3.Connection, name: str
+                          ) -> tuple[list[int] | None, list[int]]:
+    """A robot's row of ``hw_positions``: the steps (``None`` if never measured) and the
+    motors off the grid, last turned last (``_POSITIONS_TABLE``)."""
+    row = None
+    if _has_table(conn, "hw_positions"):
+        row = conn.execute("SELECT positions FROM hw_positions WHERE robot = ?",
+                           (name,)).fetchone()
+    if row is None:
+        return None, []
+    data = json.loads(row[0])
+    if isinstance(data, list):  # an older store: the steps alone
+        return [int(x) for x in data], []
+    return [int(x) for x in data["steps"]], [int(m) for m in data["left_grid"]]
+
+
+def write_positions_record(conn: sqlite3.Connection, name: str, steps: Sequence[int],
+                           left_grid: Sequence[int]) -> None:
+    """Set a robot's row of ``hw_positions`` (inside the caller's transaction)."""
+    conn.execute(_POSITIONS_TABLE)
+    record = {"steps": [int(x) for x in steps], "left_grid": [int(m) for m in left_grid]}
+    conn.execute("INSERT INTO hw_positions (robot, positions, utc) VALUES (?, ?, ?) "
+                 "ON CONFLICT(robot) DO UPDATE SET positions = excluded.positions, "
+                 "utc = excluded.utc", (name, json.dumps(record), _utc()))
 
 
 def pose_positions(envs: Sequence[Environment], pose: Sequence[int]) -> list[int]:
@@ -487,7 +517,11 @@ class WearStore:
                                      f"({totals.tolist()}); nothing recorded")
             self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
                                (json.dumps(end), r.id))
-            self._set_positions(name, positions)
+            turned = [2 * k + int(m) - 1 for k, (env, path) in enumerate(zip(envs, move.paths))
+                      for m in (env.edge_motor[env.edge_ids(np.asarray(path[:-1]), np.asarray(
+                          path[1:]))] if len(path) > 1 else ())]
+            turned += [2 * k + m - 1 for k, m, n in move.off_grid_steps if n]
+            self._set_positions(name, positions, pose_positions(envs, end), turned)
             return int(cur.lastrowid or 0)
 
     @staticmethod
@@ -514,26 +548,34 @@ class WearStore:
                                  f"positions in steps; nothing recorded")
         return positions
 
-    def _set_positions(self, name: str, positions: Sequence[int]) -> None:
-        """Inside the caller's transaction."""
+    def _set_positions(self, name: str, positions: Sequence[int], grid: Sequence[int],
+                       turned: Sequence[int]) -> None:
+        """Inside the caller's transaction: ``positions`` measured, ``grid`` the pose's,
+        ``turned`` the board motors that turned, in order (``_POSITIONS_TABLE``)."""
         self._conn.execute(_POSITIONS_TABLE)
-        self._conn.execute(
-            "INSERT INTO hw_positions (robot, positions, utc) VALUES (?, ?, ?) "
-            "ON CONFLICT(robot) DO UPDATE SET positions = excluded.positions, "
-            "utc = excluded.utc", (name, json.dumps([int(x) for x in positions]), _utc()))
+        order = [m for m in self._positions_record(name)[1] if m not in turned]
+        for m in turned:
+            order = [x for x in order if x != m] + [int(m)]
+        left = [m for m in order if 0 <= m < len(grid) and positions[m] != grid[m]]
+        write_positions_record(self._conn, name, positions, left)
+
+    def _positions_record(self, name: str) -> tuple[list[int] | None, list[int]]:
+        return read_positions_record(self._conn, name)
+
+    def left_grid(self, name: str) -> list[int]:
+        """The robot's board motors off its pose's grid positions, in the order they last
+        turned (empty on the grid point; only a motor that turned since counts)."""
+        self.robot(name)
+        return self._positions_record(name)[1]
 
     def positions(self, name: str, envs: Sequence[Environment]) -> list[int]:
         """The robot's motor positions as recorded (steps, two per section): as last
         measured, or, where nothing was measured yet, its pose's (:func:`pose_positions`).
         """
         r = self.robot(name)
-        row = None
-        if _has_table(self._conn, "hw_positions"):
-            row = self._conn.execute("SELECT positions FROM hw_positions WHERE robot = ?",
-                                     (name,)).fetchone()
-        if row is None:
+        values = self._positions_record(name)[0]
+        if values is None:
             return pose_positions(envs, r.pose)
-        values = [int(x) for x in json.loads(row[0])]
         return values[:2 * r.sections]  # older stores kept all four of the board's
 
     def sync(self, name: str, envs: Sequence[Environment], pose: Sequence[int],
@@ -555,7 +597,9 @@ class WearStore:
                  json.dumps(zeros), "{}", 0.0))
             self._conn.execute("UPDATE robots SET pose = ? WHERE id = ?",
                                (json.dumps(pose), r.id))
-            self._set_positions(name, positions)
+            grid = pose_positions(envs, pose)  # how the motors got here is unknown
+            self._set_positions(name, positions, grid,
+                                [m for m in range(len(grid)) if positions[m] != grid[m]])
             return int(cur.lastrowid or 0)
 
     def reset(self, name: str) -> None:

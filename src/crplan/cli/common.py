@@ -118,6 +118,38 @@ def bounded_int(low: int, high: int | None = None) -> Any:
     return parse
 
 
+def port_url(text: str) -> str:
+    """An argparse type for a board's port: a simulated board's URL (``sim://``,
+    ``simavr://``) checked whole here, before anything is opened or written
+    (:func:`crplan.hardware.ports.parse_board_url`); a device or a pyserial URL is left
+    to the port's opening."""
+    from crplan.hardware.ports import parse_board_url, simulated
+
+    if simulated(text):
+        try:
+            parse_board_url(text)
+        except ParameterError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+def seconds_up_to(high: float) -> Any:
+    """An argparse type: a number of seconds, more than 0 and at most ``high`` (NaN and
+    infinities refused: a loop on the clock would never end)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not 0.0 < value <= high:  # NaN fails here too
+            raise argparse.ArgumentTypeError(f"{text[:80]!r}: expected seconds, more than 0 "
+                                             f"and at most {high:g}")
+        return value
+
+    parse.__name__ = "seconds"
+    return parse
+
+
 def robot_name(text: str) -> str:
     """An argparse type for a robot's name (:data:`crplan.app.validate.ROBOT_NAME_RULE`)."""
     from crplan.app.validate import check_robot_name

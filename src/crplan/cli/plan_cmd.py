@@ -29,6 +29,7 @@ from crplan.cli.common import (
     milliseconds,
     path_text,
     point3,
+    port_url,
     text_value,
     weights_from,
     yes_no,
@@ -77,8 +78,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--execute", action="store_true",
                    help="execute the plan: without --port record it in --db as planned (a dry "
                    "run); with --port drive the robot and record what its encoders measured")
-    p.add_argument("--port", help="with --execute: the robot's board (/dev/ttyACM0, sim://, "
-                   "simavr://; see 'crplan robot --help')")
+    p.add_argument("--port", type=port_url,
+                   help="with --execute: the robot's board (/dev/ttyACM0, sim://, simavr://; "
+                   "see 'crplan robot --help')")
     p.add_argument("--plot", help="figure of the sections' environments with the path "
                    f"(Fig. 18): {', '.join(FIGURE_EXTENSIONS)}")
     p.add_argument("--json", action="store_true")

@@ -17,6 +17,8 @@ from crplan.cli.common import (
     emit,
     environment_spec,
     int_list,
+    port_url,
+    seconds_up_to,
     weights_from,
 )
 from crplan.errors import ParameterError
@@ -27,6 +29,8 @@ if TYPE_CHECKING:
     from crplan.wear.store import WearStore
 
 BOARDS = ("python", "firmware")
+#: The longest joystick session ``robot manual`` runs (an hour).
+MAX_MANUAL_SECONDS = 3600.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -57,7 +61,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         description="Let the joysticks move the motors for --seconds; every "
                         "manual move the board reports is recorded with its steps.")
     _port_args(q, port_required=True)
-    q.add_argument("--seconds", type=float, default=30.0, help="how long (default 30)")
+    q.add_argument("--seconds", type=seconds_up_to(MAX_MANUAL_SECONDS), default=30.0,
+                   help=f"how long, more than 0 and at most {MAX_MANUAL_SECONDS:g} s "
+                   f"(default 30)")
     q.set_defaults(func=cmd_manual)
     q = rsub.add_parser("execute", help="plan from the robot's pose, drive the board, record",
                         description="Plan from the robot's pose, drive the board along the "
@@ -75,12 +81,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     _plan_args(q)
     q.add_argument("--fault", action="append", default=[], metavar="SPEC",
                    help="uart-corrupt=P, uart-drop=P, lost-steps=SECTION:MOTOR:K:N, reset=K, "
-                   "encoder-misread=SECTION:MOTOR:K, host-kill=K (repeatable)")
+                   "encoder-misread=SECTION:MOTOR:K, host-kill=K (repeatable: lost-steps "
+                   "and encoder-misread once per motor and activation, the others once)")
     q.set_defaults(func=cmd_demo)
 
 
 def _port_args(p: argparse.ArgumentParser, port_required: bool) -> None:
-    p.add_argument("--port", required=port_required,
+    p.add_argument("--port", required=port_required, type=port_url,
                    help="/dev/ttyACM0, sim://[?state=FILE&seed=S&FAULT=V] (Python board)")
     p.add_argument("--db", required=True, help="wear store")
     p.add_argument("--robot", required=True, help="robot name in --db")
@@ -270,7 +277,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from crplan.hardware.driver import BoardDriver
     from crplan.hardware.execution import Executor, Progress, grid_positions, plan_edges
     from crplan.hardware.faults import parse_faults
-    from crplan.hardware.ports import open_port
+    from crplan.hardware.ports import check_port_url, open_port, simulated
     from crplan.robot import Robot
     from crplan.wear.store import WearStore
 
@@ -290,7 +297,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
                              f"can only be recovered on a board that outlives it: give "
                              f"--port 'sim://?state=FILE' (python) or 'simavr://?state=PATH' "
                              f"(firmware)")
+    if faults.specs() and not simulated(url):
+        raise ParameterError(f"--fault {args.fault[0]!r}: only a simulated board (sim://, "
+                             f"simavr://) injects faults; --port {url!r} is not one")
     url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
+    check_port_url(url)  # the URL's faults beside --fault's, its values: before anything
     envs = [Robot.section_graph(env) for env in genv.sections]
     start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]
     start += [0] * (4 - len(start))

@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from crplan.cli.common import add_environment_args, global_environment_from, int_list
+from crplan.cli.common import add_environment_args, global_environment_from, int_list, port_url
 from crplan.errors import ParameterError
 
 
@@ -34,8 +34,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--host", default="127.0.0.1", help="bind address (default loopback)")
     q.add_argument("--port", type=int, default=8765)
     q.add_argument("--db", default="crplan-fleet.db", help="wear store (created if missing)")
-    q.add_argument("--board", metavar="URL", help="the robot's board (/dev/ttyACM0, sim://, "
-                   "simavr://): the page shows its encoders live")
+    q.add_argument("--board", metavar="URL", type=port_url,
+                   help="the robot's board (/dev/ttyACM0, sim://, simavr://): the page shows "
+                   "its encoders live; checked at start (a simulated board's URL whole, a "
+                   "device's path to exist), before the store is made or a port listens")
     q.set_defaults(func=cmd_serve)
 
 
@@ -103,6 +105,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
         raise ParameterError(f"--host {args.host!r}: expected an address to listen on, e.g. "
                              f"127.0.0.1 (loopback) or 0.0.0.0 (every interface, on purpose)")
     check_regular_or_absent(args.db, "--db")
+    if args.board is not None:
+        from crplan.hardware.ports import check_port_url
+
+        check_port_url(args.board)  # a bad URL was every /api/live's 500
     if Path(args.db).exists():  # a foreign or newer file is refused here, unchanged
         WearStore.open(args.db, readonly=True).close()
     sock = listen(args.host, args.port)  # a port in use: refused before the store is made

@@ -54,3 +54,12 @@ class BoardReset(HardwareError):
 
 class FaultSpecError(ParameterError):
     """A ``--fault`` specification that is not one of the accepted forms."""
+
+
+class PortURLError(ParameterError, HardwareError):
+    """A ``sim://`` or ``simavr://`` URL with a key or value that is not accepted: bad
+    input (exit code 2), refused before a board is created, a file written or a process
+    spawned. Also a :class:`HardwareError`, so that a caller catching a port that cannot
+    be opened catches this one too."""
+
+    exit_code = 2

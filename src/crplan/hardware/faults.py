@@ -19,6 +19,13 @@ spec                                    effect
                                         ``state=PATH``: the board lives on)
 ======================================  =================================================
 
+Counts (SECTION, MOTOR, K, N) are whole numbers 1..2147483647 (:data:`MAX_COUNT`: the
+simavr harness holds them in a C ``int``; a larger one would make the two boards
+disagree). ``lost-steps`` and ``encoder-misread`` repeat, each for another motor or
+activation, and all act (the simavr board takes one of each); ``uart-corrupt``,
+``uart-drop``, ``reset`` and ``host-kill`` are given once: a second one is refused, not
+combined (which value should act is the user's to say, not ours to guess).
+
 >>> f = parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
 >>> f.uart_drop, f.lost_steps, f.specs()
 (0.02, ((1, 3, 20),), ['uart-drop=0.02', 'lost-steps=1:2:3:20'])
@@ -26,6 +33,7 @@ spec                                    effect
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
@@ -33,8 +41,15 @@ from crplan.hardware.errors import FaultSpecError
 
 FORMS = ("uart-corrupt=P", "uart-drop=P", "lost-steps=SECTION:MOTOR:K:N", "reset=K",
          "encoder-misread=SECTION:MOTOR:K", "host-kill=K")
+#: The fault names, as ``NAME=VALUE`` specs and port URL keys spell them.
+NAMES = tuple(form.partition("=")[0] for form in FORMS)
+#: Faults given at most once (the others repeat, one per motor and activation).
+ONCE = ("uart-corrupt", "uart-drop", "reset", "host-kill")
 #: Sections on the board (4 motors, two per section).
 SECTIONS = 2
+#: The largest count a fault takes: the simavr harness's C ``int``.
+MAX_COUNT = 2**31 - 1
+_WHOLE = re.compile(r"[0-9]{1,12}")
 
 
 @dataclass(frozen=True)
@@ -64,13 +79,13 @@ class Faults:
 
 def _numbers(spec: str, text: str, count: int) -> list[int]:
     parts = text.split(":")
-    try:
-        values = [int(p) for p in parts]
-    except ValueError:
-        values = []
-    if len(values) != count or any(v < 1 for v in values):
-        raise FaultSpecError(f"fault {spec!r}: expected {count} whole numbers >= 1 separated "
-                             f"by ':'; accepted forms: {', '.join(FORMS)}")
+    values = [int(p) for p in parts if _WHOLE.fullmatch(p)]
+    if len(parts) != count or len(values) != count or any(
+            not 1 <= v <= MAX_COUNT for v in values):
+        raise FaultSpecError(f"fault {spec!r}: expected {count} whole number"
+                             f"{'s' if count > 1 else ''} 1..{MAX_COUNT}"
+                             f"{' separated by :' if count > 1 else ''}; accepted forms: "
+                             f"{', '.join(FORMS)}")
     return values
 
 
@@ -97,10 +112,14 @@ def parse_fault(spec: str, faults: Faults = Faults()) -> Faults:
         return replace(faults, uart_corrupt=p)
     if name == "lost-steps":
         s, m, k, n = _numbers(spec, value, 4)
-        return replace(faults, lost_steps=(*faults.lost_steps, (_motor(spec, s, m), k, n)))
+        motor = _motor(spec, s, m)
+        _once_per_activation(spec, [(a, b) for a, b, _ in faults.lost_steps], (motor, k))
+        return replace(faults, lost_steps=(*faults.lost_steps, (motor, k, n)))
     if name == "encoder-misread":
         s, m, k = _numbers(spec, value, 3)
-        return replace(faults, encoder_misread=(*faults.encoder_misread, (_motor(spec, s, m), k)))
+        motor = _motor(spec, s, m)
+        _once_per_activation(spec, list(faults.encoder_misread), (motor, k))
+        return replace(faults, encoder_misread=(*faults.encoder_misread, (motor, k)))
     if name in ("reset", "host-kill"):
         (k,) = _numbers(spec, value, 1)
         return replace(faults, reset=k) if name == "reset" else replace(faults, host_kill=k)
@@ -108,8 +127,24 @@ def parse_fault(spec: str, faults: Faults = Faults()) -> Faults:
                          f"{', '.join(FORMS)}")
 
 
+def _once_per_activation(spec: str, given: list[tuple[int, int]],
+                         key: tuple[int, int]) -> None:
+    if key in given:
+        raise FaultSpecError(f"fault {spec!r}: that motor's activation {key[1]} has this "
+                             f"fault already; give one per motor and activation")
+
+
 def parse_faults(specs: Iterable[str]) -> Faults:
+    """The faults of ``specs`` together; a second ``uart-corrupt``, ``uart-drop``,
+    ``reset`` or ``host-kill`` is refused (:class:`FaultSpecError`), as is a second
+    fault of one kind on one motor's activation."""
     faults = Faults()
+    seen: dict[str, str] = {}
     for spec in specs:
+        name = spec.strip().partition("=")[0]
+        if name in ONCE and name in seen:
+            raise FaultSpecError(f"fault {spec!r}: {name} is given once ({seen[name]!r} "
+                                 f"already); lost-steps and encoder-misread may repeat")
         faults = parse_fault(spec, faults)
+        seen[name] = spec
     return faults

@@ -10,19 +10,210 @@ serial device (``simavr://``: the harness's pseudo-terminal) or, for ``sim://?st
 on ``FILE.lock``, from before it reads or sends anything until it is closed (or its
 process dies); a second host is refused with :class:`PortBusy`, having changed nothing.
 ``socket://`` and ``loop://`` URLs have no device to lock.
+
+A simulated board's URL is read by one parser for both kinds, :func:`parse_board_url`,
+before anything is created, written or spawned; a key or value it does not accept is one
+line naming it and what is accepted (:class:`PortURLError`, exit code 2):
+
+===================  ===========================================================
+key                  accepted
+===================  ===========================================================
+``state=PATH``       a regular file or a path that does not exist yet, in a folder
+                     that exists (``simavr://``: the prefix of ``PATH.pty``,
+                     ``.lock``, ``.log``, ``.cmd``, ``.stats``)
+``seed=S``           a whole number 0..2**63-1 (default 0)
+``start=P0,P1,P2,P3``  four whole numbers -350..350: motor positions in steps
+``speed=X``          ``simavr://`` only: simulated seconds per wall-clock second,
+                     0..1e6 (0: as fast as it runs; default 1)
+fault names          as in :mod:`crplan.hardware.faults` (``simavr://``: at most one
+                     ``lost-steps`` and one ``encoder-misread``; ``host-kill`` only
+                     with ``state=``)
+===================  ===========================================================
+
+Every key is given at most once (``lost-steps`` and ``encoder-misread`` excepted, one
+per motor and activation); an empty value (``seed=``) is refused, never dropped.
+
+>>> parse_board_url("sim://?seed=3&start=0,70,-140,350&uart-drop=0.02").start
+(0, 70, -140, 350)
 """
 
 from __future__ import annotations
 
 import fcntl
+import math
 import os
+import re
+import stat
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
+from urllib.parse import unquote_plus, urlsplit
 
-from crplan.hardware.errors import HardwareError, PortBusy
+from crplan.hardware import protocol as P
+from crplan.hardware.errors import FaultSpecError, HardwareError, PortBusy, PortURLError
+from crplan.hardware.faults import NAMES as FAULT_NAMES
+from crplan.hardware.faults import Faults, parse_faults
 
 BAUD = 115200
+
+
+#: The largest ``seed=`` (the simavr harness reads it as a 64-bit number).
+MAX_SEED = 2**63 - 1
+#: The fastest ``speed=`` a simavr board is asked to run.
+MAX_SPEED = 1e6
+#: The keys of a simulated board's URL, besides the fault names.
+KEYS = {"sim": ("state", "seed", "start"), "simavr": ("state", "seed", "start", "speed")}
+#: A simavr board's files beside its ``state=`` prefix (``.cmd`` is its own FIFO).
+SIMAVR_FILES = (".lock", ".log", ".pty", ".stats")
+_INTEGER = re.compile(r"[+-]?[0-9]{1,20}")
+
+
+@dataclass(frozen=True)
+class BoardURL:
+    """A simulated board's URL, every value checked (:func:`parse_board_url`)."""
+
+    kind: str  # "sim" or "simavr"
+    url: str
+    state: Path | None = None
+    seed: int = 0
+    start: tuple[int, ...] | None = None
+    speed: float = 1.0
+    faults: Faults = Faults()
+
+
+def simulated(url: str) -> bool:
+    """Whether ``url`` names a simulated board (``sim:`` or ``simavr:``)."""
+    return url.startswith(("sim:", "simavr:"))
+
+
+def parse_board_url(url: str) -> BoardURL:
+    """The checked parts of a ``sim://`` or ``simavr://`` URL (see the module's table),
+    or :class:`PortURLError` naming the first bad key or value; nothing is touched but
+    a ``stat`` of the ``state=`` paths.
+
+    >>> parse_board_url("simavr://?speed=0&lost-steps=1:2:3:20").faults.lost_steps
+    ((1, 3, 20),)
+    """
+    parts = urlsplit(url)
+    kind = parts.scheme
+    if kind not in KEYS:
+        raise PortURLError(f"port {url!r}: expected sim://... or simavr://...")
+    accepted = (*KEYS[kind], *FAULT_NAMES)
+    values: dict[str, str] = {}
+    fault_specs: list[str] = []
+    for item in parts.query.split("&"):
+        if not item:
+            continue  # "sim://?seed=3&": a trailing '&' is no key
+        key, sep, value = (unquote_plus(x) for x in item.partition("="))
+        if key == "speed" and kind == "sim":
+            raise PortURLError(f"port {url!r}: speed= is for simavr:// boards; a sim:// "
+                               f"board runs on a simulated clock, as fast as it can")
+        if key not in accepted:
+            raise PortURLError(f"port {url!r}: unknown key {key[:40]!r}; accepted: "
+                               f"{', '.join(accepted)}")
+        if not sep or not value.strip():
+            raise PortURLError(f"port {url!r}: {key}= has no value; {_what(key)}")
+        if key in FAULT_NAMES:
+            fault_specs.append(f"{key}={value}")
+        elif key in values:
+            raise PortURLError(f"port {url!r}: {key}= is given twice ({values[key][:40]!r} "
+                               f"and {value[:40]!r}); give it once")
+        else:
+            values[key] = value
+    try:
+        faults = parse_faults(fault_specs)
+    except FaultSpecError as exc:
+        raise PortURLError(f"port {url!r}: {exc}") from None
+    state = Path(values["state"]) if "state" in values else None
+    board = BoardURL(kind, url, state, _seed(url, values.get("seed", "0")),
+                     _start(url, values["start"]) if "start" in values else None,
+                     _speed(url, values.get("speed", "1")), faults)
+    if kind == "simavr":
+        _check_simavr_faults(board)
+    if state is not None:
+        _check_state(board)
+    return board
+
+
+def _what(key: str) -> str:
+    """What ``key`` accepts (for a message)."""
+    return {"state": "expected a file path (a regular file, or one not there yet)",
+            "seed": f"expected a whole number 0..{MAX_SEED}",
+            "start": f"expected {P.MOTORS} whole numbers -{P.HALF_RANGE}..{P.HALF_RANGE} "
+                     f"separated by ','",
+            "speed": f"expected simulated seconds per wall-clock second, 0..{MAX_SPEED:g} "
+                     f"(0: as fast as it runs)"}.get(
+        key, "expected a value as in the fault's form (crplan robot demo --help)")
+
+
+def _seed(url: str, text: str) -> int:
+    if _INTEGER.fullmatch(text.strip()) and 0 <= int(text) <= MAX_SEED:
+        return int(text)
+    raise PortURLError(f"port {url!r}: seed={text[:40]!r}: {_what('seed')}")
+
+
+def _start(url: str, text: str) -> tuple[int, ...]:
+    items = text.split(",")
+    if len(items) == P.MOTORS and all(_INTEGER.fullmatch(x.strip()) for x in items):
+        start = tuple(int(x) for x in items)
+        if all(abs(x) <= P.HALF_RANGE for x in start):
+            return start
+    raise PortURLError(f"port {url!r}: start={text[:60]!r}: {_what('start')}")
+
+
+def _speed(url: str, text: str) -> float:
+    try:
+        speed = float(text)
+    except ValueError:
+        speed = math.nan
+    if 0.0 <= speed <= MAX_SPEED:  # NaN fails here too
+        return speed
+    raise PortURLError(f"port {url!r}: speed={text[:40]!r}: {_what('speed')}")
+
+
+def _check_simavr_faults(board: BoardURL) -> None:
+    """The harness has one lost-steps and one encoder-misread slot, and kills a host
+    only when the board outlives it."""
+    f = board.faults
+    if (f.host_kill is not None and board.state is None) or len(f.lost_steps) > 1 \
+            or len(f.encoder_misread) > 1:
+        raise PortURLError(f"port {board.url!r}: the simavr board takes host-kill only "
+                           f"with state=PATH, and at most one lost-steps and one "
+                           f"encoder-misread fault")
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``st_mode`` ``mode`` is, for a message ("a FIFO")."""
+    return ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+            else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+
+
+def _check_state(board: BoardURL) -> None:
+    """``state=``: a regular file or absent (with its lock file, and a simavr board's
+    other files), in a folder that exists."""
+    assert board.state is not None
+    state = board.state
+    folder = state.parent
+    if not folder.is_dir():
+        raise PortURLError(f"port {board.url!r}: state={str(state)[:80]!r}: the folder "
+                           f"{str(folder)[:80]!r} does not exist (or is not a folder)")
+    names = [""] + (list(SIMAVR_FILES) if board.kind == "simavr" else [".lock"])
+    for suffix in names:
+        path = Path(f"{state}{suffix}")
+        try:
+            mode = os.stat(path).st_mode
+        except FileNotFoundError:
+            continue
+        except OSError as exc:
+            raise PortURLError(f"port {board.url!r}: state file {path}: {exc.strerror}"
+                               ) from None
+        if not stat.S_ISREG(mode):
+            what = "state file" if not suffix else "the board's file"
+            raise PortURLError(f"port {board.url!r}: {what} {path} is {file_kind(mode)}: "
+                               f"expected a regular file or a path that does not exist yet")
 
 
 class Port(Protocol):
@@ -108,8 +299,25 @@ class SerialPort:
             self._unlock()
 
 
+def check_port_url(url: str) -> None:
+    """``url`` checked without opening it: a simulated board's URL parsed
+    (:func:`parse_board_url`), a device path that exists (a pyserial URL, with ``://``,
+    is left to pyserial); :class:`PortURLError` otherwise."""
+    if simulated(url):
+        parse_board_url(url)
+    elif not url.strip():
+        raise PortURLError("port '': expected a device (/dev/ttyACM0), a pyserial URL "
+                           "(socket://host:port) or sim://... / simavr://...")
+    elif "://" not in url and not os.path.exists(url):
+        raise PortURLError(f"port {url!r}: no such device; expected a device "
+                           f"(/dev/ttyACM0), a pyserial URL (socket://host:port) or "
+                           f"sim://... / simavr://...")
+
+
 def open_port(url: str, start: Sequence[int] | None = None) -> Port:
-    """The port ``url`` names; ``start``: where a new simulated board's motors are."""
+    """The port ``url`` names; ``start``: where a new simulated board's motors are. A
+    simulated board's URL is checked whole (:func:`parse_board_url`) before anything is
+    created."""
     if url.startswith("sim:"):
         from crplan.hardware.sim_board import SimPort  # noqa: PLC0415
 

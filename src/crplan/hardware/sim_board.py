@@ -59,15 +59,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from urllib.parse import parse_qsl, urlsplit
 
 import numpy as np
 
 from crplan.hardware import amt22
 from crplan.hardware import protocol as P
-from crplan.hardware.errors import HardwareError
-from crplan.hardware.faults import Faults, parse_faults
-from crplan.hardware.ports import lock_exclusive
+from crplan.hardware.errors import HardwareError, PortURLError
+from crplan.hardware.faults import Faults
+from crplan.hardware.ports import file_kind, lock_exclusive, parse_board_url
 
 #: 115200 baud, 8N1: ten bit times per byte.
 BYTE_TIME_S = 10 / 115200
@@ -674,11 +673,8 @@ def _check_state_path(path: Path, url: str) -> bool:
     except OSError as exc:
         raise HardwareError(f"port {url!r}: state file {path}: {exc.strerror}") from None
     if not stat.S_ISREG(mode):
-        kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
-                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
-                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-        raise HardwareError(f"port {url!r}: state file {path} is {kind}: expected a regular "
-                            f"file or a path that does not exist yet")
+        raise HardwareError(f"port {url!r}: state file {path} is {file_kind(mode)}: expected "
+                            f"a regular file or a path that does not exist yet")
     return True
 
 
@@ -739,15 +735,12 @@ class SimPort:
     def open(cls, url: str, start: Sequence[int] | None = None) -> SimPort:
         """A port onto the machine ``url`` names (see the module docstring); ``start``:
         where the shafts are on a new machine (steps from straight up, four motors)."""
-        parts = urlsplit(url)
-        if parts.scheme != "sim":
-            raise HardwareError(f"port {url!r}: expected sim://...")
-        query = dict(parse_qsl(parts.query))
-        state = Path(query.pop("state")) if "state" in query else None
-        seed = int(query.pop("seed", "0"))
-        if "start" in query:
-            start = [int(x) for x in query.pop("start").split(",")]
-        faults = parse_faults(f"{k}={v}" for k, v in query.items())
+        board = parse_board_url(url)  # every value checked before anything is made
+        if board.kind != "sim":
+            raise PortURLError(f"port {url!r}: expected sim://...")
+        state, seed, faults = board.state, board.seed, board.faults
+        if board.start is not None:
+            start = list(board.start)
         if start is not None and (len(start) != P.MOTORS
                                   or any(abs(s) > HALF_RANGE for s in start)):
             raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "

@@ -6,9 +6,11 @@ pseudo-terminal with faults, resets -- and this port talks to it through that te
 with pyserial, on the wall clock, as to a real board. URL:
 ``simavr://[?seed=S&speed=X&start=P0,P1,P2,P3&state=PATH&FAULT=VALUE...]`` (faults as in
 :mod:`crplan.hardware.faults`; ``speed``: simulated seconds per wall-clock second, 1 by
-default, 0 as fast as it runs). With ``state=PATH`` the simulated board outlives the
-command that started it (a detached harness, found again through ``PATH.pty``; stop it
-with :meth:`SimavrPort.shutdown`), so a killed host finds it where it was; ``host-kill``
+default, 0 as fast as it runs), read by :func:`crplan.hardware.ports.parse_board_url`,
+the ``sim://`` board's parser: every value is checked before a harness is spawned.
+With ``state=PATH`` the simulated board outlives the command that started it (a
+detached harness, found again through ``PATH.pty``; stop it with
+:meth:`SimavrPort.shutdown`), so a killed host finds it where it was; ``host-kill``
 needs it. Faults are the ones the board was started with.
 """
 
@@ -21,11 +23,10 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
-from urllib.parse import parse_qsl, urlsplit
 
-from crplan.hardware.errors import HardwareError
-from crplan.hardware.faults import parse_faults
-from crplan.hardware.ports import SerialPort, lock_exclusive
+from crplan.hardware import protocol as P
+from crplan.hardware.errors import HardwareError, PortURLError
+from crplan.hardware.ports import BoardURL, SerialPort, lock_exclusive, parse_board_url
 
 
 def firmware_dir() -> Path:
@@ -48,11 +49,13 @@ class SimavrPort(SerialPort):
     """The harness's pseudo-terminal, and the harness's own counts."""
 
     def __init__(self, url: str, start: Sequence[int] | None = None) -> None:
+        board = parse_board_url(url)  # every value checked before anything is spawned
+        if board.kind != "simavr":
+            raise PortURLError(f"port {url!r}: expected simavr://...")
         why = unavailable()
         if why:
             raise HardwareError(f"port {url!r}: {why}")
-        query = dict(parse_qsl(urlsplit(url).query))
-        self.control = Path(query.pop("state")) if "state" in query else None
+        self.control = board.state
         self.process: subprocess.Popen[str] | None = None
         self._control_lock: int | None = None
         if self.control is not None:  # one host finds or starts the detached harness
@@ -63,7 +66,7 @@ class SimavrPort(SerialPort):
                 os.close(self._control_lock)
                 raise
         try:
-            self._open(url, query, start)
+            self._open(board, start)
         except BaseException:
             self._release_control()
             raise
@@ -73,22 +76,21 @@ class SimavrPort(SerialPort):
             os.close(self._control_lock)
             self._control_lock = None
 
-    def _open(self, url: str, query: dict[str, str], start: Sequence[int] | None) -> None:
+    def _open(self, board: BoardURL, start: Sequence[int] | None) -> None:
+        url = board.url
         running = self._running()
         if running is not None:
             super().__init__(running, url)
             return
-        args = ["--seed", query.pop("seed", "0"), "--speed", query.pop("speed", "1")]
-        if "start" in query:
-            start = [int(x) for x in query.pop("start").split(",")]
+        args = ["--seed", str(board.seed), "--speed", repr(board.speed)]
+        if board.start is not None:
+            start = board.start
         if start is not None:
+            if len(start) != P.MOTORS or any(abs(int(s)) > P.HALF_RANGE for s in start):
+                raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "
+                                    f"in -{P.HALF_RANGE}..{P.HALF_RANGE} steps")
             args += ["--start", ",".join(str(int(s)) for s in start)]
-        faults = parse_faults(f"{k}={v}" for k, v in query.items())
-        if (faults.host_kill is not None and self.control is None) \
-                or len(faults.lost_steps) > 1 or len(faults.encoder_misread) > 1:
-            raise HardwareError(f"port {url!r}: the simavr board takes host-kill only with "
-                                f"state=PATH, and at most one lost-steps and one "
-                                f"encoder-misread fault")
+        faults = board.faults
         if faults.host_kill is not None:
             args += ["--host-kill", str(faults.host_kill), "--host-pid", str(os.getpid())]
         if faults.uart_corrupt:

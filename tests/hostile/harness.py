@@ -151,8 +151,9 @@ class Workspace:
         shutil.copytree(_template(), self.root, dirs_exist_ok=True)
         self.before = snapshot(self.root)
 
-    def cli(self, argv: Sequence[str]) -> Result:
-        """One in-process CLI call in the folder, under the time limit."""
+    def cli(self, argv: Sequence[str], area: str = "cli") -> Result:
+        """One in-process CLI call in the folder, under the time limit (counted in
+        ``COUNTS[area]``)."""
         out, err = io.StringIO(), io.StringIO()
         with _cwd(self.root), contextlib.redirect_stdout(out), \
                 contextlib.redirect_stderr(err), time_limit():
@@ -160,7 +161,7 @@ class Workspace:
                 code = main(list(argv))
             except SystemExit as exc:  # argparse: --help (0) and usage errors (2)
                 code = exc.code if isinstance(exc.code, int) else 2
-        COUNTS["cli"] += 1
+        COUNTS[area] += 1
         return Result(int(code), out.getvalue(), err.getvalue())
 
     def check(self, r: Result, argv: Sequence[str], may_change: Sequence[str] = ()) -> None:

@@ -24,7 +24,7 @@ key                  accepted
 ``seed=S``           a whole number 0..2**63-1 (default 0)
 ``start=P0,P1,P2,P3``  four whole numbers -350..350: motor positions in steps
 ``speed=X``          ``simavr://`` only: simulated seconds per wall-clock second,
-                     0..1e6 (0: as fast as it runs; default 1)
+                     0 (as fast as it runs) or 0.1..1e6 (default 1)
 fault names          as in :mod:`crplan.hardware.faults` (``simavr://``: at most one
                      ``lost-steps`` and one ``encoder-misread``; ``host-kill`` only
                      with ``state=``)
@@ -61,8 +61,9 @@ BAUD = 115200
 
 #: The largest ``seed=`` (the simavr harness reads it as a 64-bit number).
 MAX_SEED = 2**63 - 1
-#: The fastest ``speed=`` a simavr board is asked to run.
-MAX_SPEED = 1e6
+#: The slowest and the fastest ``speed=`` (besides 0, flat out) a simavr board runs: at
+#: 0.001 its HELLO takes longer than the host waits (10 s).
+MIN_SPEED, MAX_SPEED = 0.1, 1e6
 #: The keys of a simulated board's URL, besides the fault names.
 KEYS = {"sim": ("state", "seed", "start"), "simavr": ("state", "seed", "start", "speed")}
 #: A simavr board's files beside its ``state=`` prefix (``.cmd`` is its own FIFO).
@@ -143,8 +144,8 @@ def _what(key: str) -> str:
             "seed": f"expected a whole number 0..{MAX_SEED}",
             "start": f"expected {P.MOTORS} whole numbers -{P.HALF_RANGE}..{P.HALF_RANGE} "
                      f"separated by ','",
-            "speed": f"expected simulated seconds per wall-clock second, 0..{MAX_SPEED:g} "
-                     f"(0: as fast as it runs)"}.get(
+            "speed": f"expected simulated seconds per wall-clock second, 0 (as fast as "
+                     f"it runs) or {MIN_SPEED:g}..{MAX_SPEED:g}"}.get(
         key, "expected a value as in the fault's form (crplan robot demo --help)")
 
 
@@ -168,7 +169,7 @@ def _speed(url: str, text: str) -> float:
         speed = float(text)
     except ValueError:
         speed = math.nan
-    if 0.0 <= speed <= MAX_SPEED:  # NaN fails here too
+    if speed == 0.0 or MIN_SPEED <= speed <= MAX_SPEED:  # NaN fails here too
         return speed
     raise PortURLError(f"port {url!r}: speed={text[:40]!r}: {_what('speed')}")
 

@@ -25,9 +25,9 @@ key                  accepted
 ``start=P0,P1,P2,P3``  four whole numbers -350..350: motor positions in steps
 ``speed=X``          ``simavr://`` only: simulated seconds per wall-clock second,
                      0 (as fast as it runs) or 0.1..1e6 (default 1)
-fault names          as in :mod:`crplan.hardware.faults` (``simavr://``: at most one
-                     ``lost-steps`` and one ``encoder-misread``; ``host-kill`` only
-                     with ``state=``)
+fault names          as in :mod:`crplan.hardware.faults` (``host-kill`` only with
+                     ``state=``: it kills the host; ``simavr://``: at most one
+                     ``lost-steps`` and one ``encoder-misread``)
 ===================  ===========================================================
 
 Every key is given at most once (``lost-steps`` and ``encoder-misread`` excepted, one
@@ -131,6 +131,10 @@ def parse_board_url(url: str) -> BoardURL:
     board = BoardURL(kind, url, state, _seed(url, values.get("seed", "0")),
                      _start(url, values["start"]) if "start" in values else None,
                      _speed(url, values.get("speed", "1")), faults)
+    if faults.host_kill is not None and state is None:
+        raise PortURLError(f"port {url!r}: host-kill={faults.host_kill} kills this process "
+                           f"(the host): only a board that outlives it, with state=PATH, "
+                           f"takes it")
     if kind == "simavr":
         _check_simavr_faults(board)
     if state is not None:
@@ -175,14 +179,11 @@ def _speed(url: str, text: str) -> float:
 
 
 def _check_simavr_faults(board: BoardURL) -> None:
-    """The harness has one lost-steps and one encoder-misread slot, and kills a host
-    only when the board outlives it."""
+    """The harness has one lost-steps and one encoder-misread slot."""
     f = board.faults
-    if (f.host_kill is not None and board.state is None) or len(f.lost_steps) > 1 \
-            or len(f.encoder_misread) > 1:
-        raise PortURLError(f"port {board.url!r}: the simavr board takes host-kill only "
-                           f"with state=PATH, and at most one lost-steps and one "
-                           f"encoder-misread fault")
+    if len(f.lost_steps) > 1 or len(f.encoder_misread) > 1:
+        raise PortURLError(f"port {board.url!r}: the simavr board takes at most one "
+                           f"lost-steps and one encoder-misread fault")
 
 
 def file_kind(mode: int) -> str:

@@ -379,8 +379,10 @@ def home(*, db: str | Path, robot: str, port: str) -> list[list[int]]:
     and reconcile the robot's open intents, as ``crplan robot home`` does; returns the
     encoders, ``[s1, s2]`` steps per section."""
     from crplan.app.board import connect
+    from crplan.hardware.ports import check_port_url
     from crplan.wear.store import WearStore
 
+    check_port_url(port)  # a bad URL refused before the store is opened
     with WearStore.open(db) as store:
         driver, executor = connect(port, store, robot)
         try:
@@ -416,9 +418,11 @@ def execute(goal: Sequence[int], *, db: str | Path, robot: str, port: str,
     """
     from crplan.app.board import connect, recorded_plan
     from crplan.app.session import Session
+    from crplan.hardware.ports import check_port_url
     from crplan.wear.store import WearStore
 
     _take(options, _EXECUTE, "execute()")
+    check_port_url(port)  # a bad URL refused before the store is opened
     query = _query(goal, options)
     with Session.of_robot(db, robot, readonly=True) as s:
         s.check(query)  # before the board is touched

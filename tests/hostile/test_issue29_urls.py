@@ -38,6 +38,9 @@ from tests.hostile.harness import COUNTS, OUTCOMES, Workspace, snapshot, time_li
 SETTINGS = settings(max_examples=170, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
 ARM = ["--db", "fleet.db", "--robot", "arm"]
+#: Where the workspace's robot ``arm`` is (its recorded motor positions): a board
+#: started there agrees with the store (``robot status`` exit 0).
+ARM_AT = "-210,280,-140,350"
 #: The files a board keeps beside its ``state=`` path (the Python board's state and
 #: lock, its atomic save's temporary file; a simavr harness's files).
 BOARD_SUFFIXES = ("", ".lock", ".log", ".pty", ".cmd", ".stats", ".stats.tmp", ".tmp")
@@ -46,8 +49,8 @@ PROBABILITY = st.floats(0, 0.05).map(repr)
 SECTION_MOTOR = st.tuples(st.integers(1, 2), st.integers(1, 2))
 GOOD = {
     "seed": st.integers(0, MAX_SEED).map(str),
-    "start": st.lists(st.integers(-350, 350), min_size=4, max_size=4).map(
-        lambda v: ",".join(map(str, v))),
+    "start": st.one_of(st.just(ARM_AT), st.lists(
+        st.integers(-350, 350), min_size=4, max_size=4).map(lambda v: ",".join(map(str, v)))),
     "speed": st.sampled_from(["0", "1", "4", "0.5", "1e6", "2.0"]),
     "state": st.sampled_from(["b.json", "sub/b.json", "fresh", "sub/h"]),
     "uart-corrupt": PROBABILITY,
@@ -73,13 +76,13 @@ KEYS = ["state", "seed", "start", "speed", *FAULT_NAMES]
 
 
 @st.composite
-def pairs(draw, allow_unknown: bool = True) -> list[tuple[str, str | None]]:
-    """Up to six ``(key, value)`` pairs: mostly valid values, some invalid, some keys
-    unknown, repeated or without ``=`` (value ``None``)."""
+def pairs(draw, good: int = 6) -> list[tuple[str, str | None]]:
+    """Up to six ``(key, value)`` pairs: mostly valid values (``good`` in ``good + 6``),
+    some invalid, some keys unknown, repeated or without ``=`` (value ``None``)."""
     out: list[tuple[str, str | None]] = []
     for _ in range(draw(st.integers(0, 6))):
-        kind = draw(st.sampled_from(["good"] * 6 + ["bad"] * 3 + ["empty", "bare"]
-                                    + (["unknown"] if allow_unknown else [])))
+        kind = draw(st.sampled_from(["good"] * good + ["bad"] * 3 + ["empty", "bare",
+                                                                    "unknown"]))
         key = draw(UNKNOWN) if kind == "unknown" else draw(st.sampled_from(KEYS))
         value = {"good": lambda: draw(GOOD.get(key, BAD)), "bad": lambda: draw(BAD),
                  "empty": lambda: "", "bare": lambda: None,
@@ -194,12 +197,12 @@ def test_robot_status_on_any_url(scheme, items, encode):
 def demo_cases(draw):
     """A ``sim://`` URL and ``--fault`` specs; no host-kill where the board outlives the
     host (that fault kills this process, as designed)."""
-    items = draw(pairs())
+    items = draw(pairs(good=24))
     faults = draw(st.lists(st.one_of(
-        st.sampled_from(FAULT_NAMES).flatmap(
-            lambda k: GOOD[k].map(lambda v, k=k: f"{k}={v}")),
+        *[st.sampled_from(FAULT_NAMES).flatmap(
+            lambda k: GOOD[k].map(lambda v, k=k: f"{k}={v}"))] * 4,
         st.sampled_from(FAULT_NAMES).flatmap(lambda k: BAD.map(lambda v, k=k: f"{k}={v}")),
-        st.sampled_from(["reset", "x=1", "=", "reset=", "lost-steps=1:1"])), max_size=4))
+        st.sampled_from(["reset", "x=1", "=", "reset=", "lost-steps=1:1"])), max_size=3))
     if any(k == "state" for k, _ in items):
         items = [(k, v) for k, v in items if k != "host-kill"]
         faults = [f for f in faults if not f.startswith("host-kill")]

@@ -239,6 +239,14 @@ def test_serve_checks_its_board_before_the_store_or_a_socket(board, needle):
     assert "serving" not in r.err
 
 
+def test_the_app_refuses_a_bad_board_before_its_store(tmp_path):
+    from crplan.web.server import create_app
+
+    with pytest.raises(PortURLError, match="seed='abc'"):
+        create_app(tmp_path / "app.db", board="sim://?seed=abc")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_plan_execute_checks_its_port_before_the_store():
     refused(["plan", *ARM, "--goal", "3,14", "--execute", "--port", "sim://?start=1,2"],
             "start='1,2'")

@@ -156,7 +156,13 @@ def create_app(db: str | Path, board: str | None = None) -> FastAPI:
     """The app on wear store ``db`` (created, with a demo robot, if it has none); with
     ``board`` (a port URL: /dev/ttyACM0, sim://, simavr://), ``/api/live`` reports the
     board's encoders live. The app's robots' stores close when it shuts down (its
-    lifespan: ``with TestClient(app)``, or the server stopping)."""
+    lifespan: ``with TestClient(app)``, or the server stopping). A bad ``board`` URL is
+    refused here (:func:`crplan.hardware.ports.check_port_url`), before the store is
+    made: it was every ``/api/live``'s error."""
+    if board is not None:
+        from crplan.hardware.ports import check_port_url
+
+        check_port_url(board)
     lock = threading.RLock()  # worker threads share the stores: one request at a time
     fleet = Fleet.create(db)
     on_close: list[Callable[[], None]] = []

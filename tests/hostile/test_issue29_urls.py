@@ -12,8 +12,9 @@ by a refused command. A board that was reached (exit 0 or 1) may leave its own f
 (its ``state=`` file and lock, a simavr harness's ``.pty``/``.log``/...; the demo's
 store): they are checked, then removed, and the folder must then be as before. A URL
 the generator knows is wrong (an unknown key, an empty value, a key given twice,
-``speed`` on ``sim://``) must be exit 2 naming the key. Counted in ``COUNTS`` as
-``robot-url`` (CLI) and ``robot-url-api`` (the parser alone), outcomes in ``OUTCOMES``.
+``speed`` on ``sim://``) must be exit 2 naming the key. Counted by area
+(:func:`tests.hostile.harness.count`) as ``robot-url`` (CLI) and ``robot-url-api`` (the
+parser alone), outcomes by command and exit code (``outcome``).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from crplan.errors import CrplanError
 from crplan.hardware.faults import NAMES as FAULT_NAMES
 from crplan.hardware.faults import ONCE
 from crplan.hardware.ports import MAX_SEED, parse_board_url
-from tests.hostile.harness import COUNTS, OUTCOMES, Workspace, snapshot, time_limit
+from tests.hostile.harness import Workspace, count, outcome, snapshot, time_limit
 
 SETTINGS = settings(max_examples=170, deadline=None, derandomize=True, database=None,
                     suppress_health_check=list(HealthCheck))
@@ -149,7 +150,7 @@ def run_case(argv: list[str], url: str, command: str, extra_allowed: tuple[str, 
             r = ws.cli(argv, area="robot-url")
         finally:
             _stop_harnesses(ws.root)
-        OUTCOMES[(command, r.code)] += 1
+        outcome(command, r.code)
         if r.code in (0, 1):  # a reached board's own files: checked, then removed
             made = set(snapshot(ws.root)) - set(ws.before)
             allowed = _board_files(url, ws.root) | set(extra_allowed)
@@ -255,7 +256,7 @@ def test_the_parser_alone(scheme, items, encode):
     """The parser's answer: one line, or values in their ranges; a structural error the
     generator knows is always refused."""
     url = url_of(scheme, items, encode)
-    COUNTS["robot-url-api"] += 1
+    count("robot-url-api")
     with time_limit(5):
         try:
             board = parse_board_url(url)

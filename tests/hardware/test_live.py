@@ -1,5 +1,7 @@
 """The web app shows the live pose of a board it was started with (crplan serve --board)."""
 
+import socket
+
 from fastapi.testclient import TestClient
 
 from crplan.web.server import create_app
@@ -17,6 +19,11 @@ def test_live_pose_from_the_board_and_none_without_one(tmp_path):
 
 
 def test_an_unreachable_board_answers_503_not_500(tmp_path):
-    with TestClient(create_app(tmp_path / "f.db", "/dev/crplan-no-such-port")) as client:
+    """A board URL that passes the start-up check but answers nothing: a TCP port no one
+    listens on (bound, then closed: the connection is refused)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with TestClient(create_app(tmp_path / "f.db", f"socket://127.0.0.1:{port}")) as client:
         r = client.get("/api/live")
         assert r.status_code == 503 and "board" in r.json()["error"]

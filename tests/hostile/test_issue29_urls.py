@@ -59,6 +59,7 @@ GOOD = {
     "lost-steps": st.tuples(SECTION_MOTOR, st.integers(1, 4), st.integers(1, 60)).map(
         lambda t: f"{t[0][0]}:{t[0][1]}:{t[1]}:{t[2]}"),
     "reset": st.integers(1, 40).map(str),
+    "freeze": st.integers(1, 40).map(str),
     "encoder-misread": st.tuples(SECTION_MOTOR, st.integers(1, 4)).map(
         lambda t: f"{t[0][0]}:{t[0][1]}:{t[1]}"),
     "host-kill": st.integers(1, 40).map(str),

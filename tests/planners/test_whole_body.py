@@ -90,7 +90,8 @@ def test_optimal_to_a_goal_point_is_no_worse_than_brute_force(obs, s1, s2, point
     if body.clearance_of_indices([s1, s2]) < 0:
         return
     best = brute_force(body, weights, (s1, s2), goal_point=point)
-    r = plan_whole_body(body, "optimal", (s1, s2), goal_point=point, weights=weights)
+    r = plan_whole_body(body, "optimal", (s1, s2), goal_point=point, weights=weights,
+                        goal_mode="soft")
     check_path(body, r)
     assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
     assert r.criteria["accuracy"] == pytest.approx(
@@ -105,22 +106,77 @@ def test_eager_and_lazy_edge_checks_find_the_same_optimum(obs, s1, s2, g1, g2, p
                                                           weights):
     """lazy=False checks every improving neighbour before queueing it; the default
     checks an entry only when popped. Both are the brute-force optimum, to a goal
-    configuration and to a goal point."""
+    configuration and to a goal point (the soft goal: any free state may end)."""
     body = Body(COARSE, 2, spheres(obs))
     if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
         return
     for kw in ({"goal": (g1, g2)}, {"goal_point": point}):
         best = brute_force(body, weights, (s1, s2), **kw)
+        mode = "soft" if "goal_point" in kw else "reach"
         if not np.isfinite(best):
             for lazy in (True, False):
                 with pytest.raises(NoPath):
                     plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy,
-                                    **kw)
+                                    goal_mode=mode, **kw)
             continue
         for lazy in (True, False):
-            r = plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy, **kw)
+            r = plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy,
+                                goal_mode=mode, **kw)
             check_path(body, r)
             assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=12, deadline=None)
+@given(obstacles, st.integers(0, 24), st.integers(0, 24), st.integers(0, 24),
+       st.integers(0, 24), st.sampled_from(["optimal", "astar"]))
+def test_a_goal_point_at_a_configurations_tip_is_reached_exactly(obs, s1, s2, g1, g2,
+                                                                 planner):
+    """Issue 26: toward the tip of a free configuration reachable from the start, both
+    planners end exactly there (tip error 0, whatever the weights: staying is not an
+    option), and optimal's F is the brute-force optimum over the configurations with
+    that tip; the soft goal stays available by name."""
+    body = Body(COARSE, 2, spheres(obs))
+    if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
+        return
+    point = body.backbone_of_indices([g1, g2])[-1]
+    same_tip = [(a, b) for a in range(25) for b in range(25)
+                if np.linalg.norm(body.backbone_of_indices([a, b])[-1] - point) < 1e-9]
+    best = min(brute_force(body, W, (s1, s2), goal=g) for g in same_tip
+               if body.clearance_of_indices(list(g)) >= 0)
+    if not np.isfinite(best):
+        return  # walled off from the start: the next nearest (tested apart)
+    r = plan_whole_body(body, planner, (s1, s2), goal_point=point, weights=W)
+    check_path(body, r)
+    assert np.linalg.norm(np.array(r.tips[-1]) - point) < 1e-9
+    assert r.criteria["accuracy"] < 1e-9 and r.goal in same_tip
+    if planner == "optimal":
+        assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
+    else:
+        assert r.fitness >= best - 1e-9
+
+
+@pytest.mark.parametrize("steps_per_move", [35, 70, 175])
+@pytest.mark.parametrize("planner", ["optimal", "astar"])
+def test_a_goal_point_is_reached_at_every_resolution(steps_per_move, planner):
+    """The issue's case on a shipped scene: the tip of ((210, 0), (210, 0)) or the
+    nearest grid configuration's, from straight up, under weights that made the soft
+    goal stay (distance weight at least accuracy's): reached, tip error 0."""
+    env = build_environment("cc", SectionParameters(steps_per_move=steps_per_move))
+    body = Body(env, 2, Scene.load(Path(__file__).parents[2] / "scenes" / "open.json"))
+    steps = body.stop_steps
+    goal = int(np.argmin(np.abs(steps[:, 0] - 210) + np.abs(steps[:, 1])))
+    point = body.backbone_of_indices([goal, goal])[-1]
+    up = (env.straight_up, env.straight_up)
+    for weights in ([1, 0.01, 0.1, 1], [1, 1, 1, 0.5]):
+        r = plan_whole_body(body, planner, up, goal_point=point, weights=weights)
+        check_path(body, r) if steps_per_move >= 70 else None  # (brute force: slow)
+        assert np.linalg.norm(np.array(r.tips[-1]) - point) < 1e-9, (weights, r.states[-1])
+        assert r.params["goal_mode"] == "reach"
+    soft = plan_whole_body(body, "optimal", up, goal_point=point, weights=[1, 1, 1, 0.5],
+                           goal_mode="soft")
+    assert soft.states == [up]  # the soft goal's optimum here: stay (F = 0.5 x distance)
+    with pytest.raises(ParameterError, match="optimal"):
+        plan_whole_body(body, "astar", up, goal_point=point, goal_mode="soft")
 
 
 def test_lazy_checks_agree_with_eager_on_a_finer_grid_among_obstacles():
@@ -150,7 +206,11 @@ def test_rigid_rods_plan_around_too():
     body = Body(env, 2, spheres([(40, 0, 250, 20)]))
     start = (env.straight_up, env.straight_up)
     r = plan_whole_body(body, "optimal", start, goal_point=(120, 40, 180))
-    check_path(body, r)
+    assert len(r.states) > 1 and r.collision_free  # reached: the nearest free tip
+    for a, b in zip(r.states[:-1], r.states[1:]):  # one section along one edge a move
+        moved = [k for k in range(2) if a[k] != b[k]]  # (the arc's step check of
+        assert len(moved) == 1  # check_path reads motor steps between Environment 2's
+        assert env.edge_ids([a[moved[0]]], [b[moved[0]]])[0] >= 0  # stops: none here)
 
 
 def test_the_planner_goes_around_where_the_free_optimum_collides():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from typing import Any
 
@@ -64,6 +65,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--candidates", type=bounded_int(1, MAX_CANDIDATES), default=5,
                    help=f"alternative goal points tried for --goal-point, 1..{MAX_CANDIDATES} "
                    f"(default 5)")
+    p.add_argument("--goal-mode", choices=("reach", "soft"), default=None,
+                   help="with --scene and --goal-point: 'reach' (default) plans to the best "
+                   "reachable free configuration, the one whose tip lies nearest the point "
+                   "(exact where the point is a configuration's tip; the tip error is "
+                   "reported); 'soft' (optimal only) lets any free state end the path, F = "
+                   "path cost + accuracy weight x end distance (with the distance weight at "
+                   "least the accuracy weight the robot may stay where it is)")
     add_weight_args(p)
     p.add_argument("--criteria", type=criteria_names, default=DEFAULT_CRITERIA,
                    help=f"criteria by name, one weight each (default {','.join(DEFAULT_CRITERIA)})")
@@ -216,7 +224,8 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     body = Body(env, spec.sections, scene)
     result = plan_whole_body(body, args.planner, start, goal=args.goal,
                              goal_point=args.goal_point, weights=weights,
-                             criteria=args.criteria, candidates=args.candidates)
+                             criteria=args.criteria, candidates=args.candidates,
+                             goal_mode=args.goal_mode or "reach")
     data = {**result.as_dict(), "environment": env.kind, "scene": args.scene,
             "section_paths": [[st[k] for st in result.states] for k in range(spec.sections)]}
     lines = [f"{result.planner} (whole body, {spec.sections} sections in {args.scene}): "
@@ -226,6 +235,13 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
              f"  collision-free {'yes' if result.collision_free else 'NO'}, clearance "
              f"{result.clearance_mm:.2f} mm (every motor step; body radius "
              f"{scene.body_radius:g} mm)"]
+    if result.goal_point is not None:
+        error = math.dist(result.tips[-1], result.goal_point)
+        to = ("" if result.goal is None else
+              f", to configuration {','.join(str(i) for i in result.goal)}")
+        lines.append(f"  goal point ({', '.join(f'{v:g}' for v in result.goal_point)}) mm: "
+                     f"tip error {error:.3f} mm ({result.params['goal_mode']}{to})")
+        data["tip_error_mm"] = error
     rows = [f"  {k:3d}: {' '.join(f'{i:6d}' for i in st)}   motor steps "
             + " ".join(f"[{int(a)},{int(b)}]" for a, b in ms)
             for k, (st, ms) in enumerate(zip(result.states, result.motor_steps))]
@@ -240,6 +256,9 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     from crplan.app.session import PlanQuery, Session, plan_motor_steps
 
+    if args.goal_mode is not None and (args.scene is None or args.goal_point is None):
+        raise ParameterError(f"--goal-mode {args.goal_mode}: goes with --scene and "
+                             f"--goal-point (other plans reach their goal)")
     if args.scene is not None:
         return cmd_plan_scene(args)
     if args.start_steps is not None:

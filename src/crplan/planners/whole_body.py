@@ -20,8 +20,18 @@ The criteria are the paper's four over the robot:
   cost): each move's cost is the moved section's edge cost under that section's wear
   (the criteria's own ``edge_costs``);
 - ``accuracy``: the end tip's distance to the goal point (a goal configuration's tip, or
-  ``goal_point``: then every free state may end the path, F = path cost + accuracy
-  weight x end distance, and the search stays exact).
+  ``goal_point``).
+
+A goal point is reached (``goal_mode="reach"``, the default): both planners plan to the
+best reachable free configuration -- of the ``candidates`` configurations whose end tips
+lie nearest the point (exactly, ties by index: :func:`crplan.geometry.global_environment.
+GlobalEnvironment.nearest`), the first that is collision-free (``astar``, the paper's
+alternative goal points) and, for ``optimal``, reachable from the start -- so a point that
+is a configuration's tip is reached exactly, and the tip error (``accuracy``) is that
+configuration's distance to the point. ``goal_mode="soft"`` is the other optimisation:
+every free state may end the path, F = path cost + accuracy weight x end distance, exact
+(``optimal`` only). With the distance weight at least the accuracy weight, staying where
+the robot is may be its optimum: a choice to make by name, never by default.
 
 Planners: ``optimal`` is A* with an admissible, consistent heuristic (the distance
 weight times the larger of two bounds on the end tip's remaining travel -- the straight
@@ -70,6 +80,8 @@ from crplan.planners.kernels import prefetch
 MAX_STATES = 26_000_000
 #: Planners of the configuration space.
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
+#: How a goal point ends a whole-body plan (the module docstring).
+GOAL_MODES = ("reach", "soft")
 #: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
 #: ``parent`` and the clearance are allocated uninitialised: only the flags are zeroed),
 #: cost checked (the lazy
@@ -147,7 +159,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     wear: Sequence[SectionWear] | None = None,
                     candidates: int = 5,
                     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
-                    lazy: bool = True) -> WholeBodyResult:
+                    lazy: bool = True, goal_mode: str = "reach") -> WholeBodyResult:
     """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
     or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
 
@@ -156,6 +168,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     ``max_expansions`` expansions). ``lazy`` (``optimal`` only): collision-check a state
     and the move into it when its queue entry is popped, not when it is generated (same
     optimum, far fewer checks); ``False``: check every improving neighbour at once.
+    ``goal_mode`` (with ``goal_point``): ``reach`` or ``soft`` (the module's docstring).
     """
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
@@ -163,22 +176,54 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     if planner not in WHOLE_BODY_PLANNERS:
         raise ParameterError(f"planner {planner!r} with a scene: expected one of "
                              f"{', '.join(WHOLE_BODY_PLANNERS)}")
+    if goal_mode not in GOAL_MODES:
+        raise ParameterError(f"goal mode {goal_mode!r}: expected one of {', '.join(GOAL_MODES)}")
+    if goal_mode == "soft" and planner != "optimal":
+        raise ParameterError(f"goal mode 'soft' is an exact optimisation: planner 'optimal' "
+                             f"only, not {planner!r}")
     check_product_size(body.env.n_points, body.n_sections)
     problem = _Problem.make(body, criteria, weights, wear)
     start_idx = problem.check_free(start, "start")
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal configuration or a goal point")
     target_point = None if goal_point is None else _point(goal_point)
-    goal_idx = None if goal is None else problem.check_free(goal, "goal")
-    if planner == "astar" and goal_idx is None and target_point is not None:
-        goal_idx = problem.nearest_free(target_point, candidates)
     t0 = time.perf_counter()
-    states, expansions = problem.search(start_idx, goal_idx, target_point,
-                                        planner == "optimal", max_expansions, bool(lazy))
+    if goal is not None or goal_mode == "soft":
+        goal_idx = None if goal is None else problem.check_free(goal, "goal")
+        states, expansions = problem.search(start_idx, goal_idx, target_point,
+                                            planner == "optimal", max_expansions, bool(lazy))
+    else:
+        assert target_point is not None
+        goal_idx, states, expansions = _reach(problem, planner, start_idx, target_point,
+                                              candidates, max_expansions, bool(lazy))
     seconds = time.perf_counter() - t0
     point = target_point if target_point is not None else problem.tip(states[-1])
-    return problem.result(planner, states, point, expansions, seconds,
-                          goal_idx if goal is not None else None, goal_point)
+    out = problem.result(planner, states, point, expansions, seconds, goal_idx, goal_point)
+    out.params["goal_mode"] = goal_mode if goal_point is not None else None
+    return out
+
+
+def _reach(problem: _Problem, planner: str, start: np.ndarray, point: np.ndarray,
+           candidates: int, limit: int, lazy: bool
+           ) -> tuple[np.ndarray, list[tuple[int, ...]], int]:
+    """A goal point reached: the goal configuration chosen (module docstring), the path
+    to it and the expansions of every search tried."""
+    if planner == "astar":  # the paper's rule: the nearest free of the candidates
+        goal = problem.nearest_free(point, candidates)
+        states, expansions = problem.search(start, goal, point, False, limit, lazy)
+        return goal, states, expansions
+    total = 0
+    for goal in problem.free_nearest(point, candidates):
+        try:
+            states, expansions = problem.search(start, goal, point, True, limit, lazy)
+        except NoPath as exc:
+            if "gave up" in str(exc):
+                raise
+            continue  # free, but walled off from the start: the next nearest
+        return goal, states, total + expansions
+    raise NoPath(f"none of the {candidates} configurations nearest the goal point "
+                 f"{point.tolist()} is collision-free and reachable from {start.tolist()}: "
+                 f"raise --candidates")
 
 
 def evaluate_path(body: Body, states: Sequence[Sequence[int]],
@@ -280,15 +325,21 @@ class _Problem:
     def tip(self, idx: Sequence[int] | np.ndarray) -> np.ndarray:
         return self.body.backbone_of_indices(list(idx))[-1]
 
-    def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
-        """The configuration nearest ``point`` among the ``candidates`` nearest ones that
-        is free (the paper's alternative goal points)."""
+    def free_nearest(self, point: np.ndarray, candidates: int) -> list[np.ndarray]:
+        """The collision-free ones of the ``candidates`` configurations whose end tips
+        lie nearest ``point``, nearest first."""
         from crplan.geometry.global_environment import GlobalEnvironment
 
         genv = GlobalEnvironment.uniform(self.body.env, self.body.n_sections, "rotate")
-        for idx, _, _ in genv.nearest(point, candidates):
-            if self.body.clearance_of_indices(idx) >= 0:
-                return np.asarray(idx)
+        return [np.asarray(idx) for idx, _, _ in genv.nearest(point, candidates)
+                if self.body.clearance_of_indices(idx) >= 0]
+
+    def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
+        """The configuration nearest ``point`` among the ``candidates`` nearest ones that
+        is free (the paper's alternative goal points)."""
+        free = self.free_nearest(point, candidates)
+        if free:
+            return free[0]
         raise NoPath(f"none of the {candidates} configurations nearest the goal point "
                      f"{point.tolist()} is collision-free: raise --candidates or use "
                      f"--planner optimal")

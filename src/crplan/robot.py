@@ -18,7 +18,9 @@ if TYPE_CHECKING:  # the planners are imported when a robot first plans
 
     from crplan.decision.criteria import Criterion
     from crplan.decision.objective import Weights
+    from crplan.geometry.scene import Scene
     from crplan.planners.base import Planner, PlanResult
+    from crplan.planners.whole_body import WholeBodyResult
 
 
 class Robot:
@@ -102,7 +104,24 @@ class Robot:
             criteria=criteria,
         )
 
-    def execute(self, result: PlanResult) -> int:
+    def plan_among(self, scene: Scene, planner: str, goal: Sequence[int] | None = None, *,
+                   goal_point: Sequence[float] | None = None,
+                   weights: Sequence[float] | None = None,
+                   criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
+                   candidates: int = 5, goal_mode: str = "reach",
+                   use_wear: bool = True) -> WholeBodyResult:
+        """The whole body planned among ``scene``'s obstacles from the current pose, the
+        stored wear feeding the motor and tendon criteria
+        (:func:`crplan.planners.whole_body.plan_whole_body`)."""
+        from crplan.geometry.body import Body
+        from crplan.planners.whole_body import plan_whole_body
+
+        body = Body(self.environment.sections[0], self.environment.n_sections, scene)
+        return plan_whole_body(body, planner, self.pose, goal=goal, goal_point=goal_point,
+                               weights=weights, criteria=criteria, candidates=candidates,
+                               wear=self.wear() if use_wear else None, goal_mode=goal_mode)
+
+    def execute(self, result: PlanResult | WholeBodyResult) -> int:
         """Record a plan as planned, without a board (a dry run: ``dry_run`` in the
         move's parameters; a board's moves are recorded as its encoders measured them,
         by :class:`crplan.hardware.execution.Executor`); returns the move id. Refused for
@@ -115,6 +134,14 @@ class Robot:
             raise ParameterError(f"robot {self.name!r} is driven by a board (its moves are "
                                  f"measured): execute it with a port (--port URL; the web "
                                  f"app: crplan serve --board URL); nothing recorded")
+        if hasattr(result, "section_paths"):  # a whole-body plan
+            plan = result.recorded_plan()
+            return self.store.execute(
+                self.name, self.environment.sections,
+                Move(paths=result.section_paths(), planner=plan["planner"],
+                     params={**plan["params"], "order": plan["order"], "dry_run": True},
+                     weights=plan["weights"], criteria=plan["criteria"],
+                     fitness=plan["fitness"]))
         return self.store.execute(
             self.name, self.environment.sections,
             Move(paths=[s.path for s in result.sections], planner=result.planner,

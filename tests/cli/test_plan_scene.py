@@ -110,3 +110,104 @@ def test_a_start_inside_an_obstacle_is_refused(capsys, tmp_path):
     f.write_text('{"obstacles": [{"type": "sphere", "center": [0, 0, 200], "radius": 20}]}')
     code, _, err = run(capsys, "plan", "--env", "cc", "--scene", str(f), "--goal", "0,0")
     assert code == 2 and "collides" in err
+
+
+def _cc_robot(capsys, tmp_path):
+    db = tmp_path / "f.db"
+    code, _, err = run(capsys, "wear", "init", "--db", str(db), "--robot", "R", "--env", "cc",
+                       "--sections", "2")
+    assert code == 0, err
+    return db
+
+
+SCENE_GOAL = ["--scene", str(SCENES / "pillars.json"), "--goal-point", "100,0,200",
+              "--planner", "optimal"]
+
+
+def test_a_robots_scene_plan_is_driven_through_the_intent_log(capsys, tmp_path):
+    """Issue 25/26: --scene with --db/--robot/--execute/--port plans from the robot's pose
+    with its wear and drives the board in the plan's order; the store records what the
+    encoders measured and stays in sync with them."""
+    db = _cc_robot(capsys, tmp_path)
+    port = f"sim://?state={tmp_path / 'board.json'}"
+    robot = ["--db", str(db), "--robot", "R"]
+    assert run(capsys, "robot", "home", *robot, "--port", port)[0] == 0
+    d = plan_json(capsys, *robot, *SCENE_GOAL, "--execute", "--port", port)
+    assert d["collision_free"] and d["execution"]["aborted"] is False
+    assert d["execution"]["completed_edges"] == len(d["states"]) - 1
+    code, out, err = run(capsys, "robot", "status", *robot, "--port", port, "--json")
+    assert code == 0, err
+    status = json.loads(out)
+    assert status["in_sync"] is True and status["pose"] == d["states"][-1]
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(db, readonly=True) as store:
+        (move,) = store.export()["robots"][0]["moves"]
+    assert move["paths"] == d["section_paths"] and move["params"]["measured"] is True
+
+
+def test_a_whole_body_plan_is_driven_in_its_order(tmp_path):
+    """The executor interleaves the sections' moves as the whole-body plan does (the
+    bodies pass the obstacles only so): the board's activations, motor by motor, are
+    the plan's moves in order."""
+    from crplan.app.board import connect
+    from crplan.geometry.environments import build_environment as build
+    from crplan.robot import Robot
+    from crplan.wear.store import WearStore
+
+    with WearStore.create(tmp_path / "f.db") as store:
+        store.add_robot("R", build("cc"), 2)
+        driver, executor = connect("sim://", store, "R")
+        try:
+            machine = executor.driver.port.machine
+            turned, real = [], machine.pulse
+
+            def pulse(motor, direction, turns):
+                real(motor, direction, turns)
+                if not turned or turned[-1] != motor:
+                    turned.append(motor)
+            machine.pulse = pulse
+            driver.home()
+            result = Robot(store, "R").plan_among(Scene.load(SCENES / "pillars.json"),
+                                                  "optimal", goal_point=(100, 0, 200))
+            outcome = executor.execute(result.section_paths(), result.recorded_plan())
+        finally:
+            driver.close()
+    assert not outcome.aborted
+    env = build("cc")
+    expected = []
+    for a, b in zip(result.states[:-1], result.states[1:]):
+        k = next(i for i in range(2) if a[i] != b[i])
+        m = 2 * k + int(env.edge_motor[env.edge_ids([a[k]], [b[k]])[0]]) - 1
+        if not expected or expected[-1] != m:
+            expected.append(m)
+    assert set(result.move_order()) == {0, 1}  # both sections move: the order matters
+    assert turned == expected
+
+
+def test_a_dry_run_records_the_whole_body_plan_with_its_order(capsys, tmp_path):
+    db = _cc_robot(capsys, tmp_path)
+    d = plan_json(capsys, "--db", str(db), "--robot", "R", *SCENE_GOAL, "--execute")
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(db, readonly=True) as store:
+        (move,) = store.export()["robots"][0]["moves"]
+        assert list(store.robot("R").pose) == d["states"][-1]
+    assert move["params"]["dry_run"] is True and move["params"]["whole_body"] is True
+    assert move["params"]["order"] == [
+        next(k for k in range(2) if a[k] != b[k])
+        for a, b in zip(d["states"][:-1], d["states"][1:])]
+
+
+@pytest.mark.parametrize("argv, names", [
+    (["--port", "sim://"], "needs --execute"),
+    (["--start", "60,60"], "plans start at the robot's pose"),
+    (["--robot", "nobody"], "nobody"),
+])
+def test_a_robots_scene_plan_refuses_bad_requests(capsys, tmp_path, argv, names):
+    db = _cc_robot(capsys, tmp_path)
+    before = db.read_bytes()
+    robot = ["--robot", "R"] if "--robot" not in argv else []
+    code, out, err = run(capsys, "plan", "--db", str(db), *robot, *SCENE_GOAL, *argv)
+    assert code == 2 and names in err and err.count("\n") == 1, err
+    assert db.read_bytes() == before

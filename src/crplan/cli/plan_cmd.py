@@ -198,37 +198,39 @@ def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
 
 
 def cmd_plan_scene(args: argparse.Namespace) -> int:
-    """``--scene``: the whole body planned around the obstacles in the product space."""
-    from crplan.geometry.body import Body
+    """``--scene``: the whole body planned around the obstacles in the product space; with
+    ``--db/--robot`` the robot's (from its pose, its wear feeding the criteria), recorded
+    with ``--execute`` (a dry run) or driven on the board of ``--port``."""
     from crplan.geometry.scene import MAX_SCENE_BYTES, Scene
-    from crplan.planners.whole_body import check_product_size, plan_whole_body
 
-    for flag, given in (("--db", args.db), ("--robot", args.robot), ("--execute", args.execute),
-                        ("--port", args.port), ("--plot", args.plot), ("--param", args.param)):
+    for flag, given in (("--plot", args.plot), ("--param", args.param)):
         if given:
-            raise ParameterError(f"{flag} does not go with --scene (whole-body plans on a bare "
-                                 f"environment; draw them with 'crplan view --scene')")
+            raise ParameterError(f"{flag} does not go with --scene (draw whole-body plans "
+                                 f"with 'crplan view --scene')")
     if args.planner not in SCENE_PLANNERS:
         raise ParameterError(f"planner {args.planner!r} with --scene: expected one of "
                              f"{', '.join(SCENE_PLANNERS)}")
-    spec = environment_spec(args)
-    spec.check()
+    if (args.db or args.robot or args.execute) and not (args.db and args.robot):
+        raise ParameterError("--db and --robot go together (and --execute needs both)")
+    if args.port and not args.execute:
+        raise ParameterError(f"--port {args.port!r} drives the robot: it needs --execute")
+    if args.db and (args.start is not None or args.start_steps is not None):
+        raise ParameterError("--start/--start-steps do not go with --db (plans start at the "
+                             "robot's pose)")
     check_input_file(args.scene, "scene file", MAX_SCENE_BYTES)
     scene = Scene.load(args.scene)
     weights = weights_from(args, args.criteria)
-    env = spec.local()
-    check_product_size(env.n_points, spec.sections)
-    start = _start_of_steps(args, env)
-    if start is None:
-        start = [env.straight_up] * spec.sections
-    body = Body(env, spec.sections, scene)
-    result = plan_whole_body(body, args.planner, start, goal=args.goal,
-                             goal_point=args.goal_point, weights=weights,
-                             criteria=args.criteria, candidates=args.candidates,
-                             goal_mode=args.goal_mode or "reach")
-    data = {**result.as_dict(), "environment": env.kind, "scene": args.scene,
-            "section_paths": [[st[k] for st in result.states] for k in range(spec.sections)]}
-    lines = [f"{result.planner} (whole body, {spec.sections} sections in {args.scene}): "
+    plan = {"goal": args.goal, "goal_point": args.goal_point, "weights": weights,
+            "criteria": args.criteria, "candidates": args.candidates,
+            "goal_mode": args.goal_mode or "reach"}
+    if args.db:
+        result, extra = _robot_plan_among(args, scene, plan)
+    else:
+        result, extra = _bare_plan_among(args, scene, plan), {}
+    sections = len(result.states[0])
+    data = {**result.as_dict(), "environment": result.params["environment"],
+            "scene": args.scene, "section_paths": result.section_paths(), **extra}
+    lines = [f"{result.planner} (whole body, {sections} sections in {args.scene}): "
              f"F = {result.fitness:.3f} ({milliseconds(result.seconds)}, {result.expansions} "
              f"expansions), {len(result.states) - 1} moves",
              f"  {criteria_text(result.criteria)}",
@@ -249,8 +251,57 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
         rows = rows[:5] + [f"  ... ({len(rows)} configurations; all of them with --json)"] \
             + rows[-5:]
     lines += rows
+    if "execution" in extra:
+        lines.append("  driven: " + ", ".join(f"{k.replace('_', ' ')} {text_value(v)}"
+                                              for k, v in extra["execution"].items()))
     emit(data, args.json, lines)
-    return 0
+    if "move_id" in extra and not args.json:
+        print(f"recorded as move {extra['move_id']} (a dry run: no board)", file=sys.stderr)
+    return 1 if extra.get("execution", {}).get("aborted") else 0
+
+
+def _bare_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any]) -> Any:
+    """A whole-body plan on a bare environment (the command line's)."""
+    from crplan.geometry.body import Body
+    from crplan.planners.whole_body import check_product_size, plan_whole_body
+
+    spec = environment_spec(args)
+    spec.check()
+    env = spec.local()
+    check_product_size(env.n_points, spec.sections)
+    start = _start_of_steps(args, env)
+    if start is None:
+        start = [env.straight_up] * spec.sections
+    return plan_whole_body(Body(env, spec.sections, scene), args.planner, start, **plan)
+
+
+def _robot_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any]
+                      ) -> tuple[Any, dict[str, Any]]:
+    """A robot's whole-body plan: planned, and with ``--execute`` recorded (no port: a
+    dry run) or driven through the intent log on ``--port`` (reconciled first, planned
+    from the reconciled pose, recorded as the encoders measured it)."""
+    from crplan.planners.whole_body import check_product_size
+    from crplan.robot import Robot
+    from crplan.wear.store import WearStore
+
+    with WearStore.open(args.db, readonly=not args.execute) as store:
+        robot = Robot(store, args.robot)
+        check_product_size(robot.environment.sections[0].n_points,
+                           robot.environment.n_sections)
+        if not args.port:
+            result = robot.plan_among(scene, args.planner, **plan)
+            extra = {"move_id": robot.execute(result)} if args.execute else {}
+            return result, extra
+        from crplan.app.board import connect
+
+        driver, executor = connect(args.port, store, args.robot)
+        try:
+            executor.reconcile()
+            result = robot.plan_among(scene, args.planner, **plan)
+            outcome = executor.execute(result.section_paths(), result.recorded_plan())
+        finally:
+            driver.close()
+    return result, {"execution": outcome.as_dict()}
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

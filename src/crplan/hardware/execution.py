@@ -71,11 +71,15 @@ def edge_sign(env: Environment, u: int, v: int, motor: int, steps: int) -> int:
                         f"table of {env.name} gives its direction")
 
 
-def plan_edges(envs: Sequence[Environment], paths: Sequence[Sequence[int]]) -> list[Edge]:
-    """The edges of a plan, section after section, in path order."""
-    out = []
+def plan_edges(envs: Sequence[Environment], paths: Sequence[Sequence[int]],
+               order: Sequence[int] | None = None) -> list[Edge]:
+    """The edges of a plan in path order: section after section, or, with ``order`` (the
+    section of each move, a whole-body plan's: its bodies pass the obstacles only in
+    that order), interleaved as it says."""
+    per_section: list[list[Edge]] = []
     for k, (env, path) in enumerate(zip(envs, paths)):
         p = np.asarray(path, dtype=np.int64)
+        per_section.append([])
         if len(p) < 2:
             continue
         eids = env.edge_ids(p[:-1], p[1:])
@@ -83,8 +87,20 @@ def plan_edges(envs: Sequence[Environment], paths: Sequence[Sequence[int]]) -> l
             if e < 0:
                 raise HardwareError(f"section {k + 1}: {p[j]}->{p[j + 1]} is not an edge")
             motor, steps = int(env.edge_motor[e]), int(env.edge_steps[e])
-            out.append(Edge(k, j, motor, edge_sign(env, int(p[j]), int(p[j + 1]), motor,
-                                                    steps) * steps))
+            per_section[k].append(Edge(k, j, motor, edge_sign(
+                env, int(p[j]), int(p[j + 1]), motor, steps) * steps))
+    if order is None:
+        return [e for edges in per_section for e in edges]
+    counts = [len(edges) for edges in per_section]
+    if [sum(1 for k in order if k == s) for s in range(len(per_section))] != counts or any(
+            isinstance(k, bool) or not isinstance(k, int) for k in order):
+        raise ParameterError(f"move order {list(order)[:20]}: expected the section (from 0) "
+                             f"of each move, {counts} moves per section; nothing sent")
+    nxt = [0] * len(per_section)
+    out = []
+    for k in order:
+        out.append(per_section[k][nxt[k]])
+        nxt[k] += 1
     return out
 
 
@@ -406,7 +422,7 @@ class Executor:
         if "jog" in plan:
             m, steps = plan["jog"]
             return [Edge(m // 2, -1, m % 2 + 1, int(steps))]
-        return plan_edges(self.envs, plan["paths"])
+        return plan_edges(self.envs, plan["paths"], plan.get("order"))
 
     def record(self, intent: dict[str, Any], progress: Progress, encoders: Sequence[int],
                reason: str | None, travel: list[int] | None = None) -> None:

@@ -126,6 +126,27 @@ class WholeBodyResult:
     def collision_free(self) -> bool:
         return self.clearance_mm >= 0
 
+    def section_paths(self) -> list[list[int]]:
+        """Each section's path: its stops, a repeat dropped where another section moved."""
+        out: list[list[int]] = [[int(i)] for i in self.states[0]] if self.states else []
+        for st in self.states[1:]:
+            for k, i in enumerate(st):
+                if out[k][-1] != i:
+                    out[k].append(int(i))
+        return out
+
+    def move_order(self) -> list[int]:
+        """The section (from 0) each move turns, in order: the bodies pass the obstacles
+        only so (an executor interleaves the sections' paths by it)."""
+        return [next(k for k in range(len(a)) if a[k] != b[k])
+                for a, b in zip(self.states[:-1], self.states[1:])]
+
+    def recorded_plan(self) -> dict[str, Any]:
+        """What an executor records of the plan besides its paths (its ``plan``)."""
+        return {"planner": self.planner, "params": {**self.params, "whole_body": True},
+                "weights": self.weights, "criteria": self.criteria, "fitness": self.fitness,
+                "order": self.move_order()}
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "planner": self.planner, "whole_body": True,

@@ -109,17 +109,23 @@ class Robot:
                    weights: Sequence[float] | None = None,
                    criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
                    candidates: int = 5, goal_mode: str = "reach",
-                   use_wear: bool = True) -> WholeBodyResult:
+                   use_wear: bool = True, warm_up: bool = False) -> WholeBodyResult:
         """The whole body planned among ``scene``'s obstacles from the current pose, the
         stored wear feeding the motor and tendon criteria
-        (:func:`crplan.planners.whole_body.plan_whole_body`)."""
+        (:func:`crplan.planners.whole_body.plan_whole_body`); ``warm_up``: the kernels'
+        start-up timed apart (:func:`crplan.planners.whole_body.warm_up`)."""
         from crplan.geometry.body import Body
-        from crplan.planners.whole_body import plan_whole_body
+        from crplan.planners import whole_body
 
         body = Body(self.environment.sections[0], self.environment.n_sections, scene)
-        return plan_whole_body(body, planner, self.pose, goal=goal, goal_point=goal_point,
-                               weights=weights, criteria=criteria, candidates=candidates,
-                               wear=self.wear() if use_wear else None, goal_mode=goal_mode)
+        startup = (whole_body.warm_up(body, planner, self.pose, goal_point is not None,
+                                      criteria) if warm_up else 0.0)
+        out = whole_body.plan_whole_body(
+            body, planner, self.pose, goal=goal, goal_point=goal_point, weights=weights,
+            criteria=criteria, candidates=candidates, wear=self.wear() if use_wear else None,
+            goal_mode=goal_mode)
+        out.startup_seconds = startup
+        return out
 
     def execute(self, result: PlanResult | WholeBodyResult) -> int:
         """Record a plan as planned, without a board (a dry run: ``dry_run`` in the

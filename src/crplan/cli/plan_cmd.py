@@ -224,7 +224,7 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
             "criteria": args.criteria, "candidates": args.candidates,
             "goal_mode": args.goal_mode or "reach"}
     if args.db:
-        result, extra = _robot_plan_among(args, scene, plan)
+        result, extra = _robot_plan_among(args, scene, {**plan, "warm_up": True})
     else:
         result, extra = _bare_plan_among(args, scene, plan), {}
     sections = len(result.states[0])
@@ -232,7 +232,8 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
             "scene": args.scene, "section_paths": result.section_paths(), **extra}
     lines = [f"{result.planner} (whole body, {sections} sections in {args.scene}): "
              f"F = {result.fitness:.3f} ({milliseconds(result.seconds)}, {result.expansions} "
-             f"expansions), {len(result.states) - 1} moves",
+             f"expansions; start-up {milliseconds(result.startup_seconds)}), "
+             f"{len(result.states) - 1} moves",
              f"  {criteria_text(result.criteria)}",
              f"  collision-free {'yes' if result.collision_free else 'NO'}, clearance "
              f"{result.clearance_mm:.2f} mm (every motor step; body radius "
@@ -263,7 +264,7 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
 def _bare_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any]) -> Any:
     """A whole-body plan on a bare environment (the command line's)."""
     from crplan.geometry.body import Body
-    from crplan.planners.whole_body import check_product_size, plan_whole_body
+    from crplan.planners.whole_body import check_product_size, plan_whole_body, warm_up
 
     spec = environment_spec(args)
     spec.check()
@@ -272,7 +273,11 @@ def _bare_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any])
     start = _start_of_steps(args, env)
     if start is None:
         start = [env.straight_up] * spec.sections
-    return plan_whole_body(Body(env, spec.sections, scene), args.planner, start, **plan)
+    body = Body(env, spec.sections, scene)
+    startup = warm_up(body, args.planner, start, args.goal_point is not None, args.criteria)
+    result = plan_whole_body(body, args.planner, start, **plan)
+    result.startup_seconds = startup
+    return result
 
 
 def _robot_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any]

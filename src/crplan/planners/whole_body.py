@@ -121,6 +121,9 @@ class WholeBodyResult:
     params: dict[str, Any] = field(default_factory=dict)
     #: The robot's end tip (world frame, mm) at each step.
     tips: list[list[float]] = field(default_factory=list)
+    #: Seconds the search kernels took to load or compile before the plan (``warm_up``),
+    #: apart from ``seconds``; 0.0 without a warm-up.
+    startup_seconds: float = 0.0
 
     @property
     def collision_free(self) -> bool:
@@ -154,7 +157,8 @@ class WholeBodyResult:
             "fitness": self.fitness, "criteria": self.criteria, "weights": self.weights,
             "collision_free": self.collision_free, "clearance_mm": self.clearance_mm,
             "step_clearance_mm": self.step_clearance_mm, "expansions": self.expansions,
-            "seconds": self.seconds, "goal": None if self.goal is None else list(self.goal),
+            "seconds": self.seconds, "startup_seconds": self.startup_seconds,
+            "goal": None if self.goal is None else list(self.goal),
             "goal_point": self.goal_point, "end_tip_mm": self.tips[-1] if self.tips else None,
             "params": self.params,
         }
@@ -222,6 +226,23 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     out = problem.result(planner, states, point, expansions, seconds, goal_idx, goal_point)
     out.params["goal_mode"] = goal_mode if goal_point is not None else None
     return out
+
+
+def warm_up(body: Body, planner: str, start: Sequence[int], toward_point: bool = False,
+            criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy")
+            ) -> float:
+    """Load (or compile) the search kernels a plan of ``planner`` from ``start`` uses,
+    with a search from the start to itself (and a nearest-tip query where the plan goes
+    ``toward_point``); returns its seconds, the start-up a plan's ``seconds`` then leaves
+    out (:attr:`WholeBodyResult.startup_seconds`)."""
+    t0 = time.perf_counter()
+    problem = _Problem.make(body, criteria, None, None)
+    idx = problem.check_free(start, "start")
+    point = problem.tip(idx) if toward_point else None
+    problem.search(idx, idx, point, planner == "optimal", 1)
+    if point is not None:
+        problem.free_nearest(point, 1)
+    return time.perf_counter() - t0
 
 
 def _reach(problem: _Problem, planner: str, start: np.ndarray, point: np.ndarray,

@@ -22,7 +22,7 @@ $(BUILD)/crplan.hex: $(BUILD)/crplan.elf
 
 harness: $(BUILD)/harness
 
-$(BUILD)/harness: sim/harness.c amt22.h
+$(BUILD)/harness: sim/harness.c amt22.h protocol.h
 	@mkdir -p $(BUILD)
 	cc -O2 -Wall -Wextra -o $@ $< -I/usr/include/simavr -lsimavr -lutil -lm
 

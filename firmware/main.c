@@ -5,13 +5,17 @@
  * +-350-step range, AMT22 encoders read after every activation with their check bits, a
  * latched alarm cleared only by HOME then CLEAR, an emergency STOP that empties the queue.
  *
- * Pin map (Arduino Mega pin numbers in brackets):
- *   STEP motor 0..3   PA0..PA3 [D22..D25]    DIR motor 0..3   PA4..PA7 [D26..D29]
- *   encoder CS 0..3   PC0..PC3 [D37..D34]    SPI SCK/MOSI/MISO PB1/PB2/PB3 [D52/D51/D50]
+ * Pin map for MOTORS = 8 board motors (4 sections; Arduino Mega pin numbers in brackets):
+ * one whole 8-bit port per signal, bit m for board motor m, so every per-motor write is
+ * one bit of one port and no port is shared between two signals:
+ *   STEP motor 0..7   PA0..PA7 [D22..D29]    DIR motor 0..7    PL0..PL7 [D49..D42]
+ *   encoder CS 0..7   PC0..PC7 [D37..D30]    SPI SCK/MOSI/MISO PB1/PB2/PB3 [D52/D51/D50]
  *   SPI SS (output)   PB0 [D53]              moving LED        PB7 [D13]
  *   UART0 115200 8N1  PE0/PE1 [D0/D1] (the USB serial)
- *   joystick axes     ADC0..ADC3 [A0..A3]: axis m moves board motor m (manual mode)
- * Board motor m is section m / 2 + 1, motor m % 2 + 1.
+ *   joystick axes     ADC0..ADC7 [A0..A7] (PORTF): axis m moves board motor m (manual mode)
+ * Board motor m is section m / 2 + 1, motor m % 2 + 1. A robot of n sections uses board
+ * motors 0..2n-1; the others are homed with the rest and never driven by the host.
+ * (Before protocol version 3 the board had 4 motors: DIR on PA4..PA7, CS on PC0..PC3.)
  */
 #include <avr/eeprom.h>
 #include <avr/interrupt.h>
@@ -21,6 +25,12 @@
 
 #include "amt22.h"
 #include "protocol.h"
+
+#if MOTORS > 8
+#error "one 8-bit port per signal (STEP on PORTA, DIR on PORTL, CS on PORTC): at most 8 motors"
+#endif
+/* The bits of a port that are the motors' (all eight for MOTORS = 8). */
+#define MOTOR_BITS ((uint8_t)((1u << MOTORS) - 1))
 
 #define QUEUE 8
 #define TIMER1_HZ 2000000UL /* prescaler 8 */
@@ -159,10 +169,10 @@ static void motion_start(const move_t *mv)
     cur_dir = mv->steps > 0 ? 1 : -1;
     cur_n = mv->steps > 0 ? mv->steps : -mv->steps;
     cur_done = 0;
-    if (cur_dir > 0)
-        PORTA |= _BV(4 + cur_motor);
+    if (cur_dir > 0) /* PORTL is no ISR's: this read-modify-write is not interrupted */
+        PORTL |= _BV(cur_motor);
     else
-        PORTA &= ~_BV(4 + cur_motor);
+        PORTL &= ~_BV(cur_motor);
     PORTB |= _BV(PB7);
     _delay_us(5); /* DIR set-up time */
     TCNT1 = 0;
@@ -197,7 +207,7 @@ static void read_all(int16_t *enc)
 
 static void send_done(uint16_t act, uint8_t result, int16_t steps, const int16_t *enc)
 {
-    uint8_t p[13];
+    uint8_t p[DONE_SIZE];
     put16(p, act);
     p[2] = result;
     put16(p + 3, (uint16_t)steps);
@@ -208,7 +218,9 @@ static void send_done(uint16_t act, uint8_t result, int16_t steps, const int16_t
 
 static void flush_queue(void)
 {
-    static const int16_t none[MOTORS] = {UNREADABLE, UNREADABLE, UNREADABLE, UNREADABLE};
+    int16_t none[MOTORS]; /* a cancelled activation's encoders: none read */
+    for (uint8_t m = 0; m < MOTORS; m++)
+        none[m] = UNREADABLE;
     while (q_n) {
         send_done(queue[q_head].act, DONE_CANCELLED, 0, none);
         q_head = (q_head + 1) % QUEUE;
@@ -278,7 +290,7 @@ static void report_manual(void)
     for (uint8_t m = 0; m < MOTORS; m++) {
         if (!manual_steps[m] || (manual && deflection(m)))
             continue;
-        uint8_t p[11];
+        uint8_t p[MANUAL_SIZE];
         int16_t enc[MOTORS];
         read_all(enc);
         p[0] = m;
@@ -435,7 +447,7 @@ static uint8_t cmd_clear(void)
 
 static void send_state(uint8_t seq)
 {
-    uint8_t p[26];
+    uint8_t p[STATE_SIZE];
     int16_t enc[MOTORS];
     read_all(enc);
     p[0] = seq;
@@ -450,8 +462,8 @@ static void send_state(uint8_t seq)
         put16(p + 8 + 2 * m, (uint16_t)pos[m]);
     sei();
     for (uint8_t m = 0; m < MOTORS; m++)
-        put16(p + 16 + 2 * m, (uint16_t)enc[m]);
-    put16(p + 24, link.resends);
+        put16(p + 8 + 2 * MOTORS + 2 * m, (uint16_t)enc[m]);
+    put16(p + 8 + 4 * MOTORS, link.resends);
     send(T_STATE, p, sizeof p);
 }
 
@@ -490,12 +502,13 @@ static void on_frame(const uint8_t *f)
             session = nonce;
             link_reset(&link, 0, seq, now);
         }
-        uint8_t hello[7];
+        uint8_t hello[HELLO_SIZE];
         put16(hello, nonce);
         put16(hello + 2, boot);
         hello[4] = PROTOCOL_VERSION;
         hello[5] = WINDOW;
         hello[6] = QUEUE;
+        hello[7] = MOTORS;
         link_control(0, T_HELLO, hello, sizeof hello);
         return;
     }
@@ -518,9 +531,10 @@ static void on_frame(const uint8_t *f)
 
 int main(void)
 {
-    DDRA = 0xFF;                                   /* STEP and DIR */
-    DDRC = 0x0F;                                   /* encoder CS, idle high */
-    PORTC = 0x0F;
+    DDRA = MOTOR_BITS;                             /* STEP */
+    DDRL = MOTOR_BITS;                             /* DIR */
+    DDRC = MOTOR_BITS;                             /* encoder CS, idle high */
+    PORTC = MOTOR_BITS;
     DDRB = _BV(PB0) | _BV(PB1) | _BV(PB2) | _BV(PB7); /* SS, SCK, MOSI out; LED */
     SPCR = _BV(SPE) | _BV(MSTR) | _BV(SPR0);       /* master, f/16 = 1 MHz */
     TCCR0A = _BV(WGM01);                           /* Timer0: 1 kHz tick */

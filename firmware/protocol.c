@@ -20,12 +20,12 @@ static uint8_t payload_size(uint8_t t)
     switch (t) {
     case T_ACK: case T_STATUS: case T_HOME: case T_STOP: case T_CLEAR: return 0;
     case T_CONNECT: case T_NOSESSION: case T_REPLY: return 2;
-    case T_HELLO: return 7;
+    case T_HELLO: return HELLO_SIZE;
     case T_MOVE: return 5;
     case T_MANUAL_MODE: return 1;
-    case T_STATE: return 26;
-    case T_DONE: return 13;
-    case T_MANUAL: return 11;
+    case T_STATE: return STATE_SIZE;
+    case T_DONE: return DONE_SIZE;
+    case T_MANUAL: return MANUAL_SIZE;
     default: return 0xFF;
     }
 }

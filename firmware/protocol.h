@@ -11,14 +11,21 @@
 
 #define SYNC 0x00
 #define MIN_BODY 5
-#define MAX_PAYLOAD 32
+/* Motors on the board: section k's motor m (from 1) is board motor 2 (k - 1) + (m - 1). */
+#define MOTORS 8
+/* The payload sizes that grow with MOTORS (protocol.py's MESSAGES): STATE carries every
+ * motor's commanded position and encoder, DONE and MANUAL every encoder. */
+#define STATE_SIZE (10 + 4 * MOTORS)
+#define DONE_SIZE (5 + 2 * MOTORS)
+#define MANUAL_SIZE (3 + 2 * MOTORS)
+#define HELLO_SIZE 8
+#define MAX_PAYLOAD STATE_SIZE
 #define MAX_BODY (MIN_BODY + MAX_PAYLOAD)
 #define MAX_ENCODED (MAX_BODY + 1)
 #define MAX_FRAME (MAX_ENCODED + 2)
 #define WINDOW 4
 #define RESEND_MS 200 /* the host's is 50 ms: a host writing its store may ACK late */
-#define PROTOCOL_VERSION 2
-#define MOTORS 4
+#define PROTOCOL_VERSION 3
 /* An encoder may read this many steps from the commanded position before the alarm. */
 #define POSITION_TOLERANCE_STEPS 2
 /* What an encoder whose AMT22 check bits fail reads: an error, never a position. */

@@ -1,17 +1,19 @@
 /* The simulated board for crplan's firmware: the firmware's own .elf in simavr's
  * ATmega2560, with the machine around it, counted independently of the firmware:
  *
- * - STEP pulses per motor from PORTA's pin changes (PA0..3, direction from PA4..7);
- *   shafts turn with them, less the pulses a lost-steps fault swallows;
+ * - STEP pulses per motor from PORTA's pin changes (PA0..7, direction from PL0..7: the
+ *   firmware's pin map, firmware/main.c); shafts turn with them, less the pulses a
+ *   lost-steps fault swallows;
  * - activations from the moving LED (PB7) rising, their motor from the next pulse;
  * - the AMT22 encoders' SPI words (with their check bits) for the shaft positions,
- *   selected by PORTC's chip selects (PC0..3);
+ *   selected by PORTC's chip selects (PC0..7);
  * - the UART bridged to a pseudo-terminal, with byte faults (flip, drop) both ways;
  * - a reset of the AVR after 35 pulses of the K-th activation.
  *
- * Usage: harness FIRMWARE.elf [--start a,b,c,d] [--seed S] [--uart-corrupt P]
+ * Usage: harness FIRMWARE.elf [--start P0,P1,...] [--seed S] [--uart-corrupt P]
  *        [--uart-drop P] [--lost-steps MOTOR:K:N] [--reset K]
- *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..3; X = 0: flat out)
+ *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..7; X = 0: flat out)
+ * --start gives the first motors' shaft positions (at most MOTORS); the others start at 0.
  *        [--control PATH [--host-kill K --host-pid PID]]
  * With --control the board outlives its host: commands come from the FIFO PATH.cmd,
  * answers go to PATH.stats (replaced whole, numbered "n"), the pty's name to PATH.pty;
@@ -34,6 +36,7 @@
 #include <unistd.h>
 
 #include "../amt22.h"
+#include "../protocol.h" /* MOTORS: one count for the firmware and its machine */
 #include "avr_adc.h"
 #include "avr_ioport.h"
 #include "avr_spi.h"
@@ -41,7 +44,6 @@
 #include "sim_avr.h"
 #include "sim_elf.h"
 
-#define MOTORS 4
 #define FAULT_AFTER_PULSES 35
 
 static avr_t *avr;
@@ -209,8 +211,8 @@ static void connect_pins(void)
     for (long m = 0; m < MOTORS; m++) {
         avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'),
                                               IOPORT_IRQ_PIN0 + m), on_step, (void *)m);
-        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'),
-                                              IOPORT_IRQ_PIN0 + 4 + m), on_dir, (void *)m);
+        avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('L'),
+                                              IOPORT_IRQ_PIN0 + m), on_dir, (void *)m);
         avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('C'),
                                               IOPORT_IRQ_PIN0 + m), on_cs, (void *)m);
     }
@@ -258,12 +260,24 @@ static int open_pty(void)
     return fd;
 }
 
+/* "P0,P1,...": the first motors' shafts (at most MOTORS values); the others stay at 0. */
+static void parse_start(const char *v)
+{
+    for (int m = 0; m < MOTORS && *v; m++) {
+        char *end;
+        shaft[m] = strtol(v, &end, 10);
+        if (*end != ',')
+            break;
+        v = end + 1;
+    }
+}
+
 static void parse_args(int argc, char **argv)
 {
     for (int i = 2; i + 1 < argc; i += 2) {
         const char *k = argv[i], *v = argv[i + 1];
         if (!strcmp(k, "--start"))
-            sscanf(v, "%ld,%ld,%ld,%ld", &shaft[0], &shaft[1], &shaft[2], &shaft[3]);
+            parse_start(v);
         else if (!strcmp(k, "--seed"))
             rng_state ^= strtoull(v, NULL, 10) * 0x9E3779B97F4A7C15ULL;
         else if (!strcmp(k, "--uart-corrupt"))
@@ -311,11 +325,16 @@ static void stats(void)
     if (!out)
         return;
     fprintf(out, "{\"n\": %ld, ", ++stats_n);
-    fprintf(out, "\"pulses\": [%ld, %ld, %ld, %ld], \"shaft\": [%ld, %ld, %ld, %ld], "
-           "\"activations\": [%ld, %ld, %ld, %ld], \"boots\": %ld, \"seconds\": %.6f}\n",
-           pulses[0], pulses[1], pulses[2], pulses[3], shaft[0], shaft[1], shaft[2], shaft[3],
-           activations[0], activations[1], activations[2], activations[3], boots,
-           (double)avr->cycle / avr->frequency);
+    const char *names[] = {"pulses", "shaft", "activations"};
+    const long *counts[] = {pulses, shaft, activations};
+    for (int k = 0; k < 3; k++) {
+        fprintf(out, "\"%s\": [", names[k]);
+        for (int m = 0; m < MOTORS; m++)
+            fprintf(out, m ? ", %ld" : "%ld", counts[k][m]);
+        fprintf(out, "], ");
+    }
+    fprintf(out, "\"boots\": %ld, \"seconds\": %.6f}\n", boots,
+            (double)avr->cycle / avr->frequency);
     fflush(out);
     if (out != stdout) {
         fclose(out);

@@ -69,7 +69,7 @@ def test_cobs_round_trip_has_no_zero(data):
 
 
 def test_payload_too_long_is_refused():
-    with pytest.raises(ProtocolError, match="at most 32"):
+    with pytest.raises(ProtocolError, match=f"at most {MAX_PAYLOAD}"):
         encode_frame(0, 0x10, bytes(MAX_PAYLOAD + 1))
     with pytest.raises(ProtocolError, match="MOVE payload"):
         MSG["MOVE"].pack(act=1, motor=1, steps=40000)
@@ -243,6 +243,24 @@ def test_firmware_parser_agrees_with_the_host_on_damaged_streams(tmp_path_factor
     assert found > 2000  # the whole frames among the damaged ones are found
 
 
+def test_eight_motors_in_every_report():
+    """Version 3: STATE, DONE and MANUAL carry all eight motors (four sections), the
+    largest payload is the STATE's, HELLO says how many motors the board has, and a
+    STATE frame still fits the board's receive buffer four times (the window)."""
+    assert P.MOTORS == 8 and P.PROTOCOL_VERSION == 3
+    for name, extra in (("STATE", "pos"), ("DONE", None), ("MANUAL", None)):
+        names = [f for f, _ in MSG[name].fields]
+        assert [f for f in names if f.startswith("enc")] == [f"enc{i}" for i in range(8)]
+        if extra:
+            assert [f for f in names if f.startswith(extra)] == [f"pos{i}" for i in range(8)]
+    assert MAX_PAYLOAD == max(m.size for m in MESSAGES) == MSG["STATE"].size == 42
+    assert "motors" in [f for f, _ in MSG["HELLO"].fields]
+    assert P.WINDOW * MAX_FRAME <= 256  # firmware/main.c's rx_buf
+    frame = encode_frame(0, MSG["STATE"].type, bytes(range(1, 43)))
+    assert len(frame) == MAX_FRAME and list(FrameParser().feed(frame))[0].payload == bytes(
+        range(1, 43))
+
+
 def test_the_firmware_header_agrees_with_protocol_py():
     """firmware/protocol.h mirrors protocol.py's constants: its #defines and enums are
     read here and compared (one position tolerance, one UNREADABLE, one frame format)."""
@@ -266,6 +284,9 @@ def test_the_firmware_header_agrees_with_protocol_py():
             enums[name] = value
     for m in MESSAGES:
         assert enums["T_" + m.name] == m.type, m.name
+    # the payloads that grow with MOTORS: the firmware's sizes are protocol.py's
+    for name in ("STATE", "DONE", "MANUAL", "HELLO"):
+        assert defines[f"{name}_SIZE"] == MSG[name].size, name
     for name in ("OK", "E_ALARM", "E_RANGE", "E_BAD", "E_QUEUE_FULL", "E_NOT_HOMED",
                  "E_STOPPED", "DONE_OK", "DONE_ALARM", "DONE_STOPPED", "DONE_CANCELLED",
                  "DONE_RANGE", "F_MOVING", "F_ALARM", "F_HOMED", "F_STOPPED", "F_MANUAL",

@@ -292,8 +292,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
                              f"(firmware)")
     url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
     envs = [Robot.section_graph(env) for env in genv.sections]
-    start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]
-    start += [0] * (4 - len(start))
+    start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]  # the others at 0
     driver = BoardDriver(open_port(url, start))
     try:
         driver.connect()

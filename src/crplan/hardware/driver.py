@@ -13,8 +13,8 @@ Examples
 >>> from crplan.hardware.ports import open_port
 >>> board = BoardDriver(open_port("sim://", start=[0, 70, 0, -140]))
 >>> board.connect().home()
->>> board.status()["encoders"]
-[0, 70, 0, -140]
+>>> board.status()["encoders"]   # the motors not given start at 0
+[0, 70, 0, -140, 0, 0, 0, 0]
 >>> board.close()
 """
 
@@ -89,10 +89,11 @@ class BoardDriver:
     def _control(self, frame: P.Frame) -> None:
         name, values = P.decode(frame)
         if name == "HELLO" and values["nonce"] == self.nonce and not self.in_session:
-            if values["version"] != P.PROTOCOL_VERSION:
+            if values["version"] != P.PROTOCOL_VERSION or values["motors"] != P.MOTORS:
                 raise HardwareError(f"board on {self.port.url!r} speaks protocol version "
-                                    f"{values['version']}, this host {P.PROTOCOL_VERSION}: "
-                                    f"flash firmware/build/crplan.hex ('make firmware')")
+                                    f"{values['version']} with {values['motors']} motors, "
+                                    f"this host {P.PROTOCOL_VERSION} with {P.MOTORS}: flash "
+                                    f"firmware/build/crplan.hex ('make firmware')")
             self.in_session = True
             self.boot = values["boot"]
             self.queue_depth = values["queue"]
@@ -160,7 +161,9 @@ class BoardDriver:
         while not self.in_session:
             if self.port.now() > deadline:
                 raise LinkTimeout(f"no HELLO from the board on {self.port.url!r} within "
-                                  f"{self.reply_timeout} s")
+                                  f"{self.reply_timeout} s (a board flashed before protocol "
+                                  f"version {P.PROTOCOL_VERSION} sends a HELLO this host "
+                                  f"does not read: flash firmware/build/crplan.hex)")
             self.link.send_control("CONNECT", 0, nonce=self.nonce)
             sent = self.port.now()
             while not self.in_session and self.port.now() - sent < 4 * P.RESEND_TIMEOUT_S:

@@ -30,11 +30,12 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 from crplan.hardware.errors import FaultSpecError
+from crplan.hardware.protocol import MOTORS
 
 FORMS = ("uart-corrupt=P", "uart-drop=P", "lost-steps=SECTION:MOTOR:K:N", "reset=K",
          "encoder-misread=SECTION:MOTOR:K", "host-kill=K")
-#: Sections on the board (4 motors, two per section).
-SECTIONS = 2
+#: Sections on the board (``protocol.MOTORS`` = 8 motors, two per section).
+SECTIONS = MOTORS // 2
 
 
 @dataclass(frozen=True)

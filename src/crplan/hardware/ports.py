@@ -20,6 +20,7 @@ import time
 from collections.abc import Sequence
 from typing import Any, Protocol
 
+from crplan.hardware import protocol as P
 from crplan.hardware.errors import HardwareError, PortBusy
 
 BAUD = 115200
@@ -45,6 +46,23 @@ def lock_exclusive(fd: int, url: str, what: str) -> None:
                        f"host per board; close the other first") from None
     except OSError as exc:
         raise HardwareError(f"port {url!r}: cannot lock {what} ({exc.strerror})") from None
+
+
+def start_positions(start: Sequence[int]) -> list[int]:
+    """A simulated board's shaft positions from ``start`` (a ``start=`` URL value or
+    ``open_port``'s argument): 1 to ``MOTORS`` positions in steps, the first motors'
+    (a robot of n sections gives its 2n), the others at 0; anything else refused.
+
+    >>> start_positions([0, 70, -140, 350])
+    [0, 70, -140, 350, 0, 0, 0, 0]
+    """
+    values = list(start)
+    if (not 1 <= len(values) <= P.MOTORS or any(isinstance(s, bool) or int(s) != s
+                                                or abs(s) > P.HALF_RANGE for s in values)):
+        raise HardwareError(f"start {values}: expected 1..{P.MOTORS} positions (the "
+                            f"first motors'; the others start at 0) in "
+                            f"-{P.HALF_RANGE}..{P.HALF_RANGE} steps")
+    return [int(s) for s in values] + [0] * (P.MOTORS - len(values))
 
 
 class SerialPort:

@@ -16,7 +16,7 @@ goes on the wire COBS-encoded (Consistent Overhead Byte Stuffing, Cheshire and B
 1999: no zero byte inside, one byte of overhead for bodies under 254 bytes) between two
 ``SYNC = 0x00`` delimiters::
 
-    SYNC  COBS(body)  SYNC        (at most MAX_FRAME = 40 bytes)
+    SYNC  COBS(body)  SYNC        (at most MAX_FRAME = 50 bytes)
 
 SYNC never occurs inside a frame, so a frame ends where the next one begins: the parser
 decodes only what lies between two delimiters. A frame cut short (its tail lost) ends at
@@ -48,6 +48,11 @@ Reliability (Klipper's sequence numbers and CRC16; go-back-N with a window):
   ``HELLO(nonce, boot id)``. A board without a session (after power-up or a reset)
   answers any data frame with ``NOSESSION(boot id)``, so the host learns of a reset.
 
+The board drives ``MOTORS`` = 8 motors (4 sections, two motors each); STATE, DONE and
+MANUAL carry every motor's values, so their sizes, ``MAX_PAYLOAD`` with them, follow from
+``MOTORS`` (protocol version 3; version 2 had 4 motors), and HELLO says how many motors
+the board has, so a host built for another count refuses it in one line.
+
 Shared with the firmware: ``POSITION_TOLERANCE_STEPS`` (how far an encoder may be from
 the commanded position before the board latches an alarm) and ``UNREADABLE`` (the
 encoder value a board sends when an AMT22 word fails its check bits: an error, never a
@@ -77,7 +82,11 @@ from crplan.hardware.errors import ProtocolError
 #: The frame delimiter: never inside a frame (COBS), so frames cannot splice.
 SYNC = 0x00
 MIN_BODY = 5  # LEN, SEQ, TYPE, CRC
-MAX_PAYLOAD = 32
+#: Motors on the board: section k's motor m is board motor 2 * (k - 1) + (m - 1). A robot
+#: of n sections uses board motors 0..2n-1; the others stay where they were homed.
+MOTORS = 8
+#: The largest payload, a STATE's: 10 bytes and, per motor, its count and its encoder.
+MAX_PAYLOAD = 10 + 4 * MOTORS
 MAX_BODY = MIN_BODY + MAX_PAYLOAD
 #: COBS(body) is one byte longer than the body (bodies under 254 bytes).
 MAX_ENCODED = MAX_BODY + 1
@@ -89,8 +98,6 @@ WINDOW = 4
 #: after 50 ms; the board waits longer (a host writing to its store may be slow to ACK).
 RESEND_TIMEOUT_S = 0.05
 BOARD_RESEND_TIMEOUT_S = 0.2
-#: Motors on the board: section k's motor m is board motor 2 * (k - 1) + (m - 1).
-MOTORS = 4
 #: An encoder may read this many steps from the commanded position (either way) before
 #: the board latches ``A_ENCODER_DISAGREES``; lost steps within it are not an alarm, so
 #: the host must take the encoders' reading, not the commanded one (the firmware's
@@ -215,7 +222,8 @@ MESSAGES: tuple[Message, ...] = (
     Message(0x14, "CLEAR"),
     Message(0x15, "MANUAL_MODE", (("on", "B"),)),
     Message(0x02, "HELLO", (("nonce", "H"), ("boot", "H"), ("version", "B"),
-                            ("window", "B"), ("queue", "B")), sequenced=False),
+                            ("window", "B"), ("queue", "B"), ("motors", "B")),
+            sequenced=False),
     Message(0x03, "NOSESSION", (("boot", "H"),), sequenced=False),
     Message(0x20, "REPLY", (("cmd", "B"), ("code", "B"))),
     Message(0x21, "STATE", (("cmd", "B"), ("flags", "B"), ("alarm", "B"), ("free", "B"),
@@ -226,8 +234,9 @@ MESSAGES: tuple[Message, ...] = (
 )
 MSG: dict[str, Message] = {m.name: m for m in MESSAGES}
 MSG_BY_TYPE: dict[int, Message] = {m.type: m for m in MESSAGES}
-#: 2: COBS framing between 0x00 delimiters (1: frames started by 0x7E).
-PROTOCOL_VERSION = 2
+#: 3: 8 motors, HELLO saying how many (2: 4 motors; COBS framing between 0x00
+#: delimiters since 2; 1: frames started by 0x7E).
+PROTOCOL_VERSION = 3
 
 # REPLY codes
 OK, E_ALARM, E_RANGE, E_BAD, E_QUEUE_FULL, E_NOT_HOMED, E_STOPPED = range(7)

@@ -1,5 +1,5 @@
 """The pure-Python board: the firmware's behaviour in Python, a simulated machine under it
-(four steppers, AMT22 encoders, a UART with faults) and a ``sim://`` port onto it.
+(``protocol.MOTORS`` = 8 steppers, AMT22 encoders, a UART with faults) and a ``sim://`` port onto it.
 
 Everything runs in simulated time, in the caller's thread: the host's ``read(timeout)``
 advances the board until bytes reach the host or the timeout passes, so a run is the same
@@ -15,8 +15,9 @@ Two parts, kept apart as on the real board:
   protocol's board side, the motion queue (one motor at a time), the +-350-step range, the
   encoder check after every activation with a latched alarm, stop, clear, homing.
 
-Port URL: ``sim://[NAME][?state=FILE&seed=S&start=P0,P1,P2,P3&FAULT=VALUE...]`` (faults as
-in :mod:`crplan.hardware.faults`, their K counted from this port's opening); with
+Port URL: ``sim://[NAME][?state=FILE&seed=S&start=P0,P1,...&FAULT=VALUE...]`` (faults as
+in :mod:`crplan.hardware.faults`, their K counted from this port's opening; ``start``: the
+first motors' positions, 1 to ``MOTORS`` of them, the others at 0); with
 ``state`` the machine and the firmware live in FILE between connections, so a host that
 dies finds the board where it left it:
 
@@ -31,7 +32,7 @@ dies finds the board where it left it:
 
 FILE is JSON, never pickle (loading a pickle runs code)::
 
-    {"format": "crplan-sim-board", "version": 1,
+    {"format": "crplan-sim-board", "version": 2,    (version 1: a board of 4 motors)
      "machine": {"seed", "time", "shaft", "pulses", "activations", "total_activations",
                  "executions": {act: times started}, "boots", "misread_next", "adc",
                  "rng": numpy PCG64 state},
@@ -67,7 +68,7 @@ from crplan.hardware import amt22
 from crplan.hardware import protocol as P
 from crplan.hardware.errors import HardwareError
 from crplan.hardware.faults import Faults, parse_faults
-from crplan.hardware.ports import lock_exclusive
+from crplan.hardware.ports import lock_exclusive, start_positions
 
 #: 115200 baud, 8N1: ten bit times per byte.
 BYTE_TIME_S = 10 / 115200
@@ -152,7 +153,8 @@ class Firmware:
             self.session = values["nonce"]
             self.link.reset(send_seq=0, expected=frame.seq)
         self.link.send_control("HELLO", 0, nonce=values["nonce"], boot=self.boot,
-                               version=P.PROTOCOL_VERSION, window=P.WINDOW, queue=QUEUE)
+                               version=P.PROTOCOL_VERSION, window=P.WINDOW, queue=QUEUE,
+                               motors=P.MOTORS)
 
     def receive(self, data: bytes) -> None:
         if self.session is None:
@@ -491,7 +493,8 @@ class Machine:
 
 
 STATE_FORMAT = "crplan-sim-board"
-STATE_VERSION = 1
+#: 2: every motor list has ``protocol.MOTORS`` = 8 entries (1: four).
+STATE_VERSION = 2
 
 
 def _hex(data: bytes | bytearray) -> str:
@@ -738,7 +741,8 @@ class SimPort:
     @classmethod
     def open(cls, url: str, start: Sequence[int] | None = None) -> SimPort:
         """A port onto the machine ``url`` names (see the module docstring); ``start``:
-        where the shafts are on a new machine (steps from straight up, four motors)."""
+        where the shafts are on a new machine (steps from straight up: the first motors'
+        positions, the others at 0; :func:`~crplan.hardware.ports.start_positions`)."""
         parts = urlsplit(url)
         if parts.scheme != "sim":
             raise HardwareError(f"port {url!r}: expected sim://...")
@@ -748,10 +752,8 @@ class SimPort:
         if "start" in query:
             start = [int(x) for x in query.pop("start").split(",")]
         faults = parse_faults(f"{k}={v}" for k, v in query.items())
-        if start is not None and (len(start) != P.MOTORS
-                                  or any(abs(s) > HALF_RANGE for s in start)):
-            raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "
-                                f"in -{HALF_RANGE}..{HALF_RANGE} steps")
+        if start is not None:
+            start = start_positions(start)
         lock = None
         if state is not None:
             if _check_state_path(state, url):
@@ -763,7 +765,7 @@ class SimPort:
             else:
                 machine = Machine(faults=faults, seed=seed)
                 if start is not None:
-                    machine.shaft = [int(s) for s in start]
+                    machine.shaft = list(start)
             machine.fault_base = [*machine.activations, machine.total_activations]
             port = cls(machine, state, lock)
             port.url = url
@@ -816,7 +818,7 @@ class SimPort:
                 "seconds": m.time}
 
     def joystick(self, axis: int, counts: int) -> None:
-        """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
+        """Hold joystick axis ``axis`` (0..7: board motor) at ``counts`` of the ADC
         (0..1023, 512 centred)."""
         self.machine.adc[axis] = int(counts)
         self.save()

@@ -4,7 +4,7 @@
 it -- STEP pulses counted from the pins, AMT22 answers on SPI, the UART on a
 pseudo-terminal with faults, resets -- and this port talks to it through that terminal
 with pyserial, on the wall clock, as to a real board. URL:
-``simavr://[?seed=S&speed=X&start=P0,P1,P2,P3&state=PATH&FAULT=VALUE...]`` (faults as in
+``simavr://[?seed=S&speed=X&start=P0,P1,...&state=PATH&FAULT=VALUE...]`` (faults as in
 :mod:`crplan.hardware.faults`; ``speed``: simulated seconds per wall-clock second, 1 by
 default, 0 as fast as it runs). With ``state=PATH`` the simulated board outlives the
 command that started it (a detached harness, found again through ``PATH.pty``; stop it
@@ -25,7 +25,7 @@ from urllib.parse import parse_qsl, urlsplit
 
 from crplan.hardware.errors import HardwareError
 from crplan.hardware.faults import parse_faults
-from crplan.hardware.ports import SerialPort, lock_exclusive
+from crplan.hardware.ports import SerialPort, lock_exclusive, start_positions
 
 
 def firmware_dir() -> Path:
@@ -82,7 +82,7 @@ class SimavrPort(SerialPort):
         if "start" in query:
             start = [int(x) for x in query.pop("start").split(",")]
         if start is not None:
-            args += ["--start", ",".join(str(int(s)) for s in start)]
+            args += ["--start", ",".join(str(s) for s in start_positions(start))]
         faults = parse_faults(f"{k}={v}" for k, v in query.items())
         if (faults.host_kill is not None and self.control is None) \
                 or len(faults.lost_steps) > 1 or len(faults.encoder_misread) > 1:
@@ -178,7 +178,7 @@ class SimavrPort(SerialPort):
         return dict(json.loads(line))
 
     def joystick(self, axis: int, counts: int) -> None:
-        """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
+        """Hold joystick axis ``axis`` (0..7: board motor) at ``counts`` of the ADC
         (0..1023, 512 centred)."""
         self._command(f"adc {int(axis)} {int(counts)}")
 

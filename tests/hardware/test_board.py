@@ -17,7 +17,8 @@ from crplan.hardware.ports import open_port
 from crplan.hardware.simavr_board import unavailable
 
 BOARDS = ["python", "firmware"]
-START = [0, 70, -140, 350]
+#: Eight motors (four sections), each at its own position, both ends of the range among them.
+START = [0, 70, -140, 350, -70, 140, 210, -350]
 URLS = {"python": "sim://?seed=3&", "firmware": "simavr://?seed=3&speed=2&"}
 
 
@@ -91,9 +92,9 @@ def test_moves_need_homing_then_report_encoders(board):
     assert board.move(2, 0, 70) == P.OK
     report = board.finish(2)
     assert report["result"] == P.DONE_OK and report["steps"] == 70
-    assert [report[f"enc{i}"] for i in range(4)] == [70, 70, -140, 350]
-    assert board.pulses == [70, 0, 0, 0]
-    assert board.shaft == [70, 70, -140, 350]
+    assert [report[f"enc{i}"] for i in range(P.MOTORS)] == [70, *START[1:]]
+    assert board.pulses == [70] + [0] * 7
+    assert board.shaft == [70, *START[1:]]
 
 
 def test_range_enforced_on_the_queued_target(board):
@@ -123,7 +124,7 @@ def test_lost_steps_latch_an_alarm_cleared_only_after_homing(make):
     report = b.finish(1)
     assert report["result"] == P.DONE_ALARM and report["enc0"] == 50
     assert b.finish(2)["result"] == P.DONE_CANCELLED  # the queue is dropped
-    assert b.pulses == [70, 0, 0, 0]
+    assert b.pulses == [70] + [0] * 7
     assert b.driver.status()["alarm"] == P.ALARMS[P.A_ENCODER_DISAGREES]
     assert b.move(3, 0, 10) == P.E_ALARM
     assert b.driver.command("CLEAR") == P.E_NOT_HOMED
@@ -173,23 +174,48 @@ def test_reset_is_seen_and_the_session_reopened(make):
 def test_each_command_runs_once_over_a_bad_line(make, kind, faults):
     b = make(faults)
     b.driver.home()
-    for act in range(1, 13):
+    for act in range(1, 17):  # every motor 10 steps and back
         if act > 8:  # the board queues 8: wait for room, as the executor does
             b.finish(act - 8)
-        assert b.move(act, (act - 1) // 2 % 4, -10 if act % 2 else 10) == P.OK
-    b.finish(12)
+        motor = (act - 1) // 2
+        first = 10 if START[motor] == -P.HALF_RANGE else -10  # within the range
+        assert b.move(act, motor, first if act % 2 else -first) == P.OK
+    b.finish(16)
     counts = b.counts()
     if kind == "python":  # the Python board counts activations per id
-        assert counts["executions"] == {act: 1 for act in range(1, 13)}
-    assert sum(counts["activations"]) == 12 and sum(counts["pulses"]) == 120
-    assert b.driver.duplicates == 0 and sorted(b.driver.done) == list(range(1, 13))
+        assert counts["executions"] == {act: 1 for act in range(1, 17)}
+    assert counts["activations"] == [2] * 8 and counts["pulses"] == [20] * 8
+    assert b.driver.duplicates == 0 and sorted(b.driver.done) == list(range(1, 17))
     assert counts["shaft"] == START and b.driver.status()["encoders"] == START
     assert b.driver.link.resends + b.driver.status()["board_resends"] > 0
 
 
+def test_every_motor_is_driven_homed_and_reported(board):
+    """All eight motors (four sections): each moved on its own pins (the harness counts
+    its STEP pulses and turns its shaft by its DIR), read by its own encoder, counted by
+    the board; HOME reads every encoder."""
+    assert board.move(1, 7, -10) == P.E_NOT_HOMED
+    board.driver.home()
+    assert board.driver.status()["positions"] == START
+    steps = [35, -35, 35, -35, 35, -35, -35, 35]  # motor 7 is at -350: up
+    for m in range(P.MOTORS):
+        assert board.move(m + 1, m, steps[m]) == P.OK
+    report = board.finish(P.MOTORS)
+    after = [a + b for a, b in zip(START, steps)]
+    assert [report[f"enc{i}"] for i in range(P.MOTORS)] == after
+    assert board.pulses == [35] * P.MOTORS and board.shaft == after
+    assert board.counts()["activations"] == [1] * P.MOTORS
+    st = board.driver.status()
+    assert st["positions"] == st["encoders"] == after and not st["moving"]
+    for m in range(P.MOTORS):  # each DONE: the motors after it had moved
+        done = board.driver.done[m + 1]
+        assert done["steps"] == steps[m]
+        assert [done[f"enc{i}"] for i in range(P.MOTORS)] == after[:m + 1] + START[m + 1:]
+
+
 def test_refuses_bad_commands(board):
     board.driver.home()
-    assert board.move(1, 4, 10) == P.E_BAD
+    assert board.move(1, P.MOTORS, 10) == P.E_BAD
     assert board.move(2, 0, 0) == P.E_BAD
     with pytest.raises(HardwareError, match="MOVE payload"):
         board.move(3, 0, 40000)
@@ -208,11 +234,12 @@ def test_joystick_moves_a_motor_and_reports_it(board):
     moved = board.shaft[1] - START[1]
     assert report["motor"] == 1 and report["steps"] == moved == board.pulses[1] >= 30
     assert report["enc1"] == START[1] + moved and board.pulses[0] == 0
-    board.port.joystick(2, 0)  # axis 2 pulled down, then the mode ends
-    board.driver.wait_for(lambda: board.pulses[2] >= 10, "manual steps", timeout=10)
+    board.port.joystick(6, 0)  # axis 6 (section 4) pulled down, then the mode ends
+    board.driver.wait_for(lambda: board.pulses[6] >= 10, "manual steps", timeout=10)
     assert board.driver.command("MANUAL_MODE", on=0) == P.OK
     board.driver.wait_for(lambda: len(board.driver.manual) == 2, "MANUAL report", timeout=10)
-    assert board.driver.manual[1]["steps"] == board.shaft[2] - START[2] < 0
+    assert board.driver.manual[1]["motor"] == 6
+    assert board.driver.manual[1]["steps"] == board.shaft[6] - START[6] < 0
     assert not board.driver.wait_idle()["moving"]
 
 
@@ -240,4 +267,4 @@ def test_cut_frames_never_move_a_motor(board):
                               P.MSG["MOVE"].pack(act=1, motor=0, steps=70 + cut))
         board.port.write(move[:cut])
         assert board.driver.status()["queue_free"] == 8  # the STATUS went out as seq
-    assert board.pulses == [0, 0, 0, 0] and 1 not in board.driver.done
+    assert board.pulses == [0] * P.MOTORS and 1 not in board.driver.done

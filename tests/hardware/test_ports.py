@@ -34,6 +34,10 @@ def _child(code: str) -> subprocess.Popen[str]:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
+#: Board motors 4..7 (sections 3 and 4): at 0 where a test gives the first four.
+OFF = [0, 0, 0, 0]
+
+
 def _moved_board(url: str) -> BoardDriver:
     driver = BoardDriver(open_port(url, start=[0, 70, -140, 350])).connect()
     driver.home()
@@ -48,12 +52,12 @@ def test_state_file_is_json_and_the_board_lives_on_in_it(tmp_path):
     driver = _moved_board(f"sim://?state={state}")
     driver.close()
     data = json.loads(state.read_text())
-    assert (data["format"], data["version"]) == ("crplan-sim-board", 1)
-    assert data["machine"]["shaft"] == data["firmware"]["pos"] == [35, 70, -140, 350]
+    assert (data["format"], data["version"]) == ("crplan-sim-board", 2)
+    assert data["machine"]["shaft"] == data["firmware"]["pos"] == [35, 70, -140, 350, *OFF]
     again = BoardDriver(open_port(f"sim://?state={state}")).connect()
     st = again.status()
-    assert st["homed"] and st["encoders"] == st["positions"] == [35, 70, -140, 350]
-    assert again.port.harness_counts()["pulses"] == [35, 0, 0, 0]
+    assert st["homed"] and st["encoders"] == st["positions"] == [35, 70, -140, 350, *OFF]
+    assert again.port.harness_counts()["pulses"] == [35, 0, 0, 0, *OFF]
     again.close()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["board.json", "board.json.lock"]
 
@@ -110,7 +114,8 @@ def _valid_state(tmp_path: Path) -> bytes:
     (lambda good: good[:len(good) // 2], "not JSON"),
     (lambda good: b"\x80\x04\x95junk", "not JSON"),
     (lambda good: b'{"hello": "world"}', "format"),
-    (lambda good: good.replace(b'"version":1', b'"version":7'), "version 7"),
+    (lambda good: good.replace(b'"version":2', b'"version":7'), "version 7"),
+    (lambda good: good.replace(b'"version":2', b'"version":1'), "version 1"),  # 4 motors
     (lambda good: good.replace(b'"shaft":[', b'"shaft":["x",'), "machine.shaft"),
     (lambda good: b"[1, 2, 3]", "not an object"),
 ])
@@ -161,12 +166,12 @@ def test_a_host_killed_by_the_board_leaves_the_state_it_reached(tmp_path):
                            text=True, env={**os.environ, "PYTHONPATH": SRC}, timeout=120)
     assert child.returncode == -signal.SIGKILL, child.stderr
     data = json.loads(state.read_text())
-    assert data["machine"]["pulses"] == data["machine"]["shaft"] == [70, 35, 0, 0]
-    assert data["firmware"]["pos"] == [70, 35, 0, 0]
+    assert data["machine"]["pulses"] == data["machine"]["shaft"] == [70, 35, 0, 0, *OFF]
+    assert data["firmware"]["pos"] == [70, 35, 0, 0, *OFF]
     assert data["firmware"]["current"]["act"] == 2 and data["firmware"]["current"]["done"] == 35
     driver = BoardDriver(open_port(f"sim://?state={state}")).connect()
-    assert driver.wait_idle()["encoders"] == [70, 70, 0, 0]
-    assert driver.port.harness_counts()["pulses"] == [70, 70, 0, 0]
+    assert driver.wait_idle()["encoders"] == [70, 70, 0, 0, *OFF]
+    assert driver.port.harness_counts()["pulses"] == [70, 70, 0, 0, *OFF]
     driver.close()
 
 
@@ -401,8 +406,25 @@ def test_an_unreadable_encoder_is_an_error_never_a_position():
     with pytest.raises(HardwareError, match="board refused HOME"):
         driver.home()
     machine.read_encoder = good  # the encoder reads again: so does the host
-    assert driver.status()["encoders"] == [0, 70, -140, 350]
+    assert driver.status()["encoders"] == [0, 70, -140, 350, *OFF]
     driver.close()
+
+
+@pytest.mark.parametrize("url, start, shaft", [
+    ("sim://", [0, 70, -140, 350], [0, 70, -140, 350, *OFF]),  # two sections' motors
+    ("sim://?start=10,-20", None, [10, -20, 0, 0, *OFF]),
+    ("sim://", list(range(-350, 351, 100)), list(range(-350, 351, 100))),  # all eight
+])
+def test_start_gives_the_first_motors_the_others_at_0(url, start, shaft):
+    port = open_port(url, start=start)
+    assert port.harness_counts()["shaft"] == shaft
+    port.close()
+
+
+@pytest.mark.parametrize("start", [[], [0] * 9, [351], [0, -351], [1.5]])
+def test_start_outside_1_to_8_positions_in_range_is_refused(start):
+    with pytest.raises(HardwareError, match=r"expected 1\.\.8 positions"):
+        open_port("sim://", start=start)
 
 
 def test_the_state_file_format_is_checked_field_by_field(tmp_path):

@@ -347,3 +347,138 @@ def test_plan_execute_with_a_port_drives_and_records_what_the_encoders_saw(tmp_p
         assert intent["state"] != "aborted"
         assert store.motor_steps("R").tolist() == move["motor_steps"]
         assert store.robot("R").pose == (3, 14)
+
+
+# ------------------------------------------------------------------ four sections
+#: The demo on the paper's 4-section robot: sections 1 and 2 as above, sections 3 and 4
+#: from straight up (point 82) to points 57 and 36 of Environment 1.
+DEMO4 = ["--sections", "4", "--start", "50,47,82,82", "--goal", "3,14,57,36"]
+PATHS4 = [*PATHS, [82, 57], [82, 57, 36]]
+PLANNED4 = [*PLANNED, [0, 70], [0, 140]]
+GOAL_STEPS4 = [*GOAL_STEPS, [0, 70], [0, 140]]
+
+
+def _with(args: list[str], options: list[str]) -> list[str]:
+    """``args`` with each of ``options``' flags given its new value."""
+    out = list(args)
+    for flag, value in zip(options[::2], options[1::2]):
+        out[out.index(flag) + 1] = value
+    return out
+
+
+def test_demo_on_four_sections(tmp_path, capsys, board, monkeypatch):
+    """Eight motors: the plan's steps are the pulses the harness counted on each motor's
+    pins and the steps recorded, sections 3 and 4 on board motors 4..7."""
+    monkeypatch.setattr(sys.modules[__name__], "DEMO", _with(DEMO, DEMO4))
+    code, d = demo(tmp_path, capsys, board=board)
+    assert code == 0 and d["paths"] == PATHS4
+    assert d["planned_steps"] == d["pulses"] == d["recorded_steps"] == PLANNED4
+    assert d["encoders"] == GOAL_STEPS4 and d["alarms"] == [] and d["duplicates"] == 0
+    with WearStore.open(tmp_path / "f.db") as store:
+        assert store.robot("R").pose == (3, 14, 57, 36)
+        assert intent_log.positions(store, "R") == [x for p in GOAL_STEPS4 for x in p]
+
+
+def test_demo_on_four_sections_alarm_in_section_4(tmp_path, capsys, board, monkeypatch):
+    """Section 4's motor 2 (board motor 7) loses 20 steps in its first activation (the
+    plan's last): the alarm names it, the store records the 120 steps its shaft turned."""
+    monkeypatch.setattr(sys.modules[__name__], "DEMO", _with(DEMO, DEMO4))
+    code, d = demo(tmp_path, capsys, "--fault", "lost-steps=4:2:1:20", board=board)
+    assert code == 1 and d["moves_executed"] == 6 and d["moves_aborted"] == 1
+    (alarm,) = d["alarms"]
+    assert (alarm["section"], alarm["motor"], alarm["activation"]) == (4, 2, 7)
+    assert d["pulses"] == PLANNED4 and d["encoders"][3] == [0, 120]
+    assert d["recorded_steps"] == [*PLANNED, [0, 70], [0, 120]]
+
+
+#: One sequence of goals for the 4-section robot (Environment 1), with its planners (A*
+#: reaches every goal; not the exact planner: its first 4-section plan takes 10 s).
+SEQUENCE4 = [((3, 14, 57, 36), "astar"), ((50, 47, 3, 14), "astar"),
+             ((82, 82, 82, 82), "astar")]
+
+
+def _four_section_sequence(board: str, tmp_path, faults: str) -> list[dict]:
+    """The sequence on a fresh 4-section robot and board; after each execution the
+    harness's pulses and shafts, the encoders, the store's totals, pose and moves."""
+    from crplan.app.board import recorded_plan
+    from crplan.app.session import EnvironmentSpec, PlanQuery, Session
+    from crplan.decision.ahp import preset_weights
+
+    db = tmp_path / f"{board}.db"
+    url = ("sim://?seed=2" if board == "python" else "simavr://?seed=2&speed=0") + faults
+    seen = []
+    with WearStore.create(db) as store:
+        store.add_robot("R", EnvironmentSpec(1, sections=4).build().sections[0], 4)
+        driver = BoardDriver(open_port(url)).connect()
+        try:
+            driver.home()
+            executor = Executor(driver, store, "R", Robot(store, "R").environment.sections)
+            for goal, planner in SEQUENCE4:
+                with Session.of_robot(db, "R", readonly=True) as session:
+                    result = session.plan(PlanQuery(planner=planner, goal=goal, seed=1,
+                                                    weights=preset_weights(7).tolist()))
+                outcome = executor.execute([s.path for s in result.sections],
+                                           recorded_plan(result))
+                encoders = executor.mine(driver.wait_idle()["encoders"])
+                assert executor.mismatch(encoders) is None  # the invariant
+                counts = driver.port.harness_counts()
+                seen.append({"aborted": outcome.aborted, "pose": list(store.robot("R").pose),
+                             "encoders": encoders, "pulses": counts["pulses"],
+                             "shaft": counts["shaft"],
+                             "recorded": store.motor_steps("R").tolist(),
+                             "moves": [m["motor_steps"] for m in store.moves("R")]})
+        finally:
+            driver.close()
+    return seen
+
+
+@pytest.mark.parametrize("faults", ["", "&lost-steps=3:1:1:2"])
+def test_a_four_section_sequence_is_the_same_on_both_boards(tmp_path, faults):
+    """The two boards in lockstep on one 4-section sequence: the same pulses on each of
+    the 8 motors, encoders, recorded steps and moves after every execution (with 2 steps
+    lost, within the tolerance, on section 3's motor 1 and made up by the next
+    activation). Without faults the store's totals are the pulses the harness counted."""
+    if unavailable():
+        pytest.skip(f"the simavr board cannot run here: {unavailable()}")
+    python = _four_section_sequence("python", tmp_path, faults)
+    assert [s["pose"] for s in python] == [list(g) for g, _ in SEQUENCE4]
+    assert not any(s["aborted"] for s in python)
+    assert all(s["encoders"] == s["shaft"] for s in python)
+    assert all(sum(s["pulses"][4:]) > 0 for s in python)  # sections 3 and 4 were driven
+    # the 2 steps lost on board motor 4 were made up: 2 pulses beyond its 70-step grid
+    assert python[-1]["pulses"][4] % 70 == (2 if faults else 0)
+    if not faults:
+        assert all(np.ravel(s["recorded"]).tolist() == s["pulses"] for s in python)
+    assert _four_section_sequence("firmware", tmp_path, faults) == python
+
+
+def test_a_robot_of_fewer_sections_never_drives_the_other_motors(tmp_path, board):
+    """A 3-section robot on the 8-motor board: motors 0..5 are its, 6 and 7 stay at 0,
+    homed, and get no pulse."""
+    from crplan.app.session import EnvironmentSpec
+
+    with WearStore.create(tmp_path / "f.db") as store:
+        store.add_robot("R", EnvironmentSpec(1, sections=3).build().sections[0], 3)
+        url = "sim://?seed=4" if board == "python" else "simavr://?seed=4&speed=0"
+        driver = BoardDriver(open_port(url, start=[0] * 6)).connect()
+        try:
+            driver.home()
+            executor = Executor(driver, store, "R", Robot(store, "R").environment.sections)
+            out = executor.execute([[82, 57, 36], [82, 57], [82, 57, 36, 19]],
+                                   {"planner": "test"})
+            assert not out.aborted and len(out.encoders) == 6
+            pulses = driver.port.harness_counts()["pulses"]
+            assert pulses[6:] == [0, 0] and sum(pulses[:6]) == 6 * 70
+            assert driver.status()["encoders"][6:] == [0, 0]
+            assert store.motor_steps("R").shape == (3, 2)
+        finally:
+            driver.close()
+
+
+def test_the_board_drives_four_sections_and_refuses_five():
+    from crplan.errors import ParameterError
+
+    Executor.check_sections("R", 4)
+    with pytest.raises(ParameterError, match=r"5 sections: the board drives 8 motors \(4 "
+                                             r"sections\)"):
+        Executor.check_sections("R", 5)

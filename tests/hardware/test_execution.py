@@ -270,7 +270,7 @@ def test_nothing_sent_beyond_the_range(robot):
     store, driver, executor = robot
     with pytest.raises(MotorRangeError, match="nothing sent"):
         executor.jog(0, -141)  # section 1's motor 1 is at -210
-    assert driver.port.machine.pulses == [0, 0, 0, 0]
+    assert driver.port.machine.pulses == [0] * 8
     assert intent_log.intents(store, "R") == []
 
 

@@ -1,5 +1,5 @@
 """The pure-Python board: the firmware's behaviour in Python, a simulated machine under it
-(``protocol.MOTORS`` = 8 steppers, AMT22 encoders, a UART with faults) and a ``sim://`` port onto it.
+(8 steppers, ``protocol.MOTORS``; AMT22 encoders; a UART with faults) and a ``sim://`` port onto it.
 
 Everything runs in simulated time, in the caller's thread: the host's ``read(timeout)``
 advances the board until bytes reach the host or the timeout passes, so a run is the same

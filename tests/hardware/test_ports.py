@@ -412,7 +412,8 @@ def test_an_unreadable_encoder_is_an_error_never_a_position():
 
 @pytest.mark.parametrize("url, start, shaft", [
     ("sim://", [0, 70, -140, 350], [0, 70, -140, 350, *OFF]),  # two sections' motors
-    ("sim://?start=10,-20", None, [10, -20, 0, 0, *OFF]),
+    ("sim://?start=10,-20", None, [10, -20, 0, 0, *OFF]),  # one section
+    ("sim://?start=1,2,3,4,5,6", [9, 9], [1, 2, 3, 4, 5, 6, 0, 0]),  # the URL's first
     ("sim://", list(range(-350, 351, 100)), list(range(-350, 351, 100))),  # all eight
 ])
 def test_start_gives_the_first_motors_the_others_at_0(url, start, shaft):
@@ -421,9 +422,10 @@ def test_start_gives_the_first_motors_the_others_at_0(url, start, shaft):
     port.close()
 
 
-@pytest.mark.parametrize("start", [[], [0] * 9, [351], [0, -351], [1.5]])
-def test_start_outside_1_to_8_positions_in_range_is_refused(start):
-    with pytest.raises(HardwareError, match=r"expected 1\.\.8 positions"):
+@pytest.mark.parametrize("start", [[], [0] * 10, [0], [0] * 3, [351, 0], [0, -351],
+                                   [1.5, 0], [True, 0]])
+def test_start_other_than_whole_sections_in_range_is_refused(start):
+    with pytest.raises(HardwareError, match=r"expected 2, 4, 6 or 8 whole numbers"):
         open_port("sim://", start=start)
 
 

@@ -1,5 +1,6 @@
 """The pure-Python board: the firmware's behaviour in Python, a simulated machine under it
-(8 steppers, ``protocol.MOTORS``; AMT22 encoders; a UART with faults) and a ``sim://`` port onto it.
+(``protocol.MOTORS`` = 8 steppers, AMT22 encoders, a UART with faults) and a ``sim://``
+port onto it.
 
 Everything runs in simulated time, in the caller's thread: the host's ``read(timeout)``
 advances the board until bytes reach the host or the timeout passes, so a run is the same
@@ -17,7 +18,7 @@ Two parts, kept apart as on the real board:
 
 Port URL: ``sim://[NAME][?state=FILE&seed=S&start=P0,P1,...&FAULT=VALUE...]`` (faults as
 in :mod:`crplan.hardware.faults`, their K counted from this port's opening; ``start``: the
-first motors' positions, 1 to ``MOTORS`` of them, the others at 0); with
+first sections' motor positions, 2, 4, 6 or 8 of them, the others at 0); with
 ``state`` the machine and the firmware live in FILE between connections, so a host that
 dies finds the board where it left it:
 
@@ -34,7 +35,8 @@ FILE is JSON, never pickle (loading a pickle runs code)::
 
     {"format": "crplan-sim-board", "version": 2,    (version 1: a board of 4 motors)
      "machine": {"seed", "time", "shaft", "pulses", "activations", "total_activations",
-                 "executions": {act: times started}, "boots", "misread_next", "adc",
+                 "executions": {act: times started}, "boots", "frozen" (optional:
+                 false), "misread_next", "adc",
                  "rng": numpy PCG64 state},
      "firmware": {"boot", "session", "pos", "homed", "alarm", "rehomed", "stopped",
                   "queue": [[act, motor, steps]...], "current": null or {"act", "motor",
@@ -60,15 +62,19 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from urllib.parse import parse_qsl, urlsplit
 
 import numpy as np
 
 from crplan.hardware import amt22
 from crplan.hardware import protocol as P
-from crplan.hardware.errors import HardwareError
-from crplan.hardware.faults import Faults, parse_faults
-from crplan.hardware.ports import lock_exclusive, start_positions
+from crplan.hardware.errors import HardwareError, PortURLError
+from crplan.hardware.faults import Faults
+from crplan.hardware.ports import (
+    file_kind,
+    lock_exclusive,
+    parse_board_url,
+    start_positions,
+)
 
 #: 115200 baud, 8N1: ten bit times per byte.
 BYTE_TIME_S = 10 / 115200
@@ -388,6 +394,7 @@ class Machine:
     executions: dict[int, int] = field(default_factory=dict)  # act id -> times started
     boots: int = 0
     host_killed: bool = False
+    frozen: bool = False  # the freeze fault: the board answers nothing until power-cycled
     misread_next: set[int] = field(default_factory=set)
     adc: list[int] = field(default_factory=lambda: [512] * P.MOTORS)
     to_board: deque[tuple[float, bytes]] = field(default_factory=deque)
@@ -397,6 +404,14 @@ class Machine:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
+        self.power_on()
+
+    def power_cycle(self) -> None:
+        """Off and on again, as a lab user does to a hung board: what was on the wire is
+        lost, the firmware starts afresh (not homed), the shafts stay where they are."""
+        self.frozen = False
+        self.to_board.clear()
+        self.to_host_q.clear()
         self.power_on()
 
     def power_on(self) -> None:
@@ -441,8 +456,8 @@ class Machine:
         for m, k in self.faults.encoder_misread:
             if m == motor and k == kth:
                 self.misread_next.add(motor)
-        if self.total_activations - self.fault_base[P.MOTORS] in (self.faults.reset,
-                                                                  self.faults.host_kill):
+        if self.total_activations - self.fault_base[P.MOTORS] in (
+                self.faults.reset, self.faults.host_kill, self.faults.freeze):
             a.fault_at = min(FAULT_AFTER_PULSES, n)
         return a
 
@@ -459,15 +474,18 @@ class Machine:
         return word
 
     def fault_now(self) -> None:
-        if self.total_activations - self.fault_base[P.MOTORS] == self.faults.reset:
+        k = self.total_activations - self.fault_base[P.MOTORS]
+        if k == self.faults.reset:
             self.power_on()  # the reset line: the firmware starts again, shafts stay
+        elif k == self.faults.freeze:
+            self.frozen = True
         else:
             self.host_killed = True
 
     # ------------------------------------------------------------- time
     def run_until_host_data(self, until: float) -> bytes:
         """Advance to the first bytes reaching the host (returned) or to ``until``."""
-        while not self.host_killed:
+        while not self.host_killed and not self.frozen:
             fw = self.firmware
             t_host = self.to_host_q[0][0] if self.to_host_q else math.inf
             t_board = self.to_board[0][0] if self.to_board else math.inf
@@ -488,6 +506,9 @@ class Machine:
                 fw.poll_joysticks()
             else:
                 fw.link.poll()
+        if self.frozen:  # a hung board: what the host sends is lost, nothing comes back
+            self.to_board.clear()
+            self.to_host_q.clear()
         self.time = max(self.time, until)
         return b""
 
@@ -512,7 +533,8 @@ def state_of(machine: Machine) -> dict[str, Any]:
             "pulses": list(machine.pulses), "activations": list(machine.activations),
             "total_activations": machine.total_activations,
             "executions": {str(k): v for k, v in machine.executions.items()},
-            "boots": machine.boots, "misread_next": sorted(machine.misread_next),
+            "boots": machine.boots, "frozen": machine.frozen,
+            "misread_next": sorted(machine.misread_next),
             "adc": list(machine.adc), "rng": machine.rng.bit_generator.state},
         "firmware": {
             "boot": fw.boot, "session": fw.session, "pos": list(fw.pos), "homed": fw.homed,
@@ -614,6 +636,9 @@ def machine_of(data: Any, faults: Faults) -> Machine:
             raise ValueError(f"machine.executions key {k!r} is not an activation id")
         machine.executions[int(k)] = executions.whole(k, 0)
     machine.boots = m.whole("boots", 1)
+    # hung when its last host left: this opening finds it power-cycled (a state file
+    # written before the freeze fault existed has no "frozen": never frozen)
+    frozen = "frozen" in m.data and m.flag("frozen")
     machine.misread_next = {x for x in m.ints("misread_next", None) if 0 <= x < P.MOTORS}
     machine.adc = m.ints("adc")
     try:
@@ -665,6 +690,8 @@ def machine_of(data: Any, faults: Faults) -> Machine:
     machine.firmware = fw
     machine.to_board.clear()
     machine.to_host_q.clear()
+    if frozen:
+        machine.power_cycle()
     return machine
 
 
@@ -677,11 +704,8 @@ def _check_state_path(path: Path, url: str) -> bool:
     except OSError as exc:
         raise HardwareError(f"port {url!r}: state file {path}: {exc.strerror}") from None
     if not stat.S_ISREG(mode):
-        kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
-                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
-                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
-        raise HardwareError(f"port {url!r}: state file {path} is {kind}: expected a regular "
-                            f"file or a path that does not exist yet")
+        raise HardwareError(f"port {url!r}: state file {path} is {file_kind(mode)}: expected "
+                            f"a regular file or a path that does not exist yet")
     return True
 
 
@@ -743,15 +767,12 @@ class SimPort:
         """A port onto the machine ``url`` names (see the module docstring); ``start``:
         where the shafts are on a new machine (steps from straight up: the first motors'
         positions, the others at 0; :func:`~crplan.hardware.ports.start_positions`)."""
-        parts = urlsplit(url)
-        if parts.scheme != "sim":
-            raise HardwareError(f"port {url!r}: expected sim://...")
-        query = dict(parse_qsl(parts.query))
-        state = Path(query.pop("state")) if "state" in query else None
-        seed = int(query.pop("seed", "0"))
-        if "start" in query:
-            start = [int(x) for x in query.pop("start").split(",")]
-        faults = parse_faults(f"{k}={v}" for k, v in query.items())
+        board = parse_board_url(url)  # every value checked before anything is made
+        if board.kind != "sim":
+            raise PortURLError(f"port {url!r}: expected sim://...")
+        state, seed, faults = board.state, board.seed, board.faults
+        if board.start is not None:
+            start = list(board.start)
         if start is not None:
             start = start_positions(start)
         lock = None

@@ -47,13 +47,13 @@ def encoder_positions(values: dict[str, int], motors: int = P.MOTORS) -> list[in
     """The ``enc0``.. fields of a STATE, DONE or MANUAL report as positions (steps), or an
     :class:`EncoderError` naming every encoder the board could not read.
 
-    >>> encoder_positions({"enc0": 70, "enc1": -3, "enc2": 0, "enc3": 350})
-    [70, -3, 0, 350]
-    >>> encoder_positions({"enc0": 70, "enc1": -32768, "enc2": 0, "enc3": 350}
-    ...                   )  # doctest: +ELLIPSIS
+    >>> report = {f"enc{i}": e for i, e in enumerate([70, -3, 0, 350, 0, 0, -70, 140])}
+    >>> encoder_positions(report)
+    [70, -3, 0, 350, 0, 0, -70, 140]
+    >>> encoder_positions({**report, "enc6": -32768})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    crplan.hardware.errors.EncoderError: encoder of section 1 motor 2 (board motor 1) ...
+    crplan.hardware.errors.EncoderError: encoder of section 4 motor 1 (board motor 6) ...
     """
     out = [int(values[f"enc{i}"]) for i in range(motors)]
     bad = tuple(i for i, e in enumerate(out) if e == P.UNREADABLE)

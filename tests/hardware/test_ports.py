@@ -439,3 +439,24 @@ def test_the_state_file_format_is_checked_field_by_field(tmp_path):
     again = sim_board.machine_of(data, machine.faults)
     assert sim_board.state_of(again) == sim_board.state_of(machine)
     assert again.firmware.current is not None and again.firmware.link.unacked
+
+
+@pytest.mark.parametrize("hello, why", [({"motors": 4}, "with 4 motors, this host 3 with 8"),
+                                        ({"version": 2}, "version 2 with 8 motors")])
+def test_a_board_of_another_motor_count_or_version_is_refused_in_one_line(
+        monkeypatch, hello, why):
+    """HELLO says how many motors the board drives: a board built for 4 motors (or of
+    another protocol version) is refused at connect, before a command is sent."""
+    send_control = P.Link.send_control
+
+    def other_board(link, name, seq=0, **values):
+        send_control(link, name, seq, **({**values, **hello} if name == "HELLO" else values))
+
+    port = open_port("sim://")
+    monkeypatch.setattr(port.machine.firmware.link, "send_control",
+                        other_board.__get__(port.machine.firmware.link))
+    with pytest.raises(HardwareError, match=why) as err:
+        BoardDriver(port).connect()
+    assert "\n" not in str(err.value) and "flash firmware/build/crplan.hex" in str(err.value)
+    assert port.machine.pulses == [0] * P.MOTORS
+    port.close()

@@ -47,7 +47,7 @@ ARM_AT = "-210,280,-140,350"
 BOARD_SUFFIXES = ("", ".lock", ".log", ".pty", ".cmd", ".stats", ".stats.tmp", ".tmp")
 
 PROBABILITY = st.floats(0, 0.05).map(repr)
-SECTION_MOTOR = st.tuples(st.integers(1, 2), st.integers(1, 2))
+SECTION_MOTOR = st.tuples(st.integers(1, 4), st.integers(1, 2))  # the board's 4 sections
 GOOD = {
     "seed": st.integers(0, MAX_SEED).map(str),
     "start": st.one_of(st.just(ARM_AT), st.lists(
@@ -67,7 +67,7 @@ GOOD = {
 BAD = st.sampled_from([
     "abc", "-5", "1e400", "nan", "inf", "-inf", "-1", "0", "1.5", "4294967296",
     "2147483648", "2147483647", str(MAX_SEED + 1), "a,b", "nan,0,0,0", "1,2,3",
-    "99999,0,0,0", "1,2,3,4,5", "0,0,0,351", "3:1:1:1", "1:3:1:1", "1:1:0:1", "1:1:1",
+    "99999,0,0,0", "1,2,3,4,5", "0,0,0,351", "5:1:1:1", "1:3:1:1", "1:1:0:1", "1:1:1",
     "1:1:1:1:1", "1:1:1:4294967297", " ", "%20", "/dev/null", "/dev/zero", "sub", "fifo",
     "nowhere/b.json", "notes.txt", "foreign.db", "fleet.db", "..", "0x10", "1_000", "+3",
     "\u0663", "1; rm -rf x", "a&b", "%26", "%0A", "1e-400", "0.999999", "1.0"])

@@ -58,10 +58,12 @@ URL_CASES = {
     "state-empty": ("sim://?state=", "state= has no value"),
     "start-words": ("sim://?start=a,b", "start='a,b'"),
     "start-nan": ("sim://?start=nan,0,0,0", "start='nan,0,0,0'"),
-    "start-three": ("sim://?start=1,2,3", "expected 4 whole numbers -350..350"),
-    "start-out-of-range": ("sim://?start=99999,0,0,0", "expected 4 whole numbers"),
-    "simavr-start-three": ("simavr://?start=1,2,3", "expected 4 whole numbers -350..350"),
-    "simavr-start-out-of-range": ("simavr://?start=99999,0,0,0", "expected 4 whole"),
+    "start-three": ("sim://?start=1,2,3", "expected 2, 4, 6 or 8 whole numbers -350..350"),
+    "start-nine": ("sim://?start=0,0,0,0,0,0,0,0,0", "expected 2, 4, 6 or 8 whole numbers"),
+    "start-out-of-range": ("sim://?start=99999,0,0,0", "expected 2, 4, 6 or 8 whole numbers"),
+    "simavr-start-three": ("simavr://?start=1,2,3",
+                           "expected 2, 4, 6 or 8 whole numbers -350..350"),
+    "simavr-start-out-of-range": ("simavr://?start=99999,0,0,0", "expected 2, 4, 6 or 8"),
     "simavr-seed-word": ("simavr://?seed=abc", "seed='abc'"),
     "simavr-seed-empty": ("simavr://?seed=", "seed= has no value"),
     "simavr-state-empty": ("simavr://?state=", "state= has no value"),
@@ -248,14 +250,14 @@ def test_the_app_refuses_a_bad_board_before_its_store(tmp_path):
 
 
 def test_plan_execute_checks_its_port_before_the_store():
-    refused(["plan", *ARM, "--goal", "3,14", "--execute", "--port", "sim://?start=1,2"],
-            "start='1,2'")
+    refused(["plan", *ARM, "--goal", "3,14", "--execute", "--port", "sim://?start=1,2,3"],
+            "start='1,2,3'")
 
 
 @pytest.mark.skipif(unavailable() is not None, reason="the firmware is not built")
 def test_a_good_simavr_url_still_opens():
     port = open_port("simavr://?speed=0&seed=2&uart-drop=0.01&reset=3", start=[0, 0, 0, 0])
     try:
-        assert port.harness_counts()["shaft"] == [0, 0, 0, 0]
+        assert port.harness_counts()["shaft"] == [0] * 8
     finally:
         port.close()

@@ -303,8 +303,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     url += ("&" if "?" in url else "?") + "&".join(faults.specs()) if faults.specs() else ""
     check_port_url(url)  # the URL's faults beside --fault's, its values: before anything
     envs = [Robot.section_graph(env) for env in genv.sections]
-    start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]
-    start += [0] * (4 - len(start))
+    start = [x for p in grid_positions(envs, args.start)[0:1] for x in p]  # the others at 0
     driver = BoardDriver(open_port(url, start))
     try:
         driver.connect()

@@ -42,6 +42,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 from crplan.hardware.errors import FaultSpecError
+from crplan.hardware.protocol import MOTORS
 
 FORMS = ("uart-corrupt=P", "uart-drop=P", "lost-steps=SECTION:MOTOR:K:N", "reset=K",
          "encoder-misread=SECTION:MOTOR:K", "host-kill=K", "freeze=K")
@@ -49,8 +50,8 @@ FORMS = ("uart-corrupt=P", "uart-drop=P", "lost-steps=SECTION:MOTOR:K:N", "reset
 NAMES = tuple(form.partition("=")[0] for form in FORMS)
 #: Faults given at most once (the others repeat, one per motor and activation).
 ONCE = ("uart-corrupt", "uart-drop", "reset", "host-kill", "freeze")
-#: Sections on the board (4 motors, two per section).
-SECTIONS = 2
+#: Sections on the board (``protocol.MOTORS`` = 8 motors, two per section).
+SECTIONS = MOTORS // 2
 #: The largest count a fault takes: the simavr harness's C ``int``.
 MAX_COUNT = 2**31 - 1
 _WHOLE = re.compile(r"[0-9]{1,12}")

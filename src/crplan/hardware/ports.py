@@ -22,7 +22,9 @@ key                  accepted
                      that exists (``simavr://``: the prefix of ``PATH.pty``,
                      ``.lock``, ``.log``, ``.cmd``, ``.stats``)
 ``seed=S``           a whole number 0..2**63-1 (default 0)
-``start=P0,P1,P2,P3``  four whole numbers -350..350: motor positions in steps
+``start=P0,P1,...``  2, 4, 6 or 8 whole numbers -350..350: the first sections' motor
+                     positions in steps, the other motors at 0
+                     (:func:`start_positions`)
 ``speed=X``          ``simavr://`` only: simulated seconds per wall-clock second,
                      0 (as fast as it runs) or 0.1..1e6 (default 1)
 fault names          as in :mod:`crplan.hardware.faults` (``host-kill`` only with
@@ -47,6 +49,7 @@ import stat
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from numbers import Integral
 from pathlib import Path
 from typing import Any, Protocol
 from urllib.parse import unquote_plus, urlsplit
@@ -146,8 +149,7 @@ def _what(key: str) -> str:
     """What ``key`` accepts (for a message)."""
     return {"state": "expected a file path (a regular file, or one not there yet)",
             "seed": f"expected a whole number 0..{MAX_SEED}",
-            "start": f"expected {P.MOTORS} whole numbers -{P.HALF_RANGE}..{P.HALF_RANGE} "
-                     f"separated by ','",
+            "start": f"{START_RULE}, separated by ','",
             "speed": f"expected simulated seconds per wall-clock second, 0 (as fast as "
                      f"it runs) or {MIN_SPEED:g}..{MAX_SPEED:g}"}.get(
         key, "expected a value as in the fault's form (crplan robot demo --help)")
@@ -161,9 +163,9 @@ def _seed(url: str, text: str) -> int:
 
 def _start(url: str, text: str) -> tuple[int, ...]:
     items = text.split(",")
-    if len(items) == P.MOTORS and all(_INTEGER.fullmatch(x.strip()) for x in items):
+    if all(_INTEGER.fullmatch(x.strip()) for x in items):
         start = tuple(int(x) for x in items)
-        if all(abs(x) <= P.HALF_RANGE for x in start):
+        if _whole_sections(start):
             return start
     raise PortURLError(f"port {url!r}: start={text[:60]!r}: {_what('start')}")
 
@@ -241,6 +243,33 @@ def lock_exclusive(fd: int, url: str, what: str) -> None:
                        f"host per board; close the other first") from None
     except OSError as exc:
         raise HardwareError(f"port {url!r}: cannot lock {what} ({exc.strerror})") from None
+
+
+#: What a simulated board's ``start`` is (``start=`` in a URL, ``open_port``'s argument).
+START_RULE = (f"expected {', '.join(map(str, range(2, P.MOTORS, 2)))} or {P.MOTORS} whole "
+              f"numbers -{P.HALF_RANGE}..{P.HALF_RANGE} (two per section: the first "
+              f"sections' motor positions in steps; the other motors start at 0)")
+
+
+def _whole_sections(values: Sequence[object]) -> bool:
+    """Whether ``values`` are whole sections' motor positions (two each, at most
+    ``MOTORS``), whole numbers within the range."""
+    return (0 < len(values) <= P.MOTORS and len(values) % 2 == 0
+            and all(isinstance(s, Integral) and not isinstance(s, bool)
+                    and abs(int(s)) <= P.HALF_RANGE for s in values))
+
+
+def start_positions(start: Sequence[int]) -> list[int]:
+    """A simulated board's shaft positions from ``start`` (:data:`START_RULE`: a robot
+    of n sections gives its 2n motors' positions; the other motors start at 0).
+
+    >>> start_positions([0, 70, -140, 350])
+    [0, 70, -140, 350, 0, 0, 0, 0]
+    """
+    values = list(start)
+    if not _whole_sections(values):
+        raise HardwareError(f"start {values}: {START_RULE}")
+    return [int(s) for s in values] + [0] * (P.MOTORS - len(values))
 
 
 class SerialPort:

@@ -4,7 +4,7 @@
 it -- STEP pulses counted from the pins, AMT22 answers on SPI, the UART on a
 pseudo-terminal with faults, resets -- and this port talks to it through that terminal
 with pyserial, on the wall clock, as to a real board. URL:
-``simavr://[?seed=S&speed=X&start=P0,P1,P2,P3&state=PATH&FAULT=VALUE...]`` (faults as in
+``simavr://[?seed=S&speed=X&start=P0,P1,...&state=PATH&FAULT=VALUE...]`` (faults as in
 :mod:`crplan.hardware.faults`; ``speed``: simulated seconds per wall-clock second, 1 by
 default, 0 as fast as it runs), read by :func:`crplan.hardware.ports.parse_board_url`,
 the ``sim://`` board's parser: every value is checked before a harness is spawned.
@@ -24,9 +24,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from crplan.hardware import protocol as P
 from crplan.hardware.errors import HardwareError, PortURLError
-from crplan.hardware.ports import BoardURL, SerialPort, lock_exclusive, parse_board_url
+from crplan.hardware.ports import (
+    BoardURL,
+    SerialPort,
+    lock_exclusive,
+    parse_board_url,
+    start_positions,
+)
 
 
 def firmware_dir() -> Path:
@@ -86,10 +91,7 @@ class SimavrPort(SerialPort):
         if board.start is not None:
             start = board.start
         if start is not None:
-            if len(start) != P.MOTORS or any(abs(int(s)) > P.HALF_RANGE for s in start):
-                raise HardwareError(f"start {list(start)}: expected {P.MOTORS} positions "
-                                    f"in -{P.HALF_RANGE}..{P.HALF_RANGE} steps")
-            args += ["--start", ",".join(str(int(s)) for s in start)]
+            args += ["--start", ",".join(str(s) for s in start_positions(start))]
         faults = board.faults
         if faults.host_kill is not None:
             args += ["--host-kill", str(faults.host_kill), "--host-pid", str(os.getpid())]
@@ -180,7 +182,7 @@ class SimavrPort(SerialPort):
         return dict(json.loads(line))
 
     def joystick(self, axis: int, counts: int) -> None:
-        """Hold joystick axis ``axis`` (0..3: board motor) at ``counts`` of the ADC
+        """Hold joystick axis ``axis`` (0..7: board motor) at ``counts`` of the ADC
         (0..1023, 512 centred)."""
         self._command(f"adc {int(axis)} {int(counts)}")
 

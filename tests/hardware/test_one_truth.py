@@ -181,7 +181,7 @@ class RobotCommands(RuleBasedStateMachine):
         super().__init__()
         self.store: WearStore | None = None
 
-    @initialize(env=st.sampled_from(ENVIRONMENTS), sections=st.sampled_from([1, 2]),
+    @initialize(env=st.sampled_from(ENVIRONMENTS), sections=st.sampled_from([1, 2, 3, 4]),
                 seed=st.integers(0, 2**16), state_file=st.booleans())
     def boot(self, env, sections, seed, state_file):
         import tempfile
@@ -225,6 +225,8 @@ class RobotCommands(RuleBasedStateMachine):
                                                          self.second_hosts)):
             tally("generated robot sequences", what, n)
         if self.store is not None:
+            tally("generated robot sequences", f"robots of {self.n} sections", 1)
+        if self.store is not None:
             self.driver.close()
             self.store.close()
             self.dir.cleanup()
@@ -255,9 +257,9 @@ class RobotCommands(RuleBasedStateMachine):
                         + data.draw(st.integers(1, 3), label="after"))
         elif fault == "host-kill":
             self.oracle.kill_after = data.draw(st.integers(1, 400), label="pulses")
-        elif fault == "freeze":  # the board hangs in one of the command's activations
+        elif fault == "freeze":  # the board hangs in the command's first or second
             self._fault(freeze=machine.total_activations - machine.fault_base[-1]
-                        + data.draw(st.integers(1, 3), label="after"))
+                        + data.draw(st.integers(1, 2), label="after"))  # activation
 
     # ------------------------------------------------------------- commands
     @precondition(lambda self: self.needs_home)
@@ -308,7 +310,7 @@ class RobotCommands(RuleBasedStateMachine):
             self.lost_within = None
 
     @precondition(lambda self: not self.alarm and not self.needs_home)
-    @rule(motor=st.integers(0, 3), steps=st.integers(-40, 40).filter(bool))
+    @rule(motor=st.integers(0, 7), steps=st.integers(-40, 40).filter(bool))
     def jog(self, motor, steps):
         self._fault(uart_corrupt=0.0, uart_drop=0.0)
         m = motor % (2 * self.n)
@@ -402,6 +404,8 @@ class RobotCommands(RuleBasedStateMachine):
             self.needs_home = False
         self.executor = Executor(self.driver, self.store, "R", self.graphs)
         self.executor.reconcile()
+        # lost steps beyond the tolerance in the killed host's last activation: an alarm
+        self.alarm = bool(self.driver.status()["alarm"])
 
     def _after(self, outcome) -> None:
         self.commands += 1
@@ -567,7 +571,7 @@ def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data
     if unavailable():
         pytest.skip(f"the simavr board cannot run here: {unavailable()}")
     env = data.draw(st.sampled_from([1, 2]), label="env")
-    sections = data.draw(st.sampled_from([1, 2]), label="sections")
+    sections = data.draw(st.sampled_from([1, 2, 3, 4]), label="sections")
     graph_points = 181 if env == 1 else 61
     steps = data.draw(st.lists(st.tuples(
         st.lists(st.integers(0, graph_points - 1), min_size=sections, max_size=sections),
@@ -658,7 +662,7 @@ def test_a_plan_that_does_not_start_at_the_pose_is_refused_before_anything_moves
     try:
         with pytest.raises(ParameterError, match="plan from the pose; nothing sent"):
             executor.execute([[81, 64], [82]], {"planner": "test"})  # the pose is 82, 82
-        assert port.machine.pulses == [0, 0, 0, 0]
+        assert port.machine.pulses == [0] * 8
         assert intent_log.intents(store, "R") == [] and store.move_count("R") == 0
     finally:
         driver.close()

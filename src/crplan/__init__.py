@@ -7,6 +7,8 @@ ones, never from a higher one (``tests/test_architecture.py`` checks every impor
 - :mod:`crplan.provenance`  -- what a result was computed with: source, commit, versions
 - :mod:`crplan.ties`        -- ties between computed numbers decided by rule, not rounding
 - :mod:`crplan.geometry`    -- section model, local environments, global environments
+- :mod:`crplan.mechanics`   -- the geometry's physics: robot descriptions, Cosserat-rod and
+  constant-curvature models, displacement control
 - :mod:`crplan.decision`    -- AHP weights, criteria, the multi-fitness function
 - :mod:`crplan.planners`    -- GA-AHP, A*-AHP, optimal, Pareto and beyond-the-paper planners
 - :mod:`crplan.wear`        -- the SQLite wear store
@@ -50,6 +52,7 @@ LAYERS: tuple[str, ...] = (
     "provenance",
     "ties",
     "geometry",
+    "mechanics",
     "decision",
     "planners",
     "wear",

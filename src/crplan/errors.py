@@ -39,3 +39,7 @@ class WearStoreError(CrplanError):
 
 class MotorRangeError(CrplanError):
     """A move would drive a motor beyond its range."""
+
+
+class RobotDescriptionError(ParameterError):
+    """A robot description (SPEC §11) is malformed or names an impossible robot."""

@@ -17,6 +17,7 @@ from crplan.cli import (
     bench_cmd,
     env_cmd,
     lifetime_cmd,
+    model_cmd,
     paper_cmd,
     plan_cmd,
     reproduce_cmd,
@@ -30,7 +31,7 @@ from crplan.errors import CrplanError
 
 #: The commands, in the order ``crplan --help`` lists them.
 COMMAND_MODULES = [env_cmd, ahp_cmd, plan_cmd, wear_cmd, reproduce_cmd, paper_cmd,
-                   lifetime_cmd, study_cmd, bench_cmd, web_cmd, robot_cmd]
+                   lifetime_cmd, study_cmd, bench_cmd, web_cmd, robot_cmd, model_cmd]
 
 
 def build_parser() -> OneLineParser:

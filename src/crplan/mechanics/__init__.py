@@ -9,3 +9,7 @@ forces or motor steps into the backbone's shape -- the geometry layer's physics.
 - :mod:`crplan.mechanics.models`       -- the model registry
 - :mod:`crplan.mechanics.compare`      -- models against each other over a motor grid
 """
+
+#: The registered models' names (:data:`crplan.mechanics.models.MODELS`; kept here so
+#: that the CLI's parser imports no model and no numba: a test keeps the two equal).
+MODEL_NAMES: tuple[str, ...] = ("cosserat", "cc")

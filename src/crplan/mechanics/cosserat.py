@@ -397,7 +397,7 @@ class CosseratModel(MechanicsModel):
     name: ClassVar[str] = "cosserat"
 
     def __init__(self, robot: RobotDescription, *, max_step_mm: float = 10.0,
-                 tolerance: float = 1e-9, max_iterations: int = 50) -> None:
+                 tolerance: float = 1e-8, max_iterations: int = 50) -> None:
         super().__init__(robot)
         if not (math.isfinite(max_step_mm) and max_step_mm > 0):
             raise ValueError(f"max_step_mm = {max_step_mm!r}: expected a positive number")

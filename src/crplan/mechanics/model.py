@@ -28,7 +28,8 @@ MAX_FORCE_N, MAX_MOMENT_NMM, MAX_PAYLOAD_G = 1e5, 1e8, 1e6
 def _vector(value: Any, n: int, what: str, bound: float) -> np.ndarray:
     a = np.zeros(n) if value is None else np.asarray(value, dtype=float).ravel()
     if a.shape != (n,):
-        raise ParameterError(f"{what} = {list(np.ravel(value))!r}: expected {n} numbers")
+        shown = [float(x) for x in np.ravel(value)][:20]
+        raise ParameterError(f"{what} = {shown!r}: expected {n} numbers")
     if not np.all(np.isfinite(a)) or np.any(np.abs(a) > bound):
         raise ParameterError(f"{what} = {a.tolist()!r}: expected finite numbers within "
                              f"+-{bound:g}")

@@ -20,7 +20,11 @@ sum over the tendons present at ``s`` (a section's tendons run from the base up 
 last disk). Where tendons end, their pull ``F_i = -tau_i R pb_i / |pb_i|`` and its moment
 ``(R r_i) x F_i`` make ``n`` and ``m`` jump; a disk's weight makes ``n`` jump; the
 backbone's weight is the distributed ``f``. At the tip ``n = F_ends + F_tip (+ the last
-disk's weight and the payload)`` and ``m = L_ends + M_tip``.
+disk's weight and the payload)`` and ``m = L_ends + M_tip``. A jump also turns the
+tangent of the tendons passing on, whose tension then pushes on the disk (``tau (t+ -
+t-)``, and its moment): included here (fixed-point rounds), left out by
+tdcr-modeling, whose tips it changes by about 1e-5 mm on its example robot; without it
+the whole robot's equilibrium is off by about 1e-5 N.
 
 Shooting: the unknowns are ``v(0), u(0)`` (the base is clamped: ``p = 0``, ``R = I``);
 the ODE is integrated with classical Runge-Kutta, gap by gap between disks, in steps of
@@ -242,6 +246,42 @@ def _jump(y: np.ndarray, gap: int, rod: Any, tau: np.ndarray, extra_force: np.nd
 
 
 @njit(cache=True)
+def _kink(before: np.ndarray, after: np.ndarray, gap: int, rod: Any, tau: np.ndarray,
+          out: np.ndarray) -> None:
+    """The point load (base frame, force and moment) that the tendons passing on put on
+    the disk ending gap ``gap`` where the strains jump from ``before`` to ``after``: each
+    one's tension times the change of its unit tangent, ``tau (t+ - t-)``, and its moment
+    ``(R r) x`` that (``R`` does not jump)."""
+    _stiff, routing, last_gap, _gaps, _f, _disk = rod
+    out[:] = 0.0
+    for i in range(routing.shape[0]):
+        if last_gap[i] <= gap or tau[i] == 0.0:
+            continue
+        r = routing[i]
+        d0, d1, d2 = 0.0, 0.0, 0.0  # t+ - t-, body frame
+        for y, sign in ((after, 1.0), (before, -1.0)):
+            px = y[16] * r[2] - y[17] * r[1] + y[12]
+            py = y[17] * r[0] - y[15] * r[2] + y[13]
+            pz = y[15] * r[1] - y[16] * r[0] + y[14]
+            nrm = sign / math.sqrt(px * px + py * py + pz * pz)
+            d0 += px * nrm
+            d1 += py * nrm
+            d2 += pz * nrm
+        f0 = tau[i] * (after[3] * d0 + after[4] * d1 + after[5] * d2)
+        f1 = tau[i] * (after[6] * d0 + after[7] * d1 + after[8] * d2)
+        f2 = tau[i] * (after[9] * d0 + after[10] * d1 + after[11] * d2)
+        w0 = after[3] * r[0] + after[4] * r[1] + after[5] * r[2]  # R r
+        w1 = after[6] * r[0] + after[7] * r[1] + after[8] * r[2]
+        w2 = after[9] * r[0] + after[10] * r[1] + after[11] * r[2]
+        out[0] += f0
+        out[1] += f1
+        out[2] += f2
+        out[3] += w1 * f2 - w2 * f1
+        out[4] += w2 * f0 - w0 * f2
+        out[5] += w0 * f1 - w1 * f0
+
+
+@njit(cache=True)
 def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
                states: np.ndarray, lengths: np.ndarray, residual: np.ndarray) -> None:
     """Integrate from the base state ``x = (v(0), u(0))`` to the tip, gap by gap.
@@ -267,7 +307,7 @@ def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
                           np.empty(18))
     s1, s2, s3, s4 = np.empty(n_t), np.empty(n_t), np.empty(n_t), np.empty(n_t)
     work = (np.empty((6, 6)), np.empty(6), np.empty(6))
-    ends = np.empty(6)
+    ends, kink, previous, before = np.empty(6), np.empty(6), np.empty(6), np.empty(18)
     zero3 = np.zeros(3)
     n_gaps = gaps.shape[0]
     for g in range(n_gaps):
@@ -292,12 +332,32 @@ def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
         _jump(y, g, rod, tau, tip_force if last else zero3, ends)
         if last:
             break
-        # n(s+) = n(s-) - F and m(s+) = m(s-) - L, as strains: v -= K_se^-1 R^T F, ...
-        for j in range(3):
-            fb = y[3 + j] * ends[0] + y[6 + j] * ends[1] + y[9 + j] * ends[2]
-            lb = y[3 + j] * ends[3] + y[6 + j] * ends[4] + y[9 + j] * ends[5]
-            y[12 + j] -= fb / stiff[j]
-            y[15 + j] -= lb / stiff[3 + j]
+        # n(s+) = n(s-) - F - kink and m(s+) = m(s-) - L - kink moment, as strains
+        # (v -= K_se^-1 R^T F, ...); the kink of the tendons passing on depends on the
+        # strains after the jump: a few fixed-point rounds (it is second order)
+        if (ends[0] == 0.0 and ends[1] == 0.0 and ends[2] == 0.0 and ends[3] == 0.0
+                and ends[4] == 0.0 and ends[5] == 0.0):
+            states[g + 1] = y  # no point load here: no jump, no kink
+            continue
+        before[:] = y
+        kink[:] = 0.0
+        size = 1.0 + max(abs(ends[0]), abs(ends[1]), abs(ends[2]), abs(ends[3]),
+                         abs(ends[4]), abs(ends[5]))
+        for _ in range(50):  # a contraction: a few rounds, more for stiff shear
+            for j in range(3):
+                fb = (y[3 + j] * (ends[0] + kink[0]) + y[6 + j] * (ends[1] + kink[1])
+                      + y[9 + j] * (ends[2] + kink[2]))
+                lb = (y[3 + j] * (ends[3] + kink[3]) + y[6 + j] * (ends[4] + kink[4])
+                      + y[9 + j] * (ends[5] + kink[5]))
+                y[12 + j] = before[12 + j] - fb / stiff[j]
+                y[15 + j] = before[15 + j] - lb / stiff[3 + j]
+            previous[:] = kink
+            _kink(before, y, g, rod, tau, kink)
+            change = 0.0
+            for j in range(6):
+                change = max(change, abs(kink[j] - previous[j]))
+            if change <= 1e-13 * size:
+                break
         states[g + 1] = y
     states[n_gaps] = y
     for i in range(3):  # n = R K_se (v - e3), m = R K_bt u at the tip, less the loads
@@ -448,4 +508,4 @@ class CosseratModel(MechanicsModel):
         frame[:3, 3] = states[-1, :3]
         return Solution(self.name, states[-1, :3].copy(), frame, states[:, :3].copy(),
                         loads.tendon_forces_n.copy(), lengths, converged, float(norm), total,
-                        time.perf_counter() - start)
+                        time.perf_counter() - start, states[0, 12:18].copy())

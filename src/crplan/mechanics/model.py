@@ -83,7 +83,10 @@ class Solution:
     """A model's answer: the tip (mm) and its frame (4x4, mm), the backbone at the base
     and every disk (mm), the tendons' tensions (N) and the lengths of their paths over
     their own sections (mm), whether the solver met its tolerance and its last residual
-    (dimensionless: the model's docstring defines it), the iterations and the time."""
+    (dimensionless: the model's docstring defines it), the iterations and the time;
+    ``base_strains``: a rod model's shear/extension and curvature at the base, ``(v(0),
+    u(0))`` in 1 and 1/mm (the internal wrench there is ``(K_se (v - e3), K_bt u)``), for
+    checks of the whole robot's equilibrium."""
 
     model: str
     tip_mm: np.ndarray
@@ -95,6 +98,7 @@ class Solution:
     residual: float
     iterations: int = 0
     seconds: float = 0.0
+    base_strains: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (``crplan model solve --json``)."""

@@ -111,6 +111,7 @@ def solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Load
            else np.maximum(np.asarray(tensions_guess, dtype=float), 0.0))
     phi, sol = residual(tau)
     norm = float(np.max(np.abs(phi) / weight))
+    merit = float(np.sum((phi / weight) ** 2))  # smooth where the max-norm has kinks
     iterations = 0
     n = len(tau)
     while (norm > LENGTH_TOLERANCE_MM or not sol.converged) and iterations < MAX_OUTER_ITERATIONS:
@@ -136,14 +137,15 @@ def solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Load
             trial = np.maximum(tau + lam * step, 0.0)
             phi_t, sol_t = residual(trial)
             norm_t = float(np.max(np.abs(phi_t) / weight))
-            if sol_t.converged and norm_t < norm:
+            merit_t = float(np.sum((phi_t / weight) ** 2))
+            if sol_t.converged and merit_t < merit:
                 accepted = True
                 break
             lam *= 0.5
         if not accepted:
             sol = model.solve(loads.with_tensions(tau))
             break
-        tau, phi, sol, norm = trial, phi_t, sol_t, norm_t
+        tau, phi, sol, norm, merit = trial, phi_t, sol_t, norm_t, merit_t
     sol.tensions_n = tau.copy()
     sol.converged = bool(sol.converged and norm <= LENGTH_TOLERANCE_MM)
     sol.residual = max(float(sol.residual), norm / robot.total_length_mm)

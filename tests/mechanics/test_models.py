@@ -1,0 +1,49 @@
+"""The model registry and the grid comparison."""
+
+import numpy as np
+import pytest
+
+from crplan.errors import ParameterError
+from crplan.mechanics import MODEL_NAMES
+from crplan.mechanics.compare import compare_models, motor_grid
+from crplan.mechanics.models import MODELS, make_model, register_model
+from crplan.mechanics.robot import load_robot
+
+
+def test_the_cli_names_are_the_registry():
+    assert MODEL_NAMES == tuple(MODELS)
+
+
+def test_a_taken_name_is_refused():
+    class Other(MODELS["cc"]):
+        name = "cc"
+
+    with pytest.raises(ParameterError, match="taken"):
+        register_model(Other)
+
+
+def test_the_grid_is_serpentine_and_spans_the_range():
+    grid = motor_grid(load_robot("prototype"), section=1, steps_per_move=70)
+    assert grid.shape == (121, 4) and np.all(grid[:, :2] == 0)
+    steps = np.abs(np.diff(grid, axis=0)).sum(axis=1)
+    assert np.all(steps == 70)  # neighbours: one move of one motor
+    assert grid[:, 2:].min() == -350 and grid[:, 2:].max() == 350
+
+
+def test_gravity_and_payload_move_the_cosserat_tip_down():
+    """With gravity and 100 g at the tip every Cosserat tip of the grid is lower than
+    without (the cc arcs, which carry no weight, do not move)."""
+    robot = load_robot("prototype")
+    light = compare_models(robot, ("cosserat", "cc"), steps_per_move=350)
+    heavy = compare_models(robot, ("cosserat", "cc"), gravity=True, payload_g=100,
+                           steps_per_move=350)
+    assert heavy["not_converged"] == {"cosserat": 0, "cc": 0}
+    assert np.all(np.array(heavy["tips_mm"]["cosserat"])[:, 2]
+                  < np.array(light["tips_mm"]["cosserat"])[:, 2])
+    np.testing.assert_array_equal(heavy["tips_mm"]["cc"], light["tips_mm"]["cc"])
+
+
+def test_one_model_is_no_comparison():
+    with pytest.raises(ParameterError, match="two or more"):
+        compare_models("prototype", ("cc", "cc"))
+    assert make_model("cosserat", "prototype").get_params()["model"] == "cosserat"

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 import time
@@ -42,16 +43,21 @@ CASES: list[tuple[list[float], list[float], list[float]]] = [
     ([6, 0, 0, 0, 4, 0], [0, 0, 0], [0, 0, 0]),
     ([8, 0, 0, 0, 0, 0], [0, 0, 0], [0, 0, 0]),
     ([0, 0, 0, 10, 0, 0], [0, 0, 0], [0, 0, 0]),
-    ([4, 0, 0, 0, 2, 0], [0, 0, -0.5], [0, 0, 0]),
+    ([4, 0, 0, 0, 2, 0], [0, 0, -0.5], [0, 0, 0]),  # beyond buckling (see BUCKLING_N)
     ([4, 0, 0, 0, 2, 0], [0, 0, 0.5], [0, 0, 0]),
     ([2, 0, 0, 0, 0, 0], [0.1, 0, 0], [0, 0, 0]),
     ([0, 0, 0, 0, 0, 0], [0, 0.05, 0], [0, 0, 0]),
-    ([1, 0, 0, 1, 0, 0], [0, 0, -1], [0, 0, 0]),
+    ([1, 0, 0, 1, 0, 0], [0, 0, -1], [0, 0, 0]),  # beyond buckling
+    ([4, 0, 0, 0, 2, 0], [0, 0, -0.1], [0, 0, 0]),
     ([3, 0, 0, 0, 2, 1], [0.05, -0.05, 0], [0, 0.005, 0]),
     ([0, 0, 0, 0, 0, 0], [0, 0, 0], [0.01, 0, 0]),
     ([2, 1, 0, 0, 3, 0], [-0.1, 0.1, -0.2], [0, 0, 0.002]),
 ]
 PUBLISHED_TIP_MM = (127.6, 143.5, 336.4)
+#: Euler's load of the straight example robot as a cantilever, pi^2 E I / (4 L^2) (N):
+#: beyond it a compressive tip force has several equilibria (the straight-ish one both
+#: solvers find from the straight rod is unstable; load steps find a buckled one).
+BUCKLING_N = math.pi ** 2 * 54e3 * math.pi * 0.7 ** 4 / 4 / (4 * 400.0 ** 2)
 
 DRIVER = r'''// crplan's driver for tdcr-modeling's Cosserat-rod model: one case per stdin line
 // "t1 t2 t3 t4 t5 t6 fx fy fz lx ly lz" (N, N m, base frame); prints per case
@@ -148,7 +154,9 @@ def run_crplan(repeats: int) -> list[dict]:
                      "tip_mm": sol.tip_mm.tolist(), "iterations": sol.iterations,
                      "seconds": float(np.median(cold)),
                      "seconds_continued": float(np.median(warm)),
-                     "tip_by_load_steps_mm": _by_load_steps(robot, tau, force, moment)})
+                     "tip_by_load_steps_mm": _by_load_steps(robot, tau, force, moment),
+                     "tip_without_kinks_mm": CosseratModel(robot, tendon_kinks=False)
+                     .solve(loads).tip_mm.tolist()})
     return rows
 
 
@@ -173,14 +181,19 @@ def main() -> int:
         print(f"no reference at {binary}: the published case only", file=sys.stderr)
     print(f"{'case':>4} {'tendons N':<22} {'tip force N':<18} {'tip moment N m':<18} "
           f"{'crplan tip mm':<26} {'reference tip mm':<26} {'dist mm':>8} {'ref ok':>6} "
-          f"{'crplan ms':>9} {'cont. ms':>8} {'ref ms':>8}")
+          f"{'crplan ms':>9} {'cont. ms':>8} {'ref ms':>8}"
+          + f" {'no-kink mm':>9}")
     rows = []
     for k, ((tau, force, moment), o) in enumerate(zip(CASES, ours)):
         r = ref[k] if ref else ({"ok": True, "tip_mm": list(PUBLISHED_TIP_MM), "seconds": None}
                                 if k == 0 else None)
         dist = None if r is None else float(np.linalg.norm(np.subtract(o["tip_mm"], r["tip_mm"])))
+        no_kink = (None if r is None else
+                   float(np.linalg.norm(np.subtract(o["tip_without_kinks_mm"], r["tip_mm"]))))
         rows.append({"case": k + 1, "tendon_forces_n": tau, "tip_force_n": force,
-                     "tip_moment_nm": moment, "crplan": o, "reference": r, "distance_mm": dist})
+                     "tip_moment_nm": moment, "beyond_buckling": -force[2] > BUCKLING_N,
+                     "crplan": o, "reference": r, "distance_mm": dist,
+                     "distance_without_kinks_mm": no_kink})
         fmt = lambda v: "(" + ", ".join(f"{x:.2f}" for x in v) + ")"  # noqa: E731
         print(f"{k + 1:>4} {str(tau):<22} {str(force):<18} {str(moment):<18} "
               f"{fmt(o['tip_mm']) + ('' if o['converged'] else ' NC'):<26} "
@@ -188,7 +201,8 @@ def main() -> int:
               f"{'-' if dist is None else f'{dist:.4f}':>8} "
               f"{('yes' if r['ok'] else 'NO') if r else '-':>6} "
               f"{o['seconds'] * 1e3:>9.2f} {o['seconds_continued'] * 1e3:>8.2f} "
-              f"{r['seconds'] * 1e3 if r and r['seconds'] else float('nan'):>8.1f}")
+              f"{r['seconds'] * 1e3 if r and r['seconds'] else float('nan'):>8.1f}"
+              + (f" {no_kink:>9.4f}" if no_kink is not None else ""))
     for x in rows:
         steps = x["crplan"]["tip_by_load_steps_mm"]
         x["crplan"]["load_steps_distance_mm"] = (
@@ -203,6 +217,9 @@ def main() -> int:
                                                     default=None),
         "crplan_max_distance_to_load_steps_mm": max(
             (x["crplan"]["load_steps_distance_mm"] or 0.0) for x in rows),
+        "max_distance_without_kinks_mm_where_both_converged": max(
+            (x["distance_without_kinks_mm"] for x in both_ok), default=None),
+        "buckling_load_n": BUCKLING_N,
         "within_1_mm": sum(1 for x in both_ok if x["distance_mm"] <= 1.0),
         "crplan_median_ms": 1e3 * float(np.median([x["crplan"]["seconds"] for x in rows])),
         "crplan_continued_median_ms": 1e3 * float(np.median(

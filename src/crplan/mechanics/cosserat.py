@@ -23,8 +23,8 @@ backbone's weight is the distributed ``f``. At the tip ``n = F_ends + F_tip (+ t
 disk's weight and the payload)`` and ``m = L_ends + M_tip``. A jump also turns the
 tangent of the tendons passing on, whose tension then pushes on the disk (``tau (t+ -
 t-)``, and its moment): included here (fixed-point rounds), left out by
-tdcr-modeling, whose tips it changes by about 1e-5 mm on its example robot; without it
-the whole robot's equilibrium is off by about 1e-5 N.
+tdcr-modeling (``tendon_kinks=False`` does as it does); without it the whole robot's
+equilibrium is off by about 1e-5 N on tdcr-modeling's example robot.
 
 Shooting: the unknowns are ``v(0), u(0)`` (the base is clamped: ``p = 0``, ``R = I``);
 the ODE is integrated with classical Runge-Kutta, gap by gap between disks, in steps of
@@ -283,12 +283,14 @@ def _kink(before: np.ndarray, after: np.ndarray, gap: int, rod: Any, tau: np.nda
 
 @njit(cache=True)
 def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
-               states: np.ndarray, lengths: np.ndarray, residual: np.ndarray) -> None:
+               states: np.ndarray, lengths: np.ndarray, residual: np.ndarray,
+               kinks: bool = True) -> None:
     """Integrate from the base state ``x = (v(0), u(0))`` to the tip, gap by gap.
 
     ``states`` (gaps + 1, 18) receives the state at the base and after each disk's
     jump; ``lengths`` each tendon's path length over its own section's gaps;
-    ``residual`` (6,) the tip's force and moment errors (N, N mm, base frame).
+    ``residual`` (6,) the tip's force and moment errors (N, N mm, base frame);
+    ``kinks`` False leaves the passing tendons' kinks out (tdcr-modeling's jumps).
     """
     stiff, routing, last_gap, gaps, _f, _disk = rod
     tau, tip_force, tip_moment = loads
@@ -343,7 +345,7 @@ def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
         kink[:] = 0.0
         size = 1.0 + max(abs(ends[0]), abs(ends[1]), abs(ends[2]), abs(ends[3]),
                          abs(ends[4]), abs(ends[5]))
-        for _ in range(50):  # a contraction: a few rounds, more for stiff shear
+        for _ in range(50 if kinks else 1):  # a contraction: a few rounds
             for j in range(3):
                 fb = (y[3 + j] * (ends[0] + kink[0]) + y[6 + j] * (ends[1] + kink[1])
                       + y[9 + j] * (ends[2] + kink[2]))
@@ -351,6 +353,8 @@ def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
                       + y[9 + j] * (ends[5] + kink[5]))
                 y[12 + j] = before[12 + j] - fb / stiff[j]
                 y[15 + j] = before[15 + j] - lb / stiff[3 + j]
+            if not kinks:
+                break
             previous[:] = kink
             _kink(before, y, g, rod, tau, kink)
             change = 0.0
@@ -388,10 +392,10 @@ def _newton(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray, control: 
     """Shoot: Newton's method on ``x = (v(0), u(0))`` (in place) until the scaled tip
     residual is below ``control``'s tolerance; returns (residual, iterations). The last
     call of :func:`_integrate` is at the returned ``x`` (``states`` hold its shape)."""
-    scale, tolerance, max_iterations = control
+    scale, tolerance, max_iterations, kinks = control
     res = np.empty(6)
     trial_res = np.empty(6)
-    _integrate(x, rod, loads, substeps, states, lengths, res)
+    _integrate(x, rod, loads, substeps, states, lengths, res, kinks)
     norm = _scaled_norm(res, scale)
     jac = np.empty((6, 6))
     rhs = np.empty(6)
@@ -403,7 +407,7 @@ def _newton(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray, control: 
         for j in range(6):
             trial[:] = x
             trial[j] += steps[j]
-            _integrate(trial, rod, loads, substeps, states, lengths, trial_res)
+            _integrate(trial, rod, loads, substeps, states, lengths, trial_res, kinks)
             for i in range(6):
                 jac[i, j] = (trial_res[i] - res[i]) * scale[i] / steps[j]
         for i in range(6):
@@ -415,7 +419,7 @@ def _newton(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray, control: 
         for _ in range(30):
             for i in range(6):
                 trial[i] = x[i] + lam * dx[i]
-            _integrate(trial, rod, loads, substeps, states, lengths, trial_res)
+            _integrate(trial, rod, loads, substeps, states, lengths, trial_res, kinks)
             trial_norm = _scaled_norm(trial_res, scale)
             if trial_norm < norm:
                 accepted = True
@@ -423,7 +427,7 @@ def _newton(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray, control: 
             lam *= 0.5
         it += 1
         if not accepted:
-            _integrate(x, rod, loads, substeps, states, lengths, res)
+            _integrate(x, rod, loads, substeps, states, lengths, res, kinks)
             break
         x[:] = trial
         res[:] = trial_res
@@ -457,24 +461,27 @@ class CosseratModel(MechanicsModel):
     name: ClassVar[str] = "cosserat"
 
     def __init__(self, robot: RobotDescription, *, max_step_mm: float = 10.0,
-                 tolerance: float = 1e-8, max_iterations: int = 50) -> None:
+                 tolerance: float = 1e-8, max_iterations: int = 50,
+                 tendon_kinks: bool = True) -> None:
         super().__init__(robot)
         if not (math.isfinite(max_step_mm) and max_step_mm > 0):
             raise ValueError(f"max_step_mm = {max_step_mm!r}: expected a positive number")
         self.max_step_mm = float(max_step_mm)
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
+        self.tendon_kinks = bool(tendon_kinks)
         gaps = robot.gap_lengths_mm()
         self._substeps = np.maximum(1, np.ceil(gaps / self.max_step_mm - 1e-9)).astype(np.int64)
         length, ei = robot.total_length_mm, robot.bending_stiffness_nmm2
         self._control = (np.array([length ** 2 / ei] * 3 + [length / ei] * 3),
-                         self.tolerance, self.max_iterations)
+                         self.tolerance, self.max_iterations, self.tendon_kinks)
         self._rods = {False: _rod(robot, False), True: _rod(robot, True)}
         self._guess = STRAIGHT.copy()
 
     def get_params(self) -> dict[str, Any]:
         return {"model": self.name, "max_step_mm": self.max_step_mm,
-                "tolerance": self.tolerance, "max_iterations": self.max_iterations}
+                "tolerance": self.tolerance, "max_iterations": self.max_iterations,
+                "tendon_kinks": self.tendon_kinks}
 
     def _shoot(self, x: np.ndarray, loads: Loads, fraction: float = 1.0
                ) -> tuple[float, int, np.ndarray, np.ndarray]:
@@ -487,6 +494,10 @@ class CosseratModel(MechanicsModel):
         lengths = np.empty(self.robot.n_tendons)
         norm, it = _newton(x, rod, kernel_loads, self._substeps, self._control, states, lengths)
         return norm, it, states, lengths
+
+    def reset(self) -> None:
+        """Forget the last solution: the next solve starts from the straight rod."""
+        self._guess = STRAIGHT.copy()
 
     def solve(self, loads: Loads) -> Solution:
         """The shape under ``loads``: shooting from the last solution, then (if that fails)

@@ -87,7 +87,23 @@ def solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Load
                         tensions_guess: np.ndarray | None = None) -> Solution:
     """The shape of ``model``'s robot when its tendons are displaced by ``delta_mm``
     (module docstring). ``converged`` is the inner and the outer solve's; ``residual``
-    the larger of the inner one and the outer one (mm) over the robot's length.
+    the larger of the inner one and the outer one (mm) over the robot's length. A solve
+    that stalls from the model's last solution is tried once more from its straight
+    rod (``model.reset()``).
+    """
+    sol = _solve_displacements(model, delta_mm, loads, tensions_guess)
+    if not sol.converged:
+        model.reset()
+        again = _solve_displacements(model, delta_mm, loads, tensions_guess)
+        again.seconds += sol.seconds
+        again.iterations += sol.iterations
+        sol = again
+    return sol
+
+
+def _solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Loads,
+                         tensions_guess: np.ndarray | None) -> Solution:
+    """One semismooth Newton solve (:func:`solve_displacements`).
 
     Why this long: one semismooth Newton loop (residual, Jacobian by columns, step,
     backtracking) reads best whole.

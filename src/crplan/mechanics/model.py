@@ -126,6 +126,9 @@ class MechanicsModel:
         """The model's configuration (stored with results)."""
         return {"model": self.name}
 
+    def reset(self) -> None:
+        """Forget any solution kept for continuation (a model without any: nothing)."""
+
     def solve(self, loads: Loads) -> Solution:  # pragma: no cover - abstract
         raise NotImplementedError
 

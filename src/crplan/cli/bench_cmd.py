@@ -8,7 +8,8 @@ from pathlib import Path
 
 #: The benchmark suites (``crplan.experiments.bench.SUITES``; kept here so that building
 #: the parser imports no experiment: a test keeps the two equal).
-SUITES: tuple[str, ...] = ("paper", "hardware", "resolution", "startup", "whole-body")
+SUITES: tuple[str, ...] = ("paper", "hardware", "resolution", "startup", "whole-body",
+                           "mechanics")
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -13,6 +13,8 @@ Suites:
 - ``startup``: wall time of whole ``crplan`` processes (``--help``, ``env info``, a
   paper-scale ``plan``) beside a bare ``python -c "import numpy"``, runs interleaved,
   with each command's median as a ratio to the baseline's.
+- ``mechanics``: the Cosserat-rod model's solve times and the prototype's model-error
+  table (:mod:`crplan.experiments.mechanics_bench`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from crplan.errors import ParameterError
 # The suites import the planners when they run: ``crplan bench`` is registered with the
 # CLI's parser, which is built for every command and must stay cheap to import.
 
-SUITES = ("paper", "hardware", "resolution", "startup", "whole-body")
+SUITES = ("paper", "hardware", "resolution", "startup", "whole-body", "mechanics")
 PAPER_START = (50, 47, 30, 30)
 PAPER_GOAL = (3, 14, 60, 29)
 
@@ -446,6 +448,11 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             from crplan.experiments.whole_body_bench import suite_whole_body
 
             rows += suite_whole_body(runs={70: 3, 10: 1} if quick else {70: 15, 10: 3})
+        elif s == "mechanics":
+            from crplan.experiments.mechanics_bench import suite_mechanics
+
+            rows += suite_mechanics(repeats=5 if quick else 20,
+                                    steps_per_move=175 if quick else 70)
     return rows
 
 

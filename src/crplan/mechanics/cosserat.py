@@ -282,6 +282,42 @@ def _kink(before: np.ndarray, after: np.ndarray, gap: int, rod: Any, tau: np.nda
 
 
 @njit(cache=True)
+def _apply_jump(y: np.ndarray, gap: int, rod: Any, tau: np.ndarray, ends: np.ndarray,
+                kinks: bool, work: Any) -> None:
+    """Make the strains ``y`` jump at the disk ending gap ``gap`` under the point load
+    ``ends`` (base frame): ``n(s+) = n(s-) - F - kink``, ``m(s+) = m(s-) - L - kink
+    moment``, as strains (``v -= K_se^-1 R^T F``, ...). The kink of the tendons passing
+    on (:func:`_kink`) depends on the strains after the jump: fixed-point rounds (it is
+    second order) unless ``kinks`` is False. ``work``: (kink, previous, before)."""
+    stiff = rod[0]
+    kink, previous, before = work
+    if (ends[0] == 0.0 and ends[1] == 0.0 and ends[2] == 0.0 and ends[3] == 0.0
+            and ends[4] == 0.0 and ends[5] == 0.0):
+        return  # no point load here: no jump, no kink
+    before[:] = y
+    kink[:] = 0.0
+    size = 1.0 + max(abs(ends[0]), abs(ends[1]), abs(ends[2]), abs(ends[3]),
+                     abs(ends[4]), abs(ends[5]))
+    for _ in range(50 if kinks else 1):  # a contraction: a few rounds
+        for j in range(3):
+            fb = (y[3 + j] * (ends[0] + kink[0]) + y[6 + j] * (ends[1] + kink[1])
+                  + y[9 + j] * (ends[2] + kink[2]))
+            lb = (y[3 + j] * (ends[3] + kink[3]) + y[6 + j] * (ends[4] + kink[4])
+                  + y[9 + j] * (ends[5] + kink[5]))
+            y[12 + j] = before[12 + j] - fb / stiff[j]
+            y[15 + j] = before[15 + j] - lb / stiff[3 + j]
+        if not kinks:
+            break
+        previous[:] = kink
+        _kink(before, y, gap, rod, tau, kink)
+        change = 0.0
+        for j in range(6):
+            change = max(change, abs(kink[j] - previous[j]))
+        if change <= 1e-13 * size:
+            break
+
+
+@njit(cache=True)
 def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
                states: np.ndarray, lengths: np.ndarray, residual: np.ndarray,
                kinks: bool = True) -> None:
@@ -309,7 +345,8 @@ def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
                           np.empty(18))
     s1, s2, s3, s4 = np.empty(n_t), np.empty(n_t), np.empty(n_t), np.empty(n_t)
     work = (np.empty((6, 6)), np.empty(6), np.empty(6))
-    ends, kink, previous, before = np.empty(6), np.empty(6), np.empty(6), np.empty(18)
+    ends = np.empty(6)
+    work2 = (np.empty(6), np.empty(6), np.empty(18))  # kink, previous, before
     zero3 = np.zeros(3)
     n_gaps = gaps.shape[0]
     for g in range(n_gaps):
@@ -334,34 +371,7 @@ def _integrate(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
         _jump(y, g, rod, tau, tip_force if last else zero3, ends)
         if last:
             break
-        # n(s+) = n(s-) - F - kink and m(s+) = m(s-) - L - kink moment, as strains
-        # (v -= K_se^-1 R^T F, ...); the kink of the tendons passing on depends on the
-        # strains after the jump: a few fixed-point rounds (it is second order)
-        if (ends[0] == 0.0 and ends[1] == 0.0 and ends[2] == 0.0 and ends[3] == 0.0
-                and ends[4] == 0.0 and ends[5] == 0.0):
-            states[g + 1] = y  # no point load here: no jump, no kink
-            continue
-        before[:] = y
-        kink[:] = 0.0
-        size = 1.0 + max(abs(ends[0]), abs(ends[1]), abs(ends[2]), abs(ends[3]),
-                         abs(ends[4]), abs(ends[5]))
-        for _ in range(50 if kinks else 1):  # a contraction: a few rounds
-            for j in range(3):
-                fb = (y[3 + j] * (ends[0] + kink[0]) + y[6 + j] * (ends[1] + kink[1])
-                      + y[9 + j] * (ends[2] + kink[2]))
-                lb = (y[3 + j] * (ends[3] + kink[3]) + y[6 + j] * (ends[4] + kink[4])
-                      + y[9 + j] * (ends[5] + kink[5]))
-                y[12 + j] = before[12 + j] - fb / stiff[j]
-                y[15 + j] = before[15 + j] - lb / stiff[3 + j]
-            if not kinks:
-                break
-            previous[:] = kink
-            _kink(before, y, g, rod, tau, kink)
-            change = 0.0
-            for j in range(6):
-                change = max(change, abs(kink[j] - previous[j]))
-            if change <= 1e-13 * size:
-                break
+        _apply_jump(y, g, rod, tau, ends, kinks, work2)
         states[g + 1] = y
     states[n_gaps] = y
     for i in range(3):  # n = R K_se (v - e3), m = R K_bt u at the tip, less the loads

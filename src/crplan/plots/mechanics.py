@@ -38,7 +38,7 @@ def plot_mechanics_comparison(result: dict[str, Any], out: str | Path) -> Path:
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")
     ax.legend(loc="upper left", fontsize=8)
-    fig.colorbar(lines, ax=ax, shrink=0.6, label="tip distance (mm)")
+    fig.colorbar(lines, ax=ax, shrink=0.6, pad=0.12, label="tip distance (mm)")
     hist.hist(d, bins=30, color="0.6", edgecolor="0.3")
     hist.axvline(result["mean_mm"], color="#1f77b4", label=f"mean {result['mean_mm']:.1f} mm")
     hist.axvline(result["max_mm"], color="#d62728", label=f"max {result['max_mm']:.1f} mm "

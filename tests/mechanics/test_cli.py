@@ -54,6 +54,10 @@ def test_a_solve_that_does_not_converge_exits_1(capsys, monkeypatch):
     (["--robot", "tdcr-example", "--tendon-forces", "1,0,0,0,0,0", "--tip-force", "1,2"],
      "tip force (N)"),
     (["--robot", "tdcr-example", "--tendon-forces", "1,x"], "comma-separated numbers"),
+    (["--robot", "prototype", "--motor-steps", "0,0,0,0", "--payload-g", "50"],
+     "without gravity"),
+    (["--robot", "prototype", "--motor-steps", "0,0,0,0", "--gravity", "--payload-g", "-1"],
+     "payload = -1.0 g"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, named):
     code, out, err = run(capsys, "model", "solve", *argv)
@@ -83,7 +87,14 @@ def test_compare_over_a_coarse_grid_with_a_figure(capsys, tmp_path):
     assert len(data["where"]["motor_steps"]) == 4
 
 
-def test_compare_refuses_a_grid_off_the_range(capsys):
-    code, _, err = run(capsys, "model", "compare", "--robot", "prototype",
-                       "--steps-per-move", "100")
-    assert code == 2 and "divisor" in err
+@pytest.mark.parametrize("argv,named", [
+    (["--steps-per-move", "100"], "divisor"),
+    (["--section", "3"], "section 3"),
+    (["--models", "cosserat,cosserat"], "2 or more distinct"),
+    (["--models", "cosserat,fem"], "model 'fem'"),
+    (["--payload-g", "20"], "without gravity"),
+])
+def test_compare_refuses_bad_input_before_its_progress_bar(capsys, argv, named):
+    code, out, err = run(capsys, "model", "compare", "--robot", "prototype", *argv)
+    assert code == 2 and out == ""
+    assert named in err and err.count("\n") == 1 and "motor grid" not in err

@@ -44,6 +44,6 @@ def test_gravity_and_payload_move_the_cosserat_tip_down():
 
 
 def test_one_model_is_no_comparison():
-    with pytest.raises(ParameterError, match="two or more"):
+    with pytest.raises(ParameterError, match="2 or more distinct"):
         compare_models("prototype", ("cc", "cc"))
     assert make_model("cosserat", "prototype").get_params()["model"] == "cosserat"

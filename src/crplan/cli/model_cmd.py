@@ -93,12 +93,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     from crplan.app.validate import check_output_file
     from crplan.mechanics.compare import compare_models, motor_grid
+    from crplan.mechanics.model import Loads
+    from crplan.mechanics.models import check_model_names
     from crplan.mechanics.robot import load_robot
 
     if args.figure is not None:
         check_output_file(args.figure, "figure")
     robot = load_robot(args.robot)
-    models = [m.strip() for m in args.models.split(",")]
+    models = check_model_names(args.models.split(","), least=2)
+    Loads.of(robot, gravity=args.gravity, payload_g=args.payload_g)  # checked before the bar
     total = len(motor_grid(robot, args.section - 1, args.steps_per_move))
     with tqdm(total=total, desc="motor grid", unit="pair", file=sys.stderr,
               disable=args.no_progress, leave=False) as bar:

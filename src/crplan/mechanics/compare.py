@@ -19,7 +19,7 @@ import numpy as np
 
 from crplan.errors import ParameterError
 from crplan.mechanics.model import Loads
-from crplan.mechanics.models import make_model
+from crplan.mechanics.models import check_model_names, make_model
 from crplan.mechanics.robot import RobotDescription, load_robot
 
 
@@ -73,10 +73,7 @@ def compare_models(robot: str | RobotDescription, models: Sequence[str] = ("coss
     second model against the first; ``comparisons`` has every model's.
     """
     robot = load_robot(robot)
-    names = list(dict.fromkeys(models))
-    if len(names) < 2:
-        raise ParameterError(f"models {','.join(models)!r}: expected two or more distinct "
-                             f"models to compare")
+    names = check_model_names(models, least=2)
     solvers = [make_model(name, robot) for name in names]
     loads = Loads.of(robot, gravity=gravity, payload_g=payload_g)
     grid = motor_grid(robot, section, steps_per_move)

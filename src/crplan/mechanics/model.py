@@ -63,6 +63,9 @@ class Loads:
                                  f"cannot push; expected forces >= 0")
         if not math.isfinite(payload_g) or not 0 <= payload_g <= MAX_PAYLOAD_G:
             raise ParameterError(f"payload = {payload_g!r} g: expected 0 to {MAX_PAYLOAD_G:g} g")
+        if payload_g and not gravity:
+            raise ParameterError(f"payload = {payload_g!r} g weighs nothing without gravity; "
+                                 f"expected gravity on (--gravity) or no payload")
         return cls(tau, _vector(tip_force_n, 3, "tip force (N)", MAX_FORCE_N),
                    _vector(tip_moment_nmm, 3, "tip moment (N mm)", MAX_MOMENT_NMM),
                    bool(gravity), float(payload_g))

@@ -6,6 +6,7 @@ workspaces): models by name. A new model is one module with a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from crplan.errors import ParameterError
@@ -35,6 +36,19 @@ register_model(ConstantCurvatureModel)
 
 def model_names() -> tuple[str, ...]:
     return tuple(MODELS)
+
+
+def check_model_names(names: Sequence[str], least: int = 1) -> list[str]:
+    """The registered models named, each once in the given order; at least ``least``
+    distinct, else a ParameterError naming the input."""
+    out = list(dict.fromkeys(str(n).strip() for n in names))
+    for name in out:
+        if name not in MODELS:
+            raise ParameterError(f"model {name!r}: expected one of {', '.join(MODELS)}")
+    if len(out) < least:
+        raise ParameterError(f"models {','.join(names)!r}: expected {least} or more distinct "
+                             f"models to compare")
+    return out
 
 
 def make_model(name: str, robot: str | RobotDescription, **options: Any) -> MechanicsModel:

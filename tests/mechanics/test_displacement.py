@@ -67,7 +67,8 @@ def test_slack_tendons_carry_nothing_and_taut_ones_match_their_displacement(prot
     sol = model.solve_steps([210, -140, 70, 0], Loads.of(prototype, gravity=True))
     assert sol.converged and np.all(sol.tensions_n >= 0)
     rest = 140.0 - delta
-    taut = sol.tensions_n > 0
+    # the outer solve's tolerance is 1e-5 mm of length, about 1e-4 N of tension
+    taut = sol.tensions_n > 1e-3
     assert taut.sum() >= 2
     np.testing.assert_allclose(sol.tendon_lengths_mm[taut], rest[taut], atol=1e-4)
     assert np.all(sol.tendon_lengths_mm[~taut] <= rest[~taut] + 1e-4)  # slack: shorter path

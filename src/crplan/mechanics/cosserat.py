@@ -397,39 +397,61 @@ def _scaled_norm(residual: np.ndarray, scale: np.ndarray) -> float:
 
 
 @njit(cache=True)
+def _jacobian(x: np.ndarray, res: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray,
+              control: Any, work: Any, jac: np.ndarray) -> None:
+    """The scaled residual's Jacobian at ``x`` by forward differences (6 shots)."""
+    scale, _tol, _max, kinks = control
+    states, lengths, trial, trial_res = work
+    steps = (1e-7, 1e-7, 1e-7, 1e-8, 1e-8, 1e-8)  # strain; curvature per mm
+    for j in range(6):
+        trial[:] = x
+        trial[j] += steps[j]
+        _integrate(trial, rod, loads, substeps, states, lengths, trial_res, kinks)
+        for i in range(6):
+            jac[i, j] = (trial_res[i] - res[i]) * scale[i] / steps[j]
+
+
+@njit(cache=True)
 def _newton(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray, control: Any,
             states: np.ndarray, lengths: np.ndarray) -> tuple[float, int]:
     """Shoot: Newton's method on ``x = (v(0), u(0))`` (in place) until the scaled tip
     residual is below ``control``'s tolerance; returns (residual, iterations). The last
-    call of :func:`_integrate` is at the returned ``x`` (``states`` hold its shape)."""
+    call of :func:`_integrate` is at the returned ``x`` (``states`` hold its shape).
+
+    The Jacobian is kept while a step at least halves the residual (each fresh one costs
+    six shots), made afresh when a step does less; a fresh one's step is backtracked.
+    """
     scale, tolerance, max_iterations, kinks = control
     res = np.empty(6)
     trial_res = np.empty(6)
+    trial = np.empty(6)
     _integrate(x, rod, loads, substeps, states, lengths, res, kinks)
     norm = _scaled_norm(res, scale)
+    kept = np.empty((6, 6))
     jac = np.empty((6, 6))
     rhs = np.empty(6)
     dx = np.empty(6)
-    trial = np.empty(6)
-    steps = np.array([1e-7, 1e-7, 1e-7, 1e-8, 1e-8, 1e-8])  # strain; curvature per mm
+    work = (states, lengths, trial, trial_res)
+    have = False  # a Jacobian is kept
+    is_fresh = False  # ... and was made at the current x
+    at_x = True  # the last shot was at x (states hold its shape)
     it = 0
     while norm > tolerance and it < max_iterations and math.isfinite(norm):
-        for j in range(6):
-            trial[:] = x
-            trial[j] += steps[j]
-            _integrate(trial, rod, loads, substeps, states, lengths, trial_res, kinks)
-            for i in range(6):
-                jac[i, j] = (trial_res[i] - res[i]) * scale[i] / steps[j]
+        if not have:
+            _jacobian(x, res, rod, loads, substeps, control, work, kept)
+            have, is_fresh, at_x = True, True, False
+        jac[:, :] = kept
         for i in range(6):
             rhs[i] = -res[i] * scale[i]
         if not _solve_linear(jac, rhs, dx):
             break
         lam = 1.0
         accepted = False
-        for _ in range(30):
+        for _ in range(30 if is_fresh else 1):
             for i in range(6):
                 trial[i] = x[i] + lam * dx[i]
             _integrate(trial, rod, loads, substeps, states, lengths, trial_res, kinks)
+            at_x = False
             trial_norm = _scaled_norm(trial_res, scale)
             if trial_norm < norm:
                 accepted = True
@@ -437,11 +459,18 @@ def _newton(x: np.ndarray, rod: Any, loads: Any, substeps: np.ndarray, control: 
             lam *= 0.5
         it += 1
         if not accepted:
-            _integrate(x, rod, loads, substeps, states, lengths, res, kinks)
-            break
+            if is_fresh:
+                break
+            have = False  # a kept Jacobian's step failed: make it afresh
+            continue
+        have = trial_norm < 0.5 * norm  # keep it only while it works well
+        is_fresh = False
         x[:] = trial
         res[:] = trial_res
         norm = trial_norm
+        at_x = True
+    if not at_x:
+        _integrate(x, rod, loads, substeps, states, lengths, res, kinks)
     return norm, it
 
 

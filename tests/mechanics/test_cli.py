@@ -79,7 +79,7 @@ def test_compare_over_a_coarse_grid_with_a_figure(capsys, tmp_path):
     figure = tmp_path / "compare.png"
     code, out, err = run(capsys, "model", "compare", "--robot", "prototype",
                          "--steps-per-move", "175", "--json", "--figure", str(figure),
-                         "--no-progress")
+                         "--no-progress", "--no-cache")
     assert code == 0 and figure.stat().st_size > 0
     data = json.loads(out)
     assert data["pairs"] == 25 and data["not_converged"] == {"cosserat": 0, "cc": 0}

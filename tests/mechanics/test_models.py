@@ -34,9 +34,9 @@ def test_gravity_and_payload_move_the_cosserat_tip_down():
     """With gravity and 100 g at the tip every Cosserat tip of the grid is lower than
     without (the cc arcs, which carry no weight, do not move)."""
     robot = load_robot("prototype")
-    light = compare_models(robot, ("cosserat", "cc"), steps_per_move=350)
+    light = compare_models(robot, ("cosserat", "cc"), steps_per_move=350, use_cache=False)
     heavy = compare_models(robot, ("cosserat", "cc"), gravity=True, payload_g=100,
-                           steps_per_move=350)
+                           steps_per_move=350, use_cache=False)
     assert heavy["not_converged"] == {"cosserat": 0, "cc": 0}
     assert np.all(np.array(heavy["tips_mm"]["cosserat"])[:, 2]
                   < np.array(light["tips_mm"]["cosserat"])[:, 2])
@@ -47,3 +47,28 @@ def test_one_model_is_no_comparison():
     with pytest.raises(ParameterError, match="2 or more distinct"):
         compare_models("prototype", ("cc", "cc"))
     assert make_model("cosserat", "prototype").get_params()["model"] == "cosserat"
+
+
+def test_a_comparison_is_kept_on_disk_and_recomputed_when_an_input_changes(
+        tmp_path, monkeypatch):
+    monkeypatch.setenv("CRPLAN_CACHE_DIR", str(tmp_path))
+    first = compare_models("prototype", steps_per_move=350)
+    assert first["from_cache"] is False
+    assert len(list((tmp_path / "mechanics").glob("compare-*.json"))) == 1
+
+    from crplan.mechanics import compare as compare_module
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("recomputed a cached comparison")
+
+    monkeypatch.setattr(compare_module, "_compare", no_solve)
+    again = compare_models("prototype", steps_per_move=350)
+    assert again["from_cache"] is True
+    assert {k: v for k, v in again.items() if k != "from_cache"} == {
+        k: v for k, v in first.items() if k != "from_cache"}
+    with pytest.raises(AssertionError, match="recomputed"):  # another load: another key
+        compare_models("prototype", steps_per_move=350, gravity=True)
+    (next((tmp_path / "mechanics").glob("compare-*.json"))).write_text("{broken")
+    monkeypatch.undo()
+    monkeypatch.setenv("CRPLAN_CACHE_DIR", str(tmp_path))
+    assert compare_models("prototype", steps_per_move=350)["from_cache"] is False

@@ -57,6 +57,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--json", action="store_true")
     q.add_argument("--figure", metavar="PATH", help="also draw the tips and the distances")
     q.add_argument("--no-progress", action="store_true", help="no progress bar (stderr)")
+    q.add_argument("--no-cache", action="store_true",
+                   help="compute afresh (results are kept on disk, keyed by every input "
+                   "and crplan's source)")
     q.set_defaults(func=cmd_compare)
 
 
@@ -106,7 +109,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     with tqdm(total=total, desc="motor grid", unit="pair", file=sys.stderr,
               disable=args.no_progress, leave=False) as bar:
         result = compare_models(robot, models, args.gravity, args.payload_g, args.section - 1,
-                                args.steps_per_move, progress=bar.update)
+                                args.steps_per_move, progress=bar.update,
+                                use_cache=not args.no_cache)
     if args.figure is not None:
         from crplan.plots.mechanics import plot_mechanics_comparison
 
@@ -122,6 +126,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
                      f"max {c['max_mm']:.2f} mm at motors {c['where']['motor_steps']} steps")
     lines.append("not converged: " + ", ".join(f"{n} {k}" for n, k in
                                                result["not_converged"].items()))
-    lines.append("time: " + ", ".join(f"{n} {s:.2f} s" for n, s in result["seconds"].items()))
+    lines.append("time: " + ", ".join(f"{n} {s:.2f} s" for n, s in result["seconds"].items())
+                 + (" (when computed; this result is from the cache)"
+                    if result.get("from_cache") else ""))
     emit(result, args.json, lines)
     return 0

@@ -58,7 +58,7 @@ def suite_mechanics(repeats: int = 20, steps_per_move: int = 70) -> list[dict[st
                      "case": f"prototype, motor 1 at 350 steps{', gravity' if gravity else ''}"
                      f", from straight",
                      "median_ms": 1e3 * _median_seconds(steps, max(3, repeats // 4))})
-    table = prototype_model_error(steps_per_move=steps_per_move)
+    table = prototype_model_error(steps_per_move=steps_per_move, use_cache=False)
     rows += [{"suite": "mechanics model error", **{k: v for k, v in r.items()
                                                    if k != "to_rigid_max_at_steps"}}
              for r in table["rows"]]

@@ -11,6 +11,7 @@ its neighbour's solution. Loads (gravity, payload) go to the models that carry t
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -18,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from crplan.errors import ParameterError
+from crplan.mechanics.cache import cached_result
 from crplan.mechanics.model import Loads
 from crplan.mechanics.models import check_model_names, make_model
 from crplan.mechanics.robot import RobotDescription, load_robot
@@ -64,16 +66,29 @@ def motor_grid(robot: RobotDescription, section: int = 0, steps_per_move: int = 
 
 def compare_models(robot: str | RobotDescription, models: Sequence[str] = ("cosserat", "cc"),
                    gravity: bool = False, payload_g: float = 0.0, section: int = 0,
-                   steps_per_move: int = 70,
-                   progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+                   steps_per_move: int = 70, progress: Callable[[int], None] | None = None,
+                   use_cache: bool = True) -> dict[str, Any]:
     """Tip distances (mm) of ``models[1:]`` from ``models[0]`` over the motor grid.
 
-    ``progress(1)`` is called after every grid point. The result's ``mean_mm``,
+    ``progress(1)`` is called after every grid point computed. The result's ``mean_mm``,
     ``max_mm`` and ``where`` (the motor positions of the largest distance) are of the
-    second model against the first; ``comparisons`` has every model's.
+    second model against the first; ``comparisons`` has every model's. Results are kept
+    on disk (:mod:`crplan.mechanics.cache`) unless ``use_cache`` is False.
     """
     robot = load_robot(robot)
     names = check_model_names(models, least=2)
+    key = {"robot": dataclasses.asdict(robot), "models": names,
+           "params": [make_model(n, robot).get_params() for n in names], "gravity": gravity,
+           "payload_g": payload_g, "section": section, "steps_per_move": steps_per_move}
+    return cached_result("compare", key, lambda: _compare(robot, names, gravity, payload_g,
+                                                          section, steps_per_move, progress),
+                         use_cache)
+
+
+def _compare(robot: RobotDescription, names: list[str], gravity: bool, payload_g: float,
+             section: int, steps_per_move: int, progress: Callable[[int], None] | None
+             ) -> dict[str, Any]:
+    """:func:`compare_models`, computed."""
     solvers = [make_model(name, robot) for name in names]
     loads = Loads.of(robot, gravity=gravity, payload_g=payload_g)
     grid = motor_grid(robot, section, steps_per_move)

@@ -12,6 +12,7 @@ Environment 1's section tips (motor 1 toward +x, motor 2 toward -y in both).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -19,6 +20,7 @@ import numpy as np
 
 from crplan.geometry.section import SectionParameters
 from crplan.geometry.two_stage import TwoStageEnvironment
+from crplan.mechanics.cache import cached_result
 from crplan.mechanics.compare import motor_grid
 from crplan.mechanics.model import Loads
 from crplan.mechanics.models import make_model
@@ -33,11 +35,23 @@ def _variants(payloads_g: Sequence[float]) -> list[tuple[str, str, bool, float]]
 
 
 def prototype_model_error(steps_per_move: int = 70, payloads_g: Sequence[float] = (0, 50, 100),
-                          progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+                          progress: Callable[[int], None] | None = None,
+                          use_cache: bool = True) -> dict[str, Any]:
     """One row per model variant: the section tip's distance (mm) from the rigid rod's
     and from the arc's over Environment 1's motor-position pairs (mean, max, where),
     the robot tip's drop against the arc's (mean, max), and how many solves did not
-    converge. ``progress(1)`` after every variant's grid point.
+    converge. ``progress(1)`` after every variant's grid point computed. Kept on disk
+    (:mod:`crplan.mechanics.cache`) unless ``use_cache`` is False.
+    """
+    key = {"robot": dataclasses.asdict(load_robot("prototype")),
+           "steps_per_move": steps_per_move, "payloads_g": [float(p) for p in payloads_g]}
+    return cached_result("model-error", key, lambda: _model_error(
+        steps_per_move, payloads_g, progress), use_cache)
+
+
+def _model_error(steps_per_move: int, payloads_g: Sequence[float],
+                 progress: Callable[[int], None] | None) -> dict[str, Any]:
+    """:func:`prototype_model_error`, computed.
 
     Why this long: one loop over the variants and the grid, then the table's numbers,
     read best together.

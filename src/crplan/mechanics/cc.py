@@ -114,17 +114,18 @@ class ConstantCurvatureModel(MechanicsModel):
     def _solution(self, curvatures: np.ndarray, tensions: np.ndarray, start: float) -> Solution:
         robot = self.robot
         frame = np.eye(4)
-        backbone = [frame[:3, 3].copy()]
+        frames = [frame]
         lengths = []
         r = robot.tendon_positions_mm()
         for k, section in enumerate(robot.sections):
             gap = section.length_mm / section.disks
             for j in range(1, section.disks + 1):
-                backbone.append((frame @ self._section_transform(k, curvatures[k],
-                                                                 j * gap))[:3, 3])
+                frames.append(frame @ self._section_transform(k, curvatures[k], j * gap))
             frame = frame @ self._section_transform(k, curvatures[k])
             own = robot.tendon_section() == k
             ux, uy = curvatures[k]
             lengths.append(section.length_mm * (1.0 + ux * r[own, 1] - uy * r[own, 0]))
-        return Solution(self.name, frame[:3, 3].copy(), frame, np.array(backbone), tensions,
-                        np.concatenate(lengths), True, 0.0, 0, time.perf_counter() - start)
+        disk_frames = np.array(frames)
+        return Solution(self.name, frame[:3, 3].copy(), frame, disk_frames[:, :3, 3].copy(),
+                        tensions, np.concatenate(lengths), True, 0.0, 0,
+                        time.perf_counter() - start, None, disk_frames)

@@ -485,6 +485,15 @@ def _rod(robot: RobotDescription, gravity: bool) -> tuple[np.ndarray, ...]:
             robot.line_weight_n_per_mm(gravity), disk)
 
 
+def _frames(states: np.ndarray) -> np.ndarray:
+    """The 4x4 frames of the states ``(..., 18)``."""
+    out = np.zeros((len(states), 4, 4))
+    out[:, :3, :3] = states[:, 3:12].reshape(-1, 3, 3)
+    out[:, :3, 3] = states[:, :3]
+    out[:, 3, 3] = 1.0
+    return out
+
+
 class CosseratModel(MechanicsModel):
     """The Cosserat-rod model (module docstring), for one robot.
 
@@ -558,4 +567,5 @@ class CosseratModel(MechanicsModel):
         frame[:3, 3] = states[-1, :3]
         return Solution(self.name, states[-1, :3].copy(), frame, states[:, :3].copy(),
                         loads.tendon_forces_n.copy(), lengths, converged, float(norm), total,
-                        time.perf_counter() - start, states[0, 12:18].copy())
+                        time.perf_counter() - start, states[0, 12:18].copy(),
+                        _frames(states))

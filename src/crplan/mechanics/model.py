@@ -89,7 +89,8 @@ class Solution:
     (dimensionless: the model's docstring defines it), the iterations and the time;
     ``base_strains``: a rod model's shear/extension and curvature at the base, ``(v(0),
     u(0))`` in 1 and 1/mm (the internal wrench there is ``(K_se (v - e3), K_bt u)``), for
-    checks of the whole robot's equilibrium."""
+    checks of the whole robot's equilibrium; ``disk_frames``: the base's and every
+    disk's frame (4x4, mm), for the body between the disks (:mod:`crplan.mechanics.body`)."""
 
     model: str
     tip_mm: np.ndarray
@@ -102,6 +103,7 @@ class Solution:
     iterations: int = 0
     seconds: float = 0.0
     base_strains: np.ndarray | None = None
+    disk_frames: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (``crplan model solve --json``)."""

@@ -12,6 +12,7 @@ arcs stays clear on the Cosserat backbone: a sufficient one).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,8 @@ import numpy as np
 from crplan.experiments.whole_body_bench import SCENES, load_problems
 
 
-def _configurations(motor_steps: list[list[list[float]]]) -> list[np.ndarray]:
+def _configurations(motor_steps: Sequence[Sequence[Sequence[float | None]]]
+                    ) -> list[np.ndarray]:
     """The plan's stops and the middle of each move, as (sections, 2) motor steps."""
     stops = [np.asarray(s, dtype=float) for s in motor_steps]
     out = [stops[0]]
@@ -49,8 +51,9 @@ def plans_on_cosserat(steps_per_move: int = 70, gravity: bool = True, payload_g:
     for prob in spec["problems"]:
         scene = Scene.load(folder / prob["scene"])
         body = Body(env, spec["sections"], scene)
-        plan = plan_whole_body(body, "optimal", body.indices_of_steps(prob["start_steps"]),
-                               goal=body.indices_of_steps(prob["goal_steps"]))
+        plan = plan_whole_body(body, "optimal",
+                               body.indices_of_steps(prob["start_steps"]).tolist(),
+                               goal=body.indices_of_steps(prob["goal_steps"]).tolist())
         arc_clear, rod_clear, deviation, failed = np.inf, np.inf, 0.0, 0
         for steps in _configurations(plan.motor_steps):
             motors = steps.ravel()

@@ -32,8 +32,15 @@ def _configurations(motor_steps: Sequence[Sequence[Sequence[float | None]]]
 
 
 def plans_on_cosserat(steps_per_move: int = 70, gravity: bool = True, payload_g: float = 0.0,
-                      folder: Path = SCENES) -> list[dict[str, Any]]:
-    """One row per scene (module docstring); mm."""
+                      margin_mm: float = 0.0, folder: Path = SCENES) -> list[dict[str, Any]]:
+    """One row per scene (module docstring); mm. ``margin_mm``: plan with the scene's
+    body radius plus this margin, measure the clearances with the scene's own radius
+    (a scene the wider body cannot pass says ``no_path``).
+
+    Why this long: one loop over the problems and their configurations, both models
+    side by side.
+    """
+    from crplan.errors import NoPath
     from crplan.geometry.body import Body
     from crplan.geometry.environments import build_environment
     from crplan.geometry.scene import Scene
@@ -51,9 +58,15 @@ def plans_on_cosserat(steps_per_move: int = 70, gravity: bool = True, payload_g:
     for prob in spec["problems"]:
         scene = Scene.load(folder / prob["scene"])
         body = Body(env, spec["sections"], scene)
-        plan = plan_whole_body(body, "optimal",
-                               body.indices_of_steps(prob["start_steps"]).tolist(),
-                               goal=body.indices_of_steps(prob["goal_steps"]).tolist())
+        wide = Body(env, spec["sections"], Scene.from_dict(
+            {**scene.as_dict(), "body_radius": scene.body_radius + margin_mm}))
+        try:
+            plan = plan_whole_body(wide, "optimal",
+                                   wide.indices_of_steps(prob["start_steps"]).tolist(),
+                                   goal=wide.indices_of_steps(prob["goal_steps"]).tolist())
+        except NoPath:
+            rows.append({"scene": prob["scene"], "margin_mm": margin_mm, "no_path": True})
+            continue
         arc_clear, rod_clear, deviation, failed = np.inf, np.inf, 0.0, 0
         for steps in _configurations(plan.motor_steps):
             motors = steps.ravel()
@@ -66,10 +79,11 @@ def plans_on_cosserat(steps_per_move: int = 70, gravity: bool = True, payload_g:
                                              - scene.body_radius))
             deviation = max(deviation, float(np.linalg.norm(rod_points - arc_points,
                                                             axis=1).max()))
-        rows.append({"scene": prob["scene"], "steps_per_move": steps_per_move,
+        rows.append({"scene": prob["scene"], "margin_mm": margin_mm, "no_path": False,
+                     "steps_per_move": steps_per_move,
                      "gravity": gravity, "payload_g": payload_g,
                      "configurations": len(_configurations(plan.motor_steps)),
-                     "plan_clearance_mm": plan.clearance_mm,
+                     "plan_clearance_mm": plan.clearance_mm + margin_mm,
                      "arc_clearance_mm": arc_clear, "cosserat_clearance_mm": rod_clear,
                      "largest_backbone_deviation_mm": deviation,
                      "collision_free_on_cosserat": rod_clear >= 0.0,

@@ -72,3 +72,22 @@ def test_a_comparison_is_kept_on_disk_and_recomputed_when_an_input_changes(
     monkeypatch.undo()
     monkeypatch.setenv("CRPLAN_CACHE_DIR", str(tmp_path))
     assert compare_models("prototype", steps_per_move=350)["from_cache"] is False
+
+
+def test_the_model_error_tables_arc_row_is_geometrys_comparison():
+    """The cc row against the rigid rod is SPEC §10's comparison of geometry's own
+    modules (constant_curvature.compare_models on Environment 1), at a coarse grid."""
+    from crplan.geometry.constant_curvature import compare_models as geometry_compare
+    from crplan.geometry.section import SectionParameters
+    from crplan.geometry.two_stage import TwoStageEnvironment
+    from crplan.mechanics.model_error import model_error_text, prototype_model_error
+
+    table = prototype_model_error(steps_per_move=175, payloads_g=(), use_cache=False)
+    expected = geometry_compare(TwoStageEnvironment.build(SectionParameters(
+        steps_per_move=175)))
+    arc = table["rows"][0]
+    assert arc["model"] == "cc arc" and table["rigid_pairs"] == expected["pairs"]
+    assert arc["to_rigid_mean_mm"] == pytest.approx(expected["mean_mm"], abs=1e-9)
+    assert arc["to_rigid_max_mm"] == pytest.approx(expected["max_mm"], abs=1e-9)
+    assert [r["not_converged"] for r in table["rows"]] == [0, 0]
+    assert len(model_error_text(table)) == 2 + 2

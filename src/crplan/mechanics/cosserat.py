@@ -28,10 +28,11 @@ equilibrium is off by about 1e-5 N on tdcr-modeling's example robot.
 
 Shooting: the unknowns are ``v(0), u(0)`` (the base is clamped: ``p = 0``, ``R = I``);
 the ODE is integrated with classical Runge-Kutta, gap by gap between disks, in steps of
-at most ``max_step_mm``; Newton's method (finite-difference Jacobian, backtracking on
-the residual) drives the tip residual to zero. The residual is dimensionless: the tip's
-force error times ``L^2 / (E I)`` and moment error times ``L / (E I)`` (``L`` the
-robot's length; the tip's position error is about ``L`` times it), max-norm. A solve
+at most ``max_step_mm``; Newton's method (finite-difference Jacobian, kept while a step
+at least halves the residual; backtracking) drives the tip residual to zero. The
+residual is dimensionless: the tip's force error times ``L^2 / (E I)`` and moment
+error times ``L / (E I)`` (``L`` the robot's length; the tip's position error is about
+``L`` times it), max-norm. A solve
 starts from the last converged solution of the same model object (continuation); if that
 fails it starts from the straight rod and steps the loads up in quarters.
 """
@@ -45,6 +46,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numba import njit
 
+from crplan.errors import ParameterError
 from crplan.mechanics.model import Loads, MechanicsModel, Solution
 from crplan.mechanics.robot import RobotDescription
 
@@ -513,7 +515,10 @@ class CosseratModel(MechanicsModel):
                  tendon_kinks: bool = True) -> None:
         super().__init__(robot)
         if not (math.isfinite(max_step_mm) and max_step_mm > 0):
-            raise ValueError(f"max_step_mm = {max_step_mm!r}: expected a positive number")
+            raise ParameterError(f"max_step_mm = {max_step_mm!r}: expected a positive number")
+        if not (math.isfinite(tolerance) and tolerance > 0) or max_iterations < 1:
+            raise ParameterError(f"tolerance {tolerance!r}, max_iterations {max_iterations!r}:"
+                                 f" expected a positive tolerance and at least 1 iteration")
         self.max_step_mm = float(max_step_mm)
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)

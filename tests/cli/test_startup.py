@@ -61,9 +61,9 @@ def test_a_command_imports_only_what_it_uses(argv, listed):
 
 def test_the_check_fails_on_a_heavy_import():
     """The same check sees a command that does import a listed module: a scene plan
-    imports the whole-body kinematics (here refused for its planner, after the import)."""
+    imports the whole-body kinematics (here refused for its goal, after the import)."""
     code, _, modules = loaded_by(["plan", "--env", "1", "--scene", "scenes/open.json",
-                                  "--goal", "3", "--planner", "ga", "--json"])
+                                  "--goal", "3", "--planner", "optimal", "--json"])
     assert code == 2
     assert {"crplan.geometry.body", "numba"} <= modules
 

@@ -18,7 +18,7 @@ Examples
 >>> p = crplan.api.plan(env=1, sections=2, start=(50, 47), goal=(3, 14), preset=7,
 ...                     planner="astar")
 >>> round(p.fitness, 3), p.paths[0][-1], p.paths[1][-1], p.reached
-(266.044, 3, 14, True)
+(280.508, 3, 14, True)
 >>> sorted(p.criteria)
 ['accuracy', 'distance', 'mechanical', 'motor']
 >>> p.motor_steps[0]  # the first step's [s1, s2] per section, motor steps

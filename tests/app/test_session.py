@@ -14,7 +14,11 @@ def _same(a, b):
 
 
 def test_a_bare_session_plans_as_plan_robot_does():
-    genv = GlobalEnvironment.uniform(build_environment(1), 2)
+    """On the motor states, as a robot is planned (issue 25: one truth for plans with and
+    without a store)."""
+    from crplan.geometry.motor_states import motor_state_environment
+
+    genv = GlobalEnvironment.uniform(motor_state_environment(build_environment(1)), 2)
     direct = plan_robot(genv, make_planner("ga"), (50, 47), (3, 14), [0.45, 0.05, 0.05, 0.45],
                         seed=3)
     with Session.open(environment=EnvironmentSpec("1", sections=2)) as s:

@@ -100,12 +100,20 @@ class EnvironmentSpec:
         self.check()
         return load_environment(parse_kind(self.kind), self.section)
 
-    def build(self) -> GlobalEnvironment:
-        """The global environment: every section in the same local environment."""
+    def build(self, motor_states: bool = False) -> GlobalEnvironment:
+        """The global environment: every section in the same local environment; with
+        ``motor_states``, on the workspace's motor-state graph, as a robot is planned
+        (:meth:`crplan.robot.Robot.section_graph`: Environment 1's equator points split
+        by the motor that moved first, every step one motor)."""
         from crplan.geometry.global_environment import GlobalEnvironment
 
         self.check()
-        return GlobalEnvironment.uniform(self.local(), self.sections, self.composition)
+        local = self.local()
+        if motor_states:
+            from crplan.geometry.motor_states import motor_state_environment
+
+            local = motor_state_environment(local)
+        return GlobalEnvironment.uniform(local, self.sections, self.composition)
 
 
 @dataclass(frozen=True)
@@ -165,7 +173,9 @@ class Session:
             raise ParameterError(f"wear store {db!r} and robot {robot!r}: give both or neither")
         if db is not None and robot is not None:
             return cls.of_robot(db, robot, readonly=readonly)
-        return cls((environment or EnvironmentSpec()).build())
+        # planned as a robot is: on the motor states (one truth for plans with and
+        # without a store; the paper's replay builds its own graphs)
+        return cls((environment or EnvironmentSpec()).build(motor_states=True))
 
     @property
     def start(self) -> tuple[int, ...]:

@@ -286,7 +286,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     check_robot_name(args.robot)
     spec = environment_spec(args)
     Executor.check_sections(args.robot, spec.sections)
-    genv = spec.build()
+    genv = spec.build(motor_states=True)  # as the robot will be planned
     with Session(genv) as bare:
         bare.check(PlanQuery(planner=args.planner, goal=args.goal, start=args.start,
                              weights=weights_from(args), seed=args.seed))

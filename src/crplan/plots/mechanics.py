@@ -52,3 +52,34 @@ def plot_mechanics_comparison(result: dict[str, Any], out: str | Path) -> Path:
                  f"{result['section']}'s {result['pairs']} motor-position pairs "
                  f"(steps per move {result['steps_per_move']}; {loads})")
     return _save(fig, out)
+
+
+def plot_model_error(result: dict[str, Any], out: str | Path) -> Path:
+    """The prototype's model-error table as a figure
+    (:func:`crplan.mechanics.model_error.prototype_model_error`): per model variant,
+    section 1's tip distance from the rigid rod's and from the arc's, mean and maximum
+    (mm), each bar labelled with its value."""
+    rows = result["rows"]
+    labels = [r["model"] for r in rows]
+    x = np.arange(len(rows))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), dpi=110)
+    for ax, key, title in ((axes[0], "to_rigid", "from the rigid rod's tip (the paper's model)"),
+                           (axes[1], "to_arc", "from the constant-curvature arc's tip")):
+        top = 0.0
+        for shift, stat, colour in ((-0.2, "mean", "#1f77b4"), (0.2, "max", "#d62728")):
+            values = [float(r[f"{key}_{stat}_mm"]) for r in rows]
+            top = max(top, *values)
+            bars = ax.bar(x + shift, values, 0.4, color=colour, label=stat)
+            ax.bar_label(bars, labels=[f"{v:.1f}" if v >= 10 else f"{v:.2f}" for v in values],
+                         fontsize=8, padding=2)
+        ax.set_ylim(0, 1.25 * top if top > 0 else 1.0)  # room for the key above the bars
+        ax.set_xticks(x, labels, rotation=20, ha="right", fontsize=9)
+        ax.set_ylabel("section 1's tip distance (mm)")
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=9, loc="upper center", ncols=2)
+    not_converged = sum(int(r["not_converged"]) for r in rows)
+    fig.suptitle(f"Robot {result['robot']}: the tip under each model over "
+                 f"{result['rigid_pairs']} motor-position pairs (steps per move "
+                 f"{result['steps_per_move']}; {not_converged} solves did not converge)")
+    fig.tight_layout()
+    return _save(fig, out)

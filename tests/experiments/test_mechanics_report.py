@@ -1,0 +1,37 @@
+"""The report's physical-model section, on made-up model-error rows (no solve): its
+verdict follows the numbers, its table and figure are written."""
+
+import csv
+
+from crplan.experiments.mechanics_report import write
+
+
+def _row(model, to_rigid, to_arc, not_converged=0):
+    return {"model": model, "gravity": "gravity" in model, "payload_g": 0.0,
+            "to_rigid_mean_mm": to_rigid, "to_rigid_max_mm": to_rigid + 10,
+            "to_rigid_max_at_steps": [350, 350], "to_arc_mean_mm": to_arc,
+            "to_arc_max_mm": to_arc + 0.5, "robot_tip_drop_mean_mm": 0.0,
+            "robot_tip_drop_max_mm": 0.0, "not_converged": not_converged}
+
+
+def _result(rows):
+    return {"robot": "prototype", "steps_per_move": 350, "rigid_pairs": 18,
+            "grid_points": 9, "rows": rows}
+
+
+def test_the_verdict_names_the_nearer_model_and_counts_failed_solves(tmp_path):
+    rows = [_row("cc arc", 80.0, 0.0), _row("cosserat, no gravity", 80.5, 0.6),
+            _row("cosserat, gravity, 0 g", 80.4, 0.9, not_converged=2)]
+    blocks = write(tmp_path, _result(rows))
+    text = blocks[1][1]
+    assert "the arc, not the rigid rod, is the model nearest" in text
+    assert "within 1.40 mm" in text and "cosserat, gravity, 0 g the farthest" in text
+    assert "at most 0.30 mm" in text and "did not converge: 2" in text
+    with open(tmp_path / "model_error.csv") as f:
+        assert [r["model"] for r in csv.DictReader(f)] == [r["model"] for r in rows]
+    assert (tmp_path / "model_error.png").stat().st_size > 0
+
+
+def test_a_rod_nearer_the_rigid_model_is_said_so(tmp_path):
+    rows = [_row("cc arc", 80.0, 0.0), _row("cosserat, no gravity", 5.0, 70.0)]
+    assert "not always the arc" in write(tmp_path, _result(rows))[1][1]

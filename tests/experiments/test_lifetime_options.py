@@ -163,3 +163,29 @@ def test_compare_shows_progress_on_stderr_unless_told_not_to(capsys):
     assert len(json.loads(captured.out)) == 2  # stdout stays the JSON
     assert main([*args, "--no-progress"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_each_limit_has_its_own_task_and_a_run_to_both_stops_at_the_later():
+    both = simulate(2, 2, SHORTEST, 300, seed=3, segment_limit=12, motor_limit=6000,
+                    stop_at_every_limit=True)
+    seg, mot = both["tasks_to_segment_limit"], both["tasks_to_motor_limit"]
+    assert seg is not None and mot is not None and seg != mot
+    assert both["tasks_to_maintenance"] == min(seg, mot)
+    assert both["tasks_run"] == max(seg, mot) and both["maintenance_note"] is None
+    # each limit alone, stopped at maintenance, is due where the run to both saw it
+    alone = simulate(2, 2, SHORTEST, 300, seed=3, segment_limit=12, motor_limit=None,
+                     stop_at_maintenance=True)
+    assert alone["tasks_to_maintenance"] == alone["tasks_to_segment_limit"] == seg
+    assert alone["tasks_to_motor_limit"] is None
+
+
+def test_a_run_not_due_says_why():
+    r = simulate(2, 1, SHORTEST, 5, seed=1, segment_limit=10_000, motor_limit=10**9,
+                 stop_at_maintenance=True)
+    assert r["tasks_to_maintenance"] is None
+    assert r["maintenance_note"].startswith("not due within the 5 tasks run: most-worn "
+                                            "segment ")
+    assert "of 10000 traversals" in r["maintenance_note"]
+    assert "of 1000000000 steps" in r["maintenance_note"]
+    none = simulate(2, 1, SHORTEST, 3, seed=1, segment_limit=None)
+    assert none["maintenance_note"].startswith("no limit given")

@@ -40,10 +40,21 @@ def test_reproduce_quick_writes_every_file(quick_report):
     table5 = _rows(out, "table5.csv")
     assert len(table5) == 4 * 15 * 3
     claims = _rows(out, "claims.csv")
-    assert len(claims) == 3 and all(c["verdict"] in ("holds", "does not hold",
-                                                     "not shown (sign test p >= 0.05)")
-                                    for c in claims)
+    assert all(c["verdict"] in ("holds", "does not hold", "not shown (sign test p >= 0.05)")
+               for c in claims[:3])
     assert "sign test p " in claims[0]["numbers"]
+    # the headline claim, per environment (quick: 2) and combination (1 and 3), computed
+    headline = claims[3:]
+    assert [c["claim"][:2] for c in headline] == ["4:", "4:"]
+    assert all("Environment 2, combination" in c["claim"] for c in headline)
+    for c in headline:
+        assert c["verdict"].split(" (")[0] in ("holds", "does not hold", "not shown")
+        for measure in ("first of both limits", "segment traversals", "motor steps"):
+            assert f"by {measure}: GA " in c["numbers"]
+    for r in table4:  # the GA's rows marked where it did not reach the goal
+        share = float(r["ga_reached_share"])
+        assert r["ga_goal"].startswith("reached") == (share == 1.0), r["ga_goal"]
+        assert r["ga_goal"].startswith("NOT REACHED") == (share == 0.0), r["ga_goal"]
     paper4 = _rows(out, "table4_paper.csv")
     assert len(paper4) == 60
     for r in paper4:  # the exact optimum bounds A* under the paper profile too
@@ -78,7 +89,8 @@ def _seeded_tables(settings, jobs, out):
                                    settings.seeds[:settings.paper_task_seeds])
     lifetimes, _ = L.lifetime_tables(R._run_jobs(L.lifetime_jobs(
         settings.lifetime_envs, 2, tuple(range(settings.lifetime_seeds)),
-        settings.lifetime_tasks, settings.lifetime_segment_limit), jobs, "", False))
+        settings.lifetime_tasks, settings.lifetime_segment_limit,
+        settings.lifetime_motor_limit), jobs, "", False))
     cc = R._cc_rerun(settings, jobs, False)
     tables = {"table4.csv": table4, "paths.csv": paths,
               "diversity.csv": R._diversity(raw4, settings), "figs19_20.csv": figs,
@@ -117,16 +129,19 @@ def _rows(out, name):
 
 
 def test_quick_report_has_the_lifetime_block(quick_report):
-    from crplan.experiments.resilience import COMPARISONS, lifetime_settings
+    from crplan.experiments.resilience import COMPARISONS, MEASURES, lifetime_settings
 
     lifetimes = _rows(quick_report, "lifetimes.csv")
     assert {r["setting"] for r in lifetimes} == {s.name for s in lifetime_settings()}
+    assert len(lifetimes) == len(lifetime_settings()) * len(MEASURES)
     for r in lifetimes:  # the interval brackets the mean; tasks to maintenance within the run
         assert float(r["ci95_low"]) <= float(r["tasks_to_maintenance_mean"]) <= float(
             r["ci95_high"])
         assert 1 <= float(r["min"]) <= float(r["max"]) <= 60
     tests = _rows(quick_report, "lifetime_tests.csv")
-    assert [(t["setting"], t["against"]) for t in tests] == list(COMPARISONS)
+    assert [(t["setting"], t["against"]) for t in tests] == [c for c in COMPARISONS
+                                                             for _ in MEASURES]
+    assert {t["maintenance by"] for t in tests} == {name for _, name in MEASURES}
     for t in tests:
         assert 0.0 <= float(t["wilcoxon_p"]) <= 1.0 and t["verdict"]
         assert int(t["seeds_longer"]) + int(t["seeds_shorter"]) <= int(t["seeds"]) == 2

@@ -77,11 +77,16 @@ class LifetimeOptions(TypedDict, total=False):
     profile: str
     #: The environment's resolution: motor steps per move (default 70, SPEC §1).
     steps_per_move: int
+    #: Stop at the task after which every limit given (segment and motor) has been
+    #: reached (default ``False``): each limit's own task is then known
+    #: (``tasks_to_segment_limit``, ``tasks_to_motor_limit``), not only the first's.
+    stop_at_every_limit: bool
 
 
 #: :class:`LifetimeOptions`' defaults: today's behaviour.
 LIFETIME_OPTION_DEFAULTS: dict[str, Any] = {
-    "stop_at_maintenance": False, "profile": "default", "steps_per_move": 70}
+    "stop_at_maintenance": False, "profile": "default", "steps_per_move": 70,
+    "stop_at_every_limit": False}
 
 
 def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: int = 1,
@@ -97,6 +102,9 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
     metrics, ``fitness_mean`` is the mean F of the plans (as planned, under the
     setting's weights and the profile's criteria; the paper profile's robot constant
     left out) and ``criteria_means`` each criterion's mean per plan.
+    ``tasks_to_maintenance`` is the first task after which a limit is reached (``None``
+    if none within the tasks run: ``maintenance_note`` then says how near each limit
+    came); ``tasks_to_segment_limit`` and ``tasks_to_motor_limit`` each limit's own.
 
     Examples
     --------
@@ -118,7 +126,8 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
     rng = np.random.default_rng([seed, 11])
     planner = make_planner(setting.planner, **setting.params)
     plan_seconds = 0.0
-    due: int | None = None
+    due: dict[str, int | None] = {"segment": None, "motor": None}
+    limits = {"segment": segment_limit, "motor": motor_limit}
     history: list[dict[str, Any]] = []
     t = 0
     for t, goal in enumerate(tqdm(goals, disable=not progress, desc=setting.name,
@@ -126,9 +135,13 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
         t0 = time.perf_counter()
         run_task(robot, planner, goal, setting.weights, rng, criteria=criteria)
         plan_seconds += time.perf_counter() - t0
-        if due is None and _maintenance_due(robot, segment_limit, motor_limit):
-            due = t
-        stop = due is not None and opts["stop_at_maintenance"]
+        for kind, reached in _limits_reached(robot, segment_limit, motor_limit).items():
+            if due[kind] is None and reached:
+                due[kind] = t
+        given = [due[k] for k in limits if limits[k] is not None]
+        stop = ((opts["stop_at_maintenance"] and any(d is not None for d in given))
+                or (opts["stop_at_every_limit"] and bool(given)
+                    and all(d is not None for d in given)))
         if history_every and (t % history_every == 0 or t == len(goals) or stop):
             history.append({"task": t, **_wear_summary(robot)})
         if stop:
@@ -137,7 +150,9 @@ def simulate(env_kind: int, sections: int, setting: Setting, tasks: int, seed: i
         "setting": setting.name, "planner": setting.planner, "weights": list(setting.weights),
         "environment": env_kind, "sections": sections, "seed": seed,
         "tasks": len(goals), "segment_limit": segment_limit, "motor_limit": motor_limit,
-        **opts, "tasks_run": t, "tasks_to_maintenance": due,
+        **opts, "tasks_run": t, "tasks_to_maintenance": _first(due.values()),
+        "tasks_to_segment_limit": due["segment"], "tasks_to_motor_limit": due["motor"],
+        "maintenance_note": _maintenance_note(robot, limits, due, t),
         **_store_metrics(robot), "seconds_per_task": plan_seconds / max(1, t),
     }
     if history_every:
@@ -166,9 +181,9 @@ def check_lifetime_options(options: dict[str, Any], setting: Setting | None = No
         raise ParameterError(f"lifetime option {unknown[0]!r}: expected one of "
                              f"{', '.join(LIFETIME_OPTION_DEFAULTS)}")
     opts = {**LIFETIME_OPTION_DEFAULTS, **options}
-    if not isinstance(opts["stop_at_maintenance"], bool):
-        raise ParameterError(f"stop_at_maintenance {opts['stop_at_maintenance']!r}: "
-                             f"expected true or false")
+    for flag in ("stop_at_maintenance", "stop_at_every_limit"):
+        if not isinstance(opts[flag], bool):
+            raise ParameterError(f"{flag} {opts[flag]!r}: expected true or false")
     if not isinstance(opts["profile"], str):
         raise ParameterError(f"profile {opts['profile']!r}: expected one of "
                              f"{', '.join(PROFILES)}")
@@ -232,13 +247,37 @@ def _max_traversals(robot: Robot) -> int:
     return int(top[0]["traversals"]) if top else 0
 
 
-def _maintenance_due(robot: Robot, segment_limit: int | None, motor_limit: int | None
-                     ) -> bool:
-    """Whether the most-worn segment or motor has reached its limit (``None``: no limit)."""
-    if segment_limit is not None and _max_traversals(robot) >= segment_limit:
-        return True
-    return (motor_limit is not None
-            and int(robot.store.motor_steps(robot.name).max()) >= motor_limit)
+def _limits_reached(robot: Robot, segment_limit: int | None, motor_limit: int | None
+                    ) -> dict[str, bool]:
+    """Whether the most-worn segment and the most-used motor have reached their limits
+    (``None``: no limit, never reached)."""
+    return {"segment": segment_limit is not None and _max_traversals(robot) >= segment_limit,
+            "motor": (motor_limit is not None
+                      and int(robot.store.motor_steps(robot.name).max()) >= motor_limit)}
+
+
+def _first(tasks: Any) -> int | None:
+    """The earliest of tasks that may be ``None`` (not reached); ``None`` if all are."""
+    reached = [t for t in tasks if t is not None]
+    return min(reached) if reached else None
+
+
+def _maintenance_note(robot: Robot, limits: dict[str, int | None],
+                      due: dict[str, int | None], tasks_run: int) -> str | None:
+    """Why ``tasks_to_maintenance`` is ``None``: no limit given, or how near each limit
+    came in the tasks run; ``None`` where maintenance was due."""
+    if _first(due.values()) is not None:
+        return None
+    if all(v is None for v in limits.values()):
+        return "no limit given (segment_limit and motor_limit are both None)"
+    parts = []
+    if limits["segment"] is not None:
+        parts.append(f"most-worn segment {_max_traversals(robot)} of {limits['segment']} "
+                     "traversals")
+    if limits["motor"] is not None:
+        parts.append(f"most-used motor {int(robot.store.motor_steps(robot.name).max())} of "
+                     f"{limits['motor']} steps")
+    return f"not due within the {tasks_run} tasks run: " + ", ".join(parts)
 
 
 def _wear_summary(robot: Robot) -> dict[str, Any]:

@@ -50,6 +50,9 @@ class Settings:
     lifetime_seeds: int = 8
     lifetime_tasks: int = 2000
     lifetime_segment_limit: int = 30
+    #: ... and, apart, at this many steps of the most-used motor (sized so that on
+    #: Environment 2 it falls near the segment limit: neither limit always comes first).
+    lifetime_motor_limit: int = 40_000
     lifetime_envs: tuple[int, ...] = (1, 2)
     #: The re-run on the constant-curvature workspace (issue 17): Table 4's GA seeds and
     #: Figs. 19-20's seeds (the first of ``seeds``), default profile.
@@ -59,7 +62,8 @@ class Settings:
     def quick(cls, seeds: int = 2) -> Settings:
         return cls(seeds=tuple(range(seeds)), tasks=10, timing_runs=3, resolutions=(11, 21),
                    resolution_pairs=2, paper_task_seeds=1, lifetime_seeds=2,
-                   lifetime_tasks=60, lifetime_segment_limit=8, lifetime_envs=(2,),
+                   lifetime_tasks=60, lifetime_segment_limit=8,
+                   lifetime_motor_limit=10_000, lifetime_envs=(2,),
                    cc_seeds=1)
 
 

@@ -38,7 +38,7 @@ EXPECTED_FILES = (
     "table5.png", "resolution.png", "report.md", "report.html", "manifest.json",
     "figs19_20_shares.csv", "f_breakdown.csv", "f_breakdown.png", "lifetimes.csv",
     "lifetime_tests.csv", "cc_table4.csv", "cc_figs19_20.csv", "claims_by_workspace.csv",
-    "fig19_20_cc.png",
+    "fig19_20_cc.png", "headline_claim.csv",
 )
 
 
@@ -82,6 +82,22 @@ def _winner(astar: float, ga: float) -> str:
     if abs(astar - ga) <= P.TOL * max(1.0, abs(ga)):
         return "equal"
     return "A*" if astar < ga else "GA"
+
+
+def _goal_mark(reached: int, runs: int) -> str:
+    """How many of a Table 4 row's GA runs reached every section's goal, as the table
+    marks it.
+
+    Examples
+    --------
+    >>> _goal_mark(3, 3), _goal_mark(0, 3), _goal_mark(1, 3)
+    ('reached (3 of 3 runs)', 'NOT REACHED (0 of 3 runs)', 'not reached in 2 of 3 runs')
+    """
+    if reached == runs:
+        return f"reached ({reached} of {runs} runs)"
+    if reached == 0:
+        return f"NOT REACHED (0 of {runs} runs)"
+    return f"not reached in {runs - reached} of {runs} runs"
 
 
 def _spread(values: list[float]) -> tuple[float, float, float]:
@@ -141,16 +157,18 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     r["figs_paper"], shares_paper = stage("figs19_20_paper", lambda: _figs19_20(
         settings, n_jobs, progress, "paper", settings.seeds[:settings.paper_task_seeds]))
     r["shares"] = shares + shares_paper
-    r["lifetimes"], r["lifetime_tests"] = stage("lifetimes", lambda: R.lifetime_tables(
-        _run_jobs(R.lifetime_jobs(settings.lifetime_envs, 2,
-                                  tuple(range(settings.lifetime_seeds)),
-                                  settings.lifetime_tasks, settings.lifetime_segment_limit),
-                  n_jobs, "Lifetimes", progress)))
+    lifetime_units = stage("lifetimes", lambda: _run_jobs(R.lifetime_jobs(
+        settings.lifetime_envs, 2, tuple(range(settings.lifetime_seeds)),
+        settings.lifetime_tasks, settings.lifetime_segment_limit,
+        settings.lifetime_motor_limit), n_jobs, "Lifetimes", progress))
+    r["lifetimes"], r["lifetime_tests"] = R.lifetime_tables(lifetime_units)
+    r["headline"] = R.headline_verdicts(lifetime_units)
     r["cc"] = stage("constant_curvature", lambda: _cc_rerun(settings, n_jobs, progress))
     r["table5"], r["t5_summary"], r["resolution"], r["exponents"] = stage(
         "table5_and_resolution", lambda: _timings(settings, progress))
     r["claims"] = _claims(r["table4"], r["figs"], r["diversity"], r["t5_summary"],
                           r["exponents"], settings, r["table4_paper"], r["figs_paper"])
+    r["claims"] += R.headline_claims(r["headline"])
     r["by_workspace"] = _claims_by_workspace(r["table4"], r["figs"], r["diversity"],
                                              r["exponents"], r["cc"])
     _write_tables(out, r)
@@ -161,7 +179,8 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                             r["table4_paper"], r["replay"])
     blocks[4:4] = [*_workspace_blocks(r["by_workspace"], settings),
                    *_figs_share_blocks(r["shares"]),
-                   *_lifetime_blocks(r["lifetimes"], r["lifetime_tests"], settings),
+                   *_lifetime_blocks(r["lifetimes"], r["lifetime_tests"], settings,
+                                     r["headline"]),
                    *_breakdown_blocks(r["breakdown"], out), *_cc_blocks(r["cc"], out)]
     (out / "report.md").write_text(to_markdown(blocks))
     (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
@@ -184,7 +203,8 @@ def _write_tables(out: Path, r: dict[str, Any]) -> None:
             ("figs19_20_shares.csv", r["shares"]), ("f_breakdown.csv", r["breakdown"]),
             ("lifetimes.csv", r["lifetimes"]), ("lifetime_tests.csv", r["lifetime_tests"]),
             ("cc_table4.csv", r["cc"]["table4"]), ("cc_figs19_20.csv", r["cc"]["figs"]),
-            ("claims_by_workspace.csv", r["by_workspace"])):
+            ("claims_by_workspace.csv", r["by_workspace"]),
+            ("headline_claim.csv", r["headline"])):
         _write_csv(out / name, rows)
 
 
@@ -232,11 +252,13 @@ def _table4(settings: P.Settings, n_jobs: int, progress: bool
         pa = paper4[key]
         lo, hi = P.bootstrap_interval(r["ga"], P._rng(0, *key))
         reached_f = [f for f, ok in zip(r["ga"], r["ga_reached"]) if ok]
+        n_reached = int(sum(r["ga_reached"]))
         table4.append({
             "environment": key[0], "sections": key[1], "combination": key[2],
             "ga_mean": ga_mean, "ga_min": ga_min, "ga_max": ga_max,
             "ga_ci95_low": lo, "ga_ci95_high": hi,
             "ga_reached_share": float(np.mean(r["ga_reached"])),
+            "ga_goal": _goal_mark(n_reached, len(r["ga_reached"])),
             "ga_mean_reached": float(np.mean(reached_f)) if reached_f else None,
             "astar": r["astar"], "optimal": r["optimal"], "optimal_relaxed": r["optimal_relaxed"],
             "paper_ga": pa["ga"], "paper_astar": pa["astar"],
@@ -493,7 +515,9 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
                      f"seed; {len(settings.seeds)} seeds; crplan's criteria): A* better {a}, "
                      f"equal {e}, GA better {g}; two-sided sign test p {_p(p_value)} "
                      f"({'; '.join(per_env)}); Table 4 task: A* wins {wins_a}, GA wins "
-                     f"{wins_g} of 60 (p {_p(P.sign_test(wins_a, wins_g))})" + paper_part}
+                     f"{wins_g} of 60 (p {_p(P.sign_test(wins_a, wins_g))}; "
+                     f"{_short_wins(table4)} of the GA's wins in rows where a GA run did "
+                     "not reach the goal)" + paper_part}
     more = sum(d["ga_distinct_mean"] > d["astar_distinct"] for d in diversity)
     c2 = {"claim": "2: GA gives more diverse paths",
           "verdict": "holds" if more > len(diversity) / 2 else "does not hold",
@@ -535,6 +559,11 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
     return [c1, c2, c3]
 
 
+def _short_wins(table4: list[dict[str, Any]]) -> int:
+    """Table 4 rows the GA wins where a GA run did not reach every goal."""
+    return sum(r["winner_ours"] == "GA" and r["ga_reached_share"] < 1 for r in table4)
+
+
 def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]],
                    figs: list[dict[str, Any]], t5: list[dict[str, Any]],
                    resolution: list[dict[str, Any]], exponents: dict[tuple[int, str], float],
@@ -552,7 +581,7 @@ def _report_blocks(table4: list[dict[str, Any]], diversity: list[dict[str, Any]]
     }
     agree = sum(r["winner_ours"] == r["winner_paper"] for r in table4)
     short = [{k: r[k] for k in ("environment", "sections", "combination", "ga_mean",
-                                "ga_ci95_low", "ga_ci95_high", "ga_reached_share",
+                                "ga_ci95_low", "ga_ci95_high", "ga_goal",
                                 "ga_mean_reached", "astar", "optimal", "optimal_relaxed",
                                 "paper_ga", "paper_astar", "winner_ours", "winner_reached",
                                 "winner_paper")}
@@ -800,7 +829,7 @@ def _figs_share_blocks(shares: list[dict[str, Any]]) -> list:
 
 
 def _lifetime_blocks(lifetimes: list[dict[str, Any]], tests: list[dict[str, Any]],
-                     settings: P.Settings) -> list:
+                     settings: P.Settings, headline: list[dict[str, Any]]) -> list:
     return [
         ("h2", "Time to maintenance: does the GA's diversity lengthen it?"),
         ("p", "The paper's central resilience claim, measured with crplan lifetime "
@@ -808,15 +837,25 @@ def _lifetime_blocks(lifetimes: list[dict[str, Any]], tests: list[dict[str, Any]
               f"Environment(s) {', '.join(map(str, settings.lifetime_envs))}, 2 sections, "
               "random sequential tasks (each start the previous goal), seeds "
               f"0-{settings.lifetime_seeds - 1} (every setting of a seed walks the same "
-              "goals), maintenance due when a segment has been traversed "
-              f"{settings.lifetime_segment_limit} times (lifetime compare's default is 500: "
-              "sized to fit make run), each lifetime stopped there or after "
+              "goals). Maintenance is measured three ways: when a segment has been "
+              f"traversed {settings.lifetime_segment_limit} times (lifetime compare's "
+              "default is 500: sized to fit make run), when a motor has made "
+              f"{settings.lifetime_motor_limit} steps, and whichever of the two comes "
+              "first; each lifetime runs until both are reached or after "
               f"{settings.lifetime_tasks} tasks (one not due by then counts as "
-              f"{settings.lifetime_tasks}, see not_due). Mean over seeds with percentile "
-              "bootstrap 95 % intervals; the comparisons are paired on seeds (two-sided "
-              "Wilcoxon signed-rank, exact at this size, and the sign test). Wear metrics "
-              "are of the tasks run. wear-spreading is the beyond-the-paper planner aimed "
-              "at the most-worn segment; its weights are its own (distance only)."),
+              f"{settings.lifetime_tasks}, see not_due: a lower bound)."),
+        ("p", "The verdict (claims table, claim 4): per environment and weight "
+              "combination, the GA's tasks to maintenance against A*'s under the same "
+              "weights, paired on seeds; the mean difference GA - A* with its paired "
+              "Student t 95 % interval; 'holds' where the interval lies above 0, 'does "
+              "not hold' where it lies below, 'not shown' where it spans 0 (or with one "
+              "seed)."),
+        ("table", headline),
+        ("p", "Per setting: mean over seeds with percentile bootstrap 95 % intervals; the "
+              "comparisons are paired on seeds (two-sided Wilcoxon signed-rank, exact at "
+              "this size, and the sign test). Wear metrics are of the tasks run. "
+              "wear-spreading is the beyond-the-paper planner aimed at the most-worn "
+              "segment; its weights are its own (distance only)."),
         ("table", lifetimes),
         ("table", tests),
     ]

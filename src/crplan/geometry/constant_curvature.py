@@ -152,10 +152,33 @@ class ConstantCurvatureEnvironment(Environment):
         return tip_frame(theta, phi)
 
 
+def largest_distinct(steps: np.ndarray, d: np.ndarray, n: int = 5) -> list[int]:
+    """The indices of the ``n`` pairs of largest distance ``d``, one per motor position
+    (Environment 1's two families share some positions: each is listed once), largest
+    first (ties in the pairs' order).
+
+    Examples
+    --------
+    >>> largest_distinct(np.array([[1, 1], [2, 2], [1, 1]]), np.array([5.0, 3.0, 5.0]), 2)
+    [0, 1]
+    """
+    chosen: list[int] = []
+    seen: set[tuple[int, int]] = set()
+    for k in np.argsort(-d, kind="stable"):
+        key = (int(steps[k, 0]), int(steps[k, 1]))
+        if key not in seen:
+            seen.add(key)
+            chosen.append(int(k))
+        if len(chosen) == n:
+            break
+    return chosen
+
+
 def compare_models(rigid: Environment) -> dict[str, Any]:
     """Distances (mm) between a rigid-rod workspace's tips and the constant-curvature tips
     at the same motor positions (:meth:`Environment.motor_pairs`: every motor-position
-    pair of its model, in the convention motor 1 toward +x, motor 2 toward -y).
+    pair of its model, in the convention motor 1 toward +x, motor 2 toward -y); the five
+    largest, one per motor position (:func:`largest_distinct`).
 
     Examples
     --------
@@ -171,7 +194,7 @@ def compare_models(rigid: Environment) -> dict[str, Any]:
     steps, rod = rigid.motor_pairs()
     arc = tips(steps, rigid.section)
     d = np.linalg.norm(rod - arc, axis=1)
-    worst = np.argsort(-d, kind="stable")[:5]
+    worst = largest_distinct(steps, d)
     return {
         "environment": rigid.kind,
         "steps_per_move": rigid.section.steps_per_move,

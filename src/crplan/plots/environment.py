@@ -31,9 +31,11 @@ def _axes(title: str) -> tuple[plt.Figure, Any]:
 
 def draw_environment(
     ax: Any, env: Environment, offset: np.ndarray | None = None, label_points: bool = True,
-    edge_colour: str = "0.7", edge_values: np.ndarray | None = None,
+    edge_colour: str = "0.7", edge_values: np.ndarray | None = None, legend: bool = True,
 ) -> None:
-    """Points coloured by class and the arcs between them (optionally coloured by value)."""
+    """Points coloured by class and the arcs between them (optionally coloured by value);
+    ``legend=False`` leaves the classes out of the legend (a second copy of the same
+    environment in one axes: each class once)."""
     off = np.zeros(3) if offset is None else offset
     pts = env.points + off
     segs = pts[env.edges]
@@ -50,7 +52,8 @@ def draw_environment(
         if sel.size:
             ax.scatter(*pts[sel].T, s=10 if env.n_points < 2000 else 1,
                        c=CLASS_COLOURS[cls % len(CLASS_COLOURS)],
-                       label=f"{label} ({sel.size if step == 1 else '~'})",
+                       label=(f"{label} ({sel.size if step == 1 else '~'})" if legend
+                              else None),
                        depthshade=False)
     if label_points and env.n_points <= 200:
         for i, p in enumerate(pts):
@@ -82,7 +85,7 @@ def plot_global_environment(genv: GlobalEnvironment, lower_index: int, out: str 
     draw_environment(ax, lower, label_points=False, edge_colour="0.85")
     base = genv.section_points(np.array([lower_index, upper.straight_up]))[1]
     if genv.composition == "translate":
-        draw_environment(ax, upper, offset=base, label_points=False)
+        draw_environment(ax, upper, offset=base, label_points=False, legend=False)
     else:
         tips = genv.tips(np.stack([np.full(upper.n_points, lower_index),
                                    np.arange(upper.n_points)], axis=1))
@@ -102,7 +105,9 @@ def plot_paths(
     genv: GlobalEnvironment, paths: Sequence[tuple[str, Sequence[Sequence[int]]]],
     out: str | Path, title: str = "Planned paths", goals: Sequence[int] | None = None,
 ) -> Path:
-    """Fig. 18-like figure: each section's environment with the planned path(s)."""
+    """Fig. 18-like figure: each section's environment with the planned path(s), each
+    path's start (circle) and end (cross), and each section's goal (a star: every
+    section's own), a legend in every panel."""
     n = genv.n_sections
     fig = plt.figure(figsize=(5.5 * n, 5.5), dpi=110)
     for k, env in enumerate(genv.sections):
@@ -115,15 +120,17 @@ def plot_paths(
         for c, (label, sec_paths) in enumerate(paths):
             p = env.points[np.asarray(sec_paths[k], dtype=np.int64)]
             colour = PATH_COLOURS[c % len(PATH_COLOURS)]
+            path = [int(x) for x in sec_paths[k]]
             ax.plot(*p.T, color=colour, lw=2.5, label=label)
-            ax.scatter(*p[0], s=50, c=colour, marker="o", edgecolors="k")
-            ax.scatter(*p[-1], s=80, c=colour, marker="X", edgecolors="k")
+            ax.scatter(*p[0], s=60, c=colour, marker="o", edgecolors="k", depthshade=False,
+                       label=f"{label} start {path[0]}")
+            ax.scatter(*p[-1], s=90, c=colour, marker="X", edgecolors="k", depthshade=False,
+                       label=f"{label} end {path[-1]}")
         if goals is not None:
             ax.scatter(*env.points[goals[k]], s=160, c="gold", marker="*", edgecolors="k",
-                       label=f"goal {goals[k]}", depthshade=False)
+                       label=f"section {k + 1} goal {goals[k]}", depthshade=False)
         ax.view_init(elev=30, azim=-60)
-        if k == 0:
-            ax.legend(loc="upper left", fontsize=8)
+        ax.legend(loc="upper left", fontsize=8)
     fig.suptitle(title)
     return _save(fig, out)
 

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.colors import Normalize
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from crplan.geometry.constant_curvature import compare_models, tips
+from crplan.geometry.constant_curvature import compare_models, largest_distinct, tips
 from crplan.geometry.workspace import Environment
 from crplan.plots.environment import _save
 
@@ -79,7 +79,7 @@ def _draw_pairs(ax: Any, steps: np.ndarray, rod: np.ndarray, arc: np.ndarray,
     # numbered marks on the rod tips, the motor positions in a box (long labels in 3-D
     # overlap where the largest pairs lie close together)
     listed = []
-    for rank, k in enumerate(_largest_distinct(steps, d), start=1):
+    for rank, k in enumerate(largest_distinct(steps, d, LABELLED), start=1):
         ax.text(*rod[k], str(rank), fontsize=9, fontweight="bold", color="black", zorder=10,
                 bbox={"facecolor": "#ffff99", "alpha": 0.9, "pad": 1, "edgecolor": "none"})
         listed.append(f"{rank}: motors ({steps[k, 0]}, {steps[k, 1]}) steps, {d[k]:.1f} mm")
@@ -98,21 +98,6 @@ def _draw_pairs(ax: Any, steps: np.ndarray, rod: np.ndarray, arc: np.ndarray,
     ax.set_title(f"tips joined per pair; numbered: the {LABELLED} largest differences",
                  fontsize=9)
     return listed
-
-
-def _largest_distinct(steps: np.ndarray, d: np.ndarray) -> list[int]:
-    """The :data:`LABELLED` pairs of largest distance, one per motor position (Environment
-    1's two families share some positions: one label each, not two on top of another)."""
-    chosen: list[int] = []
-    seen: set[tuple[int, int]] = set()
-    for k in np.argsort(-d, kind="stable"):
-        key = (int(steps[k, 0]), int(steps[k, 1]))
-        if key not in seen:
-            seen.add(key)
-            chosen.append(int(k))
-        if len(chosen) == LABELLED:
-            break
-    return chosen
 
 
 def _draw_histogram(ax: Any, d: np.ndarray, summary: dict[str, Any]) -> None:

@@ -213,14 +213,14 @@ def _write_figures(out: Path, r: dict[str, Any], raw4: list[dict[str, Any]],
     """Every PNG figure of the run."""
     from crplan.plots import experiments as F
 
-    F.plot_table4(r["table4"], out / "table4.png")
+    F.plot_table4(r["table4"], out / "table4.png", len(settings.seeds))
     published = P.paper_paths()
     for env_kind in (1, 2):
         for sec, suffix in ((2, ""), (4, "_s4")):
             F.plot_appendix_paths(raw4, env_kind,
                                   out / f"figA{env_kind}_env{env_kind}{suffix}.png",
                                   P.START, P.GOAL, sec, published)
-    F.plot_table4_ratio(r["table4_paper"], out / "table4_ratio.png")
+    F.plot_table4_ratio(r["table4_paper"], out / "table4_ratio.png", len(settings.seeds))
     seeds = f"{min(settings.seeds)}-{max(settings.seeds)}"
     F.plot_task_counts(r["figs"], 1, out / "fig19_env1.png", seeds)
     F.plot_task_counts(r["figs"], 2, out / "fig20_env2.png", seeds)
@@ -516,8 +516,7 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
                      f"equal {e}, GA better {g}; two-sided sign test p {_p(p_value)} "
                      f"({'; '.join(per_env)}); Table 4 task: A* wins {wins_a}, GA wins "
                      f"{wins_g} of 60 (p {_p(P.sign_test(wins_a, wins_g))}; "
-                     f"{_short_wins(table4)} of the GA's wins in rows where a GA run did "
-                     "not reach the goal)" + paper_part}
+                     f"{_short_wins(table4)} of the GA's wins short of the goal)" + paper_part}
     more = sum(d["ga_distinct_mean"] > d["astar_distinct"] for d in diversity)
     c2 = {"claim": "2: GA gives more diverse paths",
           "verdict": "holds" if more > len(diversity) / 2 else "does not hold",
@@ -560,7 +559,8 @@ def _claims(table4: list[dict[str, Any]], figs: list[dict[str, Any]],
 
 
 def _short_wins(table4: list[dict[str, Any]]) -> int:
-    """Table 4 rows the GA wins where a GA run did not reach every goal."""
+    """Table 4 rows the GA wins where a GA run did not reach every goal ("short of the
+    goal" in claim 1's numbers)."""
     return sum(r["winner_ours"] == "GA" and r["ga_reached_share"] < 1 for r in table4)
 
 

@@ -62,6 +62,7 @@ def draw_environment(
     ax.set_xlim(off[0] - r, off[0] + r)
     ax.set_ylim(off[1] - r, off[1] + r)
     ax.set_zlim(off[2], off[2] + r)
+    ax.set_aspect("equal")  # mm alike on every axis: a sphere drawn round
 
 
 def plot_environment(env: Environment, out: str | Path) -> Path:
@@ -96,6 +97,7 @@ def plot_global_environment(genv: GlobalEnvironment, lower_index: int, out: str 
     ax.set_xlim(-2 * r, 2 * r)
     ax.set_ylim(-2 * r, 2 * r)
     ax.set_zlim(0, 2 * r)
+    ax.set_aspect("equal")
     ax.legend(loc="upper left", fontsize=8)
     ax.view_init(elev=25, azim=-60)
     return _save(fig, out)

@@ -14,25 +14,58 @@ from crplan.geometry.environments import build_environment
 from crplan.plots.environment import _save
 
 
-def plot_table4(rows: list[dict[str, Any]], out: Path) -> Path:
-    fig, axes = plt.subplots(2, 2, figsize=(14, 8.5), dpi=100)
-    for ax, (env, sec) in zip(axes.ravel(), [(1, 2), (1, 4), (2, 2), (2, 4)]):
+def ga_label(seeds: int | None) -> str:
+    """How a GA bar's value is named: one seed's F, or the mean over the seeds.
+
+    Examples
+    --------
+    >>> ga_label(1), ga_label(5), ga_label(None)
+    ('one seed', 'mean of 5 seeds', 'mean of seeds')
+    """
+    if seeds == 1:
+        return "one seed"
+    return f"mean of {seeds} seeds" if seeds else "mean of seeds"
+
+
+def plot_table4(rows: list[dict[str, Any]], out: Path, seeds: int | None = None) -> Path:
+    """Table 4 as bars, per robot two panels on their own axes: crplan's F under its own
+    criteria (profile default: GA mean over seeds, A*, the exact optimum) and the paper's
+    published F (its own criteria, 3-15x larger: not comparable on one axis). A GA bar
+    is hatched where a GA run did not reach every goal (``ga_reached_share`` below 1)."""
+    robots = [(1, 2), (1, 4), (2, 2), (2, 4)]
+    fig, axes = plt.subplots(2, 4, figsize=(18, 8.5), dpi=100)
+    for col, (env, sec) in enumerate(robots):
         sel = sorted((r for r in rows if r["environment"] == env and r["sections"] == sec),
                      key=lambda r: r["combination"])
         x = np.arange(len(sel))
-        series = [("GA (ours, mean of seeds)", "ga_mean", "#1f77b4"),
-                  ("A* (ours)", "astar", "#ff7f0e"), ("optimal", "optimal", "#2ca02c"),
-                  ("GA (paper)", "paper_ga", "#aec7e8"), ("A* (paper)", "paper_astar", "#ffbb78")]
-        wdt = 0.16
-        for k, (label, key, colour) in enumerate(series):
-            ax.bar(x + (k - 2) * wdt, [r[key] for r in sel], wdt, label=label, color=colour)
-        ax.set_yscale("log")
-        ax.set_xticks(x, [str(r["combination"]) for r in sel])
-        ax.set_xlabel("weight combination (Table 3)")
-        ax.set_ylabel("fitness F (log scale, lower is better)")
-        ax.set_title(f"Environment {env}, {sec}-section robot")
-    axes[0, 0].legend(fontsize=8, ncol=2)
-    fig.suptitle("Table 4: F of the paper's start -> goal task, ours beside the paper's")
+        ours, theirs = axes[col // 2, 2 * (col % 2)], axes[col // 2, 2 * (col % 2) + 1]
+        for ax, series, what in (
+                (ours, [(f"GA ({ga_label(seeds)})", "ga_mean", "#1f77b4"),
+                        ("A*", "astar", "#ff7f0e"), ("optimal", "optimal", "#2ca02c")],
+                 "crplan, default profile"),
+                (theirs, [("GA (paper)", "paper_ga", "#aec7e8"),
+                          ("A* (paper)", "paper_astar", "#ffbb78")], "the paper's Table 4")):
+            wdt = 0.8 / len(series)
+            for k, (label, key, colour) in enumerate(series):
+                bars = ax.bar(x + (k - (len(series) - 1) / 2) * wdt, [r[key] for r in sel],
+                              wdt, label=label, color=colour)
+                if key == "ga_mean":
+                    for bar, r in zip(bars, sel):
+                        if r.get("ga_reached_share", 1.0) < 1.0:
+                            bar.set_hatch("///")
+                            bar.set_edgecolor("black")
+            ax.set_yscale("log")
+            ax.set_xticks(x, [str(r["combination"]) for r in sel], fontsize=8)
+            ax.set_xlabel("weight combination (Table 3)")
+            ax.set_ylabel(f"F, {what} (log; lower is better)", fontsize=9)
+            ax.set_title(f"E{env}, {sec} sections: {what}", fontsize=10)
+    if any(r.get("ga_reached_share", 1.0) < 1.0 for r in rows):
+        axes[0, 0].bar([0], [0], color="#1f77b4", hatch="///", edgecolor="black",
+                       label="GA: a run did not reach the goal")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 1].legend(fontsize=8)
+    fig.suptitle("Table 4: F of the paper's start -> goal task; crplan's F (its own "
+                 "criteria) and the paper's F on separate axes")
     return _save(fig, out)
 
 
@@ -84,12 +117,26 @@ def plot_appendix_paths(rows: list[dict[str, Any]], env_kind: int, out: Path,
             if j == 0:
                 ax.set_ylabel(label, fontsize=7)
     fig.suptitle(f"Fig. A{env_kind}: {sections}-section robot, Environment {env_kind}, seen "
-                 f"from above; columns: Table 3 combinations; o start, * goal, x stopped short; "
-                 f"colours: sections 1-{sections}", fontsize=9)
-    return _save(fig, out)
+                 f"from above; columns: Table 3 combinations", fontsize=9)
+    from matplotlib.lines import Line2D
+
+    key = [Line2D([], [], color=SECTION_COLOURS[k % len(SECTION_COLOURS)], lw=1.5,
+                  label=f"section {k + 1}") for k in range(sections)]
+    key += [Line2D([], [], ls="", marker="o", ms=4, color="0.3", label="start"),
+            Line2D([], [], ls="", marker="*", ms=7, color="0.3", mec="black", label="goal"),
+            Line2D([], [], ls="", marker="x", ms=6, mew=1.2, color="black",
+                   label="stopped short of the goal")]
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.legend(handles=key, loc="lower center", ncol=len(key), fontsize=8, frameon=False)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)  # not _save: its tight_layout would lay the key over the panels
+    plt.close(fig)
+    return out
 
 
-def plot_table4_ratio(rows: list[dict[str, Any]], out: Path) -> Path:
+def plot_table4_ratio(rows: list[dict[str, Any]], out: Path, seeds: int | None = None
+                      ) -> Path:
     """Table 4 as the GA / A* ratio of F per combination, crplan's (``ga_over_astar``)
     beside the paper's (``paper_ga_over_astar``); above 1: A* better."""
     fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), dpi=100, sharey=True)
@@ -98,7 +145,7 @@ def plot_table4_ratio(rows: list[dict[str, Any]], out: Path) -> Path:
                      key=lambda r: r["combination"])
         x = np.arange(len(sel))
         ax.bar(x - 0.2, [r["ga_over_astar"] for r in sel], 0.4, color="#404040",
-               label="crplan (paper profile, GA mean over seeds)")
+               label=f"crplan (paper profile, GA {ga_label(seeds)})")
         ax.bar(x + 0.2, [r["paper_ga_over_astar"] for r in sel], 0.4, color="#9e9e9e",
                label="paper")
         ax.axhline(1.0, color="black", lw=0.8)
@@ -113,6 +160,21 @@ def plot_table4_ratio(rows: list[dict[str, Any]], out: Path) -> Path:
 
 #: Figs. 19-20 in the paper's colours: black A* better, blue equal, grey GA better.
 TASK_COLOURS = {"astar_better": "#000000", "equal": "#1f5fbf", "ga_better": "#9e9e9e"}
+
+
+def seeds_title(seeds: str) -> str:
+    """``"seeds 0-4"``, or ``"seed 0"`` where the range is one seed; what follows a
+    comma is kept (``"0-0, paper profile"``: ``"seed 0, paper profile"``).
+
+    Examples
+    --------
+    >>> seeds_title("0-4"), seeds_title("0-0, paper profile")
+    ('seeds 0-4', 'seed 0, paper profile')
+    """
+    span, sep, rest = seeds.partition(",")
+    low, dash, high = span.partition("-")
+    text = f"seed {low}" if dash and low == high else f"seeds {span}"
+    return text + sep + rest
 
 
 def plot_task_counts(rows: list[dict[str, Any]], env_kind: int, out: Path,
@@ -134,17 +196,18 @@ def plot_task_counts(rows: list[dict[str, Any]], env_kind: int, out: Path,
             bars = ax.bar(x, h, bottom=bottom, label=label, color=TASK_COLOURS[key])
             text = "white" if key != "ga_better" else "black"
             ax.bar_label(bars, labels=[f"{v:.0f}" if v >= small else "" for v in h],
-                         label_type="center", fontsize=6, color=text)
+                         label_type="center", fontsize=8, color=text)
             bottom += h
         ax.set_xticks(x)
         ax.set_xlabel("weight combination (Table 3)")
         ax.set_title(f"{sec}-section robot")
-    axes[0].set_ylabel("tasks (mean over seeds)")
+    axes[0].set_ylabel("tasks" + (" (mean over seeds)" if sel and sel[0].get("seeds", 2) > 1
+                                   else ""))
     axes[1].legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
     name = (f"Fig. {18 + env_kind}: sequential random tasks, Environment {env_kind}"
             if env_kind in (1, 2) else
             f"Figs. 19-20 re-run: sequential random tasks, workspace {env_kind}")
-    fig.suptitle(name + (f" (seeds {seeds})" if seeds else ""))
+    fig.suptitle(name + (f" ({seeds_title(seeds)})" if seeds else ""))
     return _save(fig, out)
 
 
@@ -201,7 +264,8 @@ def plot_table5(summary: list[dict[str, Any]], out: Path) -> Path:
            label="paper (Intel i5-10310U)")
     ax.set_yscale("log")
     ax.set_xticks(x, labels, rotation=30, ha="right")
-    ax.set_ylabel("mean seconds per plan (log)")
+    ax.set_xlabel("environment, sections and planner")
+    ax.set_ylabel("mean time per plan (s, log)")
     ax.set_title("Table 5: planning time, mean over combinations")
     ax.legend()
     return _save(fig, out)
@@ -261,6 +325,7 @@ def plot_wear_maps(results: list[dict[str, Any]], env_kind: int, out: Path) -> P
         ax.set_xlim(-rr, rr)
         ax.set_ylim(-rr, rr)
         ax.set_zlim(0, rr)
+        ax.set_aspect("equal")
         ax.set_title(f"{r['setting']}\nmax {max(r['traversals'][0])}", fontsize=9)
         ax.set_xlabel("x (mm)", fontsize=7)
         ax.set_ylabel("y (mm)", fontsize=7)

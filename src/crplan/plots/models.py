@@ -89,6 +89,7 @@ def _draw_pairs(ax: Any, steps: np.ndarray, rod: np.ndarray, arc: np.ndarray,
     ax.set_xlim(low[0] - pad, high[0] + pad)
     ax.set_ylim(low[1] - pad, high[1] + pad)
     ax.set_zlim(min(0.0, low[2]), high[2] + pad)
+    ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")

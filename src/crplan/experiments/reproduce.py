@@ -450,11 +450,13 @@ def _timings(settings: P.Settings, progress: bool) -> tuple[
             theirs = statistics.mean(theirs_l) if theirs_l else None
             t5_summary.append({"environment": e, "sections": s, "planner": name,
                                "seconds": ours, "median_seconds": statistics.median(medians),
-                               "fastest_combination_median": min(medians),
-                               "slowest_combination_median": max(medians),
+                               "fastest_combination_median_seconds": min(medians),
+                               "slowest_combination_median_seconds": max(medians),
                                "paper_seconds": theirs,
-                               "paper_fastest_combination": min(theirs_l) if theirs_l else None,
-                               "paper_slowest_combination": max(theirs_l) if theirs_l else None,
+                               "paper_fastest_combination_seconds":
+                                   min(theirs_l) if theirs_l else None,
+                               "paper_slowest_combination_seconds":
+                                   max(theirs_l) if theirs_l else None,
                                "speedup": theirs / ours if theirs else None})
     resolution = [x for u in res_units for x in u]
     exponents = {}

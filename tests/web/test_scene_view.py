@@ -70,13 +70,22 @@ def test_frames_move_the_body_along_the_path(body):
     from crplan.web.scene_view import BodyPlan
 
     fig = scene_figure(body, [BodyPlan("given", states)], None, "t")
-    meshes = [t for t in fig["data"] if t["type"] == "mesh3d"]
+    meshes = [t for t in fig["data"] if t["type"] == "mesh3d" and "body" not in t["name"]]
     assert len(meshes) == 3
     assert len(fig["frames"]) == len(states) == len(fig["layout"]["sliders"][0]["steps"])
+    radius = body.scene.body_radius
     for t, frame in enumerate(fig["frames"]):
-        lower, upper = frame["data"]
+        lower, upper, lower_body, upper_body = frame["data"]
         assert [fig["data"][i]["name"] for i in frame["traces"]] == [
-            "given: section 1", "given: section 2"]
+            "given: section 1", "given: section 2",
+            f"given: section 1 body ({radius:g} mm radius)",
+            f"given: section 2 body ({radius:g} mm radius)"]
+        # the body drawn at its radius: every tube vertex radius mm from the backbone
+        for line, tube in ((lower, lower_body), (upper, upper_body)):
+            centre = np.array([line[c] for c in "xyz"]).T
+            v = np.array([tube[c] for c in "xyz"]).T
+            ring = v.reshape(len(centre), -1, 3)
+            assert np.linalg.norm(ring - centre[:, None, :], axis=2) == pytest.approx(radius)
         tip = np.array([upper["x"][-1], upper["y"][-1], upper["z"][-1]])
         assert tip == pytest.approx(body.backbone_of_indices(states[t])[-1])
         # the upper section starts where the lower one ends
@@ -103,7 +112,9 @@ def test_static_html_has_the_obstacles_and_a_frame_per_step(body, tmp_path, caps
     text = out.read_text()
     assert "<script src=" not in text  # self-contained
     fig = figure_of(text)
-    assert sorted(t["name"] for t in fig["data"] if t["type"] == "mesh3d") == [
+    assert fig["layout"]["scene"]["aspectmode"] == "data"  # mm alike on every axis
+    assert sorted(t["name"] for t in fig["data"] if t["type"] == "mesh3d"
+                  and "body" not in t["name"]) == [
         "box 0", "cylinder 0", "obstacles (3)"]
     assert len(fig["frames"]) == len(states)
     assert fig["frames"][-1]["layout"]["title"]["text"].count("motors [[175, 0], [0, 350]]")
@@ -155,7 +166,8 @@ def test_api_draws_the_scene_and_plans_around_it(client):
     assert r.status_code == 200, r.text
     d = r.json()
     assert d["pose"] == [82, 82] and d["plan"] is None and d["clearance_mm"] > 0
-    assert sum(t["type"] == "mesh3d" for t in d["figure"]["data"]) == 3
+    assert sum(t["type"] == "mesh3d" and "body" not in t["name"]
+               for t in d["figure"]["data"]) == 3
     r = client.post("/api/scene", json={"robot": "demo", "scene": SCENE, "goal": [3, 14]})
     assert r.status_code == 200, r.text
     d = r.json()

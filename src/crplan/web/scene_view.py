@@ -1,8 +1,10 @@
 """Plotly figure of the robot's body among obstacles (issue 17), data only, no I/O.
 
 Obstacles of a :class:`~crplan.geometry.scene.Scene` as ``mesh3d`` surfaces (spheres,
-axis-aligned boxes, cylinders with any axis), the robot's backbone as one thick line per
-section (each section its colour), and, for whole-body plans (``crplan plan --scene ...
+axis-aligned boxes, cylinders with any axis), the robot's body as a tube of the scene's
+``body_radius`` around each section's backbone (each section its colour, the backbone a
+thin line inside it), drawn in equal aspect (mm alike on every axis: ``aspectmode``
+``"data"`` over the axes' ranges), and, for whole-body plans (``crplan plan --scene ...
 --json``), one animation frame per step of the path with a slider and play/pause buttons:
 each frame moves every plan's body to its configuration at that step (a plan that has
 ended stays at its last configuration) and says the step's motor positions and
@@ -163,15 +165,68 @@ def section_lines(body: Body, state: Sequence[int]) -> list[np.ndarray]:
     return lines
 
 
+#: Facets around the body's tube.
+TUBE_SIDES = 12
+
+
+def tube_mesh(line: np.ndarray, radius: float, sides: int = TUBE_SIDES
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and triangles of an open tube of ``radius`` (mm) around the polyline
+    ``line`` (n, 3): a ring of ``sides`` vertices at each of its points, square to the
+    line there.
+
+    Examples
+    --------
+    >>> v, t = tube_mesh(np.array([[0.0, 0, 0], [0, 0, 10]]), 2.0, 8)
+    >>> v.shape, t.shape, bool(np.allclose(np.hypot(v[:, 0], v[:, 1]), 2.0))
+    ((16, 3), (16, 3), True)
+    """
+    line = np.asarray(line, dtype=float)
+    tangent = np.gradient(line, axis=0) if len(line) > 1 else np.array([[0.0, 0, 1]])
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+    ref = np.where(np.abs(tangent[:, 2:3]) < 0.9, [[0.0, 0, 1]], [[1.0, 0, 0]])
+    e1 = np.cross(tangent, ref)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(tangent, e1)
+    a = 2 * np.pi * np.arange(sides) / sides
+    rings = line[:, None, :] + radius * (np.cos(a)[None, :, None] * e1[:, None, :]
+                                         + np.sin(a)[None, :, None] * e2[:, None, :])
+    tris = []
+    for r in range(len(line) - 1):
+        for q in range(sides):
+            a0, a1 = r * sides + q, r * sides + (q + 1) % sides
+            b0, b1 = a0 + sides, a1 + sides
+            tris += [(a0, a1, b1), (a0, b1, b0)]
+    return rings.reshape(-1, 3), np.array(tris, dtype=np.int64).reshape(-1, 3)
+
+
 def _body_traces(body: Body, state: Sequence[int], label: str, plan: int) -> list[dict]:
-    width = max(4.0, min(16.0, body.scene.body_radius * 0.6))  # pixels, not mm
+    """Each section's backbone: a thin line (its hover names the section)."""
     return [{"type": "scatter3d", "mode": "lines", "scene": "scene",
              "name": f"{label}: section {k + 1}", "legendgroup": f"plan{plan}",
              "x": line[:, 0].tolist(), "y": line[:, 1].tolist(), "z": line[:, 2].tolist(),
-             "line": {"color": SECTION_COLOURS[k % len(SECTION_COLOURS)], "width": width,
+             "line": {"color": SECTION_COLOURS[k % len(SECTION_COLOURS)], "width": 3,
                       "dash": PLAN_DASHES[plan % len(PLAN_DASHES)]},
              "hoverinfo": "name"}
             for k, line in enumerate(section_lines(body, state))]
+
+
+def _tube_traces(body: Body, state: Sequence[int], label: str, plan: int) -> list[dict]:
+    """Each section's body: a tube of the scene's ``body_radius`` around its backbone
+    (the first plan's opaque, later plans' see-through)."""
+    radius = body.scene.body_radius
+    out = []
+    for k, line in enumerate(section_lines(body, state)):
+        v, t = tube_mesh(line, radius)
+        out.append({"type": "mesh3d", "scene": "scene",
+                    "name": f"{label}: section {k + 1} body ({radius:g} mm radius)",
+                    "legendgroup": f"plan{plan}", "showlegend": k == 0,
+                    "x": v[:, 0].tolist(), "y": v[:, 1].tolist(), "z": v[:, 2].tolist(),
+                    "i": t[:, 0].tolist(), "j": t[:, 1].tolist(), "k": t[:, 2].tolist(),
+                    "color": SECTION_COLOURS[k % len(SECTION_COLOURS)],
+                    "opacity": 0.9 if plan == 0 else 0.35, "flatshading": False,
+                    "hoverinfo": "name"})
+    return out
 
 
 def _describe(body: Body, state: Sequence[int]) -> str:
@@ -235,8 +290,8 @@ def scene_figure(body: Body, plans: Sequence[BodyPlan] = (), pose: Sequence[int]
     """The figure as a plotly JSON dict (``data``, ``layout`` and, with plans, ``frames``).
 
     Without plans the body stands at ``pose`` (default: every section straight up).
-    Trace order (the frames rely on it): obstacles, then each plan's sections, then each
-    plan's end-tip path.
+    Trace order (the frames rely on it): obstacles, then each plan's sections'
+    backbones, then each plan's end-tip path, then each plan's sections' bodies (tubes).
     """
     data: list[dict[str, Any]] = obstacle_traces(body.scene)
     if not plans:
@@ -255,13 +310,16 @@ def scene_figure(body: Body, plans: Sequence[BodyPlan] = (), pose: Sequence[int]
                               "dash": PLAN_DASHES[c % len(PLAN_DASHES)]},
                      "text": [f"step {t}: {_describe(body, st)}"
                               for t, st in enumerate(plan.states)], "hoverinfo": "text"})
+    first_tube = len(data)
+    for c, plan in enumerate(plans):
+        data += _tube_traces(body, plan.states[0], plan.label, c)
     reach = body.n_sections * body.length
     layout: dict[str, Any] = {
         "title": {"text": f"{title}<br><sub>{plans[0].label}: step 0, "
                           f"{_describe(body, plans[0].states[0])}</sub>"},
         "height": 680, "margin": {"l": 0, "r": 0, "t": 70, "b": 0},
         "legend": {"x": 1.0, "xanchor": "right", "y": 1.0},
-        "scene": {"aspectmode": "cube", "domain": {"x": [0, 1], "y": [0.12, 1]},
+        "scene": {"aspectmode": "data", "domain": {"x": [0, 1], "y": [0.12, 1]},
                   "xaxis": {"range": [-reach, reach], "title": {"text": "x (mm)"}},
                   "yaxis": {"range": [-reach, reach], "title": {"text": "y (mm)"}},
                   "zaxis": {"range": [-0.2 * reach, 1.1 * reach], "title": {"text": "z (mm)"}},
@@ -269,24 +327,27 @@ def scene_figure(body: Body, plans: Sequence[BodyPlan] = (), pose: Sequence[int]
     }
     steps = max(len(p.states) for p in plans)
     if steps > 1:
-        frames = _frames(body, plans, first_body, steps, title)
+        frames = _frames(body, plans, (first_body, first_tube), steps, title)
         layout["sliders"] = [_slider(frames)]
         layout["updatemenus"] = [_buttons()]
         return {"data": data, "layout": layout, "frames": frames}
     return {"data": data, "layout": layout}
 
 
-def _frames(body: Body, plans: Sequence[BodyPlan], first: int, steps: int,
+def _frames(body: Body, plans: Sequence[BodyPlan], first: tuple[int, int], steps: int,
             title: str) -> list[dict[str, Any]]:
+    """One frame per step: every plan's backbones (from trace ``first[0]``), then its
+    bodies (from ``first[1]``), at that step."""
     frames = []
     s = body.n_sections
     for t in range(steps):
         traces, indices = [], []
-        for c, plan in enumerate(plans):
-            state = plan.states[min(t, len(plan.states) - 1)]
-            for k, tr in enumerate(_body_traces(body, state, plan.label, c)):
-                traces.append({"x": tr["x"], "y": tr["y"], "z": tr["z"]})
-                indices.append(first + c * s + k)
+        for draw, start in ((_body_traces, first[0]), (_tube_traces, first[1])):
+            for c, plan in enumerate(plans):
+                state = plan.states[min(t, len(plan.states) - 1)]
+                for k, tr in enumerate(draw(body, state, plan.label, c)):
+                    traces.append({"x": tr["x"], "y": tr["y"], "z": tr["z"]})
+                    indices.append(start + c * s + k)
         lead = plans[0].states[min(t, len(plans[0].states) - 1)]
         frames.append({"name": str(t), "data": traces, "traces": indices,
                        "layout": {"title": {"text": f"{title}<br><sub>{plans[0].label}: "

@@ -92,6 +92,14 @@ def robot_trace(genv: GlobalEnvironment, pose: Sequence[int], scene: str) -> dic
                      for k in range(genv.n_sections + 1)], "hoverinfo": "text+x+y+z"}
 
 
+#: Space between the scenes (a share of the page's width), and the cameras: far enough
+#: that each scene's axes, their tick labels and titles included (z's stand at the
+#: left), fit in its own column rather than under its neighbour or past the page's edge.
+GAP = 0.01
+SECTION_EYE = {"x": 2.3, "y": 2.3, "z": 1.5}
+ROBOT_EYE = {"x": 1.9, "y": 1.9, "z": 1.1}
+
+
 def robot_figure(
     genv: GlobalEnvironment,
     pose: Sequence[int] | None = None,
@@ -115,24 +123,25 @@ def robot_figure(
         for c, (label, paths) in enumerate(plans):
             data.append(path_trace(env, scene, paths[k], f"{label} (section {k + 1})",
                                    PATH_COLOURS[c % len(PATH_COLOURS)]))
-        layout[scene] = {"domain": {"x": [k * width, (k + 1) * width], "y": [0, 1]},
+        layout[scene] = {"domain": {"x": [k * width + GAP, (k + 1) * width - GAP],
+                                    "y": [0, 1]},
                          "aspectmode": "data",
                          "xaxis": {"title": {"text": "x (mm)"}},
                          "yaxis": {"title": {"text": "y (mm)"}},
                          "zaxis": {"title": {"text": "z (mm)"}},
-                         "camera": {"eye": {"x": 1.6, "y": 1.6, "z": 1.1}}}
+                         "camera": {"eye": SECTION_EYE}}
         layout.setdefault("annotations", []).append(
             {"text": f"section {k + 1} (Environment {env.kind})", "showarrow": False,
              "x": (k + 0.5) * width, "y": 1.0, "xref": "paper", "yref": "paper"})
     robot_scene = f"scene{n + 1}"
     data.append(robot_trace(genv, pose, robot_scene))
     reach = float(sum(e.section.radius for e in genv.sections))
-    layout[robot_scene] = {"domain": {"x": [n * width, 1.0], "y": [0, 1]},
+    layout[robot_scene] = {"domain": {"x": [n * width + GAP, 1.0 - GAP], "y": [0, 1]},
                            "aspectmode": "manual", "aspectratio": {"x": 1, "y": 1, "z": 0.5},
                            "xaxis": {"range": [-reach, reach], "title": {"text": "x (mm)"}},
                            "yaxis": {"range": [-reach, reach], "title": {"text": "y (mm)"}},
                            "zaxis": {"range": [0, reach], "title": {"text": "z (mm)"}},
-                           "camera": {"eye": {"x": 1.5, "y": 1.5, "z": 0.9}}}
+                           "camera": {"eye": ROBOT_EYE}}
     layout["annotations"].append({"text": "robot", "showarrow": False,
                                   "x": (n + 0.5) * width, "y": 1.0, "xref": "paper",
                                   "yref": "paper"})

@@ -112,7 +112,11 @@ def test_static_html_has_the_obstacles_and_a_frame_per_step(body, tmp_path, caps
     text = out.read_text()
     assert "<script src=" not in text  # self-contained
     fig = figure_of(text)
-    assert fig["layout"]["scene"]["aspectmode"] == "data"  # mm alike on every axis
+    scene3d = fig["layout"]["scene"]  # mm alike on every axis: the box as the ranges
+    span = {a: np.ptp(scene3d[f"{a}axis"]["range"]) for a in "xyz"}
+    assert scene3d["aspectmode"] == "manual"
+    assert [scene3d["aspectratio"][a] / span[a] for a in "yz"] == pytest.approx(
+        [scene3d["aspectratio"]["x"] / span["x"]] * 2)
     assert sorted(t["name"] for t in fig["data"] if t["type"] == "mesh3d"
                   and "body" not in t["name"]) == [
         "box 0", "cylinder 0", "obstacles (3)"]

@@ -4,7 +4,8 @@ Obstacles of a :class:`~crplan.geometry.scene.Scene` as ``mesh3d`` surfaces (sph
 axis-aligned boxes, cylinders with any axis), the robot's body as a tube of the scene's
 ``body_radius`` around each section's backbone (each section its colour, the backbone a
 thin line inside it), drawn in equal aspect (mm alike on every axis: ``aspectmode``
-``"data"`` over the axes' ranges), and, for whole-body plans (``crplan plan --scene ...
+``"manual"`` with the axes' ranges as the ratio; plotly's ``"data"`` follows the data's
+extent, not the ranges set, and stretched the view), and, for whole-body plans (``crplan plan --scene ...
 --json``), one animation frame per step of the path with a slider and play/pause buttons:
 each frame moves every plan's body to its configuration at that step (a plan that has
 ended stays at its last configuration) and says the step's motor positions and
@@ -319,11 +320,13 @@ def scene_figure(body: Body, plans: Sequence[BodyPlan] = (), pose: Sequence[int]
                           f"{_describe(body, plans[0].states[0])}</sub>"},
         "height": 680, "margin": {"l": 0, "r": 0, "t": 70, "b": 0},
         "legend": {"x": 1.0, "xanchor": "right", "y": 1.0},
-        "scene": {"aspectmode": "data", "domain": {"x": [0, 1], "y": [0.12, 1]},
+        "scene": {"aspectmode": "manual",
+                  "aspectratio": {"x": 1.0, "y": 1.0, "z": 1.3 / 2},  # the ranges below
+                  "domain": {"x": [0, 1], "y": [0.12, 1]},
                   "xaxis": {"range": [-reach, reach], "title": {"text": "x (mm)"}},
                   "yaxis": {"range": [-reach, reach], "title": {"text": "y (mm)"}},
                   "zaxis": {"range": [-0.2 * reach, 1.1 * reach], "title": {"text": "z (mm)"}},
-                  "camera": {"eye": {"x": 1.5, "y": 1.5, "z": 0.9}}},
+                  "camera": {"eye": {"x": 1.35, "y": 1.35, "z": 0.85}}},
     }
     steps = max(len(p.states) for p in plans)
     if steps > 1:

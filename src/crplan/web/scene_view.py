@@ -7,9 +7,9 @@ thin line inside it), drawn in equal aspect (mm alike on every axis: ``aspectmod
 ``"manual"`` with the axes' ranges as the ratio; plotly's ``"data"`` follows the data's
 extent, not the ranges set, and stretched the view), and, for whole-body plans
 (``crplan plan --scene ... --json``), one animation frame per step of the path with a
-slider and play/pause buttons: each frame moves every plan's body to its configuration at that step (a plan that has
-ended stays at its last configuration) and says the step's motor positions and
-clearance. The end tip's path is drawn once, in full.
+slider and play/pause buttons: each frame moves every plan's body to its configuration
+at that step (a plan that has ended stays at its last configuration) and says the step's
+motor positions and clearance. The end tip's path is drawn once, in full.
 """
 
 from __future__ import annotations

@@ -189,3 +189,14 @@ def test_a_run_not_due_says_why():
     assert "of 1000000000 steps" in r["maintenance_note"]
     none = simulate(2, 1, SHORTEST, 3, seed=1, segment_limit=None)
     assert none["maintenance_note"].startswith("no limit given")
+
+
+def test_the_command_says_why_maintenance_was_not_due(capsys):
+    assert main(["lifetime", "--env", "2", "--tasks", "4", "--stop-at-maintenance",
+                 "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "tasks_to_maintenance: none" in out
+    assert "maintenance_note: not due within the 4 tasks run: most-worn segment " in out
+    assert "of 500 traversals" in out
+    main(["lifetime", "--help"])
+    assert "traversals (>= 1, default 500)" in " ".join(capsys.readouterr().out.split())

@@ -36,9 +36,11 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tasks", type=bounded_int(1, MAX_TASKS), default=10_000,
                    help=f"random tasks, 1..{MAX_TASKS:,} (default 10,000)".replace("%", "%%"))
     p.add_argument("--segment-limit", type=bounded_int(1), default=500,
-                   help="maintenance when a segment reaches this many traversals (>= 1)")
+                   help="maintenance when a segment reaches this many traversals (>= 1, "
+                   "default 500)")
     p.add_argument("--motor-limit", type=bounded_int(1), default=None,
-                   help="maintenance when a motor reaches this many steps (>= 1)")
+                   help="maintenance when a motor reaches this many steps (>= 1, default: "
+                   "no motor limit)")
     p.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=1)
     p.add_argument("--stop-at-maintenance", action="store_true",
                    help="end each lifetime at the task after which maintenance is due "
@@ -150,6 +152,8 @@ def cmd_lifetime(args: argparse.Namespace) -> int:
         _write(Path(args.out), results, args)
     if args.mode == "run":
         data = {k: results[0][k] for k in METRICS}
+        if results[0].get("maintenance_note"):  # why tasks_to_maintenance is null
+            data["maintenance_note"] = results[0]["maintenance_note"]
         emit(data, args.json, [f"{k}: {text_value(v)}" for k, v in data.items()])
     else:
         rows = [_summary_row(r) for r in results]

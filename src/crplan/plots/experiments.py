@@ -59,10 +59,14 @@ def plot_table4(rows: list[dict[str, Any]], out: Path, seeds: int | None = None)
             ax.set_xlabel("weight combination (Table 3)")
             ax.set_ylabel(f"F, {what} (log; lower is better)", fontsize=9)
             ax.set_title(f"E{env}, {sec} sections: {what}", fontsize=10)
+    from matplotlib.patches import Patch
+
+    key = [Patch(facecolor=c, label=label) for label, c in (
+        (f"GA ({ga_label(seeds)})", "#1f77b4"), ("A*", "#ff7f0e"), ("optimal", "#2ca02c"))]
     if any(r.get("ga_reached_share", 1.0) < 1.0 for r in rows):
-        axes[0, 0].bar([0], [0], color="#1f77b4", hatch="///", edgecolor="black",
-                       label="GA: a run did not reach the goal")
-    axes[0, 0].legend(fontsize=8)
+        key.append(Patch(facecolor="#1f77b4", hatch="///", edgecolor="black",
+                         label="GA hatched: a run did not reach the goal"))
+    axes[0, 0].legend(handles=key, fontsize=8)
     axes[0, 1].legend(fontsize=8)
     fig.suptitle("Table 4: F of the paper's start -> goal task; crplan's F (its own "
                  "criteria) and the paper's F on separate axes")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+import time
 from pathlib import Path
 
 #: The benchmark suites (``crplan.experiments.bench.SUITES``; kept here so that building
@@ -19,6 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quick", action="store_true", help="fewer repetitions")
     p.add_argument("--out", default="results/bench", help="folder for bench.md and bench.json")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress lines on stderr (each suite, and the hardware suite's "
+                   "stages, as they start)")
     p.set_defaults(func=cmd_bench)
 
 
@@ -28,7 +33,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     check_output_folder(args.out, "out")
     suites = list(SUITES) if args.suite == "all" else [args.suite]
-    rows = run_suites(suites, quick=args.quick)
+    start = time.perf_counter()
+
+    def progress(text: str) -> None:
+        print(f"bench [{time.perf_counter() - start:.0f} s]: {text}", file=sys.stderr,
+              flush=True)
+
+    rows = run_suites(suites, quick=args.quick,
+                      progress=None if args.no_progress else progress)
     write(rows, Path(args.out))
     if args.json:
         print(json.dumps({"machine": machine(), "rows": rows}, indent=2))

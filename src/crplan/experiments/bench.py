@@ -142,10 +142,11 @@ def _interpreter_baseline_mb() -> float:
     return float(out)
 
 
-def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 50
-                   ) -> list[dict[str, Any]]:
+def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 50,
+                   progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """m = 1: build and cache, optimal/astar against scipy and networkx, waypoint GA,
-    2-section nearest configurations."""
+    2-section nearest configurations; ``progress`` is told each stage as it starts."""
+    say = progress or (lambda text: None)
     from crplan.geometry.cache import load_environment
     from crplan.geometry.global_environment import GlobalEnvironment
     from crplan.geometry.section import SectionParameters
@@ -154,6 +155,7 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 50
     rows: list[dict[str, Any]] = []
     base = _interpreter_baseline_mb()
     for kind in (1, 2):
+        say(f"hardware: Environment {kind} at m = 1: build, cache, load, plans")
         fresh = _in_subprocess(f"build_environment({kind}, sec)")
         load_environment(kind, SectionParameters(steps_per_move=1))  # make sure it is cached
         cached = _in_subprocess(f"load_environment({kind}, sec)")
@@ -174,7 +176,10 @@ def suite_hardware(pairs: int = 50, ga_pairs: int = 50, nx_pairs: int = 50
         rows.append({"suite": "hardware", "environment": kind,
                      "what": "prepare search arrays (once per environment, m=1)",
                      "points": env.n_points, "seconds": time.perf_counter() - t})
+        say(f"hardware: Environment {kind}: crplan against scipy and networkx "
+            f"({max(pairs, ga_pairs)} pairs)")
         rows += _peers(env, pairs, ga_pairs, nx_pairs)
+    say("hardware: nearest configurations of 2 sections")
     g = GlobalEnvironment.uniform(load_environment(1, SectionParameters(steps_per_move=1)), 2)
     rng = np.random.default_rng(5)
     qt = []
@@ -428,14 +433,20 @@ def suite_startup(runs: int = 9) -> list[dict[str, Any]]:
             for label, v in times.items()]
 
 
-def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
+def run_suites(suites: list[str], quick: bool = False,
+               progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """The rows of ``suites``; ``progress`` (e.g. a line on stderr) is told each suite,
+    and the hardware suite's stages, as they start, and each suite's time when done."""
+    say = progress or (lambda text: None)
     rows: list[dict[str, Any]] = []
-    for s in suites:
+    for n, s in enumerate(suites, start=1):
+        say(f"suite {s} ({n} of {len(suites)}){', quick' if quick else ''}")
+        t0 = time.perf_counter()
         if s == "paper":
             rows += suite_paper(repeat=15 if quick else 100)
         elif s == "hardware":
             rows += suite_hardware(pairs=5 if quick else 50, ga_pairs=3 if quick else 50,
-                                   nx_pairs=1 if quick else 50)
+                                   nx_pairs=1 if quick else 50, progress=progress)
         elif s == "resolution":
             rows += suite_resolution(pairs=2 if quick else 11,
                                      points_per_arc=(11, 21, 51) if quick else
@@ -446,6 +457,7 @@ def run_suites(suites: list[str], quick: bool = False) -> list[dict[str, Any]]:
             from crplan.experiments.whole_body_bench import suite_whole_body
 
             rows += suite_whole_body(runs={70: 3, 10: 1} if quick else {70: 15, 10: 3})
+        say(f"suite {s} done in {time.perf_counter() - t0:.0f} s")
     return rows
 
 

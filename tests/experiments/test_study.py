@@ -449,3 +449,15 @@ def test_workers_of_another_crplan_version_are_refused_before_any_cell():
     with pytest.raises(ParameterError, match=r"worker tcp://a:1: cannot import crplan "
                                              r"\(ModuleNotFoundError"):
         check_workers(Client({"tcp://a:1": ModuleNotFoundError("No module named 'crplan'")}))
+
+
+def test_run_on_a_finished_study_says_so(cluster, reference, tmp_path, capsys):
+    result, _ = reference
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    assert main(["study", "run", str(spec), "--out", result["out"], "--scheduler",
+                 cluster.scheduler_address, "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "12 of 12 cells done (0 run now, 0 duplicates)" in out
+    assert "the study was already finished: all 12 cells were done before this run, " \
+           "none was run" in out

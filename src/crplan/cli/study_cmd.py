@@ -70,6 +70,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     lines = [f"{spec.name}: {result['cells_done']} of {result['cells_total']} cells done "
              f"({result['cells_run']} run now, {result['duplicates']} duplicates) in "
              f"{result['out']}"]
+    before = result["cells_done"] - result["cells_run"]
+    if before and result["cells_run"] == 0 and not result["cells_failed"]:
+        lines.append(f"the study was already finished: all {before} cells were done before "
+                     f"this run, none was run (crplan study report {result['out']})")
+    elif before:
+        lines.append(f"resumed: {before} cells were done before this run")
     lines += [f"cell {cid} failed: {msg}" for cid, msg in result["failures"].items()]
     emit(result, args.json, lines)
     return 1 if result["cells_failed"] else 0

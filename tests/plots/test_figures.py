@@ -180,7 +180,23 @@ def test_the_other_report_figures(tmp_path, figures):
             "seconds": 1e-4 * a} for e in (1, 2) for n in ("ga", "astar") for a in (11, 21)]
     F.plot_resolution(res, tmp_path / "r.png")
     F.plot_table4_ratio(_table4_rows(), tmp_path / "t4r.png", seeds=3)
-    for fig in figures():
+    parts = ["distance", "motor", "robot constant"]
+    breakdown = [{"profile": "default", "environment": e, "sections": s, "planner": n,
+                  "combination": c, "F": 3.0, "distance": 1.0, "motor": 1.5,
+                  "robot constant": 0.5}
+                 for e, s in ROBOTS for n in ("astar", "ga") for c in P.COMBINATIONS]
+    F.plot_breakdown(breakdown, parts, tmp_path / "b.png")
+    env = build_environment(2)
+    lifetimes = [{"setting": name, "history": [{"task": t, "max_segment_wear": t}
+                                               for t in (1, 5, 9)],
+                  "traversals": [list(range(env.n_edges)), list(range(env.n_edges))],
+                  "motor_steps": [[10, 20], [30, 40]]} for name in ("ga", "astar")]
+    F.plot_wear_over_time(lifetimes, 8, tmp_path / "w.png")
+    F.plot_wear_maps(lifetimes, 2, tmp_path / "m.png")
+    F.plot_motor_usage(lifetimes, tmp_path / "u.png")
+    made = figures()
+    assert len(made) == 7
+    for fig in made:
         check_figure(fig)
 
 

@@ -353,7 +353,8 @@ def plot_motor_usage(results: list[dict[str, Any]], out: Path) -> Path:
         ax.bar(x + (m - steps.shape[1] / 2 + 0.5) * width, steps[:, m], width,
                label=f"section {m // 2 + 1} motor {m % 2 + 1}")
     ax.set_xticks(x, labels, rotation=25, ha="right", fontsize=8)
-    ax.set_ylabel("lifetime motor steps")
+    ax.set_xlabel("setting")
+    ax.set_ylabel("motor steps over the lifetime")
     ax.set_title("Motor usage")
     ax.legend(fontsize=8)
     return _save(fig, out)

@@ -195,6 +195,10 @@ def test_the_other_report_figures(tmp_path, figures):
     F.plot_wear_maps(lifetimes, 2, tmp_path / "m.png")
     F.plot_motor_usage(lifetimes, tmp_path / "u.png")
     made = figures()
+    maps = made[-2]  # every section of every setting: 2 x 2 panels
+    assert [ax.get_title() for ax in maps.axes if ax.get_label() != "<colorbar>"] == [
+        f"{name}\nsection {k}: max {env.n_edges - 1}" for name in ("ga", "astar")
+        for k in (1, 2)]
     assert len(made) == 7
     for fig in made:
         check_figure(fig)

@@ -309,33 +309,40 @@ def plot_wear_over_time(results: list[dict[str, Any]], limit: int | None, out: P
 
 
 def plot_wear_maps(results: list[dict[str, Any]], env_kind: int, out: Path) -> Path:
-    """Section 1's segments coloured by traversals, one panel per setting."""
+    """Every section's segments coloured by traversals, one panel per setting and section
+    (a setting's sections side by side), on one colour scale."""
     env = build_environment(env_kind)
-    n = len(results)
-    cols = min(4, n)
+    sections = len(results[0]["traversals"]) if results else 1
+    n = len(results) * sections
+    cols = sections * max(1, 4 // sections)
     rows = (n + cols - 1) // cols
     fig = plt.figure(figsize=(4.6 * cols, 4.4 * rows), dpi=90)
-    vmax = max(max(r["traversals"][0]) for r in results)
+    vmax = max(max(max(t) for t in r["traversals"]) for r in results)
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-    for k, r in enumerate(results):
-        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
-        lc = Line3DCollection(env.points[env.edges], cmap="inferno_r", linewidths=2.2)
-        lc.set_array(np.asarray(r["traversals"][0], dtype=float))
-        lc.set_clim(0, vmax)
-        ax.add_collection3d(lc)
-        ax.scatter(*env.points.T, s=3, c="0.5")
-        rr = env.section.radius
-        ax.set_xlim(-rr, rr)
-        ax.set_ylim(-rr, rr)
-        ax.set_zlim(0, rr)
-        ax.set_aspect("equal")
-        ax.set_title(f"{r['setting']}\nmax {max(r['traversals'][0])}", fontsize=9)
-        ax.set_xlabel("x (mm)", fontsize=7)
-        ax.set_ylabel("y (mm)", fontsize=7)
-        ax.view_init(elev=40, azim=-60)
-    fig.colorbar(lc, ax=fig.axes, shrink=0.6, label="segment traversals (section 1)")
-    fig.suptitle(f"Wear maps, Environment {env_kind}, section 1")
+    k = 0
+    for r in results:
+        for sec, traversals in enumerate(r["traversals"]):
+            k += 1
+            ax = fig.add_subplot(rows, cols, k, projection="3d")
+            lc = Line3DCollection(env.points[env.edges], cmap="inferno_r", linewidths=2.2)
+            lc.set_array(np.asarray(traversals, dtype=float))
+            lc.set_clim(0, vmax)
+            ax.add_collection3d(lc)
+            ax.scatter(*env.points.T, s=3, c="0.5")
+            rr = env.section.radius
+            ax.set_xlim(-rr, rr)
+            ax.set_ylim(-rr, rr)
+            ax.set_zlim(0, rr)
+            ax.set_aspect("equal")
+            ax.set_title(f"{r['setting']}\nsection {sec + 1}: max {max(traversals)}",
+                         fontsize=9)
+            ax.set_xlabel("x (mm)", fontsize=7)
+            ax.set_ylabel("y (mm)", fontsize=7)
+            ax.set_zlabel("z (mm)", fontsize=7)
+            ax.view_init(elev=40, azim=-60)
+    fig.colorbar(lc, ax=fig.axes, shrink=0.6, label="segment traversals")
+    fig.suptitle(f"Wear maps, Environment {env_kind}, every section")
     p = Path(out)
     p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p)

@@ -207,3 +207,18 @@ def test_the_other_report_figures(tmp_path, figures):
 def test_figures_are_written(tmp_path):
     out = F.plot_table4(_table4_rows(), tmp_path / "sub" / "t4.png", seeds=2)
     assert Path(out).stat().st_size > 10_000
+
+
+def test_a_plan_to_a_goal_point_draws_the_tip_error_the_text_gives(tmp_path, figures, capsys):
+    from crplan.cli.main import main
+
+    out = tmp_path / "gp.png"
+    assert main(["plan", "--env", "2", "--goal-point", "100,50,150", "--weights",
+                 "0.45,0.05,0.05,0.45", "--planner", "optimal", "--plot", str(out)]) == 0
+    text = capsys.readouterr().out
+    error = float(text.split("tip error ")[1].split(" mm")[0])
+    (fig,) = figures()
+    check_figure(fig)
+    tip_panel = _legend_texts(fig)[-1]
+    assert f"tip error {error:.1f} mm" in tip_panel
+    assert "goal point (100, 50, 150) mm" in tip_panel

@@ -137,7 +137,8 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
 
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
-                   goals=[sec.goal for sec in result.sections])
+                   goals=[sec.goal for sec in result.sections],
+                   goal_point=result.goal_point)
     lines = plan_lines(result, startup, None) + ["  driven: " + ", ".join(
         f"{k.replace('_', ' ')} {text_value(v)}" for k, v in outcome.as_dict().items())]
     emit(data, args.json, lines)
@@ -280,7 +281,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
         plot_paths(genv, [(result.planner, [s.path for s in result.sections])], plot,
                    title=f"{result.planner}: F = {result.fitness:.2f}",
-                   goals=[sec.goal for sec in result.sections])
+                   goals=[sec.goal for sec in result.sections],
+                   goal_point=result.goal_point)
     lines = plan_lines(result, startup, report)
     if report is not None and report["outside_workspace"]:
         print(f"crplan: warning: goal point lies outside the workspace (farther than the "

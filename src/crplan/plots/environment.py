@@ -106,14 +106,18 @@ def plot_global_environment(genv: GlobalEnvironment, lower_index: int, out: str 
 def plot_paths(
     genv: GlobalEnvironment, paths: Sequence[tuple[str, Sequence[Sequence[int]]]],
     out: str | Path, title: str = "Planned paths", goals: Sequence[int] | None = None,
+    goal_point: Sequence[float] | None = None,
 ) -> Path:
     """Fig. 18-like figure: each section's environment with the planned path(s), each
     path's start (circle) and end (cross), and each section's goal (a star: every
-    section's own), a legend in every panel."""
+    section's own), a legend in every panel. With ``goal_point`` (a plan to a point in
+    mm) and ``goals``, a last panel draws the robot at the sections' goals, the goal
+    point and the tip error between them (:func:`draw_tip_error`)."""
     n = genv.n_sections
-    fig = plt.figure(figsize=(5.5 * n, 5.5), dpi=110)
+    panels = n + (goal_point is not None and goals is not None)
+    fig = plt.figure(figsize=(5.5 * panels, 5.5), dpi=110)
     for k, env in enumerate(genv.sections):
-        ax = fig.add_subplot(1, n, k + 1, projection="3d")
+        ax = fig.add_subplot(1, panels, k + 1, projection="3d")
         ax.set_title(f"section {k + 1}")
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
@@ -133,8 +137,37 @@ def plot_paths(
                        label=f"section {k + 1} goal {goals[k]}", depthshade=False)
         ax.view_init(elev=30, azim=-60)
         ax.legend(loc="upper left", fontsize=8)
+    if panels > n and goals is not None and goal_point is not None:
+        draw_tip_error(fig.add_subplot(1, panels, panels, projection="3d"), genv, goals,
+                       goal_point)
     fig.suptitle(title)
     return _save(fig, out)
+
+
+def draw_tip_error(ax: Any, genv: GlobalEnvironment, goals: Sequence[int],
+                   goal_point: Sequence[float]) -> float:
+    """The robot at the sections' goals (its sections' bases and tips joined), the goal
+    point, and the tip error between the tip and the goal point, in mm (returned)."""
+    points = genv.section_points(np.array([list(goals)]))[0]
+    tip, target = points[-1], np.asarray(goal_point, dtype=float)
+    error = float(np.linalg.norm(tip - target))
+    ax.plot(*points.T, "-o", color="0.2", lw=3, ms=4, label=f"robot at the goals {list(goals)}")
+    ax.scatter(*target, s=160, c="red", marker="*", edgecolors="k", depthshade=False,
+               label=f"goal point ({', '.join(f'{v:g}' for v in target)}) mm")
+    ax.plot(*np.stack([tip, target]).T, "--", color="red", lw=1.5,
+            label=f"tip error {error:.1f} mm")
+    reach = float(sum(env.section.radius for env in genv.sections))
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_zlim(0, reach)
+    ax.set_aspect("equal")
+    ax.set_title("the robot's tip and the goal point")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_zlabel("z (mm)")
+    ax.view_init(elev=20, azim=-60)
+    ax.legend(loc="upper left", fontsize=8)
+    return error
 
 
 def _save(fig: plt.Figure, out: str | Path) -> Path:

@@ -91,7 +91,8 @@ def test_lifetime_cli(tmp_path, capsys):
     assert set(data) == {"tasks", "tasks_run", "tasks_to_maintenance", "max_segment_wear",
                          "mean_segment_wear", "segment_wear_gini", "motor_steps",
                          "motor_balance", "distinct_path_ratio", "mean_extra_distance",
-                         "fitness_mean", "seconds_per_task"}
+                         "fitness_mean", "seconds_per_task"} | (
+        {"maintenance_note"} if data["tasks_to_maintenance"] is None else set())
     out = tmp_path / "cmp"
     code = main(["lifetime", "compare", "--env", "2", "--tasks", "20", "--out", str(out),
                  "--setting", "optimal:1,0,0,0:shortest", "--setting", "wear-spreading",

@@ -222,3 +222,25 @@ def test_a_plan_to_a_goal_point_draws_the_tip_error_the_text_gives(tmp_path, fig
     tip_panel = _legend_texts(fig)[-1]
     assert f"tip error {error:.1f} mm" in tip_panel
     assert "goal point (100, 50, 150) mm" in tip_panel
+
+
+def test_a_whole_body_plan_draws_the_obstacles_and_the_body_in_equal_aspect(tmp_path, figures):
+    from crplan.geometry.body import Body
+    from crplan.geometry.scene import Scene
+    from crplan.geometry.section import SectionParameters
+    from crplan.plots.whole_body import plot_whole_body
+
+    env = build_environment("cc", SectionParameters(steps_per_move=175))
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "sphere", "center": [60, 0, 250], "radius": 25},
+        {"type": "box", "min": [-100, -100, 0], "max": [-80, -80, 40]},
+        {"type": "cylinder", "base": [80, 80, 0], "axis": [0, 0, 1], "radius": 10,
+         "height": 60}], "body_radius": 15})
+    body = Body(env, 2, scene)
+    up = env.straight_up
+    plot_whole_body(body, [[up, up], [up, 0]], tmp_path / "wb.png")
+    (fig,) = figures()
+    check_figure(fig)
+    (legend,) = _legend_texts(fig)
+    assert {"section 1 at the start", "section 2 at the end", "end tip's path"} <= set(legend)
+    assert "among 3 obstacle(s); body radius 15 mm" in fig.axes[0].get_title()

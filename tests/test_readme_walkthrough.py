@@ -169,7 +169,7 @@ def paragraphs(block: Block) -> list[str]:
     """The block's script cut at its blank lines, each part a script of its own."""
     set_e, trap, body = script(block).split("\n", 2)
     return [f"{set_e}\n{trap}\n{part}\n" for part in re.split(r"\n[ \t]*\n", body)
-            if part.strip()]
+            if any(x.strip() and not x.lstrip().startswith("#") for x in part.splitlines())]
 
 
 def _run(unit: tuple[int, str], folder: Path, env: dict[str, str]

@@ -110,12 +110,3 @@ def test_a_start_inside_an_obstacle_is_refused(capsys, tmp_path):
     f.write_text('{"obstacles": [{"type": "sphere", "center": [0, 0, 200], "radius": 20}]}')
     code, _, err = run(capsys, "plan", "--env", "cc", "--scene", str(f), "--goal", "0,0")
     assert code == 2 and "collides" in err
-
-
-def test_a_scene_plan_draws_its_figure(capsys, tmp_path):
-    out = tmp_path / "wb.png"
-    code, text, err = run(capsys, "plan", "--env", "cc", "--sections", "2", "--scene",
-                          str(SCENES / "sphere.json"), "--start-steps", "0,0,0,0",
-                          "--goal", "70,50", "--planner", "optimal", "--plot", str(out))
-    assert code == 0, err
-    assert "collision-free yes" in text and out.stat().st_size > 10_000

@@ -80,8 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", help="with --execute: the robot's board (/dev/ttyACM0, sim://, "
                    "simavr://; see 'crplan robot --help')")
     p.add_argument("--plot", help="figure of the sections' environments with the path "
-                   "(Fig. 18; with --goal-point also the tip error; with --scene the body "
-                   f"among the obstacles): {', '.join(FIGURE_EXTENSIONS)}")
+                   f"(Fig. 18): {', '.join(FIGURE_EXTENSIONS)}")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_plan)
 
@@ -196,7 +195,7 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     from crplan.planners.whole_body import check_product_size, plan_whole_body
 
     for flag, given in (("--db", args.db), ("--robot", args.robot), ("--execute", args.execute),
-                        ("--port", args.port), ("--param", args.param)):
+                        ("--port", args.port), ("--plot", args.plot), ("--param", args.param)):
         if given:
             raise ParameterError(f"{flag} does not go with --scene (whole-body plans on a bare "
                                  f"environment; draw them with 'crplan view --scene')")
@@ -213,7 +212,6 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     start = _start_of_steps(args, env)
     if start is None:
         start = [env.straight_up] * spec.sections
-    plot = check_output_file(args.plot, "plot") if args.plot else None
     body = Body(env, spec.sections, scene)
     result = plan_whole_body(body, args.planner, start, goal=args.goal,
                              goal_point=args.goal_point, weights=weights,
@@ -234,11 +232,6 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
         rows = rows[:5] + [f"  ... ({len(rows)} configurations; all of them with --json)"] \
             + rows[-5:]
     lines += rows
-    if plot is not None:
-        from crplan.plots.whole_body import plot_whole_body
-
-        plot_whole_body(body, result.states, plot,
-                        title=f"{result.planner}: F = {result.fitness:.2f}")
     emit(data, args.json, lines)
     return 0
 

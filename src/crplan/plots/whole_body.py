@@ -1,4 +1,4 @@
-"""A whole-body plan among obstacles as a still figure (``crplan plan --scene F --plot``):
+"""A whole-body plan among obstacles as a still figure (for ``crplan plan --scene F --plot``):
 the obstacles, the body's backbone at the start and at the end of the plan (each section
 its colour), the end tip's path, in equal aspect (mm alike on every axis). The animated
 view is ``crplan view --scene`` (:mod:`crplan.web.scene_view`)."""

@@ -13,8 +13,8 @@ Examples
 >>> from crplan.hardware.ports import open_port
 >>> board = BoardDriver(open_port("sim://", start=[0, 70, 0, -140]))
 >>> board.connect().home()
->>> board.status()["encoders"]
-[0, 70, 0, -140]
+>>> board.status()["encoders"]   # the motors not given start at 0
+[0, 70, 0, -140, 0, 0, 0, 0]
 >>> board.close()
 """
 
@@ -47,13 +47,13 @@ def encoder_positions(values: dict[str, int], motors: int = P.MOTORS) -> list[in
     """The ``enc0``.. fields of a STATE, DONE or MANUAL report as positions (steps), or an
     :class:`EncoderError` naming every encoder the board could not read.
 
-    >>> encoder_positions({"enc0": 70, "enc1": -3, "enc2": 0, "enc3": 350})
-    [70, -3, 0, 350]
-    >>> encoder_positions({"enc0": 70, "enc1": -32768, "enc2": 0, "enc3": 350}
-    ...                   )  # doctest: +ELLIPSIS
+    >>> report = {f"enc{i}": e for i, e in enumerate([70, -3, 0, 350, 0, 0, -70, 140])}
+    >>> encoder_positions(report)
+    [70, -3, 0, 350, 0, 0, -70, 140]
+    >>> encoder_positions({**report, "enc6": -32768})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    crplan.hardware.errors.EncoderError: encoder of section 1 motor 2 (board motor 1) ...
+    crplan.hardware.errors.EncoderError: encoder of section 4 motor 1 (board motor 6) ...
     """
     out = [int(values[f"enc{i}"]) for i in range(motors)]
     bad = tuple(i for i, e in enumerate(out) if e == P.UNREADABLE)
@@ -89,10 +89,11 @@ class BoardDriver:
     def _control(self, frame: P.Frame) -> None:
         name, values = P.decode(frame)
         if name == "HELLO" and values["nonce"] == self.nonce and not self.in_session:
-            if values["version"] != P.PROTOCOL_VERSION:
+            if values["version"] != P.PROTOCOL_VERSION or values["motors"] != P.MOTORS:
                 raise HardwareError(f"board on {self.port.url!r} speaks protocol version "
-                                    f"{values['version']}, this host {P.PROTOCOL_VERSION}: "
-                                    f"flash firmware/build/crplan.hex ('make firmware')")
+                                    f"{values['version']} with {values['motors']} motors, "
+                                    f"this host {P.PROTOCOL_VERSION} with {P.MOTORS}: flash "
+                                    f"firmware/build/crplan.hex ('make firmware')")
             self.in_session = True
             self.boot = values["boot"]
             self.queue_depth = values["queue"]
@@ -160,7 +161,9 @@ class BoardDriver:
         while not self.in_session:
             if self.port.now() > deadline:
                 raise LinkTimeout(f"no HELLO from the board on {self.port.url!r} within "
-                                  f"{self.reply_timeout} s")
+                                  f"{self.reply_timeout} s (a board flashed before protocol "
+                                  f"version {P.PROTOCOL_VERSION} sends a HELLO this host "
+                                  f"does not read: flash firmware/build/crplan.hex)")
             self.link.send_control("CONNECT", 0, nonce=self.nonce)
             sent = self.port.now()
             while not self.in_session and self.port.now() - sent < 4 * P.RESEND_TIMEOUT_S:

@@ -20,8 +20,18 @@ The criteria are the paper's four over the robot:
   cost): each move's cost is the moved section's edge cost under that section's wear
   (the criteria's own ``edge_costs``);
 - ``accuracy``: the end tip's distance to the goal point (a goal configuration's tip, or
-  ``goal_point``: then every free state may end the path, F = path cost + accuracy
-  weight x end distance, and the search stays exact).
+  ``goal_point``).
+
+A goal point is reached (``goal_mode="reach"``, the default): both planners plan to the
+best reachable free configuration -- of the ``candidates`` configurations whose end tips
+lie nearest the point (exactly, ties by index: :func:`crplan.geometry.global_environment.
+GlobalEnvironment.nearest`), the first that is collision-free (``astar``, the paper's
+alternative goal points) and, for ``optimal``, reachable from the start -- so a point that
+is a configuration's tip is reached exactly, and the tip error (``accuracy``) is that
+configuration's distance to the point. ``goal_mode="soft"`` is the other optimisation:
+every free state may end the path, F = path cost + accuracy weight x end distance, exact
+(``optimal`` only). With the distance weight at least the accuracy weight, staying where
+the robot is may be its optimum: a choice to make by name, never by default.
 
 Planners: ``optimal`` is A* with an admissible, consistent heuristic (the distance
 weight times the larger of two bounds on the end tip's remaining travel -- the straight
@@ -70,6 +80,8 @@ from crplan.planners.kernels import prefetch
 MAX_STATES = 26_000_000
 #: Planners of the configuration space.
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
+#: How a goal point ends a whole-body plan (the module docstring).
+GOAL_MODES = ("reach", "soft")
 #: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
 #: ``parent`` and the clearance are allocated uninitialised: only the flags are zeroed),
 #: cost checked (the lazy
@@ -109,10 +121,34 @@ class WholeBodyResult:
     params: dict[str, Any] = field(default_factory=dict)
     #: The robot's end tip (world frame, mm) at each step.
     tips: list[list[float]] = field(default_factory=list)
+    #: Seconds the search kernels took to load or compile before the plan (``warm_up``),
+    #: apart from ``seconds``; 0.0 without a warm-up.
+    startup_seconds: float = 0.0
 
     @property
     def collision_free(self) -> bool:
         return self.clearance_mm >= 0
+
+    def section_paths(self) -> list[list[int]]:
+        """Each section's path: its stops, a repeat dropped where another section moved."""
+        out: list[list[int]] = [[int(i)] for i in self.states[0]] if self.states else []
+        for st in self.states[1:]:
+            for k, i in enumerate(st):
+                if out[k][-1] != i:
+                    out[k].append(int(i))
+        return out
+
+    def move_order(self) -> list[int]:
+        """The section (from 0) each move turns, in order: the bodies pass the obstacles
+        only so (an executor interleaves the sections' paths by it)."""
+        return [next(k for k in range(len(a)) if a[k] != b[k])
+                for a, b in zip(self.states[:-1], self.states[1:])]
+
+    def recorded_plan(self) -> dict[str, Any]:
+        """What an executor records of the plan besides its paths (its ``plan``)."""
+        return {"planner": self.planner, "params": {**self.params, "whole_body": True},
+                "weights": self.weights, "criteria": self.criteria, "fitness": self.fitness,
+                "order": self.move_order()}
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -121,7 +157,8 @@ class WholeBodyResult:
             "fitness": self.fitness, "criteria": self.criteria, "weights": self.weights,
             "collision_free": self.collision_free, "clearance_mm": self.clearance_mm,
             "step_clearance_mm": self.step_clearance_mm, "expansions": self.expansions,
-            "seconds": self.seconds, "goal": None if self.goal is None else list(self.goal),
+            "seconds": self.seconds, "startup_seconds": self.startup_seconds,
+            "goal": None if self.goal is None else list(self.goal),
             "goal_point": self.goal_point, "end_tip_mm": self.tips[-1] if self.tips else None,
             "params": self.params,
         }
@@ -147,7 +184,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     wear: Sequence[SectionWear] | None = None,
                     candidates: int = 5,
                     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
-                    lazy: bool = True) -> WholeBodyResult:
+                    lazy: bool = True, goal_mode: str = "reach") -> WholeBodyResult:
     """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
     or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
 
@@ -156,6 +193,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     ``max_expansions`` expansions). ``lazy`` (``optimal`` only): collision-check a state
     and the move into it when its queue entry is popped, not when it is generated (same
     optimum, far fewer checks); ``False``: check every improving neighbour at once.
+    ``goal_mode`` (with ``goal_point``): ``reach`` or ``soft`` (the module's docstring).
     """
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
@@ -163,22 +201,71 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     if planner not in WHOLE_BODY_PLANNERS:
         raise ParameterError(f"planner {planner!r} with a scene: expected one of "
                              f"{', '.join(WHOLE_BODY_PLANNERS)}")
+    if goal_mode not in GOAL_MODES:
+        raise ParameterError(f"goal mode {goal_mode!r}: expected one of {', '.join(GOAL_MODES)}")
+    if goal_mode == "soft" and planner != "optimal":
+        raise ParameterError(f"goal mode 'soft' is an exact optimisation: planner 'optimal' "
+                             f"only, not {planner!r}")
     check_product_size(body.env.n_points, body.n_sections)
     problem = _Problem.make(body, criteria, weights, wear)
     start_idx = problem.check_free(start, "start")
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal configuration or a goal point")
     target_point = None if goal_point is None else _point(goal_point)
-    goal_idx = None if goal is None else problem.check_free(goal, "goal")
-    if planner == "astar" and goal_idx is None and target_point is not None:
-        goal_idx = problem.nearest_free(target_point, candidates)
     t0 = time.perf_counter()
-    states, expansions = problem.search(start_idx, goal_idx, target_point,
-                                        planner == "optimal", max_expansions, bool(lazy))
+    if goal is not None or goal_mode == "soft":
+        goal_idx = None if goal is None else problem.check_free(goal, "goal")
+        states, expansions = problem.search(start_idx, goal_idx, target_point,
+                                            planner == "optimal", max_expansions, bool(lazy))
+    else:
+        assert target_point is not None
+        goal_idx, states, expansions = _reach(problem, planner, start_idx, target_point,
+                                              candidates, max_expansions, bool(lazy))
     seconds = time.perf_counter() - t0
     point = target_point if target_point is not None else problem.tip(states[-1])
-    return problem.result(planner, states, point, expansions, seconds,
-                          goal_idx if goal is not None else None, goal_point)
+    out = problem.result(planner, states, point, expansions, seconds, goal_idx, goal_point)
+    out.params["goal_mode"] = goal_mode if goal_point is not None else None
+    return out
+
+
+def warm_up(body: Body, planner: str, start: Sequence[int], toward_point: bool = False,
+            criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy")
+            ) -> float:
+    """Load (or compile) the search kernels a plan of ``planner`` from ``start`` uses,
+    with a search from the start to itself (and a nearest-tip query where the plan goes
+    ``toward_point``); returns its seconds, the start-up a plan's ``seconds`` then leaves
+    out (:attr:`WholeBodyResult.startup_seconds`)."""
+    t0 = time.perf_counter()
+    problem = _Problem.make(body, criteria, None, None)
+    idx = problem.check_free(start, "start")
+    point = problem.tip(idx) if toward_point else None
+    problem.search(idx, idx, point, planner == "optimal", 1)
+    if point is not None:
+        problem.free_nearest(point, 1)
+    return time.perf_counter() - t0
+
+
+def _reach(problem: _Problem, planner: str, start: np.ndarray, point: np.ndarray,
+           candidates: int, limit: int, lazy: bool
+           ) -> tuple[np.ndarray, list[tuple[int, ...]], int]:
+    """A goal point reached: the goal configuration chosen (module docstring), the path
+    to it and the expansions of every search tried."""
+    if planner == "astar":  # the paper's rule: the nearest free of the candidates
+        goal = problem.nearest_free(point, candidates)
+        states, expansions = problem.search(start, goal, point, False, limit, lazy)
+        return goal, states, expansions
+    total = 0
+    for goal in problem.free_nearest(point, candidates):
+        try:
+            states, expansions = problem.search(start, goal, point, True, limit, lazy)
+        except NoPath as exc:
+            if "gave up" in str(exc):
+                raise
+            continue  # free, but walled off from the start: the next nearest
+        return goal, states, total + expansions
+    raise NoPath(f"none of the {candidates} configurations nearest the goal point "
+                 f"{point.tolist()} is collision-free and reachable from {start.tolist()}: "
+                 f"raise --candidates")
 
 
 def evaluate_path(body: Body, states: Sequence[Sequence[int]],
@@ -280,15 +367,21 @@ class _Problem:
     def tip(self, idx: Sequence[int] | np.ndarray) -> np.ndarray:
         return self.body.backbone_of_indices(list(idx))[-1]
 
-    def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
-        """The configuration nearest ``point`` among the ``candidates`` nearest ones that
-        is free (the paper's alternative goal points)."""
+    def free_nearest(self, point: np.ndarray, candidates: int) -> list[np.ndarray]:
+        """The collision-free ones of the ``candidates`` configurations whose end tips
+        lie nearest ``point``, nearest first."""
         from crplan.geometry.global_environment import GlobalEnvironment
 
         genv = GlobalEnvironment.uniform(self.body.env, self.body.n_sections, "rotate")
-        for idx, _, _ in genv.nearest(point, candidates):
-            if self.body.clearance_of_indices(idx) >= 0:
-                return np.asarray(idx)
+        return [np.asarray(idx) for idx, _, _ in genv.nearest(point, candidates)
+                if self.body.clearance_of_indices(idx) >= 0]
+
+    def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
+        """The configuration nearest ``point`` among the ``candidates`` nearest ones that
+        is free (the paper's alternative goal points)."""
+        free = self.free_nearest(point, candidates)
+        if free:
+            return free[0]
         raise NoPath(f"none of the {candidates} configurations nearest the goal point "
                      f"{point.tolist()} is collision-free: raise --candidates or use "
                      f"--planner optimal")

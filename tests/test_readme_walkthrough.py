@@ -19,8 +19,9 @@ marker cannot drift either) for its small form, or leaves it out (``skip: why``)
 checkout's ``scenes/`` and ``studies/`` (the README's paths are relative to the
 checkout). A block's paragraphs (its runs of lines between blank lines) write files of
 their own names and read none another paragraph writes (a shell variable lives in its
-paragraph), so that they run two or more at a time, each paragraph's commands in order:
-the walkthrough's wall time is then about half its commands' total on two cores.
+paragraph), so that they run three (or, on more cores, four) at a time, each
+paragraph's commands in order: the walkthrough's wall time is then a third to a half of
+its commands' total.
 
 The budget is the README's own run time: compiling the kernels after an edit of the
 source (numba's cache is named by the source's digest) is not, so a few commands warm
@@ -189,7 +190,7 @@ def test_the_readme_walkthrough_runs(walkthrough_folder):
         subprocess.run(["bash", "-c", command + " > /dev/null"], cwd=walkthrough_folder,
                        env=env, check=True, capture_output=True, timeout=600)
     t0 = time.perf_counter()
-    with ThreadPoolExecutor(max_workers=max(2, min(4, os.cpu_count() or 1))) as pool:
+    with ThreadPoolExecutor(max_workers=max(3, min(4, os.cpu_count() or 1))) as pool:
         done = list(pool.map(lambda u: _run(u, walkthrough_folder, env), units))
     wall = time.perf_counter() - t0
     for line, text, r, _ in done:

@@ -211,3 +211,12 @@ def test_a_robots_scene_plan_refuses_bad_requests(capsys, tmp_path, argv, names)
     code, out, err = run(capsys, "plan", "--db", str(db), *robot, *SCENE_GOAL, *argv)
     assert code == 2 and names in err and err.count("\n") == 1, err
     assert db.read_bytes() == before
+
+
+def test_a_scene_plan_draws_its_figure(capsys, tmp_path):
+    out = tmp_path / "wb.png"
+    code, text, err = run(capsys, "plan", "--env", "cc", "--sections", "2", "--scene",
+                          str(SCENES / "sphere.json"), "--start-steps", "0,0,0,0",
+                          "--goal", "70,50", "--planner", "optimal", "--plot", str(out))
+    assert code == 0, err
+    assert "collision-free yes" in text and out.stat().st_size > 10_000

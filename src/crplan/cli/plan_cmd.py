@@ -90,7 +90,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="with --execute: the robot's board (/dev/ttyACM0, sim://, simavr://; "
                    "see 'crplan robot --help')")
     p.add_argument("--plot", help="figure of the sections' environments with the path "
-                   f"(Fig. 18): {', '.join(FIGURE_EXTENSIONS)}")
+                   "(Fig. 18; with --goal-point also the tip error; with --scene the body "
+                   f"among the obstacles): {', '.join(FIGURE_EXTENSIONS)}")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_plan)
 
@@ -204,10 +205,10 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     with ``--execute`` (a dry run) or driven on the board of ``--port``."""
     from crplan.geometry.scene import MAX_SCENE_BYTES, Scene
 
-    for flag, given in (("--plot", args.plot), ("--param", args.param)):
-        if given:
-            raise ParameterError(f"{flag} does not go with --scene (draw whole-body plans "
-                                 f"with 'crplan view --scene')")
+    if args.param:
+        raise ParameterError("--param does not go with --scene (whole-body plans take the "
+                             "planner's defaults)")
+    plot = check_output_file(args.plot, "plot") if args.plot else None
     if args.planner not in SCENE_PLANNERS:
         raise ParameterError(f"planner {args.planner!r} with --scene: expected one of "
                              f"{', '.join(SCENE_PLANNERS)}")
@@ -256,10 +257,31 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     if "execution" in extra:
         lines.append("  driven: " + ", ".join(f"{k.replace('_', ' ')} {text_value(v)}"
                                               for k, v in extra["execution"].items()))
+    if plot is not None:
+        _plot_among(args, scene, result, plot)
     emit(data, args.json, lines)
     if "move_id" in extra and not args.json:
         print(f"recorded as move {extra['move_id']} (a dry run: no board)", file=sys.stderr)
     return 1 if extra.get("execution", {}).get("aborted") else 0
+
+
+def _plot_among(args: argparse.Namespace, scene: Any, result: Any, plot: Any) -> None:
+    """``--plot`` of a whole-body plan: the body among the obstacles at its start and its
+    end, and the end tip's path (:func:`crplan.plots.whole_body.plot_whole_body`), on the
+    environment it was planned on (the robot's, with ``--db``)."""
+    from crplan.geometry.body import Body
+    from crplan.plots.whole_body import plot_whole_body
+
+    if args.db:
+        from crplan.robot import Robot
+        from crplan.wear.store import WearStore
+
+        with WearStore.open(args.db, readonly=True) as store:
+            env = Robot(store, args.robot).environment.sections[0]
+    else:
+        env = environment_spec(args).local()
+    plot_whole_body(Body(env, len(result.states[0]), scene), result.states, plot,
+                    title=f"{result.planner}: F = {result.fitness:.2f}")
 
 
 def _bare_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any]) -> Any:

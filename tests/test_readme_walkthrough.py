@@ -55,6 +55,8 @@ WARM_UP = (
     "crplan plan --env cc --sections 2 --scene scenes/sphere.json --start-steps 0,0,0,0 "
     "--goal 70,50 --planner optimal --json",
     "crplan lifetime --env 2 --tasks 3 --planner wear-spreading --no-progress",
+    "crplan lifetime compare --env 1 --tasks 2 --no-progress",
+    "crplan model solve --robot tdcr-example --tendon-forces 4,0,0,0,2,0 --json",
 )
 
 _FENCE = re.compile(r"^```(sh|bash|console)[ \t]*\n(.*?)^```[ \t]*$", re.M | re.S)

@@ -35,3 +35,33 @@ def test_the_verdict_names_the_nearer_model_and_counts_failed_solves(tmp_path):
 def test_a_rod_nearer_the_rigid_model_is_said_so(tmp_path):
     rows = [_row("cc arc", 80.0, 0.0), _row("cosserat, no gravity", 5.0, 70.0)]
     assert "not always the arc" in write(tmp_path, _result(rows))[1][1]
+
+
+def _scene(scene, margin, clearance, no_path=False):
+    return {"scene": scene, "margin_mm": margin, "no_path": no_path,
+            **({} if no_path else {
+                "plan_clearance_mm": clearance + 2, "arc_clearance_mm": clearance + 1,
+                "cosserat_clearance_mm": clearance, "largest_backbone_deviation_mm": 4.5,
+                "collision_free_on_cosserat": clearance >= 0, "not_converged": 0})}
+
+
+def test_the_scenes_verdict_names_the_collisions_and_the_margin_that_clears_them(tmp_path):
+    from crplan.experiments.mechanics_report import write_scenes
+
+    rows = [_scene("open.json", 0.0, 150.0), _scene("narrow.json", 0.0, -1.6),
+            _scene("open.json", 1.0, 150.0), _scene("narrow.json", 1.0, 5.6)]
+    text = write_scenes(tmp_path, rows)[1][1]
+    assert "with a 0 mm margin 1 of 2 plans collide or find no path (narrow)" in text
+    assert "with a 1 mm margin all 2 plans stay clear" in text
+    assert "collision-free under the Cosserat rod from a 1 mm margin on" in text
+    assert "at most 4.50 mm apart" in text
+    with open(tmp_path / "cosserat_scenes.csv") as f:
+        assert [r["scene"] for r in csv.DictReader(f)] == [r["scene"] for r in rows]
+
+
+def test_no_margin_that_clears_every_plan_is_said_so(tmp_path):
+    from crplan.experiments.mechanics_report import write_scenes
+
+    rows = [_scene("narrow.json", 0.0, -1.6), _scene("narrow.json", 1.0, 0.0, no_path=True)]
+    text = write_scenes(tmp_path, rows)[1][1]
+    assert "no margin tried makes every plan collision-free" in text

@@ -57,6 +57,11 @@ class Settings:
     #: The re-run on the constant-curvature workspace (issue 17): Table 4's GA seeds and
     #: Figs. 19-20's seeds (the first of ``seeds``), default profile.
     cc_seeds: int = 3
+    #: The physical-model section (issue 27, :mod:`crplan.experiments.mechanics_report`):
+    #: the model-error grid's steps per move, and whether the scenes' whole-body plans are
+    #: re-checked on the Cosserat backbone.
+    mechanics_steps_per_move: int = 70
+    mechanics_scenes: bool = True
 
     @classmethod
     def quick(cls, seeds: int = 2) -> Settings:
@@ -64,7 +69,7 @@ class Settings:
                    resolution_pairs=2, paper_task_seeds=1, lifetime_seeds=2,
                    lifetime_tasks=60, lifetime_segment_limit=8,
                    lifetime_motor_limit=10_000, lifetime_envs=(2,),
-                   cc_seeds=1)
+                   cc_seeds=1, mechanics_steps_per_move=350, mechanics_scenes=False)
 
 
 def _rng(seed: int, *key: int | str) -> np.random.Generator:

@@ -67,6 +67,8 @@ def to_markdown(blocks: list[Block]) -> str:
             out.append(f"# {b[1]}\n")
         elif kind == "h2":
             out.append(f"## {b[1]}\n")
+        elif kind == "h3":
+            out.append(f"### {b[1]}\n")
         elif kind == "p":
             out.append(f"{b[1]}\n")
         elif kind == "table":
@@ -82,7 +84,7 @@ def to_html(blocks: list[Block], title: str) -> str:
              f"</title><style>{_CSS}</style></head><body>"]
     for b in blocks:
         kind = b[0]
-        if kind in ("h1", "h2"):
+        if kind in ("h1", "h2", "h3"):
             parts.append(f"<{kind}>{html.escape(b[1])}</{kind}>")
         elif kind == "p":
             parts.append(f"<p>{html.escape(b[1])}</p>")

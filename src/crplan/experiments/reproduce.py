@@ -23,6 +23,7 @@ import numpy as np
 
 from crplan import __version__
 from crplan.experiments import breakdown as B
+from crplan.experiments import mechanics_report as M
 from crplan.experiments import paper as P
 from crplan.experiments import resilience as R
 from crplan.experiments.report import to_html, to_markdown
@@ -38,8 +39,10 @@ EXPECTED_FILES = (
     "table5.png", "resolution.png", "report.md", "report.html", "manifest.json",
     "figs19_20_shares.csv", "f_breakdown.csv", "f_breakdown.png", "lifetimes.csv",
     "lifetime_tests.csv", "cc_table4.csv", "cc_figs19_20.csv", "claims_by_workspace.csv",
-    "fig19_20_cc.png", "headline_claim.csv",
+    "fig19_20_cc.png", "headline_claim.csv", "model_error.csv", "model_error.png",
 )
+#: Written by the full run only (``Settings.mechanics_scenes``).
+FULL_RUN_FILES = ("cosserat_scenes.csv",)
 
 
 def _call(job: tuple[Callable[..., Any], tuple[Any, ...]]) -> Any:
@@ -128,7 +131,8 @@ def make_manifest(settings: P.Settings, jobs: int, timings: dict[str, float]
         "platform": {"python": platform.python_version(), "system": platform.platform(),
                      "machine": platform.machine(), "cpus": os.cpu_count()},
         "timings_s": timings,
-        "files": list(EXPECTED_FILES),
+        "files": list(EXPECTED_FILES) + (list(FULL_RUN_FILES) if settings.mechanics_scenes
+                                          else []),
     }
 
 
@@ -164,6 +168,10 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
     r["lifetimes"], r["lifetime_tests"] = R.lifetime_tables(lifetime_units)
     r["headline"] = R.headline_verdicts(lifetime_units)
     r["cc"] = stage("constant_curvature", lambda: _cc_rerun(settings, n_jobs, progress))
+    r["model_error"] = stage("mechanics", lambda: M.model_error(
+        settings.mechanics_steps_per_move))
+    r["cosserat_scenes"] = (stage("mechanics_scenes", M.scenes_on_cosserat)
+                            if settings.mechanics_scenes else None)
     r["table5"], r["t5_summary"], r["resolution"], r["exponents"] = stage(
         "table5_and_resolution", lambda: _timings(settings, progress))
     r["claims"] = _claims(r["table4"], r["figs"], r["diversity"], r["t5_summary"],
@@ -181,7 +189,10 @@ def reproduce(out: Path, settings: P.Settings, jobs: int | None = None,
                    *_figs_share_blocks(r["shares"]),
                    *_lifetime_blocks(r["lifetimes"], r["lifetime_tests"], settings,
                                      r["headline"]),
-                   *_breakdown_blocks(r["breakdown"], out), *_cc_blocks(r["cc"], out)]
+                   *_breakdown_blocks(r["breakdown"], out), *_cc_blocks(r["cc"], out),
+                   *M.write(out, r["model_error"]),
+                   *(M.write_scenes(out, r["cosserat_scenes"])
+                     if r["cosserat_scenes"] is not None else [])]
     (out / "report.md").write_text(to_markdown(blocks))
     (out / "report.html").write_text(to_html(blocks, "crplan: reproduction of the paper"))
     manifest["timings_s"]["total"] = time.perf_counter() - t_start

@@ -4,7 +4,8 @@ and without gravity and a payload, over Environment 1's motor-position pairs.
 
 Computed by :func:`crplan.mechanics.model_error.prototype_model_error` (kept on disk);
 ``reproduce --quick`` uses the coarse grid of 350 steps a move (9 grid points,
-``Settings.mechanics_steps_per_move``), the full run the paper's 70 (121 grid points, 242 motor-position pairs).
+``Settings.mechanics_steps_per_move``), the full run the paper's 70 (121 grid points,
+242 motor-position pairs).
 
 The full run also re-checks the whole-body plans of ``scenes/`` on the Cosserat backbone
 (:func:`crplan.experiments.mechanics_scenes.plans_on_cosserat`, gravity on), planned with

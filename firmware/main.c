@@ -4,6 +4,9 @@
  * queue run one motor at a time (so never two motors of one section together), the
  * +-350-step range, AMT22 encoders read after every activation with their check bits, a
  * latched alarm cleared only by HOME then CLEAR, an emergency STOP that empties the queue.
+ * A MOVE names its motor's absolute target (protocol version 4); the board works out the
+ * steps from where that motor's last queued move ends or, with none, from pos[], which
+ * holds the motor's encoder reading from HOME and from the end of its last activation.
  *
  * Pin map for MOTORS = 8 board motors (4 sections; Arduino Mega pin numbers in brackets):
  * one whole 8-bit port per signal, bit m for board motor m, so every per-motor write is
@@ -113,6 +116,7 @@ static int16_t read_encoder(uint8_t m)
 }
 
 /* ------------------------------------------------------------------ motion */
+/* A queued activation: its steps, worked out from its target when the MOVE came. */
 typedef struct { uint16_t act; uint8_t motor; int16_t steps; } move_t;
 
 static uint16_t ramp[RAMP];
@@ -254,6 +258,10 @@ static void finish(uint8_t result)
         if (result == DONE_ALARM)
             rehomed = 0;
     }
+    /* Where the motor is, for the next MOVE's steps and the next check: the encoder, so
+     * steps lost within the tolerance are made up, never summed (an alarm waits for HOME). */
+    if (result != DONE_ALARM && enc[cur_motor] != UNREADABLE)
+        pos[cur_motor] = enc[cur_motor];
     int16_t done = cur_dir > 0 ? (int16_t)cur_done : -(int16_t)cur_done;
     send_done(cur_act, result, done, enc);
     if (result == DONE_ALARM)
@@ -262,12 +270,31 @@ static void finish(uint8_t result)
 
 static void start_next(void)
 {
-    if (active || finished || !q_n || alarm || stopped)
-        return;
-    move_t mv = queue[q_head];
-    q_head = (q_head + 1) % QUEUE;
-    q_n--;
-    motion_start(&mv);
+    while (!active && !finished && q_n && !alarm && !stopped) {
+        move_t mv = queue[q_head];
+        q_head = (q_head + 1) % QUEUE;
+        q_n--;
+        if (mv.steps) {
+            motion_start(&mv);
+            return;
+        }
+        /* At its target already: an activation of 0 steps, measured and reported now
+         * (no pulse, no LED), so every act the host numbered gets its DONE. */
+        cur_act = mv.act;
+        cur_motor = mv.motor;
+        cur_dir = 1;
+        cur_n = cur_done = 0;
+        finish(DONE_OK);
+    }
+}
+
+/* An activation whose last pulse the interrupt has sent: measured and reported. */
+static void settle(void)
+{
+    if (finished) {
+        finished = 0;
+        finish(DONE_OK);
+    }
 }
 
 static uint16_t adc_read(uint8_t ch)
@@ -327,6 +354,8 @@ static void finish_manual(uint8_t result)
         alarm = e == UNREADABLE ? A_CHECK_BITS : A_ENCODER_DISAGREES;
         rehomed = 0;
         manual = 0;
+    } else {
+        pos[cur_motor] = e; /* as at the end of a queued activation (finish) */
     }
     if (result != DONE_OK)
         manual = 0;
@@ -385,35 +414,43 @@ static uint8_t cmd_home(void)
     return OK;
 }
 
+/* Where motor m will be when the moves given so far are done: pos[m] (its encoder's
+ * reading when it last stopped, plus the pulses since), what is left of its activation
+ * now running, its queued moves' steps. */
+static int16_t projected(uint8_t m)
+{
+    cli();
+    int16_t base = pos[m];
+    if (active && cur_motor == m)
+        base += cur_dir * (int16_t)(cur_n - cur_done);
+    sei();
+    for (uint8_t i = 0; i < q_n; i++) {
+        const move_t *q = &queue[(q_head + i) % QUEUE];
+        if (q->motor == m)
+            base += q->steps;
+    }
+    return base;
+}
+
 static uint8_t cmd_move(const uint8_t *p)
 {
     uint16_t act = p[0] | (uint16_t)p[1] << 8;
     uint8_t motor = p[2];
-    int16_t steps = (int16_t)(p[3] | (uint16_t)p[4] << 8);
-    if (motor >= MOTORS || steps == 0 || manual)
+    int16_t target = (int16_t)(p[3] | (uint16_t)p[4] << 8);
+    if (motor >= MOTORS || manual)
         return E_BAD;
+    settle(); /* a motor whose last pulse is out is measured before it is moved again */
     uint8_t refused = refusal();
     if (refused)
         return refused;
     if (q_n >= QUEUE)
         return E_QUEUE_FULL;
-    cli();
-    int32_t target = pos[motor];
-    if (active && cur_motor == motor)
-        target += cur_dir * (int32_t)(cur_n - cur_done);
-    sei();
-    for (uint8_t i = 0; i < q_n; i++) {
-        const move_t *q = &queue[(q_head + i) % QUEUE];
-        if (q->motor == motor)
-            target += q->steps;
-    }
-    target += steps;
     if (target > HALF_RANGE || target < -HALF_RANGE)
         return E_RANGE;
     move_t *slot = &queue[(q_head + q_n) % QUEUE];
     slot->act = act;
     slot->motor = motor;
-    slot->steps = steps;
+    slot->steps = target - projected(motor);
     q_n++;
     return OK;
 }
@@ -561,10 +598,7 @@ int main(void)
             if (parser_feed(&parser, byte, frame))
                 on_frame(frame);
         }
-        if (finished) {
-            finished = 0;
-            finish(DONE_OK);
-        }
+        settle();
         start_next();
         if (manual && !active && !finished && millis() - last_poll >= MANUAL_POLL_MS)
             poll_joysticks();

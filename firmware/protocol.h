@@ -25,7 +25,7 @@
 #define MAX_FRAME (MAX_ENCODED + 2)
 #define WINDOW 4
 #define RESEND_MS 200 /* the host's is 50 ms: a host writing its store may ACK late */
-#define PROTOCOL_VERSION 3
+#define PROTOCOL_VERSION 4
 /* An encoder may read this many steps from the commanded position before the alarm. */
 #define POSITION_TOLERANCE_STEPS 2
 /* What an encoder whose AMT22 check bits fail reads: an error, never a position. */

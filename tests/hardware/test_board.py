@@ -43,8 +43,9 @@ class Board:
     def shaft(self) -> list[int]:
         return self.counts()["shaft"]
 
-    def move(self, act: int, motor: int, steps: int) -> int:
-        return self.driver.command("MOVE", act=act, motor=motor, steps=steps)
+    def move(self, act: int, motor: int, target: int) -> int:
+        """MOVE ``motor`` to ``target`` (steps from straight up); the board's reply."""
+        return self.driver.command("MOVE", act=act, motor=motor, target=target)
 
     def finish(self, act: int) -> dict[str, int]:
         self.driver.wait_for(lambda: act in self.driver.done, f"DONE {act}", timeout=30)
@@ -97,20 +98,28 @@ def test_moves_need_homing_then_report_encoders(board):
     assert board.shaft == [70, *START[1:]]
 
 
-def test_range_enforced_on_the_queued_target(board):
+def test_range_enforced_on_the_target(board):
+    """The range is the target's, whatever the motor's position: a target beyond
+    +-HALF_RANGE is refused (E_RANGE) and drives nothing; one queued behind another move
+    of its motor is driven from where that one ends."""
     board.driver.home()
-    assert board.move(1, 3, 1) == P.E_RANGE  # 350 + 1
-    assert board.move(2, 1, 200) == P.OK  # 70 + 200 = 270
-    assert board.move(3, 1, 100) == P.E_RANGE  # 270 + 100 queued beyond +350
-    assert board.move(4, 1, 80) == P.OK  # exactly 350
-    board.finish(4)
+    for act, motor, target in [(1, 3, 351), (2, 7, -351), (3, 0, P.HALF_RANGE + 1),
+                               (4, 0, -0x8000), (5, 0, 0x7FFF)]:
+        assert board.move(act, motor, target) == P.E_RANGE, target
+    assert board.driver.status()["queue_free"] == 8 and board.pulses == [0] * P.MOTORS
+    assert board.move(6, 1, 270) == P.OK  # 70 -> 270
+    assert board.move(7, 1, 370) == P.E_RANGE
+    assert board.move(8, 1, 350) == P.OK  # from the queued 270: 80 steps, to exactly 350
+    assert board.finish(8)["steps"] == 80
     assert board.shaft[1] == 350 and board.pulses[1] == 280
+    assert board.move(9, 3, -P.HALF_RANGE) == P.OK  # the other end: 700 steps
+    assert board.finish(9)["steps"] == -700 and board.shaft[3] == -350
 
 
 def test_one_motor_at_a_time_in_order(board):
     board.driver.home()
-    for act, (motor, steps) in enumerate([(0, 35), (1, -35), (0, -35)], start=1):
-        assert board.move(act, motor, steps) == P.OK
+    for act, (motor, target) in enumerate([(0, 35), (1, 35), (0, 0)], start=1):
+        assert board.move(act, motor, target) == P.OK
     board.finish(3)
     done = board.driver.done
     assert [done[a]["enc0"] for a in (1, 2, 3)] == [35, 35, 0]
@@ -120,24 +129,67 @@ def test_one_motor_at_a_time_in_order(board):
 def test_lost_steps_latch_an_alarm_cleared_only_after_homing(make):
     b = make("lost-steps=1:1:1:20")
     b.driver.home()
-    assert b.move(1, 0, 70) == P.OK and b.move(2, 1, 70) == P.OK
+    assert b.move(1, 0, 70) == P.OK and b.move(2, 1, 140) == P.OK
     report = b.finish(1)
     assert report["result"] == P.DONE_ALARM and report["enc0"] == 50
     assert b.finish(2)["result"] == P.DONE_CANCELLED  # the queue is dropped
     assert b.pulses == [70] + [0] * 7
     assert b.driver.status()["alarm"] == P.ALARMS[P.A_ENCODER_DISAGREES]
-    assert b.move(3, 0, 10) == P.E_ALARM
+    assert b.move(3, 0, 60) == P.E_ALARM
     assert b.driver.command("CLEAR") == P.E_NOT_HOMED
     b.driver.home()
     b.driver.clear()
     assert b.driver.status()["positions"][0] == 50
-    assert b.move(4, 0, 10) == P.OK and b.finish(4)["result"] == P.DONE_OK
+    assert b.move(4, 0, 60) == P.OK
+    report = b.finish(4)
+    assert report["result"] == P.DONE_OK and report["steps"] == 10 and report["enc0"] == 60
+
+
+def test_steps_lost_within_the_tolerance_are_made_up_by_the_next_move(make):
+    """Two steps lost (the tolerance) end the activation as done, the encoder two short;
+    the board takes the encoder as the motor's position, so its next MOVE of that motor
+    ends exactly at its target on the encoder, and the board's count agrees."""
+    b = make(f"lost-steps=1:1:1:{P.POSITION_TOLERANCE_STEPS}")
+    b.driver.home()
+    assert b.move(1, 0, 70) == P.OK
+    first = b.finish(1)
+    assert first["result"] == P.DONE_OK and first["steps"] == 70 and first["enc0"] == 68
+    st = b.driver.status()
+    assert st["positions"][0] == st["encoders"][0] == 68
+    assert b.move(2, 0, 140) == P.OK  # from the encoder's 68: 72 steps
+    second = b.finish(2)
+    assert second["result"] == P.DONE_OK and second["steps"] == 72
+    assert second["enc0"] == 140 == b.shaft[0] and b.pulses[0] == 142
+    assert b.move(3, 0, 0) == P.OK and b.finish(3)["enc0"] == 0  # and back: no loss now
+    st = b.driver.status()
+    assert st["positions"] == st["encoders"] == b.shaft == START
+
+
+def test_a_move_to_where_the_motor_is_reports_done_at_once(board):
+    """A target the motor is at already (a MOVE sent twice, say) is an activation of 0
+    steps: no pulse, no activation for the harness, DONE at once with 0 steps, in order
+    with the others, so every act is accounted for; it never drives twice the
+    distance."""
+    board.driver.home()
+    assert board.move(1, 0, START[0]) == P.OK
+    report = board.finish(1)
+    assert report["result"] == P.DONE_OK and report["steps"] == 0 and report["enc0"] == 0
+    assert board.counts()["activations"] == [0] * P.MOTORS and board.pulses == [0] * 8
+    for act in (2, 3):  # the same target twice, queued: the second is at it already
+        assert board.move(act, 1, START[1] + 35) == P.OK
+    assert board.move(4, 2, START[2] + 35) == P.OK
+    board.finish(4)
+    done = board.driver.done
+    assert [done[a]["steps"] for a in (2, 3, 4)] == [35, 0, 35]
+    assert all(done[a]["result"] == P.DONE_OK for a in (2, 3, 4))
+    assert board.pulses[:3] == [0, 35, 35] and board.shaft[1] == START[1] + 35
+    assert board.counts()["activations"][:3] == [0, 1, 1]
 
 
 def test_encoder_check_bits(make):
     b = make("encoder-misread=1:2:1")
     b.driver.home()
-    b.move(1, 1, 35)
+    b.move(1, 1, START[1] + 35)
     assert b.finish(1)["result"] == P.DONE_ALARM
     assert b.driver.status()["alarm"] == P.ALARMS[P.A_CHECK_BITS]
 
@@ -145,7 +197,7 @@ def test_encoder_check_bits(make):
 def test_stop_halts_now_and_drops_the_queue(board):
     board.driver.home()
     for act in (1, 2, 3):
-        board.move(act, 0, 300 if act == 1 else -10)
+        board.move(act, 0, 300 if act == 1 else 300 - 10 * (act - 1))
     board.driver.wait_for(lambda: board.pulses[0] >= 20, "motion", timeout=10)
     board.driver.stop()
     first = board.finish(1)
@@ -154,13 +206,14 @@ def test_stop_halts_now_and_drops_the_queue(board):
     assert board.shaft[0] == first["steps"] == board.pulses[0]
     assert board.move(4, 0, 5) == P.E_STOPPED
     board.driver.clear()
-    assert board.move(5, 0, 5) == P.OK
+    assert board.move(5, 0, 0) == P.OK  # back from where it stopped
+    assert board.finish(5)["steps"] == -first["steps"] and board.shaft[0] == 0
 
 
 def test_reset_is_seen_and_the_session_reopened(make):
     b = make("reset=1")
     b.driver.home()
-    b.move(1, 2, 140)
+    b.move(1, 2, 0)  # from -140
     with pytest.raises(BoardReset):
         b.driver.wait_for(lambda: 1 in b.driver.done, "DONE 1", timeout=5)
     b.driver.connect()
@@ -179,7 +232,7 @@ def test_each_command_runs_once_over_a_bad_line(make, kind, faults):
             b.finish(act - 8)
         motor = (act - 1) // 2
         first = 10 if START[motor] == -P.HALF_RANGE else -10  # within the range
-        assert b.move(act, motor, first if act % 2 else -first) == P.OK
+        assert b.move(act, motor, START[motor] + first if act % 2 else START[motor]) == P.OK
     b.finish(16)
     counts = b.counts()
     if kind == "python":  # the Python board counts activations per id
@@ -198,10 +251,10 @@ def test_every_motor_is_driven_homed_and_reported(board):
     board.driver.home()
     assert board.driver.status()["positions"] == START
     steps = [35, -35, 35, -35, 35, -35, -35, 35]  # motor 7 is at -350: up
-    for m in range(P.MOTORS):
-        assert board.move(m + 1, m, steps[m]) == P.OK
-    report = board.finish(P.MOTORS)
     after = [a + b for a, b in zip(START, steps)]
+    for m in range(P.MOTORS):
+        assert board.move(m + 1, m, after[m]) == P.OK
+    report = board.finish(P.MOTORS)
     assert [report[f"enc{i}"] for i in range(P.MOTORS)] == after
     assert board.pulses == [35] * P.MOTORS and board.shaft == after
     assert board.counts()["activations"] == [1] * P.MOTORS
@@ -216,7 +269,6 @@ def test_every_motor_is_driven_homed_and_reported(board):
 def test_refuses_bad_commands(board):
     board.driver.home()
     assert board.move(1, P.MOTORS, 10) == P.E_BAD
-    assert board.move(2, 0, 0) == P.E_BAD
     with pytest.raises(HardwareError, match="MOVE payload"):
         board.move(3, 0, 40000)
 
@@ -245,7 +297,7 @@ def test_joystick_moves_a_motor_and_reports_it(board):
 
 def test_joystick_stops_at_the_range(board):
     board.driver.home()
-    assert board.move(1, 1, 280) == P.OK  # motor 1 to +350
+    assert board.move(1, 1, 350) == P.OK  # motor 1 from +70 to +350
     board.finish(1)
     board.driver.checked("MANUAL_MODE", on=1)
     board.port.joystick(1, 1023)  # motor 1 has priority, but is at its limit
@@ -264,7 +316,7 @@ def test_cut_frames_never_move_a_motor(board):
     for cut in range(1, len(P.encode_frame(0, P.MSG["MOVE"].type, bytes(5))) - 1):
         seq = board.driver.link.next_seq
         move = P.encode_frame(seq, P.MSG["MOVE"].type,
-                              P.MSG["MOVE"].pack(act=1, motor=0, steps=70 + cut))
+                              P.MSG["MOVE"].pack(act=1, motor=0, target=70 + cut))
         board.port.write(move[:cut])
         assert board.driver.status()["queue_free"] == 8  # the STATUS went out as seq
     assert board.pulses == [0] * P.MOTORS and 1 not in board.driver.done

@@ -274,6 +274,45 @@ def test_nothing_sent_beyond_the_range(robot):
     assert intent_log.intents(store, "R") == []
 
 
+def test_moves_carry_the_planned_targets_and_the_board_makes_up_lost_steps(tmp_path, env1):
+    """Protocol 4: each MOVE carries its activation's planned absolute target, computed
+    from no measurement; two steps lost by motor 0's first activation (the tolerance) are
+    made up by the board on that motor's next one, which ends exactly at its target, and
+    the board's count stays on its encoder, so no HOME is needed before the jog after."""
+    with WearStore.create(tmp_path / "f.db") as store:
+        store.add_robot("R", env1, 2, pose=[50, 47])
+    store = WearStore.open(tmp_path / "f.db")
+    start = grid_positions([env1, env1], [50, 47])[0]  # [-210, 140, -140, 140]
+    port = open_port("sim://?seed=5&lost-steps=1:1:1:2", start=start)
+    driver = BoardDriver(port).connect()
+    driver.home()
+    sent: list[tuple[str, dict]] = []
+    send = driver.send
+
+    def spy(name, **values):
+        sent.append((name, values))
+        return send(name, **values)
+
+    driver.send = spy  # type: ignore[method-assign]
+    executor = Executor(driver, store, "R", Robot(store, "R").environment.sections)
+    out = executor.execute(PATHS, {"planner": "astar"})
+    moves = [v for name, v in sent if name == "MOVE"]
+    # activations: motor 1 -140, motor 0 +210, motor 1 +280, motor 0 -210, motor 3 +210
+    assert [(v["motor"], v["target"]) for v in moves] == [
+        (1, 0), (0, 0), (1, 280), (0, -210), (3, 350)]
+    assert not out.aborted and out.encoders == GOAL_STEPS[0] + GOAL_STEPS[1]
+    assert driver.done[2]["enc0"] == -2  # two lost on the way up ...
+    assert driver.done[4]["steps"] == -208  # ... and not driven again on the way down
+    assert port.machine.pulses[0] == 210 + 208 and port.machine.shaft[0] == -210
+    jog = executor.jog(1, -30)
+    assert not jog.aborted and jog.encoders[1] == 250
+    assert [v for name, v in sent if name == "MOVE"][-1] == {"act": 1, "motor": 1,
+                                                             "target": 250}
+    assert "HOME" not in [name for name, _ in sent]  # the board's count was its encoder's
+    driver.close()
+    store.close()
+
+
 def test_jog_is_recorded_with_its_steps(robot):
     store, driver, executor = robot
     out = executor.jog(1, -30)

@@ -41,7 +41,7 @@ OFF = [0, 0, 0, 0]
 def _moved_board(url: str) -> BoardDriver:
     driver = BoardDriver(open_port(url, start=[0, 70, -140, 350])).connect()
     driver.home()
-    assert driver.command("MOVE", act=1, motor=0, steps=35) == P.OK
+    assert driver.command("MOVE", act=1, motor=0, target=35) == P.OK
     driver.wait_for(lambda: 1 in driver.done, "DONE 1")
     return driver
 
@@ -150,8 +150,8 @@ from crplan.hardware.driver import BoardDriver
 from crplan.hardware.ports import open_port
 driver = BoardDriver(open_port(sys.argv[1], start=[0, 0, 0, 0])).connect()
 driver.home()
-driver.command("MOVE", act=1, motor=0, steps=70)
-driver.command("MOVE", act=2, motor=1, steps=70)
+driver.command("MOVE", act=1, motor=0, target=70)
+driver.command("MOVE", act=2, motor=1, target=70)
 driver.wait_for(lambda: 2 in driver.done, "DONE 2", timeout=30)
 print("not killed")
 """
@@ -184,7 +184,9 @@ driver.home()
 act = 0
 while True:
     act += 1
-    driver.command("MOVE", act=act, motor=act % 4, steps=20 if act % 8 < 4 else -20)
+    # each act 20 steps: motors 1..3 between 0 and 20, motor 0 between 0 and -20
+    target = (20 if act % 8 < 4 else 0) - (20 if act % 4 == 0 else 0)
+    driver.command("MOVE", act=act, motor=act % 4, target=target)
     driver.wait_for(lambda: act in driver.done, "DONE", timeout=30)
     print(act, *driver.done[act].values(), flush=True)
 """
@@ -226,7 +228,7 @@ def test_a_second_open_of_a_state_board_is_refused_and_changes_nothing(tmp_path)
         open_port(url)
     assert url in str(err.value) and "\n" not in str(err.value)
     assert state.read_bytes() == before
-    assert first.command("MOVE", act=2, motor=0, steps=-35) == P.OK  # the first goes on
+    assert first.command("MOVE", act=2, motor=0, target=0) == P.OK  # the first goes on
     first.wait_for(lambda: 2 in first.done, "DONE 2")
     first.close()
     second = BoardDriver(open_port(url)).connect()  # free once the first has closed
@@ -334,7 +336,7 @@ def _frozen_driver() -> tuple[BoardDriver, FrozenPort]:
     port = FrozenPort(open_port("sim://", start=[0, 0, 0, 0]))
     driver = BoardDriver(port).connect()
     driver.home()
-    assert driver.command("MOVE", act=1, motor=0, steps=300) == P.OK
+    assert driver.command("MOVE", act=1, motor=0, target=300) == P.OK
     port.frozen = True
     return driver, port
 
@@ -361,7 +363,7 @@ def test_every_driver_operation_on_a_frozen_board_ends_with_an_error(operation):
         if operation == "wait_idle":
             driver.wait_idle()
         elif operation == "checked":
-            driver.checked("MOVE", act=2, motor=1, steps=10)
+            driver.checked("MOVE", act=2, motor=1, target=10)
         elif operation == "connect":
             driver.connect()
         else:
@@ -380,7 +382,7 @@ def test_a_stopped_simavr_harness_ends_in_a_stall():
     process = port.process  # type: ignore[attr-defined]
     try:
         driver.home()
-        assert driver.command("MOVE", act=1, motor=0, steps=300) == P.OK
+        assert driver.command("MOVE", act=1, motor=0, target=300) == P.OK
         process.send_signal(signal.SIGSTOP)
         with pytest.raises(HardwareError, match="frozen or gone|no reply"):
             driver.wait_idle()
@@ -441,12 +443,16 @@ def test_the_state_file_format_is_checked_field_by_field(tmp_path):
     assert again.firmware.current is not None and again.firmware.link.unacked
 
 
-@pytest.mark.parametrize("hello, why", [({"motors": 4}, "with 4 motors, this host 3 with 8"),
-                                        ({"version": 2}, "version 2 with 8 motors")])
+@pytest.mark.parametrize("hello, why", [({"motors": 4}, "with 4 motors, this host 4 with 8"),
+                                        ({"version": 2}, "version 2 with 8 motors"),
+                                        # its MOVE carried steps: a target read as steps
+                                        ({"version": 3}, "version 3 with 8 motors, this "
+                                                         "host 4")])
 def test_a_board_of_another_motor_count_or_version_is_refused_in_one_line(
         monkeypatch, hello, why):
     """HELLO says how many motors the board drives: a board built for 4 motors (or of
-    another protocol version) is refused at connect, before a command is sent."""
+    another protocol version: a version-3 board would take MOVE's target for steps) is
+    refused at connect, before a command is sent."""
     send_control = P.Link.send_control
 
     def other_board(link, name, seq=0, **values):

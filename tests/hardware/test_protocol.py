@@ -72,7 +72,23 @@ def test_payload_too_long_is_refused():
     with pytest.raises(ProtocolError, match=f"at most {MAX_PAYLOAD}"):
         encode_frame(0, 0x10, bytes(MAX_PAYLOAD + 1))
     with pytest.raises(ProtocolError, match="MOVE payload"):
-        MSG["MOVE"].pack(act=1, motor=1, steps=40000)
+        MSG["MOVE"].pack(act=1, motor=1, target=40000)
+
+
+@given(st.integers(0, 0xFFFF), st.integers(0, P.MOTORS - 1), st.integers(-0x8000, 0x7FFF),
+       st.integers(0, 0xFF))
+@settings(max_examples=200, deadline=None, derandomize=True)
+def test_move_carries_an_absolute_target(act, motor, target, seq):
+    """Version 4: MOVE is (act, motor, target), the target a signed 16-bit position in
+    steps from straight up (the encoders' frame), not a step count; it goes through a
+    frame and back unchanged, negative targets and the int16 ends included."""
+    assert [f for f, _ in MSG["MOVE"].fields] == ["act", "motor", "target"]
+    assert MSG["MOVE"].size == 5  # the firmware's cmd_move reads 5 bytes
+    frame = encode_frame(seq, MSG["MOVE"].type, MSG["MOVE"].pack(act=act, motor=motor,
+                                                                 target=target))
+    (got,) = FrameParser().feed(frame)
+    assert (got.seq, got.type) == (seq, MSG["MOVE"].type)
+    assert MSG["MOVE"].unpack(got.payload) == {"act": act, "motor": motor, "target": target}
 
 
 @SETTINGS
@@ -172,12 +188,12 @@ def test_spliced_pieces_of_frames_never_yield_a_frame_not_sent(sent, pieces, chu
 
 
 def _truncated_moves(rng: np.random.Generator, count: int) -> tuple[bytes, set[Frame]]:
-    """The issue's stream: MOVEs (random act, motor, steps), each cut short with
+    """The issue's stream: MOVEs (random act, motor, target), each cut short with
     probability 1/2 at a random byte, and a few bytes of noise between some."""
     out, sent = bytearray(), set()
     for k in range(count):
         payload = MSG["MOVE"].pack(act=int(rng.integers(1, 1 << 16)), motor=int(rng.integers(4)),
-                                   steps=int(rng.integers(-350, 351)))
+                                   target=int(rng.integers(-350, 351)))
         frame = encode_frame(k & 0xFF, MSG["MOVE"].type, payload)
         sent.add(Frame(k & 0xFF, MSG["MOVE"].type, payload))
         out += frame if rng.random() < 0.5 else frame[:int(rng.integers(0, len(frame) - 1))]
@@ -244,10 +260,11 @@ def test_firmware_parser_agrees_with_the_host_on_damaged_streams(tmp_path_factor
 
 
 def test_eight_motors_in_every_report():
-    """Version 3: STATE, DONE and MANUAL carry all eight motors (four sections), the
-    largest payload is the STATE's, HELLO says how many motors the board has, and a
-    STATE frame still fits the board's receive buffer four times (the window)."""
-    assert P.MOTORS == 8 and P.PROTOCOL_VERSION == 3
+    """Since version 3: STATE, DONE and MANUAL carry all eight motors (four sections),
+    the largest payload is the STATE's, HELLO says how many motors the board has, and a
+    STATE frame still fits the board's receive buffer four times (the window). Version 4
+    (MOVE's absolute target) left the sizes as they were."""
+    assert P.MOTORS == 8 and P.PROTOCOL_VERSION == 4
     for name, extra in (("STATE", "pos"), ("DONE", None), ("MANUAL", None)):
         names = [f for f, _ in MSG[name].fields]
         assert [f for f in names if f.startswith("enc")] == [f"enc{i}" for i in range(8)]

@@ -47,7 +47,7 @@ def _first_step(driver: BoardDriver) -> float:
     port: Any = driver.port
     before = sum(port.harness_counts()["pulses"])
     t = time.perf_counter()
-    driver.send("MOVE", act=1, motor=0, steps=70)
+    driver.send("MOVE", act=1, motor=0, target=START[0] + 70)
     while sum(port.harness_counts()["pulses"]) == before:
         driver.pump(0.0005)
     return time.perf_counter() - t
@@ -72,7 +72,7 @@ def _speed(url: str, seconds: float, moving: bool) -> float:
     driver.home()
     if moving:
         for act in range(1, 5):
-            driver.send("MOVE", act=act, motor=0, steps=300 if act % 2 else -300)
+            driver.send("MOVE", act=act, motor=0, target=START[0] + (300 if act % 2 else 0))
     c0, t0 = port.harness_counts()["seconds"], time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         driver.pump(0.01)

@@ -227,33 +227,18 @@ def off_grid_steps(start: Sequence[int], edges: Sequence[Edge], progress: Progre
 
 def activation_targets(start: Sequence[int], acts: Sequence[tuple[int, int, int]]
                        ) -> list[int]:
-    """Each activation's absolute target (its motor's position after it, steps)."""
+    """Each activation's absolute target (its motor's position after it, steps): what its
+    MOVE carries (the board drives the motor there from where its encoder last put it).
+
+    >>> activation_targets([0, 70], [(0, -70, 1), (1, 35, 1), (0, 140, 2)])
+    [-70, 105, 70]
+    """
     here = [int(x) for x in start]
     out = []
     for motor, steps, _ in acts:
         here[motor] += steps
         out.append(here[motor])
     return out
-
-
-def move_steps(act: tuple[int, int, int], target: int, start: Sequence[int],
-               done: Sequence[tuple[int, int, int]], reports: Sequence[Sequence[int]]
-               ) -> int:
-    """The steps to send for an activation: to its absolute target from where the encoders
-    last put its motor (steps lost within the tolerance by an earlier activation of the
-    motor are made up, never carried past the range); the planned steps where that would
-    be none.
-
-    >>> move_steps((0, 350, 5), 350, [0, 0], [(0, -70, 1), (0, 70, 1)], [[-70, 0], [-1, 0]])
-    351
-    """
-    motor, planned, _ = act
-    here = int(start[motor])
-    for (m, _steps, _edges), after in zip(done, reports):
-        if m == motor:
-            here = int(after[motor])
-    steps = target - here
-    return steps if steps != 0 and (steps > 0) == (planned > 0) else planned
 
 
 def travelled(start: Sequence[int], done: Sequence[tuple[int, int, int]],
@@ -493,9 +478,10 @@ class Executor:
         if not status.get("homed", True):
             raise HardwareError("board is not homed: 'crplan robot home' first; nothing sent")
         if self.mine(status["positions"]) != self.mine(status["encoders"]):
-            # steps lost within the tolerance leave the board's counts off the shafts;
-            # homing reads the encoders into them, so the board's own check of the next
-            # activation starts from the truth (the offsets would add up otherwise)
+            # the board takes its encoder into its count at the end of every activation
+            # (protocol 4); where they differ still (a shaft turned while the board was
+            # idle), homing reads the encoders into them, so the board's steps and its
+            # check of the next activation start from the truth
             self.driver.home()
 
     def ready(self) -> list[int]:
@@ -607,11 +593,11 @@ class Executor:
                 while sent < len(acts) and sent - done < driver.queue_depth:
                     m = acts[sent][0]
                     if any(acts[j][0] == m for j in range(done, sent)):
-                        break  # its motor's last activation not measured yet
-                    s = move_steps(acts[sent], targets[sent], start, acts[:done],
-                                   [encoder_positions(driver.done[a])[:self.motors]
-                                    for a in range(1, done + 1)])
-                    move_seqs[driver.send("MOVE", act=sent + 1, motor=m, steps=s)] = sent
+                        # its motor's last activation not measured yet: the board bases
+                        # a MOVE on the encoder only where none of its motor is queued
+                        break
+                    move_seqs[driver.send("MOVE", act=sent + 1, motor=m,
+                                          target=targets[sent])] = sent
                     sent += 1
                 before = len(driver.done)
                 driver.pump()

@@ -29,6 +29,8 @@ disagree). ``lost-steps`` and ``encoder-misread`` repeat, each for another motor
 activation, and all act (the simavr board takes one of each); ``uart-corrupt``,
 ``uart-drop``, ``reset``, ``host-kill`` and ``freeze`` are given once: a second one is
 refused, not combined (which value should act is the user's to say, not ours to guess).
+An activation is a motion: a MOVE to where its motor is already (0 steps, no pulse) is
+none, on both boards.
 
 >>> f = parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
 >>> f.uart_drop, f.lost_steps, f.specs()

@@ -53,6 +53,14 @@ MANUAL carry every motor's values, so their sizes, ``MAX_PAYLOAD`` with them, fo
 ``MOTORS`` (protocol version 3; version 2 had 4 motors), and HELLO says how many motors
 the board has, so a host built for another count refuses it in one line.
 
+``MOVE(act, motor, target)`` carries the motor's absolute target, steps from straight up
+(the encoders' frame; protocol version 4, a step count before): the board drives it from
+where its last queued move of that motor ends, or, with none, from where the encoder put
+it at the end of its last activation (or at HOME), so steps lost within the tolerance are
+made up, and a MOVE sent twice cannot drive twice the distance. ``|target| >
+HALF_RANGE`` is refused (``E_RANGE``); a target the motor is at already is an activation
+of 0 steps, reported DONE at once.
+
 Shared with the firmware: ``POSITION_TOLERANCE_STEPS`` (how far an encoder may be from
 the commanded position before the board latches an alarm) and ``UNREADABLE`` (the
 encoder value a board sends when an AMT22 word fails its check bits: an error, never a
@@ -60,13 +68,13 @@ position).
 
 Examples
 --------
->>> frame = encode_frame(5, MSG["MOVE"].type, MSG["MOVE"].pack(act=7, motor=1, steps=-70))
+>>> frame = encode_frame(5, MSG["MOVE"].type, MSG["MOVE"].pack(act=7, motor=1, target=-70))
 >>> frame.hex(" ")
 '00 05 0a 05 12 07 06 01 ba ff f7 f3 00'
 >>> parser = FrameParser()
 >>> [(f.seq, MSG_BY_TYPE[f.type].name, MSG_BY_TYPE[f.type].unpack(f.payload))
 ...  for f in parser.feed(b"\\x42" + frame)]
-[(5, 'MOVE', {'act': 7, 'motor': 1, 'steps': -70})]
+[(5, 'MOVE', {'act': 7, 'motor': 1, 'target': -70})]
 """
 
 from __future__ import annotations
@@ -211,13 +219,14 @@ _POSITIONS = tuple((f"enc{i}", "h") for i in range(MOTORS))
 _COMMANDED = tuple((f"pos{i}", "h") for i in range(MOTORS))
 
 #: Every message; host -> board first, then board -> host. Motor positions in steps from
-#: straight up (``enc*``: as the encoders read them; ``pos*``: the board's step counts).
+#: straight up (``enc*``: as the encoders read them; ``pos*``: the board's counts, its
+#: encoder's at HOME and at the end of its last activation, plus the steps sent since).
 MESSAGES: tuple[Message, ...] = (
     Message(0x00, "ACK", sequenced=False),
     Message(0x01, "CONNECT", (("nonce", "H"),), sequenced=False),
     Message(0x10, "STATUS"),
     Message(0x11, "HOME"),
-    Message(0x12, "MOVE", (("act", "H"), ("motor", "B"), ("steps", "h"))),
+    Message(0x12, "MOVE", (("act", "H"), ("motor", "B"), ("target", "h"))),
     Message(0x13, "STOP"),
     Message(0x14, "CLEAR"),
     Message(0x15, "MANUAL_MODE", (("on", "B"),)),
@@ -234,9 +243,10 @@ MESSAGES: tuple[Message, ...] = (
 )
 MSG: dict[str, Message] = {m.name: m for m in MESSAGES}
 MSG_BY_TYPE: dict[int, Message] = {m.type: m for m in MESSAGES}
-#: 3: 8 motors, HELLO saying how many (2: 4 motors; COBS framing between 0x00
-#: delimiters since 2; 1: frames started by 0x7E).
-PROTOCOL_VERSION = 3
+#: 4: MOVE carries the motor's absolute target (3: its steps; 8 motors, HELLO saying how
+#: many since 3; 2: 4 motors; COBS framing between 0x00 delimiters since 2; 1: frames
+#: started by 0x7E).
+PROTOCOL_VERSION = 4
 
 # REPLY codes
 OK, E_ALARM, E_RANGE, E_BAD, E_QUEUE_FULL, E_NOT_HOMED, E_STOPPED = range(7)

@@ -13,8 +13,9 @@ Two parts, kept apart as on the real board:
   reads with AMT22 words, carries bytes over the UART with faults, resets the board.
   Its counts are independent of the firmware's own.
 - :class:`Firmware` (what the ATmega2560 runs; ``firmware/main.c`` is its C twin): the
-  protocol's board side, the motion queue (one motor at a time), the +-350-step range, the
-  encoder check after every activation with a latched alarm, stop, clear, homing.
+  protocol's board side, the motion queue (one motor at a time) of moves to absolute
+  targets, the +-350-step range, the encoder check after every activation with a latched
+  alarm, stop, clear, homing.
 
 Port URL: ``sim://[NAME][?state=FILE&seed=S&start=P0,P1,...&FAULT=VALUE...]`` (faults as
 in :mod:`crplan.hardware.faults`, their K counted from this port's opening; ``start``: the
@@ -223,22 +224,31 @@ class Firmware:
         self.rehomed = bool(self.alarm)
         return P.OK
 
-    def move(self, act: int, motor: int, steps: int) -> int:
-        if not 0 <= motor < P.MOTORS or steps == 0 or self.manual:
+    def move(self, act: int, motor: int, target: int) -> int:
+        """Queue an activation of ``motor`` to the absolute ``target`` (steps from straight
+        up): its steps from where the motor will be (:meth:`projected`); one of 0 steps
+        (at its target already) is reported done when it comes to run."""
+        if not 0 <= motor < P.MOTORS or self.manual:
             return P.E_BAD
         refused = self._refusal()
         if refused:
             return refused
         if len(self.queue) >= QUEUE:
             return P.E_QUEUE_FULL
-        target = self.pos[motor] + sum(s for _, m, s in self.queue if m == motor)
+        if abs(target) > HALF_RANGE:
+            return P.E_RANGE
+        self.queue.append((act, motor, target - self.projected(motor)))
+        return P.OK
+
+    def projected(self, motor: int) -> int:
+        """Where ``motor`` will be when the moves given so far are done: ``pos`` (its
+        encoder's reading when it last stopped, plus the pulses since), what is left of
+        its activation now running, its queued moves' steps."""
+        base = self.pos[motor] + sum(s for _, m, s in self.queue if m == motor)
         if self.current and self.current.motor == motor:
             c = self.current
-            target += c.steps - (c.done if c.steps > 0 else -c.done)
-        if abs(target + steps) > HALF_RANGE:
-            return P.E_RANGE
-        self.queue.append((act, motor, steps))
-        return P.OK
+            base += c.steps - (c.done if c.steps > 0 else -c.done)
+        return base
 
     def _refusal(self) -> int:
         """Why the board refuses to move now (an error code), or 0: a latched alarm, a
@@ -311,10 +321,15 @@ class Firmware:
 
     # ------------------------------------------------------------- motion
     def start_next(self) -> None:
-        if self.current or not self.queue or self.alarm or self.stopped:
-            return
-        act, motor, steps = self.queue.popleft()
-        self.current = self.machine.begin_activation(act, motor, steps)
+        while not (self.current or not self.queue or self.alarm or self.stopped):
+            act, motor, steps = self.queue.popleft()
+            if steps:
+                self.current = self.machine.begin_activation(act, motor, steps)
+                return
+            # at its target already: an activation of 0 steps, measured and reported now
+            # (no pulse, and none for the machine to count), so every act gets its DONE
+            self.current = Activation(act, motor, 0, step_times(0), self.machine.now())
+            self.finish(P.DONE_OK)
 
     def next_step_time(self) -> float:
         c = self.current
@@ -341,10 +356,12 @@ class Firmware:
         if c.act == 0:  # a manual activation: reported when its axis is released
             self.manual_steps[c.motor] += c.done if c.steps > 0 else -c.done
             enc = self.read_encoders()
-            if enc[c.motor] is None or abs(int(enc[c.motor] or 0) - self.pos[c.motor]) > TOLERANCE:
-                self.raise_alarm(P.A_CHECK_BITS if enc[c.motor] is None
-                                 else P.A_ENCODER_DISAGREES)
+            e = enc[c.motor]
+            if e is None or abs(e - self.pos[c.motor]) > TOLERANCE:
+                self.raise_alarm(P.A_CHECK_BITS if e is None else P.A_ENCODER_DISAGREES)
                 self.manual = False
+            else:
+                self.pos[c.motor] = e  # as at the end of a queued activation
             if not self.manual or result != P.DONE_OK:
                 self.manual = False
                 self.report_manual()
@@ -358,6 +375,11 @@ class Firmware:
             elif abs(int(enc[c.motor] or 0) - self.pos[c.motor]) > TOLERANCE:
                 result = P.DONE_ALARM
                 self.raise_alarm(P.A_ENCODER_DISAGREES)
+        e = enc[c.motor]
+        if result != P.DONE_ALARM and e is not None:
+            # where the motor is, for the next MOVE's steps and the next check: the
+            # encoder, so steps lost within the tolerance are made up, never summed
+            self.pos[c.motor] = e
         done = c.done if c.steps > 0 else -c.done
         self.link.send("DONE", act=c.act, result=result, steps=done,
                        **{f"enc{i}": UNREADABLE if e is None else e for i, e in enumerate(enc)})

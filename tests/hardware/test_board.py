@@ -20,6 +20,12 @@ BOARDS = ["python", "firmware"]
 #: Eight motors (four sections), each at its own position, both ends of the range among them.
 START = [0, 70, -140, 350, -70, 140, 210, -350]
 URLS = {"python": "sim://?seed=3&", "firmware": "simavr://?seed=3&speed=2&"}
+#: A reply's wait over a faulted line (s). At 3 % of the bytes flipped and 3 % lost, an
+#: 8-motor STATE frame (50 bytes) arrives whole once in about 21 sends (0.94^50 = 0.048),
+#: one every 0.2 s of the board's time, and a loaded machine runs the simulated board
+#: slower than the wall: the driver's 10 s (a real line's) timed out in 1 of 6 runs at a
+#: load of 4. What these tests check is that each command runs once, not how fast.
+FAULTED_REPLY_TIMEOUT_S = 60.0
 
 
 class Board:
@@ -30,7 +36,8 @@ class Board:
             pytest.skip(f"the simavr board cannot run here: {unavailable()}")
         self.kind = kind
         self.port = open_port(URLS[kind] + faults, start=START)
-        self.driver = BoardDriver(self.port).connect()
+        self.driver = BoardDriver(self.port, **(
+            {"reply_timeout": FAULTED_REPLY_TIMEOUT_S} if faults else {})).connect()
 
     def counts(self) -> dict:
         return self.port.harness_counts()

@@ -23,6 +23,7 @@
 #include <avr/eeprom.h>
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <avr/sleep.h>
 #include <string.h>
 #include <util/delay.h>
 
@@ -566,6 +567,24 @@ static void on_frame(const uint8_t *f)
     on_command(seq, type, p, n);
 }
 
+/* Sleep until the next interrupt (a received byte, a STEP pulse, a byte sent, the
+ * millisecond tick) when nothing waits for the loop: no byte received and no activation
+ * finished. Everything the loop does on a clock reads millis(), whose tick wakes it, so
+ * nothing waits longer than a millisecond; sei() lets the next instruction run first, so
+ * an interrupt between the check and the SLEEP still wakes it. */
+static void idle(void)
+{
+    cli();
+    if (rx_tail == rx_head && !finished) {
+        set_sleep_mode(SLEEP_MODE_IDLE);
+        sleep_enable();
+        sei();
+        sleep_cpu();
+        sleep_disable();
+    }
+    sei();
+}
+
 int main(void)
 {
     DDRA = MOTOR_BITS;                             /* STEP */
@@ -603,5 +622,6 @@ int main(void)
         if (manual && !active && !finished && millis() - last_poll >= MANUAL_POLL_MS)
             poll_joysticks();
         link_poll(&link, millis());
+        idle();
     }
 }

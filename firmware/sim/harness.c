@@ -351,6 +351,26 @@ static double wall(void)
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+/* The firmware sleeps between interrupts; simavr then skips the cycles to the next one
+ * and asks us to wait them out. With a speed the main loop paces the cycles against the
+ * wall already; at speed 0 (flat out while the firmware computes) the skipped cycles pass
+ * at IDLE_SPEED_AT_0 times the wall clock, so that an idle board neither spins a core nor
+ * lets its timers (the link's resends) race ahead of a host by orders of magnitude. */
+#define IDLE_SPEED_AT_0 8.0
+static double idle_owed_s;
+
+static void on_sleep(avr_t *a, avr_cycle_count_t how_long)
+{
+    if (speed > 0)
+        return;
+    idle_owed_s += (double)how_long / a->frequency / IDLE_SPEED_AT_0;
+    if (idle_owed_s >= 0.002) {
+        struct timespec ts = {0, (long)(idle_owed_s * 1e9)};
+        nanosleep(&ts, NULL);
+        idle_owed_s = 0;
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -370,6 +390,7 @@ int main(int argc, char **argv)
         return 2;
     }
     avr_init(avr);
+    avr->sleep = on_sleep;
     avr_load_firmware(avr, &fw);
     avr->frequency = 16000000;
     avr->vcc = avr->avcc = avr->aref = 5000;

@@ -26,7 +26,7 @@ key                  accepted
                      positions in steps, the other motors at 0
                      (:func:`start_positions`)
 ``speed=X``          ``simavr://`` only: simulated seconds per wall-clock second,
-                     0 (as fast as it runs) or 0.1..1e6 (default 1)
+                     0 (as fast as it runs; idle time at 8x) or 0.1..1e6 (default 1)
 fault names          as in :mod:`crplan.hardware.faults` (``host-kill`` only with
                      ``state=``: it kills the host; ``simavr://``: at most one
                      ``lost-steps`` and one ``encoder-misread``)

@@ -8,6 +8,10 @@ reason, where ``make firmware`` could not build it).
 
 from __future__ import annotations
 
+import os
+import time
+from pathlib import Path
+
 import pytest
 
 from crplan.hardware import protocol as P
@@ -327,3 +331,27 @@ def test_cut_frames_never_move_a_motor(board):
         board.port.write(move[:cut])
         assert board.driver.status()["queue_free"] == 8  # the STATUS went out as seq
     assert board.pulses == [0] * P.MOTORS and 1 not in board.driver.done
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_an_idle_firmware_board_sleeps_instead_of_spinning():
+    """The firmware sleeps between interrupts when it has nothing to do, so its harness
+    paces the skipped cycles instead of simulating a busy loop: an idle board homed at
+    speed 2 used 64 % of a core before (1.3 s of CPU in 2 s), about 2 % now."""
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("no /proc here to read a process's CPU time from")
+    b = Board("firmware")
+    try:
+        b.driver.home()
+        pid = b.port.process.pid
+        before, t0 = _cpu_seconds(pid), time.monotonic()
+        time.sleep(2.0)  # the idle time measured, not a wait for an event
+        used = _cpu_seconds(pid) - before
+        assert used < 0.25 * (time.monotonic() - t0), used
+        assert b.driver.status()["encoders"] == START  # and it still answers
+    finally:
+        b.close()

@@ -30,7 +30,10 @@ activation, and all act (the simavr board takes one of each); ``uart-corrupt``,
 ``uart-drop``, ``reset``, ``host-kill`` and ``freeze`` are given once: a second one is
 refused, not combined (which value should act is the user's to say, not ours to guess).
 An activation is a motion: a MOVE to where its motor is already (0 steps, no pulse) is
-none, on both boards.
+none, on both boards. K counts from the port's opening on ``sim://`` (each opening's own
+faults, with ``state=`` too) and from the harness's start on ``simavr://`` (a detached
+harness, ``state=``, keeps the faults it was started with): over one opening the two
+boards agree; over several commands on one state file they need not.
 
 >>> f = parse_faults(["uart-drop=0.02", "lost-steps=1:2:3:20"])
 >>> f.uart_drop, f.lost_steps, f.specs()

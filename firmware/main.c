@@ -5,7 +5,7 @@
  * +-350-step range, AMT22 encoders read after every activation with their check bits, a
  * latched alarm cleared only by HOME then CLEAR, an emergency STOP that empties the queue.
  * A MOVE names its motor's absolute target (protocol version 4); the board works out the
- * steps from where that motor's last queued move ends or, with none, from pos[], which
+ * steps from where that motor's last queued or running move ends or, with none, from pos[], which
  * holds the motor's encoder reading from HOME and from the end of its last activation.
  *
  * Pin map for MOTORS = 8 board motors (4 sections; Arduino Mega pin numbers in brackets):
@@ -289,7 +289,9 @@ static void start_next(void)
     }
 }
 
-/* An activation whose last pulse the interrupt has sent: measured and reported. */
+/* An activation whose last pulse the interrupt has sent: measured and reported (a MOVE
+ * computed before its motor's activation settles takes that activation's commanded end;
+ * the host sends a motor's next MOVE only after its DONE, so it does not). */
 static void settle(void)
 {
     if (finished) {

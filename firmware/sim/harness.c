@@ -12,7 +12,8 @@
  *
  * Usage: harness FIRMWARE.elf [--start P0,P1,...] [--seed S] [--uart-corrupt P]
  *        [--uart-drop P] [--lost-steps MOTOR:K:N] [--reset K]
- *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..7; X = 0: flat out)
+ *        [--encoder-misread MOTOR:K] [--speed X]      (board motors 0..7; X = 0: flat out
+ *                                                       while computing, its sleep at 8x)
  * --start gives the first motors' shaft positions (at most MOTORS); the others start at 0.
  *        [--control PATH [--host-kill K --host-pid PID]]
  * With --control the board outlives its host: commands come from the FIFO PATH.cmd,
@@ -351,11 +352,12 @@ static double wall(void)
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-/* The firmware sleeps between interrupts; simavr then skips the cycles to the next one
- * and asks us to wait them out. With a speed the main loop paces the cycles against the
- * wall already; at speed 0 (flat out while the firmware computes) the skipped cycles pass
- * at IDLE_SPEED_AT_0 times the wall clock, so that an idle board neither spins a core nor
- * lets its timers (the link's resends) race ahead of a host by orders of magnitude. */
+/* The firmware sleeps between interrupts (idle, and between the STEP pulses of a move);
+ * simavr then skips the cycles to the next one and asks us to wait them out. With a speed
+ * the main loop paces the cycles against the wall already; at speed 0 (flat out while the
+ * firmware computes) the skipped cycles pass at IDLE_SPEED_AT_0 times the wall clock, so
+ * that an idle board neither spins a core nor lets its timers (the link's resends) race
+ * ahead of a host by orders of magnitude; a move then runs at about 8x too. */
 #define IDLE_SPEED_AT_0 8.0
 static double idle_owed_s;
 
@@ -365,7 +367,8 @@ static void on_sleep(avr_t *a, avr_cycle_count_t how_long)
         return;
     idle_owed_s += (double)how_long / a->frequency / IDLE_SPEED_AT_0;
     if (idle_owed_s >= 0.002) {
-        struct timespec ts = {0, (long)(idle_owed_s * 1e9)};
+        double owed = idle_owed_s < 0.5 ? idle_owed_s : 0.5;
+        struct timespec ts = {0, (long)(owed * 1e9)};
         nanosleep(&ts, NULL);
         idle_owed_s = 0;
     }
@@ -418,7 +421,11 @@ int main(int argc, char **argv)
     char line[64];
     int line_n = 0;
     for (;;) {
-        for (int i = 0; i < 2000; i++) {
+        /* A batch of instructions between looks at the pty: at most 2000 runs and 4000
+         * cycles (250 us of the board's time), so that a sleeping firmware, whose runs
+         * skip to the next interrupt, still reads a command within a fraction of a ms. */
+        avr_cycle_count_t batch_start = avr->cycle;
+        for (int i = 0; i < 2000 && avr->cycle - batch_start < 4000; i++) {
             int state = avr_run(avr);
             if (state == cpu_Done || state == cpu_Crashed) {
                 fprintf(stderr, "harness: the AVR stopped (state %d)\n", state);

@@ -65,3 +65,33 @@ def test_no_margin_that_clears_every_plan_is_said_so(tmp_path):
     rows = [_scene("narrow.json", 0.0, -1.6), _scene("narrow.json", 1.0, 0.0, no_path=True)]
     text = write_scenes(tmp_path, rows)[1][1]
     assert "no margin tried makes every plan collision-free" in text
+
+
+def test_a_real_scene_check_feeds_the_report_and_the_full_runs_manifest(tmp_path):
+    """Where the parts meet: the rows ``plans_on_cosserat`` computes (one shipped scene,
+    the sphere, planned and solved for real) are what ``write_scenes`` words and writes,
+    and only a full run's manifest lists their file."""
+    import json
+    import shutil
+
+    from crplan.experiments.mechanics_report import write_scenes
+    from crplan.experiments.mechanics_scenes import plans_on_cosserat
+    from crplan.experiments.paper import Settings
+    from crplan.experiments.reproduce import FULL_RUN_FILES, make_manifest
+    from crplan.experiments.whole_body_bench import SCENES, load_problems
+
+    spec = load_problems(SCENES)
+    spec["problems"] = [p for p in spec["problems"] if p["scene"] == "sphere.json"]
+    folder = tmp_path / "scenes"
+    folder.mkdir()
+    (folder / "problems.json").write_text(json.dumps(spec))
+    shutil.copy(SCENES / "sphere.json", folder)
+    rows = plans_on_cosserat(steps_per_move=175, margin_mm=0.0, folder=folder)
+    assert [r["scene"] for r in rows] == ["sphere.json"] and rows[0]["not_converged"] == 0
+    blocks = write_scenes(tmp_path, rows)
+    assert blocks[0][0] == "h3" and "with a 0 mm margin" in blocks[1][1]
+    with open(tmp_path / "cosserat_scenes.csv") as f:
+        written = next(csv.DictReader(f))
+    assert float(written["cosserat_clearance_mm"]) == rows[0]["cosserat_clearance_mm"]
+    assert "cosserat_scenes.csv" in make_manifest(Settings(), 1, {})["files"]
+    assert not set(FULL_RUN_FILES) & set(make_manifest(Settings.quick(), 1, {})["files"])

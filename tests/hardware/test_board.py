@@ -340,8 +340,8 @@ def _cpu_seconds(pid: int) -> float:
 
 def test_an_idle_firmware_board_sleeps_instead_of_spinning():
     """The firmware sleeps between interrupts when it has nothing to do, so its harness
-    paces the skipped cycles instead of simulating a busy loop: an idle board homed at
-    speed 2 used 64 % of a core before (1.3 s of CPU in 2 s), about 2 % now."""
+    paces the skipped cycles instead of simulating a busy loop (which takes most of a
+    core at speed 2; the figures are in docs/decisions.md)."""
     if not Path("/proc/self/stat").exists():
         pytest.skip("no /proc here to read a process's CPU time from")
     b = Board("firmware")

@@ -10,8 +10,12 @@ from pathlib import Path
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce", help="run every experiment of the paper's section 5 into a folder",
-        description="Table 4, Figs. A1-A2, Figs. 19-20, Table 5 and the paper's claims, with "
-        "CSV tables, PNG figures, report.md, report.html and manifest.json.")
+        description="Table 4, Figs. A1-A2, Figs. 19-20, Table 5 and the paper's claims with "
+        "verdicts (the headline one: the GA's diversity and the time to maintenance, paired "
+        "on seeds), the time to maintenance of GA, A* and wear-spreading, the re-run on the "
+        "constant-curvature workspace and the physical model (the Cosserat rod against the "
+        "rigid rod and the arc; the scenes' plans on the Cosserat backbone, full run only); "
+        "as CSV tables, PNG figures, report.md, report.html and manifest.json.")
     p.add_argument("--out", default="results", help="output folder (default results)")
     p.add_argument("--seeds", type=int, default=5,
                    help="seeds for the randomised parts, 1..1000 (default 5)")

@@ -10,7 +10,8 @@ Computed by :func:`crplan.mechanics.model_error.prototype_model_error` (kept on 
 The full run also re-checks the whole-body plans of ``scenes/`` on the Cosserat backbone
 (:func:`crplan.experiments.mechanics_scenes.plans_on_cosserat`, gravity on), planned with
 the scenes' body radius and with each margin of ``SCENE_MARGINS_MM`` added to it;
-``--quick`` leaves it out (``Settings.mechanics_scenes``) (it plans five scenes at 70 steps a move).
+``--quick`` leaves it out (``Settings.mechanics_scenes``): it plans the five scenes at 70
+steps a move at each margin, 10 plans.
 """
 
 from __future__ import annotations

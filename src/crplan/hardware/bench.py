@@ -3,8 +3,9 @@
 - a command's round trip (STATUS -> STATE): median and p99, on each board (the Python
   board in its simulated time and on the wall clock; the firmware in simavr over the
   pseudo-terminal on the wall clock);
-- the simulated firmware's speed relative to real time (the harness flat out), idle and
-  while a motor steps;
+- the simulated firmware's speed relative to real time at ``speed=0``, idle and while a
+  motor steps (the firmware sleeps between interrupts, and at speed 0 the harness lets
+  its sleep pass at 8x the wall clock: this shows that pacing, not simavr's throughput);
 - from a plan to the first step: planning (A*, Environment 1, two sections) plus the
   first activation's command until the harness counts its first STEP pulse.
 

@@ -26,7 +26,8 @@ key                  accepted
                      positions in steps, the other motors at 0
                      (:func:`start_positions`)
 ``speed=X``          ``simavr://`` only: simulated seconds per wall-clock second,
-                     0 (as fast as it runs; idle time at 8x) or 0.1..1e6 (default 1)
+                     0 (flat out while the firmware computes; its sleep, idle and
+                     between STEP pulses, at 8x the wall clock) or 0.1..1e6 (default 1)
 fault names          as in :mod:`crplan.hardware.faults` (``host-kill`` only with
                      ``state=``: it kills the host; ``simavr://``: at most one
                      ``lost-steps`` and one ``encoder-misread``)
@@ -64,7 +65,8 @@ BAUD = 115200
 
 #: The largest ``seed=`` (the simavr harness reads it as a 64-bit number).
 MAX_SEED = 2**63 - 1
-#: The slowest and the fastest ``speed=`` (besides 0, flat out) a simavr board runs: at
+#: The slowest and the fastest ``speed=`` (besides 0: flat out while the firmware
+#: computes, its sleep at 8x) a simavr board runs: at
 #: 0.001 its HELLO takes longer than the host waits (10 s).
 MIN_SPEED, MAX_SPEED = 0.1, 1e6
 #: The keys of a simulated board's URL, besides the fault names.

@@ -55,7 +55,7 @@ the board has, so a host built for another count refuses it in one line.
 
 ``MOVE(act, motor, target)`` carries the motor's absolute target, steps from straight up
 (the encoders' frame; protocol version 4, a step count before): the board drives it from
-where its last queued move of that motor ends, or, with none, from where the encoder put
+where its last queued or running move of that motor ends, or, with none, from where the encoder put
 it at the end of its last activation (or at HOME), so steps lost within the tolerance are
 made up, and a MOVE sent twice cannot drive twice the distance. ``|target| >
 HALF_RANGE`` is refused (``E_RANGE``); a target the motor is at already is an activation

@@ -6,7 +6,8 @@ pseudo-terminal with faults, resets -- and this port talks to it through that te
 with pyserial, on the wall clock, as to a real board. URL:
 ``simavr://[?seed=S&speed=X&start=P0,P1,...&state=PATH&FAULT=VALUE...]`` (faults as in
 :mod:`crplan.hardware.faults`; ``speed``: simulated seconds per wall-clock second, 1 by
-default, 0 as fast as it runs), read by :func:`crplan.hardware.ports.parse_board_url`,
+default, 0 flat out while the firmware computes, its sleep at 8x), read by
+:func:`crplan.hardware.ports.parse_board_url`,
 the ``sim://`` board's parser: every value is checked before a harness is spawned.
 With ``state=PATH`` the simulated board outlives the command that started it (a
 detached harness, found again through ``PATH.pty``; stop it with

@@ -97,6 +97,25 @@ def validate_path(env, path, start, goal=None):
     assert env.first_invalid_step(path) is None
 
 
+#: The slowest test files, slowest first (a cold fresh-clone run's ``--durations=0``,
+#: summed per file: 63, 51, 49, 45, 36, 32, 26, 22, 22 and 18 s of 551 s), collected first
+#: so that pytest-xdist's workers, a file at a time, start on them and end together on
+#: small files, instead of one worker running a long file while the other waits. The
+#: order only: every test runs the same wherever it lands.
+SLOW_FIRST = (
+    "experiments/test_reproduce.py", "experiments/test_study.py", "web/test_scene_view.py",
+    "test_readme_walkthrough.py", "hardware/test_execution.py", "cli/test_plan_scene.py",
+    "planners/test_whole_body.py", "hardware/test_board.py", "web/test_browser.py",
+    "hostile/test_cli_fuzz.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(
+        item.nodeid.split("::")[0].removeprefix("tests/"), len(rank)))  # stable sort
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     report = (yield).get_result()

@@ -100,3 +100,20 @@ def test_given_displacements_directly(prototype):
     sol = solve_displacements(CosseratModel(prototype), np.zeros(8), Loads.of(prototype))
     assert sol.converged and np.all(sol.tensions_n == 0)
     np.testing.assert_allclose(sol.tip_mm, [0, 0, 280.0], atol=1e-9)
+
+
+def test_a_solve_that_stalls_on_the_slack_side_converges_from_a_taut_start():
+    """The prototype with gravity at motors (-140, 140): from the linear guess (and the
+    straight rod) Newton stalled at a residual of 4.7e-4, section 2's tendons slack; they
+    carry 0.14 N. The taut retry converges, to the same tensions from either side of the
+    grid point's symmetric neighbours."""
+    from crplan.mechanics.models import make_model
+    from crplan.mechanics.robot import load_robot
+
+    robot = load_robot("prototype")
+    loads = Loads.of(robot, gravity=True, payload_g=0.0)
+    sol = make_model("cosserat", robot).solve_steps(np.array([-140, 140, 0, 0]), loads)
+    assert sol.converged and sol.residual < 1e-6
+    tau = sol.tensions_n
+    assert tau[1] == pytest.approx(tau[2], rel=1e-6) and tau[4] == pytest.approx(tau[7], rel=1e-6)
+    assert tau[4] > 0.05  # section 2's tendons taut under gravity, as at the neighbours

@@ -34,6 +34,12 @@ if TYPE_CHECKING:
 #: The outer solve stops when every tendon's complementarity error is below this (mm).
 LENGTH_TOLERANCE_MM = 1e-5
 MAX_OUTER_ITERATIONS = 30
+#: Starts tried, each from the straight rod, when a solve stalls from the last solution
+#: and from the straight rod with the linear guess: that guess with every tendon this
+#: much taut (N), so that the active set also starts on the taut side. Found on the
+#: prototype with gravity at motors (-140, 140): section 2's tendons the guess leaves
+#: slack carry 0.14 N there, and Newton stalled at 4.7e-4 from the slack side.
+RETRY_TAUT_N = (1.0, 0.01)
 
 
 def check_motor_steps(robot: RobotDescription, motor_steps: Any) -> np.ndarray:
@@ -88,17 +94,29 @@ def solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Load
     """The shape of ``model``'s robot when its tendons are displaced by ``delta_mm``
     (module docstring). ``converged`` is the inner and the outer solve's; ``residual``
     the larger of the inner one and the outer one (mm) over the robot's length. A solve
-    that stalls from the model's last solution is tried once more from its straight
-    rod (``model.reset()``).
+    that stalls from the model's last solution is tried again from its straight rod
+    (``model.reset()``), then from the straight rod with every tendon a little taut
+    (``RETRY_TAUT_N``).
     """
     sol = _solve_displacements(model, delta_mm, loads, tensions_guess)
-    if not sol.converged:
+    starts = [tensions_guess] + [_initial_tensions(model.robot, delta_mm, _weights(
+        model.robot)) + taut for taut in RETRY_TAUT_N]
+    for guess in starts:
+        if sol.converged:
+            break
         model.reset()
-        again = _solve_displacements(model, delta_mm, loads, tensions_guess)
+        again = _solve_displacements(model, delta_mm, loads, guess)
         again.seconds += sol.seconds
         again.iterations += sol.iterations
         sol = again
     return sol
+
+
+def _weights(robot: RobotDescription) -> np.ndarray:
+    """Each tendon's bending stiffness ``w_i`` (N/mm; module docstring)."""
+    r = robot.tendon_positions_mm()
+    lengths = np.array([robot.sections[k].length_mm for k in robot.tendon_section()])
+    return robot.bending_stiffness_nmm2 / (np.sum(r * r, axis=1) * lengths)
 
 
 def _solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Loads,
@@ -110,10 +128,8 @@ def _solve_displacements(model: MechanicsModel, delta_mm: np.ndarray, loads: Loa
     """
     start = time.perf_counter()
     robot = model.robot
-    r = robot.tendon_positions_mm()
-    section_of = robot.tendon_section()
-    lengths = np.array([robot.sections[k].length_mm for k in section_of])
-    weight = robot.bending_stiffness_nmm2 / (np.sum(r * r, axis=1) * lengths)
+    lengths = np.array([robot.sections[k].length_mm for k in robot.tendon_section()])
+    weight = _weights(robot)
     stiffness = robot.motors.tendon_stiffness_n_per_mm if robot.motors else None
     compliance = 0.0 if stiffness is None else 1.0 / stiffness
     rest = lengths - np.asarray(delta_mm, dtype=float)

@@ -64,7 +64,7 @@ import math
 import mmap
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -249,12 +249,11 @@ def _reach(problem: _Problem, planner: str, start: np.ndarray, point: np.ndarray
            candidates: int, limit: int, lazy: bool
            ) -> tuple[np.ndarray, list[tuple[int, ...]], int]:
     """A goal point reached: the goal configuration chosen (module docstring), the path
-    to it and the expansions of every search tried."""
+    to it and the expansions of the search that found it."""
     if planner == "astar":  # the paper's rule: the nearest free of the candidates
         goal = problem.nearest_free(point, candidates)
         states, expansions = problem.search(start, goal, point, False, limit, lazy)
         return goal, states, expansions
-    total = 0
     for goal in problem.free_nearest(point, candidates):
         try:
             states, expansions = problem.search(start, goal, point, True, limit, lazy)
@@ -262,7 +261,7 @@ def _reach(problem: _Problem, planner: str, start: np.ndarray, point: np.ndarray
             if "gave up" in str(exc):
                 raise
             continue  # free, but walled off from the start: the next nearest
-        return goal, states, total + expansions
+        return goal, states, expansions
     raise NoPath(f"none of the {candidates} configurations nearest the goal point "
                  f"{point.tolist()} is collision-free and reachable from {start.tolist()}: "
                  f"raise --candidates")
@@ -367,21 +366,21 @@ class _Problem:
     def tip(self, idx: Sequence[int] | np.ndarray) -> np.ndarray:
         return self.body.backbone_of_indices(list(idx))[-1]
 
-    def free_nearest(self, point: np.ndarray, candidates: int) -> list[np.ndarray]:
+    def free_nearest(self, point: np.ndarray, candidates: int) -> Iterator[np.ndarray]:
         """The collision-free ones of the ``candidates`` configurations whose end tips
-        lie nearest ``point``, nearest first."""
+        lie nearest ``point``, nearest first (each checked only when it is asked for)."""
         from crplan.geometry.global_environment import GlobalEnvironment
 
         genv = GlobalEnvironment.uniform(self.body.env, self.body.n_sections, "rotate")
-        return [np.asarray(idx) for idx, _, _ in genv.nearest(point, candidates)
-                if self.body.clearance_of_indices(idx) >= 0]
+        return (np.asarray(idx) for idx, _, _ in genv.nearest(point, candidates)
+                if self.body.clearance_of_indices(idx) >= 0)
 
     def nearest_free(self, point: np.ndarray, candidates: int) -> np.ndarray:
         """The configuration nearest ``point`` among the ``candidates`` nearest ones that
         is free (the paper's alternative goal points)."""
-        free = self.free_nearest(point, candidates)
-        if free:
-            return free[0]
+        free = next(self.free_nearest(point, candidates), None)
+        if free is not None:
+            return free
         raise NoPath(f"none of the {candidates} configurations nearest the goal point "
                      f"{point.tolist()} is collision-free: raise --candidates or use "
                      f"--planner optimal")

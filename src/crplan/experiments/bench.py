@@ -42,7 +42,8 @@ PAPER_START = (50, 47, 30, 30)
 PAPER_GOAL = (3, 14, 60, 29)
 
 
-def _median_time(fn: Callable[[], Any], repeat: int) -> float:
+def median_time(fn: Callable[[], Any], repeat: int) -> float:
+    """The median wall time (s) of ``repeat`` calls of ``fn``."""
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
@@ -72,7 +73,7 @@ def suite_paper(repeat: int = 100) -> list[dict[str, Any]]:
                 for c in range(1, 16):
                     w = preset_weights(c)
                     seeds = iter(range(10**6))
-                    per_combination.append(_median_time(
+                    per_combination.append(median_time(
                         lambda: plan_robot(g, planner, start, goal, w, seed=next(seeds)),
                         max(3, repeat // 15)))
                 ours = statistics.mean(per_combination)
@@ -88,7 +89,7 @@ def suite_paper(repeat: int = 100) -> list[dict[str, Any]]:
     pts = rng.uniform([-200, -200, 0], [200, 200, 280], size=(50, 3))
     it = iter(pts)
     g.nearest(pts[0], 5)
-    t = _median_time(lambda: g.nearest(next(it), 5), 49)
+    t = median_time(lambda: g.nearest(next(it), 5), 49)
     rows.append({"suite": "paper", "environment": 1, "sections": 2, "planner": "nearest(k=5)",
                  "seconds": t, "paper_seconds": None, "speedup_vs_paper": None})
     return rows

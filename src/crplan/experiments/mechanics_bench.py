@@ -10,18 +10,9 @@ measured by ``benchmarks/mechanics_reference.py`` (it needs the C++ reference bu
 
 from __future__ import annotations
 
-import statistics
-import time
 from typing import Any
 
-
-def _median_seconds(fn: Any, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+from crplan.experiments.bench import median_time
 
 
 def suite_mechanics(repeats: int = 20, steps_per_move: int = 70) -> list[dict[str, Any]]:
@@ -42,9 +33,9 @@ def suite_mechanics(repeats: int = 20, steps_per_move: int = 70) -> list[dict[st
         model.solve(published)
 
     rows = [{"suite": "mechanics", "case": "tdcr-example, 4 N + 2 N, from straight",
-             "median_ms": 1e3 * _median_seconds(cold, repeats)},
+             "median_ms": 1e3 * median_time(cold, repeats)},
             {"suite": "mechanics", "case": "tdcr-example, 4 N + 2 N, continued",
-             "median_ms": 1e3 * _median_seconds(lambda: model.solve(published), repeats)}]
+             "median_ms": 1e3 * median_time(lambda: model.solve(published), repeats)}]
     prototype = load_robot("prototype")
     for gravity in (False, True):
         proto = CosseratModel(prototype)
@@ -57,7 +48,7 @@ def suite_mechanics(repeats: int = 20, steps_per_move: int = 70) -> list[dict[st
         rows.append({"suite": "mechanics",
                      "case": f"prototype, motor 1 at 350 steps{', gravity' if gravity else ''}"
                      f", from straight",
-                     "median_ms": 1e3 * _median_seconds(steps, max(3, repeats // 4))})
+                     "median_ms": 1e3 * median_time(steps, max(3, repeats // 4))})
     table = prototype_model_error(steps_per_move=steps_per_move, use_cache=False)
     rows += [{"suite": "mechanics model error", **{k: v for k, v in r.items()
                                                    if k != "to_rigid_max_at_steps"}}

@@ -14,7 +14,7 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.scene import Scene
 from crplan.geometry.section import SectionParameters
 from crplan.planners.whole_body import (
-    MAX_STATES,
+    SearchOptions,
     check_product_size,
     evaluate_path,
     plan_whole_body,
@@ -116,12 +116,12 @@ def test_eager_and_lazy_edge_checks_find_the_same_optimum(obs, s1, s2, g1, g2, p
         if not np.isfinite(best):
             for lazy in (True, False):
                 with pytest.raises(NoPath):
-                    plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy,
-                                    goal_mode=mode, **kw)
+                    plan_whole_body(body, "optimal", (s1, s2), weights=weights,
+                                    search=SearchOptions(lazy=lazy), goal_mode=mode, **kw)
             continue
         for lazy in (True, False):
-            r = plan_whole_body(body, "optimal", (s1, s2), weights=weights, lazy=lazy,
-                                goal_mode=mode, **kw)
+            r = plan_whole_body(body, "optimal", (s1, s2), weights=weights,
+                                search=SearchOptions(lazy=lazy), goal_mode=mode, **kw)
             check_path(body, r)
             assert r.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
 
@@ -186,7 +186,8 @@ def test_lazy_checks_agree_with_eager_on_a_finer_grid_among_obstacles():
     assert body.clearance_of_indices(list(start)) >= 0
     assert body.clearance_of_indices(list(goal)) >= 0
     lazy = plan_whole_body(body, "optimal", start, goal=goal)
-    eager = plan_whole_body(body, "optimal", start, goal=goal, lazy=False)
+    eager = plan_whole_body(body, "optimal", start, goal=goal,
+                            search=SearchOptions(lazy=False))
     check_path(body, lazy)
     assert lazy.fitness == pytest.approx(eager.fitness, rel=1e-12)
 
@@ -199,6 +200,60 @@ def test_three_sections_of_three_by_three_against_brute_force():
     r = plan_whole_body(body, "optimal", start, goal=goal)
     check_path(body, r)
     assert r.fitness == pytest.approx(best)
+
+
+def test_four_sections_of_three_by_three_against_brute_force():
+    """The paper's 4-section robot (coarse): 6,561 configurations, over the sparse store
+    and the dense one, against Dijkstra on the whole product graph."""
+    # 3 x 3 stops (those of steps_per_move 350), 10 motor steps a move for the oracle
+    env = build_environment("cc", SectionParameters(motor_range=20, steps_per_move=10))
+    body = Body(env, 4, spheres([(60, 0, 420, 40), (-80, 40, 250, 30)]))
+    start = (4, 4, 4, 4)
+    for goal in ((at(env, 1, 0), at(env, -1, 0), at(env, 0, 1), at(env, 1, 1)),
+                 (at(env, -1, -1), at(env, 1, 0), at(env, 0, -1), at(env, -1, 0))):
+        best = brute_force(body, W, start, goal=goal)
+        plans = [plan_whole_body(body, "optimal", start, goal=goal,
+                                 search=SearchOptions(store=store))
+                 for store in ("sparse", "dense")]
+        for r in plans:
+            check_path(body, r)
+            assert r.fitness == pytest.approx(best)
+        assert plans[0].states == plans[1].states
+
+
+@settings(max_examples=10, deadline=None)
+@given(obstacles, st.integers(0, 24), st.integers(0, 24), st.integers(0, 24),
+       st.integers(0, 24), st.sampled_from(["optimal", "astar"]), st.booleans())
+def test_the_sparse_and_the_dense_store_give_the_same_plans(obs, s1, s2, g1, g2, planner,
+                                                            lazy):
+    """The same search over either layout: the same states, F and expansions; the sparse
+    table starts at 64 slots here, so that it grows (and its slots are renamed) many
+    times within one search."""
+    from crplan.planners import whole_body
+
+    body = Body(COARSE, 2, spheres(obs))
+    if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
+        return
+    plans = []
+    for store, first in (("dense", None), ("sparse", 64)):
+        old = whole_body.SPARSE_FIRST_SLOTS
+        if first is not None:
+            whole_body.SPARSE_FIRST_SLOTS = first
+            whole_body._Workspace._spare = None
+        try:
+            plans.append(plan_whole_body(body, planner, (s1, s2), goal=(g1, g2),
+                                         search=SearchOptions(lazy=lazy, store=store)))
+        except NoPath as exc:
+            plans.append(str(exc))
+        finally:
+            whole_body.SPARSE_FIRST_SLOTS = old
+            whole_body._Workspace._spare = None
+    dense, sparse = plans
+    if isinstance(dense, str):
+        assert dense == sparse
+        return
+    assert (sparse.states, sparse.fitness, sparse.expansions) == (
+        dense.states, dense.fitness, dense.expansions)
 
 
 def test_rigid_rods_plan_around_too():
@@ -241,10 +296,11 @@ def test_bad_requests_are_refused():
         plan_whole_body(body, "ga", (0, 0), goal=(1, 0))
     with pytest.raises(ParameterError, match="exactly one"):
         plan_whole_body(body, "optimal", (0, 0))
-    big = build_environment("cc", SectionParameters(steps_per_move=5))  # 141 x 141 stops
-    with pytest.raises(ParameterError, match=str(MAX_STATES)):
-        check_product_size(big.n_points, 2)
-    assert check_product_size(71 * 71, 2) == 71 ** 4
+    with pytest.raises(ParameterError, match="2\\*\\*62"):
+        check_product_size(141 * 141, 5)  # no state would fit the search's integers
+    with pytest.raises(ParameterError, match="store 'hash'"):
+        plan_whole_body(body, "optimal", (0, 0), goal=(1, 0), search=SearchOptions(store="hash"))
+    assert check_product_size(121, 4) == 121 ** 4  # the paper's 4 sections at m = 70
 
 
 def test_walled_in_goal_has_no_path():
@@ -314,16 +370,21 @@ def test_a_state_entered_over_a_colliding_move_is_requeued_from_its_checked_neig
 
 
 def test_a_loop_of_parents_raises_instead_of_running_forever():
-    from crplan.planners.whole_body import _Problem
+    from crplan.planners.whole_body import _Problem, _Workspace
 
     problem = _Problem.make(Body(TINY, 2, spheres([])), ("distance", "motor", "mechanical",
                                                           "accuracy"), None, None)
-    parent = np.zeros(TINY.n_points ** 2, dtype=np.int32)
-    parent[5], parent[6] = 6, 5  # 5 <- 6 <- 5: never reaches the start, 0
+    work = _Workspace(TINY.n_points ** 2, False)
+    work.parent[:] = 0
+    work.parent[5], work.parent[6] = 6, 5  # 5 <- 6 <- 5: never reaches the start, 0
     with pytest.raises(RuntimeError, match="loop"):
-        problem.path(parent, 0, 5)
-    parent[5] = 0
-    assert problem.path(parent, 0, 5) == [problem.decode(0), problem.decode(5)]
+        problem.path(work, 0, 5)
+    work.parent[5] = 0
+    assert problem.path(work, 0, 5) == [problem.decode(0), problem.decode(5)]
+    sparse = _Workspace(64, True)  # slots name states through the keys
+    sparse.keys[[3, 9]] = [0 + 1, 5 + 1]
+    sparse.parent[9] = 3
+    assert problem.path(sparse, 3, 9) == [problem.decode(0), problem.decode(5)]
 
 
 def test_many_moves_that_collide_between_free_ends_against_brute_force():
@@ -389,8 +450,8 @@ def test_a_reused_workspace_starts_each_search_afresh():
     again = plan_whole_body(a, "optimal", (0, 0), goal=(24, 12))
     assert other.fitness == pytest.approx(brute_force(b, W, (24, 24), goal=(3, 0)), rel=1e-9)
     assert again.states == first.states and again.expansions == first.expansions
-    taken = _Workspace.take(TINY.n_points ** 2)  # the spare, if any
-    fresh = _Workspace.take(TINY.n_points ** 2)  # none left: a new one, zeroed flags
+    taken = _Workspace.take(TINY.n_points ** 2, False)  # the spare, if any
+    fresh = _Workspace.take(TINY.n_points ** 2, False)  # none left: a new one, zeroed flags
     assert fresh is not taken and not fresh.flags.any()
     taken.give_back()
 
@@ -422,6 +483,6 @@ def test_the_workspace_records_are_on_small_pages():
     plain["g"][:: 1 << 14] = 1.0  # as numpy gives it, one record every 256 KiB touched
     if _huge_kib(plain.ctypes.data + plain.nbytes // 2) == 0:
         pytest.skip("the system granted no huge page to a plain array: nothing to compare")
-    work = _Workspace(8 << 20)  # 128 MiB of records
+    work = _Workspace(8 << 20, False)  # 128 MiB of records
     work.record["g"][:: 1 << 14] = 1.0
     assert _huge_kib(work.record.ctypes.data + work.record.nbytes // 2) == 0

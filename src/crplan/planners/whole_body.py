@@ -76,8 +76,13 @@ from crplan.errors import NoPath, ParameterError
 from crplan.geometry.body import Body, move_clearance, move_free, section_bound_distance
 from crplan.planners.kernels import prefetch
 
-#: Most product states planned on (dense arrays of 17 bytes a state: about 430 MB).
-MAX_STATES = 26_000_000
+#: Products of at most this many states are searched over dense per-state arrays (17
+#: bytes a state: about 430 MB at the most); larger ones over the sparse store, whose
+#: memory grows with the states the search touches (:class:`_Workspace`).
+DENSE_MAX_STATES = 26_000_000
+#: The state store's layouts: ``auto`` (dense up to :data:`DENSE_MAX_STATES`, else
+#: sparse), ``dense``, ``sparse`` (the same plans: a test holds them equal).
+STORES = ("auto", "dense", "sparse")
 #: Planners of the configuration space.
 WHOLE_BODY_PLANNERS = ("optimal", "astar")
 #: How a goal point ends a whole-body plan (the module docstring).
@@ -87,12 +92,23 @@ GOAL_MODES = ("reach", "soft")
 #: cost checked (the lazy
 #: search: ``g`` is the best queued cost until its move is checked).
 CLOSED, KNOWN, SEEN, CHECKED = np.uint8(1), np.uint8(2), np.uint8(4), np.uint8(8)
-#: Default cap on expansions (every state of the largest product space, once).
-DEFAULT_MAX_EXPANSIONS = MAX_STATES
+#: Default cap on expansions.
+DEFAULT_MAX_EXPANSIONS = 50_000_000
 #: A state's cost, clearance and checked parent side by side (one cache line holds four
 #: states: a neighbour's costs come in one memory read); its flags are a dense array of
 #: their own, which is all that a new search has to zero.
 STATE_RECORD = np.dtype([("g", np.float64), ("clear", np.float32), ("parent", np.int32)])
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    """How a whole-body search runs (never what it finds). ``lazy`` (``optimal`` only):
+    collision-check a state and the move into it when its queue entry is popped, not
+    when it is generated (same optimum, far fewer checks); ``False``: check every
+    improving neighbour at once. ``store``: the state store's layout (:data:`STORES`)."""
+
+    lazy: bool = True
+    store: str = "auto"
 
 
 @dataclass
@@ -166,13 +182,14 @@ class WholeBodyResult:
 
 def check_product_size(n_points: int, n_sections: int) -> int:
     """The number of product states of ``n_sections`` sections of ``n_points`` stops, or
-    a :class:`ParameterError` above :data:`MAX_STATES` (checked before a body is built)."""
+    a :class:`ParameterError` where a state's product index would not fit the search's
+    64-bit integers (no other ceiling: the sparse store holds the states a search
+    touches, :class:`_Workspace`)."""
     n = n_points ** n_sections
-    if n > MAX_STATES:
+    if n >= 2 ** 62:
         raise ParameterError(
-            f"{n_sections} sections of {n_points} points: {n} configurations; "
-            f"whole-body planning accepts at most {MAX_STATES} (e.g. 2 sections at "
-            f"steps_per_move >= 10 on --env cc)")
+            f"{n_sections} sections of {n_points} points: {n} configurations; the "
+            f"whole-body search numbers them in 64-bit integers (fewer than 2**62)")
     return n
 
 
@@ -184,17 +201,19 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     wear: Sequence[SectionWear] | None = None,
                     candidates: int = 5,
                     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
-                    lazy: bool = True, goal_mode: str = "reach") -> WholeBodyResult:
+                    goal_mode: str = "reach", search: SearchOptions | None = None
+                    ) -> WholeBodyResult:
     """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
     or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
 
     Raises :class:`ParameterError` for bad input (a colliding start or goal included)
     and :class:`NoPath` when no collision-free path exists (or none was found within
-    ``max_expansions`` expansions). ``lazy`` (``optimal`` only): collision-check a state
-    and the move into it when its queue entry is popped, not when it is generated (same
-    optimum, far fewer checks); ``False``: check every improving neighbour at once.
-    ``goal_mode`` (with ``goal_point``): ``reach`` or ``soft`` (the module's docstring).
+    ``max_expansions`` expansions). ``goal_mode`` (with ``goal_point``): ``reach`` or
+    ``soft`` (the module's docstring). ``search``: how the search runs
+    (:class:`SearchOptions`; the plan is the same).
     """
+    opts = SearchOptions() if search is None else search
+    lazy, store = opts.lazy, opts.store
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
                              f">= 1")
@@ -203,11 +222,13 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                              f"{', '.join(WHOLE_BODY_PLANNERS)}")
     if goal_mode not in GOAL_MODES:
         raise ParameterError(f"goal mode {goal_mode!r}: expected one of {', '.join(GOAL_MODES)}")
+    if store not in STORES:
+        raise ParameterError(f"store {store!r}: expected one of {', '.join(STORES)}")
     if goal_mode == "soft" and planner != "optimal":
         raise ParameterError(f"goal mode 'soft' is an exact optimisation: planner 'optimal' "
                              f"only, not {planner!r}")
     check_product_size(body.env.n_points, body.n_sections)
-    problem = _Problem.make(body, criteria, weights, wear)
+    problem = _Problem.make(body, criteria, weights, wear, store)
     start_idx = problem.check_free(start, "start")
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal configuration or a goal point")
@@ -312,9 +333,11 @@ class _Problem:
     edge_raw: np.ndarray  # (S, C, E): raw edge cost of each edge criterion per section
     edge_other: np.ndarray  # (S, E): weighted edge costs of all but distance
 
+    store: str = "auto"
+
     @classmethod
     def make(cls, body: Body, criteria: Sequence[str], weights: Sequence[float] | None,
-             wear: Sequence[SectionWear] | None) -> _Problem:
+             wear: Sequence[SectionWear] | None, store: str = "auto") -> _Problem:
         crit = make_criteria(tuple(criteria))
         names = [c.name for c in crit]
         w = np.ones(len(names)) if weights is None else np.asarray(weights, dtype=float)
@@ -340,7 +363,7 @@ class _Problem:
                     raw[k, c] = costs
         other = np.einsum("c,sce->se", np.where(
             [n in ("distance", "accuracy") for n in names], 0.0, w), raw)
-        return cls(body, names, w, raw, np.ascontiguousarray(other))
+        return cls(body, names, w, raw, np.ascontiguousarray(other), store)
 
     def weight(self, name: str) -> float:
         return float(self.weights[self.names.index(name)]) if name in self.names else 0.0
@@ -439,21 +462,29 @@ class _Problem:
         model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds,
                  body.chunk_radii, enough)
         total = n ** s
-        work = _Workspace.take(total)
+        sparse = self.store == "sparse" or (self.store == "auto" and
+                                            total > DENSE_MAX_STATES)
+        degree = int(np.diff(indptr).max()) if env.n_edges else 0
+        # room for an expansion's or a requeue's entries (and new states) after any pop
+        slack = 2 * s * degree + 2
+        work = _Workspace.take(total, sparse)
+        heap = np.empty((min(total, HEAP_ROWS) + slack, 4))
+        status = np.zeros(STATUS_FIELDS)
+        bad = typed.Dict.empty(key_type=types.UniTuple(types.int64, 2),
+                               value_type=types.boolean)
         try:
-            degree = int(np.diff(indptr).max()) if env.n_edges else 0
-            # room for an expansion's or a requeue's entries after any pop
-            slack = 2 * s * degree + 2
-            capacity = min(total, HEAP_ROWS) + slack
-            while True:
+            while True:  # a full queue or store grows, and the search goes on
                 end, expansions = _search(space, costs, heuristic, model, work.scratch,
-                                          np.empty((capacity, 4)), slack, self.encode(start),
-                                          limit)
-                if end != -2:
+                                          heap, slack, self.encode(start), limit, status,
+                                          bad)
+                if end == QUEUE_FULL:
+                    heap = _grown(heap, int(status[1]))
+                elif end == STORE_FULL:
+                    work = work.grown(heap, int(status[1]), status)
+                else:
                     break
-                capacity *= 4  # the queue was full: again, with a larger one
-                work.clear()
-            states = [] if end < 0 else self.path(work.parent, self.encode(start), end)
+            states = ([] if end < 0 else
+                      self.path(work, int(status[STATUS_START]), int(end)))
         finally:
             work.give_back()
         if end < 0 and expansions > limit:
@@ -465,16 +496,17 @@ class _Problem:
                          f"({expansions} states expanded)")
         return states, int(expansions)
 
-    def path(self, parent: np.ndarray, start: int, end: int) -> list[tuple[int, ...]]:
-        """The states from ``start`` to ``end`` along ``parent``; a chain longer than the
-        state space (a loop of parents: a bug) raises instead of running forever."""
-        out = [end]
+    def path(self, work: _Workspace, start: int, end: int) -> list[tuple[int, ...]]:
+        """The states from slot ``start`` to slot ``end`` of ``work`` along the parents;
+        a chain longer than the store (a loop of parents: a bug) raises instead of
+        running forever."""
+        out, parent = [end], work.parent
         while out[-1] != start:
             if len(out) > parent.size:
-                raise RuntimeError(f"whole-body search: the parents of state {end} loop "
+                raise RuntimeError(f"whole-body search: the parents of slot {end} loop "
                                    f"without reaching the start {start} (a bug: report it)")
             out.append(int(parent[out[-1]]))
-        return [self.decode(x) for x in reversed(out)]
+        return [self.decode(work.state_of(x)) for x in reversed(out)]
 
     # ---------------------------------------------------------- result
     def result(self, planner: str, states: list[tuple[int, ...]], point: np.ndarray,
@@ -513,40 +545,81 @@ class _Problem:
 
 
 class _Workspace:
-    """A search's per-state arrays over the product index: a record a state (``g``, the
-    clearance, the parent: uninitialised, read only where the flags say so) and the
-    flags (zeroed). The last workspace given back is kept for the next search of the
-    same size (one, process-wide), so that repeated plans do not pay for fresh memory
-    pages again; a search that finds it taken allocates its own."""
+    """A search's state store: a record a state (``g``, the clearance, the parent slot:
+    uninitialised, read only where the flags say so) and the flags (zeroed), in one of
+    two layouts:
+
+    - **dense**: a slot per state of the product (the slot is the state's product
+      index); for products up to :data:`DENSE_MAX_STATES`;
+    - **sparse**: an open-addressing hash table (``keys``: the state + 1 in its slot, 0
+      where free; linear probing from a multiplicative hash) with the records beside it:
+      memory grows with the states the search touches, not the product. It starts at
+      :data:`SPARSE_FIRST_SLOTS` and doubles (:meth:`grown`, the search going on where
+      it stopped) when more than :data:`SPARSE_LOAD` of its slots are used, up to
+      :data:`SPARSE_MAX_SLOTS` (the slots the queue's entries can name).
+
+    ``meta``: the states held, the table's log2 size. The last workspace given back is
+    kept for the next search of the same layout and size (one, process-wide), so that
+    repeated plans do not pay for fresh memory pages again; a search that finds it taken
+    allocates its own."""
 
     _spare: _Workspace | None = None
     _lock = threading.Lock()
 
-    def __init__(self, total: int) -> None:
-        self.total = total
-        self.record = np.empty(total, dtype=STATE_RECORD)
+    def __init__(self, slots: int, sparse: bool) -> None:
+        self.slots, self.sparse = slots, sparse
+        self.record = np.empty(slots, dtype=STATE_RECORD)
         _small_pages(self.record)
-        self.flags = np.zeros(total, dtype=np.uint8)
+        self.flags = np.zeros(slots, dtype=np.uint8)
+        self.keys = np.zeros(slots if sparse else 0, dtype=np.int64)
+        self.meta = np.array([0, slots.bit_length() - 1], dtype=np.int64)
         self.parent = self.record["parent"]
-        self.scratch = (self.record["g"], self.parent, self.record["clear"], self.flags)
+        self.scratch = (self.record["g"], self.parent, self.record["clear"], self.flags,
+                        self.keys, self.meta)
 
     @classmethod
-    def take(cls, total: int) -> _Workspace:
+    def take(cls, total: int, sparse: bool) -> _Workspace:
+        slots = SPARSE_FIRST_SLOTS if sparse else total
         with cls._lock:
             spare, cls._spare = cls._spare, None
-        if spare is None or spare.total != total:
-            return cls(total)
+        if spare is None or spare.sparse != sparse or (not sparse and spare.slots != total):
+            return cls(slots, sparse)
         spare.clear()
         return spare
 
     def clear(self) -> None:
-        """Forget every state (the flags zeroed: the records are read only where the
-        flags say so)."""
+        """Forget every state (the flags and keys zeroed: the records are read only where
+        the flags say so)."""
         self.flags[:] = 0
+        self.keys[:] = 0
+        self.meta[0] = 0
+
+    def state_of(self, slot: int) -> int:
+        return int(self.keys[slot]) - 1 if self.sparse else slot
+
+    def grown(self, heap: np.ndarray, size: int, status: np.ndarray) -> _Workspace:
+        """A sparse store of twice the slots holding this one's states (their slots in the
+        ``size`` entries of ``heap`` and in the search's ``status`` renamed); a
+        :class:`NoPath` past
+        :data:`SPARSE_MAX_SLOTS`."""
+        if self.slots * 2 > SPARSE_MAX_SLOTS:
+            raise NoPath(f"the search touched {int(self.meta[0])} states, the most its "
+                         f"store holds ({SPARSE_LOAD:g} of {SPARSE_MAX_SLOTS} slots): gave "
+                         f"up")
+        out = _Workspace(self.slots * 2, True)
+        _rehash(self.scratch, out.scratch, heap, size, status)
+        return out
 
     def give_back(self) -> None:
         with self._lock:
             _Workspace._spare = self
+
+
+def _grown(heap: np.ndarray, size: int) -> np.ndarray:
+    """A queue of four times the rows holding ``heap``'s first ``size`` entries."""
+    out = np.empty((heap.shape[0] * 4, heap.shape[1]))
+    out[:size] = heap[:size]
+    return out
 
 
 def _small_pages(array: np.ndarray) -> None:
@@ -689,12 +762,96 @@ def _distance(a: np.ndarray, b: np.ndarray) -> float:
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-#: A heap entry's state and queued parent share one float64 (exact below 2**53).
+#: A heap entry's slot and its queued parent's share one float64 (exact below 2**53).
 PAYLOAD_SHIFT = 26
-#: The queue's first capacity in entries (32 bytes each): a search that fills it reruns
-#: with four times as many.
+#: The queue's first capacity in entries (32 bytes each): a search that fills it goes on
+#: with four times as many (:func:`_grown`).
 HEAP_ROWS = 1 << 20
-assert MAX_STATES < 2 ** PAYLOAD_SHIFT
+#: The sparse store's first and largest sizes (slots) and the share of its slots used
+#: before it doubles (:class:`_Workspace`).
+SPARSE_FIRST_SLOTS, SPARSE_MAX_SLOTS, SPARSE_LOAD = 1 << 16, 1 << PAYLOAD_SHIFT, 0.7
+assert DENSE_MAX_STATES < 2 ** PAYLOAD_SHIFT
+#: What :func:`_search` returns instead of an end slot when its queue or its store is
+#: full (it stopped before popping: the caller grows it and calls again, the search going
+#: on from ``status``); -1 is no path.
+QUEUE_FULL, STORE_FULL = -2, -3
+#: ``status``: started, queue size, entry counter, expansions, best end, its F, the
+#: start's slot.
+STATUS_FIELDS, STATUS_START = 7, 6
+_HASH = np.uint64(0x9E3779B97F4A7C15)  # 2**64 / the golden ratio (Fibonacci hashing)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _home(state: int, bits: int) -> int:
+    """A state's first slot in a sparse table of ``2**bits`` slots."""
+    return np.int64((np.uint64(state) * _HASH) >> np.uint64(64 - bits))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _find(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
+    """The slot of ``state`` (the state itself in the dense layout, ``keys`` empty), -1
+    where the sparse table does not hold it."""
+    if keys.shape[0] == 0:
+        return state
+    mask = np.int64(keys.shape[0] - 1)
+    i = _home(state, meta[1])
+    while True:
+        k = keys[i]
+        if k == state + 1:
+            return i
+        if k == 0:
+            return -1
+        i = (i + 1) & mask
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slot(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
+    """The slot of ``state``, taken (flags zero: unknown) where the table lacks it."""
+    if keys.shape[0] == 0:
+        return state
+    mask = np.int64(keys.shape[0] - 1)
+    i = _home(state, meta[1])
+    while True:
+        k = keys[i]
+        if k == state + 1:
+            return i
+        if k == 0:
+            keys[i] = state + 1
+            meta[0] += 1
+            return i
+        i = (i + 1) & mask
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _state_at(keys: np.ndarray, slot: int) -> int:
+    return slot if keys.shape[0] == 0 else keys[slot] - 1
+
+
+@njit(cache=True, nogil=True)
+def _rehash(old: Any, new: Any, heap: np.ndarray, size: int, status: np.ndarray) -> None:
+    """Every state of the sparse store ``old`` into the larger ``new`` (records, flags,
+    parents renamed to their new slots), and the slots of ``heap``'s first ``size``
+    entries and of ``status`` (the best end, the start) renamed."""
+    g, parent, clear, flags, keys, meta = old
+    g2, parent2, clear2, flags2, keys2, meta2 = new
+    rename = np.full(keys.shape[0], -1, dtype=np.int64)
+    for i in range(keys.shape[0]):
+        if keys[i] != 0:
+            j = _slot(keys2, meta2, keys[i] - 1)
+            rename[i] = j
+            g2[j], clear2[j], flags2[j] = g[i], clear[i], flags[i]
+    for i in range(keys.shape[0]):
+        if keys[i] != 0:
+            p = parent[i]  # (uninitialised where no parent is known yet: kept in range)
+            parent2[rename[i]] = rename[p] if 0 <= p < keys.shape[0] else -1
+    low = (1 << PAYLOAD_SHIFT) - 1
+    for r in range(size):
+        pay = int(heap[r, 3])
+        a, b = pay >> PAYLOAD_SHIFT, (pay & low) - 1
+        heap[r, 3] = float(rename[a] * (1 << PAYLOAD_SHIFT) + (b if b < 0 else rename[b]) + 1)
+    for f in (4, STATUS_START):
+        if status[f] >= 0:
+            status[f] = float(rename[int(status[f])])
 
 
 @njit(cache=True, inline="always")
@@ -780,26 +937,28 @@ def _estimate(idx: np.ndarray, tip: np.ndarray, target: np.ndarray, heuristic: A
 
 
 @njit(cache=True, nogil=True)
-def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, poses: Any,
-             frames: Any, state: Any, bad: Any, heap: Any, size: int, counter: int
-             ) -> tuple[int, int]:
-    """Queue state ``s`` (decoded in ``idx``, its :func:`_prefix` in ``frames[0:2]``)
-    again from each neighbour whose cost is checked, but over a move known to collide
-    (``bad``) or from a neighbour reached from ``s`` itself (which would close a loop of
-    parents where a move costs nothing), where that improves ``g[s]``; returns the next
-    entry counter."""
+def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any,
+             poses: Any, frames: Any, state: Any, bad: Any, heap: Any, size: int,
+             counter: int) -> tuple[int, int]:
+    """Queue the state in slot ``s`` (decoded in ``idx``, its :func:`_prefix` in
+    ``frames[0:2]``) again from each neighbour whose cost is checked, but over a move
+    known to collide (``bad``) or from a neighbour reached from ``s`` itself (which would
+    close a loop of parents where a move costs nothing), where that improves ``g[s]``;
+    returns the next entry counter."""
     n_sec, n_pts, indptr, nbr, eid = space
     edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
     frames_s, bases_s, frames_u, bases_u = frames
-    g, flags, parent = state
+    g, flags, parent, keys, meta = state
+    sv = _state_at(keys, s)
     tip_s, tip_u = bases_s[n_sec], bases_u[n_sec]
     h = _estimate(idx, tip_s, target, heuristic)
-    power, total = 1, n_pts ** n_sec
+    power = 1
     for k in range(n_sec):
         a = idx[k]
         for q in range(indptr[a], indptr[a + 1]):
-            u = s + (nbr[q] - a) * power
-            if not flags[u] & CHECKED or parent[u] == s or (u * total + s) in bad:
+            uv = sv + (nbr[q] - a) * power
+            u = _find(keys, meta, uv)
+            if u < 0 or not flags[u] & CHECKED or parent[u] == s or (uv, sv) in bad:
                 continue
             idx[k] = nbr[q]
             _moved_frames(idx, k, poses[1], poses[2], frames_s, bases_s, frames_u, bases_u)
@@ -815,11 +974,18 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any, po
 
 @njit(cache=True, nogil=True)
 def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
-            heap: np.ndarray, slack: int, start: int, limit: int) -> tuple[int, int]:
-    """A* over the product space; returns ``(end state, expansions)``: the end state is
-    -1 where there is no path, -2 where ``heap`` (rows of ``_heap_push``) has less than
-    ``slack`` rows free, the most one iteration pushes (the caller reruns with a larger
-    one).
+            heap: np.ndarray, slack: int, start: int, limit: int, status: np.ndarray,
+            bad: Any) -> tuple[int, int]:
+    """A* over the product space; returns ``(end slot, expansions)``: the end slot is
+    -1 where there is no path, :data:`QUEUE_FULL` where ``heap`` (rows of
+    ``_heap_push``) has less than ``slack`` rows free, the most one iteration pushes, and
+    :data:`STORE_FULL` where the sparse store could not take ``slack`` more states: the
+    search stopped before its next pop, its counters in ``status``, and goes on from
+    there when called again with the queue or the store grown (``status[0]`` set).
+
+    The states live in the store ``scratch`` (:class:`_Workspace`): each state has a
+    slot (:func:`_slot`; its product index in the dense layout), the queue's entries
+    and the parents name slots, the collision-known moves in ``bad`` name states.
 
     Lazy (``optimal``'s default): a neighbour is queued with its cost unchecked when it
     improves the state's best queued or checked cost (``g``), and an entry is
@@ -840,37 +1006,44 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     poses, params, scene, low, bounds, radii, enough = model
     samples, tips, rotations = poses
     spheres, boxes, cylinders, body_radius = scene
-    g, parent, clear, flags = scratch
+    g, parent, clear, flags, keys, meta = scratch
+    sparse = keys.shape[0] > 0
+    room = int(keys.shape[0] * SPARSE_LOAD) - slack
     powers = np.empty(n_sec, dtype=np.int64)
     p = 1
     for k in range(n_sec):
         powers[k] = p
         p *= n_pts
     idx = np.empty(n_sec, dtype=np.int64)
-    for k in range(n_sec):
-        idx[k] = start // powers[k] % n_pts
     frames, bases = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     frames_t, bases_t = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     tip_s, tip_t = bases[n_sec], bases_t[n_sec]
-    g[start] = 0.0
-    parent[start] = -1  # read by _requeue: no state's child
-    flags[start] |= SEEN | CHECKED
-    _prefix(idx, tips, rotations, frames, bases)
-    _store_clearance(start, _framed_clearance(idx, samples, radii, spheres, boxes, cylinders,
-                                              body_radius, enough, low, frames, bases),
-                     clear, flags)
-    best_end, best_f = -1, np.inf
-    if goal_state < 0:
-        best_end, best_f = start, w_acc * _distance(tip_s, target)
-    h0 = _estimate(idx, tip_s, target, heuristic)
-    size = _heap_push(heap, 0, h0, -0.0, 0.0, start, -1)
-    counter = 1
-    total = powers[n_sec - 1] * n_pts
-    bad = typed.Dict.empty(key_type=types.int64, value_type=types.boolean)
-    expansions = 0
+    if status[0] == 0.0:  # a new search
+        for k in range(n_sec):
+            idx[k] = start // powers[k] % n_pts
+        s0 = _slot(keys, meta, start)
+        g[s0] = 0.0
+        parent[s0] = -1  # read by _requeue: no state's child
+        flags[s0] |= SEEN | CHECKED
+        _prefix(idx, tips, rotations, frames, bases)
+        _store_clearance(s0, _framed_clearance(idx, samples, radii, spheres, boxes,
+                                               cylinders, body_radius, enough, low, frames,
+                                               bases), clear, flags)
+        best_end, best_f = -1, np.inf
+        if goal_state < 0:
+            best_end, best_f = s0, w_acc * _distance(tip_s, target)
+        h0 = _estimate(idx, tip_s, target, heuristic)
+        size = _heap_push(heap, 0, h0, -0.0, 0.0, s0, -1)
+        counter, expansions = 1, 0
+        status[0], status[STATUS_START] = 1.0, float(s0)
+    else:  # going on after the queue or the store grew
+        size, counter, expansions = int(status[1]), int(status[2]), int(status[3])
+        best_end, best_f = int(status[4]), status[5]
     while size > 0:
-        if size + slack >= heap.shape[0]:
-            return -2, expansions  # the queue may overflow: the caller reruns
+        if size + slack >= heap.shape[0] or (sparse and meta[0] > room):
+            status[1], status[2], status[3] = float(size), float(counter), float(expansions)
+            status[4], status[5] = float(best_end), best_f
+            return (QUEUE_FULL if size + slack >= heap.shape[0] else STORE_FULL), expansions
         f, gs, s, ps = _heap_top(heap, exact)
         size = _heap_pop(heap, size)
         if lazy and ps >= 0:
@@ -880,8 +1053,9 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
             continue
         if goal_state < 0 and f >= best_f:
             break
+        sv = _state_at(keys, s)
         for k in range(n_sec):
-            idx[k] = s // powers[k] % n_pts
+            idx[k] = sv // powers[k] % n_pts
         _prefix(idx, tips, rotations, frames, bases)
         if lazy and ps >= 0:  # check the state, then the move into it
             if flags[s] & KNOWN:
@@ -892,18 +1066,20 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
                     low, frames, bases), clear, flags)
             if cs < 0.0:
                 continue
-            k = _moved_section(s, ps, idx, powers, n_pts)
+            psv = _state_at(keys, ps)
+            k = _moved_section(sv, psv, idx, powers, n_pts)
             b = idx[k]
-            idx[k] = ps // powers[k] % n_pts
+            idx[k] = psv // powers[k] % n_pts
             free = _move_ok(idx, k, b, float(clear[ps]), cs, bounds, params, poses, scene)
             idx[k] = b
             if not free:  # rare: the move collides though both its ends are free
-                bad[ps * total + s] = True
+                bad[(psv, sv)] = True
                 g[s] = np.inf
                 flags[s] &= ~CHECKED
                 size, counter = _requeue(s, idx, space, costs, heuristic, poses,
                                          (frames, bases, frames_t, bases_t),
-                                         (g, flags, parent), bad, heap, size, counter)
+                                         (g, flags, parent, keys, meta), bad, heap, size,
+                                         counter)
                 continue
             g[s] = gs
             parent[s] = ps
@@ -912,7 +1088,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
                 fe = gs + w_acc * _distance(tip_s, target)
                 if fe < best_f:
                     best_end, best_f = s, fe
-        if s == goal_state:
+        if sv == goal_state:
             return s, expansions
         flags[s] |= CLOSED
         expansions += 1
@@ -923,16 +1099,18 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
             nxt = int(heap[0, 3]) >> PAYLOAD_SHIFT
             prefetch(g, nxt)  # type: ignore[call-arg]
             prefetch(flags, nxt)  # type: ignore[call-arg]
-        for k in range(n_sec):
-            a = idx[k]
-            for q in range(indptr[a], indptr[a + 1]):
-                prefetch(g, s + (nbr[q] - a) * powers[k])  # type: ignore[call-arg]
-                prefetch(flags, s + (nbr[q] - a) * powers[k])  # type: ignore[call-arg]
+        if not sparse:
+            for k in range(n_sec):
+                a = idx[k]
+                for q in range(indptr[a], indptr[a + 1]):
+                    prefetch(g, sv + (nbr[q] - a) * powers[k])  # type: ignore[call-arg]
+                    prefetch(flags, sv + (nbr[q] - a) * powers[k])  # type: ignore[call-arg]
         for k in range(n_sec):
             a = idx[k]
             for q in range(indptr[a], indptr[a + 1]):
                 b = nbr[q]
-                t = s + (b - a) * powers[k]
+                tv = sv + (b - a) * powers[k]
+                t = _slot(keys, meta, tv)
                 if flags[t] & CLOSED and not exact:
                     continue
                 if lazy and flags[t] & KNOWN and clear[t] < 0.0:
@@ -985,5 +1163,5 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     return -1, expansions
 
 
-__all__ = ["DEFAULT_MAX_EXPANSIONS", "MAX_STATES", "WHOLE_BODY_PLANNERS", "WholeBodyResult",
-           "check_product_size", "evaluate_path", "plan_whole_body"]
+__all__ = ["DEFAULT_MAX_EXPANSIONS", "DENSE_MAX_STATES", "STORES", "SearchOptions", "WHOLE_BODY_PLANNERS",
+           "WholeBodyResult", "check_product_size", "evaluate_path", "plan_whole_body"]

@@ -1,6 +1,7 @@
 """crplan plan --scene / --start-steps and motor_steps in every plan's JSON."""
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -53,12 +54,17 @@ def test_motor_steps_in_every_plan_without_a_scene(capsys, env):
     e = build_environment(env if env == "cc" else int(env))
     d = plan_json(capsys, "--env", env, "--sections", "2", "--goal-point", "100,50,150",
                   "--planner", "optimal")
-    paths = [s["path"] for s in d["sections"]]
-    assert len(d["motor_steps"]) == max(len(p) for p in paths)
     tables = e.motor_position_tables()
-    for k, step in enumerate(d["motor_steps"]):
-        for j, pair in enumerate(step):
-            point = paths[j][min(k, len(paths[j]) - 1)]
+    if env == "cc":  # coupled sections: planned over the configurations, scene or not
+        assert d["whole_body"] and d["scene"] is None and d["composition"] == "frames"
+        assert len(d["motor_steps"]) == len(d["states"])
+        points = d["states"]
+    else:
+        paths = [s["path"] for s in d["sections"]]
+        assert len(d["motor_steps"]) == max(len(p) for p in paths)
+        points = [[p[min(k, len(p) - 1)] for p in paths] for k in range(len(d["motor_steps"]))]
+    for step, config in zip(d["motor_steps"], points):
+        for pair, point in zip(step, config):
             assert any(t[point].tolist() == pair for t in tables)
     # each move of a section turns one motor
     for j in range(2):
@@ -94,7 +100,7 @@ def test_bad_scene_files_exit_2_with_one_line(capsys, tmp_path, content, names):
     (["--start-steps", "35,0,0,0"], "not a stop"),
     (["--start-steps", "0,0"], "expected 4 numbers"),
     (["--start-steps", "700,0,0,0"], "+-350"),
-    (["--steps-per-move", "5"], "at most 26000000"),
+    (["--steps-per-move", "5", "--sections", "5"], "2**62"),
     (["--start", "60,60", "--goal", "5,60", "--db", "x.db"], "--db"),
 ])
 def test_bad_requests_exit_2(capsys, argv, names):
@@ -220,3 +226,28 @@ def test_a_scene_plan_draws_its_figure(capsys, tmp_path):
                           "--goal", "70,50", "--planner", "optimal", "--plot", str(out))
     assert code == 0, err
     assert "collision-free yes" in text and out.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("planner, task", [
+    ("optimal", ["--start", "60,60", "--goal", "75,40"]),
+    ("astar", ["--start", "60,60", "--goal", "75,40"]),
+    ("optimal", ["--goal-point", "-40,30,240"]),
+])
+def test_a_coupled_robot_plans_the_same_with_no_scene_and_an_empty_one(capsys, tmp_path,
+                                                                        planner, task):
+    """One F for one task (issue 26): cc's sections are coupled, so its plans run over
+    its configurations with or without a scene; an empty scene changes nothing, and the
+    end tip's travel is the distance of both (not the sum of the sections' own)."""
+    empty = tmp_path / "empty.json"
+    empty.write_text('{"obstacles": []}')
+    base = ["--env", "cc", "--sections", "2", "--planner", planner, *task]
+    bare = plan_json(capsys, *base)
+    among = plan_json(capsys, *base, "--scene", str(empty))
+    for key in ("states", "fitness", "criteria", "motor_steps", "end_tip_mm", "reached",
+                "tip_error_mm"):
+        assert bare[key] == among[key], key
+    body = Body(build_environment("cc"), 2, Scene.from_dict({"obstacles": []}))
+    tips = [body.backbone_of_indices(st)[-1] for st in bare["states"]]
+    assert bare["criteria"]["distance"] == pytest.approx(
+        sum(math.dist(a, b) for a, b in zip(tips[:-1], tips[1:])))
+    assert bare["whole_body"] and bare["composition"] == "frames" and bare["reached"]

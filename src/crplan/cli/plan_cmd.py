@@ -199,10 +199,29 @@ def _start_of_steps(args: argparse.Namespace, env: Any) -> list[int] | None:
                                                  for k in range(0, len(steps), 2)])]
 
 
+def _coupled(args: argparse.Namespace) -> bool:
+    """Whether the robot's sections are coupled (their workspace composes them by the tip
+    frames, ``cc``): then ``optimal`` and ``astar`` plan over its configurations, with or
+    without a scene (no scene: no obstacles), one F for one task (docs/decisions.md)."""
+    from crplan.geometry.environments import parse_kind, workspace_type
+
+    kind = args.env
+    if args.db and args.robot:
+        from crplan.wear.store import WearStore
+
+        with WearStore.open(args.db, readonly=True) as store:
+            kind = store.robot(args.robot).environment
+    try:
+        return workspace_type(parse_kind(kind)).composition is not None
+    except ParameterError:
+        return False  # a bad kind is refused where the environment is built
+
+
 def cmd_plan_scene(args: argparse.Namespace) -> int:
     """``--scene``: the whole body planned around the obstacles in the product space; with
     ``--db/--robot`` the robot's (from its pose, its wear feeding the criteria), recorded
-    with ``--execute`` (a dry run) or driven on the board of ``--port``."""
+    with ``--execute`` (a dry run) or driven on the board of ``--port``. A coupled robot
+    (:func:`_coupled`) is planned so without a scene too, among no obstacles."""
     from crplan.geometry.scene import MAX_SCENE_BYTES, Scene
 
     if args.param:
@@ -219,8 +238,11 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     if args.db and (args.start is not None or args.start_steps is not None):
         raise ParameterError("--start/--start-steps do not go with --db (plans start at the "
                              "robot's pose)")
-    check_input_file(args.scene, "scene file", MAX_SCENE_BYTES)
-    scene = Scene.load(args.scene)
+    if args.scene is None:  # a coupled robot without obstacles: the same plan and F
+        scene = Scene.from_dict({"obstacles": []})
+    else:
+        check_input_file(args.scene, "scene file", MAX_SCENE_BYTES)
+        scene = Scene.load(args.scene)
     weights = weights_from(args, args.criteria)
     plan = {"goal": args.goal, "goal_point": args.goal_point, "weights": weights,
             "criteria": args.criteria, "candidates": args.candidates,
@@ -232,7 +254,8 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     sections = len(result.states[0])
     data = {**result.as_dict(), "environment": result.params["environment"],
             "scene": args.scene, "section_paths": result.section_paths(), **extra}
-    lines = [f"{result.planner} (whole body, {sections} sections in {args.scene}): "
+    where = "no obstacles" if args.scene is None else args.scene
+    lines = [f"{result.planner} (whole body, {sections} sections in {where}): "
              f"F = {result.fitness:.3f} ({milliseconds(result.seconds)}, {result.expansions} "
              f"expansions; start-up {milliseconds(result.startup_seconds)}), "
              f"{len(result.states) - 1} moves",
@@ -338,7 +361,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.goal_mode is not None and (args.scene is None or args.goal_point is None):
         raise ParameterError(f"--goal-mode {args.goal_mode}: goes with --scene and "
                              f"--goal-point (other plans reach their goal)")
-    if args.scene is not None:
+    if args.scene is not None or (args.planner in SCENE_PLANNERS and _coupled(args)):
         return cmd_plan_scene(args)
     if args.start_steps is not None:
         if args.db:

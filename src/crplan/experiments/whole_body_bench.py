@@ -1,6 +1,9 @@
 """The ``whole-body`` bench suite: ``optimal`` and ``astar`` planning a 2-section
 constant-curvature robot around the obstacles of the scenes in ``scenes/`` (the problems
-of ``scenes/problems.json``), at ``m = 70`` and ``m = 10``, warm (compiled first).
+of ``scenes/problems.json``), at ``m = 70`` and ``m = 10``, and ``optimal`` planning the
+paper's 4-section robot (``scenes/problems_4.json``, m = 70: 214 M configurations, the
+sparse state store), warm (compiled first). The 4-section rows give the process's peak
+resident memory so far (``peak_rss_mb``: monotone over the rows).
 
 Timings are the planners' own search (``WholeBodyResult.seconds``: the product arrays'
 allocation (kept from the run before: the planner reuses its workspace), the lazy
@@ -19,9 +22,14 @@ from typing import Any
 SCENES = Path(__file__).resolve().parents[3] / "scenes"
 
 
-def load_problems(folder: Path = SCENES) -> dict[str, Any]:
-    """``scenes/problems.json``: the environment, sections, resolutions and problems."""
-    return json.loads((folder / "problems.json").read_text())
+#: The problem files of the suite, and which planners run on each.
+PROBLEM_FILES = {"problems.json": ("optimal", "astar"), "problems_4.json": ("optimal",)}
+
+
+def load_problems(folder: Path = SCENES, name: str = "problems.json") -> dict[str, Any]:
+    """``scenes/problems.json`` (or ``name``): the environment, sections, resolutions and
+    problems."""
+    return json.loads((folder / name).read_text())
 
 
 #: The paper's A* expands most of the product space at m = 10 (its heuristic is weak): it
@@ -32,7 +40,26 @@ ASTAR_EXPANSIONS_AT_FINE = 1_000_000
 def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ...] = (
         "optimal", "astar"), folder: Path = SCENES) -> list[dict[str, Any]]:
     """One row per scene, resolution and planner; ``runs`` maps steps_per_move to how
-    many timed runs (after one warm-up plan per planner, which compiles its kernels)."""
+    many timed runs (after one warm-up plan per planner, which compiles its kernels);
+    the 4-section problems run once."""
+    if not (folder / "problems.json").is_file():
+        return [{"suite": "whole-body", "scene": "-", "note": f"no {folder}/problems.json "
+                 "(the scenes ship with the repository, not the package)"}]
+    runs = runs or {70: 15, 10: 3}
+    rows: list[dict[str, Any]] = []
+    for name, file_planners in PROBLEM_FILES.items():
+        if (folder / name).is_file():
+            rows += _suite_file(load_problems(folder, name), runs if name == "problems.json"
+                                else {m: 1 for m in runs},
+                                tuple(p for p in planners if p in file_planners), folder)
+    return rows
+
+
+def _suite_file(spec: dict[str, Any], runs: dict[int, int], planners: tuple[str, ...],
+                folder: Path) -> list[dict[str, Any]]:
+    """The rows of one problem file (:func:`suite_whole_body`)."""
+    import resource
+
     from crplan.errors import NoPath
     from crplan.geometry.body import Body
     from crplan.geometry.environments import build_environment
@@ -40,11 +67,6 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
     from crplan.geometry.section import SectionParameters
     from crplan.planners.whole_body import DEFAULT_MAX_EXPANSIONS, plan_whole_body
 
-    if not (folder / "problems.json").is_file():
-        return [{"suite": "whole-body", "scene": "-", "note": f"no {folder}/problems.json "
-                 "(the scenes ship with the repository, not the package)"}]
-    spec = load_problems(folder)
-    runs = runs or {70: 15, 10: 3}
     rows: list[dict[str, Any]] = []
     warm = False
     for m in spec["steps_per_move"]:
@@ -77,5 +99,9 @@ def suite_whole_body(runs: dict[int, int] | None = None, planners: tuple[str, ..
                     "expansions": first.expansions,
                     "clearance_mm": round(first.clearance_mm, 2),
                     "collision_free": first.collision_free, "runs": len(times),
-                    "median_ms": round(1000 * statistics.median(times), 2)})
+                    "median_ms": round(1000 * statistics.median(times), 2),
+                    "sections": spec["sections"]})
+                if spec["sections"] > 2:  # (ru_maxrss: KiB on Linux)
+                    rows[-1]["peak_rss_mb"] = round(
+                        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
     return rows

@@ -145,6 +145,23 @@ class WholeBodyResult:
     def collision_free(self) -> bool:
         return self.clearance_mm >= 0
 
+    @property
+    def reached(self) -> bool:
+        """Whether the path ends at its goal configuration (the one given, or the one a
+        goal point was reached by); a soft goal point's plan has none: ``False``."""
+        return self.goal is not None and bool(self.states) and \
+            tuple(self.states[-1]) == tuple(self.goal)
+
+    @property
+    def tip_error_mm(self) -> float:
+        """The end tip's distance to the goal point (mm); 0.0 toward a goal configuration
+        that is reached."""
+        if not self.tips:
+            return math.inf
+        if self.goal_point is not None:
+            return math.dist(self.tips[-1], self.goal_point)
+        return 0.0 if self.reached else math.inf
+
     def section_paths(self) -> list[list[int]]:
         """Each section's path: its stops, a repeat dropped where another section moved."""
         out: list[list[int]] = [[int(i)] for i in self.states[0]] if self.states else []
@@ -176,7 +193,8 @@ class WholeBodyResult:
             "seconds": self.seconds, "startup_seconds": self.startup_seconds,
             "goal": None if self.goal is None else list(self.goal),
             "goal_point": self.goal_point, "end_tip_mm": self.tips[-1] if self.tips else None,
-            "params": self.params,
+            "reached": self.reached, "tip_error_mm": self.tip_error_mm,
+            "composition": "frames", "params": self.params,
         }
 
 
@@ -1163,5 +1181,6 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     return -1, expansions
 
 
-__all__ = ["DEFAULT_MAX_EXPANSIONS", "DENSE_MAX_STATES", "STORES", "SearchOptions", "WHOLE_BODY_PLANNERS",
-           "WholeBodyResult", "check_product_size", "evaluate_path", "plan_whole_body"]
+__all__ = ["DEFAULT_MAX_EXPANSIONS", "DENSE_MAX_STATES", "STORES", "WHOLE_BODY_PLANNERS",
+           "SearchOptions", "WholeBodyResult", "check_product_size", "evaluate_path",
+           "plan_whole_body"]

@@ -251,3 +251,14 @@ def test_a_coupled_robot_plans_the_same_with_no_scene_and_an_empty_one(capsys, t
     assert bare["criteria"]["distance"] == pytest.approx(
         sum(math.dist(a, b) for a, b in zip(tips[:-1], tips[1:])))
     assert bare["whole_body"] and bare["composition"] == "frames" and bare["reached"]
+
+
+def test_a_soft_goal_on_a_coupled_robot_without_a_scene(capsys):
+    """--goal-mode goes with every whole-body plan toward a point: --env cc's optimal
+    without a scene too; the section planners refuse it."""
+    d = plan_json(capsys, "--env", "cc", "--sections", "2", "--goal-point", "-40,30,240",
+                  "--planner", "optimal", "--goal-mode", "soft", "--start", "60,60")
+    assert d["params"]["goal_mode"] == "soft" and d["goal"] is None and not d["reached"]
+    code, _, err = run(capsys, "plan", "--env", "1", "--goal-point", "10,10,100",
+                       "--goal-mode", "soft")
+    assert code == 2 and "--goal-mode soft" in err and err.count("\n") == 1

@@ -301,6 +301,10 @@ def test_bad_requests_are_refused():
     with pytest.raises(ParameterError, match="store 'hash'"):
         plan_whole_body(body, "optimal", (0, 0), goal=(1, 0), search=SearchOptions(store="hash"))
     assert check_product_size(121, 4) == 121 ** 4  # the paper's 4 sections at m = 70
+    big = Body(build_environment("cc", SectionParameters(steps_per_move=70)), 4, spheres([]))
+    with pytest.raises(ParameterError, match="store 'dense' for 214358881 states"):
+        plan_whole_body(big, "optimal", (60,) * 4, goal=(61, 60, 60, 60),
+                        search=SearchOptions(store="dense"))
 
 
 def test_walled_in_goal_has_no_path():

@@ -58,7 +58,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "body_radius): plan the whole body around the obstacles in the robot's "
                    "configuration space (sections compose by their frames; planners "
                    f"{', '.join(SCENE_PLANNERS)}); the plan gains collision_free and "
-                   "clearance_mm")
+                   "clearance_mm. A coupled robot (--env cc) is planned so by "
+                   f"{' and '.join(SCENE_PLANNERS)} without --scene too, among no "
+                   "obstacles: the same plan and F")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--goal", type=int_list, help="goal index coordinates, e.g. 3,14")
     g.add_argument("--goal-point", type=point3, help="spatial goal X,Y,Z in mm")
@@ -66,7 +68,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"alternative goal points tried for --goal-point, 1..{MAX_CANDIDATES} "
                    f"(default 5)")
     p.add_argument("--goal-mode", choices=("reach", "soft"), default=None,
-                   help="with --scene and --goal-point: 'reach' (default) plans to the best "
+                   help="with --goal-point in a whole-body plan (--scene, or --env cc's "
+                   "optimal and astar): 'reach' (default) plans to the best "
                    "reachable free configuration, the one whose tip lies nearest the point "
                    "(exact where the point is a configuration's tip; the tip error is "
                    "reported); 'soft' (optimal only) lets any free state end the path, F = "
@@ -225,8 +228,9 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     from crplan.geometry.scene import MAX_SCENE_BYTES, Scene
 
     if args.param:
-        raise ParameterError("--param does not go with --scene (whole-body plans take the "
-                             "planner's defaults)")
+        raise ParameterError("--param does not go with a whole-body plan (--scene, or a "
+                             "coupled robot's optimal or astar: they take the planner's "
+                             "defaults)")
     plot = check_output_file(args.plot, "plot") if args.plot else None
     if args.planner not in SCENE_PLANNERS:
         raise ParameterError(f"planner {args.planner!r} with --scene: expected one of "
@@ -358,10 +362,13 @@ def _robot_plan_among(args: argparse.Namespace, scene: Any, plan: dict[str, Any]
 def cmd_plan(args: argparse.Namespace) -> int:
     from crplan.app.session import PlanQuery, Session, plan_motor_steps
 
-    if args.goal_mode is not None and (args.scene is None or args.goal_point is None):
-        raise ParameterError(f"--goal-mode {args.goal_mode}: goes with --scene and "
-                             f"--goal-point (other plans reach their goal)")
-    if args.scene is not None or (args.planner in SCENE_PLANNERS and _coupled(args)):
+    whole_body = args.scene is not None or (args.planner in SCENE_PLANNERS and
+                                            _coupled(args))
+    if args.goal_mode is not None and (not whole_body or args.goal_point is None):
+        raise ParameterError(f"--goal-mode {args.goal_mode}: goes with --goal-point and "
+                             f"--scene or a coupled robot's (--env cc) optimal or astar "
+                             f"(other plans reach their goal)")
+    if whole_body:
         return cmd_plan_scene(args)
     if args.start_steps is not None:
         if args.db:

@@ -7,10 +7,11 @@ sections cannot be planned apart: the search runs over the product of the sectio
 workspaces, **implicitly** (neighbours generated on the fly from each section's CSR
 adjacency; states and moves collision-checked lazily, when popped from the queue,
 through :mod:`crplan.geometry.body`; the lower section's clearance computed once for all
-its stops). Dense per-state arrays (a record of g, clearance and parent, and the flags:
-17 bytes a state; kept for the next search of the same size) are allocated over the
-product index up to :data:`MAX_STATES` (two sections of 71 x 71 motor
-positions, ``m = 10`` on the arc model); larger products are refused.
+its stops). The states live in a store (a record of g, clearance and parent, and the
+flags) with a dense layout over the product index up to :data:`DENSE_MAX_STATES` (two
+sections of 71 x 71 motor positions, ``m = 10`` on the arc model) and a sparse one (a
+hash table that grows with the states touched) for larger products: the paper's
+4-section robot at ``m = 70`` (121**4 configurations).
 
 The criteria are the paper's four over the robot:
 
@@ -480,6 +481,9 @@ class _Problem:
         model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds,
                  body.chunk_radii, enough)
         total = n ** s
+        if self.store == "dense" and total > DENSE_MAX_STATES:
+            raise ParameterError(f"store 'dense' for {total} states: at most "
+                                 f"{DENSE_MAX_STATES} (use 'sparse' or 'auto')")
         sparse = self.store == "sparse" or (self.store == "auto" and
                                             total > DENSE_MAX_STATES)
         degree = int(np.diff(indptr).max()) if env.n_edges else 0
@@ -577,9 +581,10 @@ class _Workspace:
       :data:`SPARSE_MAX_SLOTS` (the slots the queue's entries can name).
 
     ``meta``: the states held, the table's log2 size. The last workspace given back is
-    kept for the next search of the same layout and size (one, process-wide), so that
-    repeated plans do not pay for fresh memory pages again; a search that finds it taken
-    allocates its own."""
+    kept for the next search (one, process-wide: dense of the same size, or sparse of at
+    most :data:`SPARSE_KEEP_SLOTS`), so that repeated plans do not pay for fresh memory
+    pages again; a search that finds it taken allocates its own. While a sparse store
+    grows, the old table and the new one (twice its size) are both held."""
 
     _spare: _Workspace | None = None
     _lock = threading.Lock()
@@ -629,6 +634,8 @@ class _Workspace:
         return out
 
     def give_back(self) -> None:
+        if self.sparse and self.slots > SPARSE_KEEP_SLOTS:
+            return  # not kept: its memory goes back
         with self._lock:
             _Workspace._spare = self
 
@@ -780,15 +787,20 @@ def _distance(a: np.ndarray, b: np.ndarray) -> float:
     return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-#: A heap entry's slot and its queued parent's share one float64 (exact below 2**53).
-PAYLOAD_SHIFT = 26
+#: A heap entry's slot and its queued parent's share one float64 (exact below 2**53):
+#: ``slot * 2**PAYLOAD_SHIFT + parent + 1``, with every slot below ``2**26``.
+PAYLOAD_SHIFT = 27
 #: The queue's first capacity in entries (32 bytes each): a search that fills it goes on
 #: with four times as many (:func:`_grown`).
 HEAP_ROWS = 1 << 20
 #: The sparse store's first and largest sizes (slots) and the share of its slots used
 #: before it doubles (:class:`_Workspace`).
-SPARSE_FIRST_SLOTS, SPARSE_MAX_SLOTS, SPARSE_LOAD = 1 << 16, 1 << PAYLOAD_SHIFT, 0.7
-assert DENSE_MAX_STATES < 2 ** PAYLOAD_SHIFT
+SPARSE_FIRST_SLOTS, SPARSE_MAX_SLOTS, SPARSE_LOAD = 1 << 16, 1 << 26, 0.7
+#: A sparse store larger than this is not kept for the next search (clearing it would cost
+#: that search more than fresh pages, and it would stay resident).
+SPARSE_KEEP_SLOTS = 1 << 20
+assert DENSE_MAX_STATES <= SPARSE_MAX_SLOTS < 2 ** PAYLOAD_SHIFT
+assert SPARSE_MAX_SLOTS * 2 ** PAYLOAD_SHIFT <= 2 ** 53
 #: What :func:`_search` returns instead of an end slot when its queue or its store is
 #: full (it stopped before popping: the caller grows it and calls again, the search going
 #: on from ``status``); -1 is no path.

@@ -20,7 +20,7 @@ if TYPE_CHECKING:  # the planners are imported when a robot first plans
     from crplan.decision.objective import Weights
     from crplan.geometry.scene import Scene
     from crplan.planners.base import Planner, PlanResult
-    from crplan.planners.whole_body import WholeBodyResult
+    from crplan.planners.whole_body import SearchOptions, WholeBodyResult
 
 
 class Robot:
@@ -109,7 +109,8 @@ class Robot:
                    weights: Sequence[float] | None = None,
                    criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
                    candidates: int = 5, goal_mode: str = "reach",
-                   use_wear: bool = True, warm_up: bool = False) -> WholeBodyResult:
+                   use_wear: bool = True, warm_up: bool = False,
+                   search: SearchOptions | None = None) -> WholeBodyResult:
         """The whole body planned among ``scene``'s obstacles from the current pose, the
         stored wear feeding the motor and tendon criteria
         (:func:`crplan.planners.whole_body.plan_whole_body`); ``warm_up``: the kernels'
@@ -123,7 +124,7 @@ class Robot:
         out = whole_body.plan_whole_body(
             body, planner, self.pose, goal=goal, goal_point=goal_point, weights=weights,
             criteria=criteria, candidates=candidates, wear=self.wear() if use_wear else None,
-            goal_mode=goal_mode)
+            goal_mode=goal_mode, search=search)
         out.startup_seconds = startup
         return out
 

@@ -9,6 +9,7 @@ import pytest
 from crplan.geometry.body import Body
 from crplan.geometry.environments import build_environment
 from crplan.geometry.scene import Scene
+from crplan.planners.whole_body import ANYTIME_INFLATIONS
 from tests.cli_runner import run
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
@@ -262,3 +263,25 @@ def test_a_soft_goal_on_a_coupled_robot_without_a_scene(capsys):
     code, _, err = run(capsys, "plan", "--env", "1", "--goal-point", "10,10,100",
                        "--goal-mode", "soft")
     assert code == 2 and "--goal-mode soft" in err and err.count("\n") == 1
+
+
+def test_time_limit_on_the_command_line(capsys):
+    """--time-limit: the anytime search of a whole-body optimal, its bound said; refused
+    elsewhere in one line."""
+    d = plan_json(capsys, "--env", "cc", "--sections", "2", "--scene",
+                  str(SCENES / "wall.json"), "--start-steps", "0,0,0,0", "--goal", "70,50",
+                  "--planner", "optimal", "--time-limit", "600")
+    plain = plan_json(capsys, "--env", "cc", "--sections", "2", "--scene",
+                      str(SCENES / "wall.json"), "--start-steps", "0,0,0,0", "--goal",
+                      "70,50", "--planner", "optimal")
+    assert d["params"]["bound"] == 1.0 and d["states"] == plain["states"]
+    assert [r["inflation"] for r in d["params"]["anytime"]] == list(ANYTIME_INFLATIONS)
+    code, out, _ = run(capsys, "plan", "--env", "cc", "--sections", "2", "--goal", "70,50",
+                       "--planner", "optimal", "--time-limit", "600")
+    assert code == 0 and (f"the proven optimum (anytime: {len(ANYTIME_INFLATIONS)} of its "
+                          f"searches") in out
+    for argv in (["--env", "cc", "--planner", "astar"], ["--env", "1", "--planner", "optimal"],
+                 ["--env", "cc", "--planner", "optimal", "--time-limit", "0"]):
+        code, _, err = run(capsys, "plan", *argv, "--goal", "70,50",
+                           *([] if "0" in argv else ["--time-limit", "1"]))
+        assert code == 2 and "time-limit" in err and err.count("\n") == 1, err

@@ -14,6 +14,7 @@ from crplan.geometry.environments import build_environment
 from crplan.geometry.scene import Scene
 from crplan.geometry.section import SectionParameters
 from crplan.planners.whole_body import (
+    ANYTIME_INFLATIONS,
     SearchOptions,
     check_product_size,
     evaluate_path,
@@ -490,3 +491,68 @@ def test_the_workspace_records_are_on_small_pages():
     work = _Workspace(8 << 20, False)  # 128 MiB of records
     work.record["g"][:: 1 << 14] = 1.0
     assert _huge_kib(work.record.ctypes.data + work.record.nbytes // 2) == 0
+
+
+@settings(max_examples=8, deadline=None)
+@given(obstacles, st.integers(0, 24), st.integers(0, 24), st.integers(0, 24),
+       st.integers(0, 24))
+def test_an_anytime_run_ends_at_the_optimum_and_each_search_keeps_its_bound(obs, s1, s2,
+                                                                             g1, g2):
+    """Given time, the anytime search ends with the proven optimum (the plain search's
+    path and F, brute force's F), and every weighted search on the way found a path of
+    cost at most its inflation times the optimum."""
+    body = Body(COARSE, 2, spheres(obs))
+    if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
+        return
+    best = brute_force(body, W, (s1, s2), goal=(g1, g2))
+    if not np.isfinite(best):
+        return
+    plain = plan_whole_body(body, "optimal", (s1, s2), goal=(g1, g2))
+    anytime = plan_whole_body(body, "optimal", (s1, s2), goal=(g1, g2),
+                              search=SearchOptions(time_limit=3600))
+    check_path(body, anytime)
+    assert anytime.params["bound"] == 1.0 and plain.params["bound"] == 1.0
+    assert anytime.states == plain.states and anytime.fitness == plain.fitness
+    assert anytime.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
+    runs = anytime.params["anytime"]
+    assert [r["inflation"] for r in runs] == list(ANYTIME_INFLATIONS) and runs[-1][
+        "inflation"] == 1.0
+    for r in runs:
+        assert best - 1e-9 <= r["cost"] <= r["inflation"] * best + 1e-9
+
+
+def test_a_time_limit_returns_the_best_path_so_far_with_its_bound(monkeypatch):
+    """The clock runs out after the first (inflated) search: its path is the plan, its
+    inflation the bound; where it runs out before any path, the plan gives up saying so."""
+    from crplan.planners import whole_body
+
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    body = Body(env, 2, Scene.from_dict({"obstacles": [
+        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
+    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
+    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    optimum = plan_whole_body(body, "optimal", start, goal=goal)
+    now = {"t": 0.0}
+    once = whole_body._Problem._search_once
+
+    def search_then_time_is_up(self, *args):
+        out = once(self, *args)
+        now["t"] = 100.0  # later than any deadline below
+        return out
+
+    monkeypatch.setattr(whole_body, "_clock", lambda: now["t"])
+    monkeypatch.setattr(whole_body, "ANYTIME_CHECK_EXPANSIONS", 1)
+    monkeypatch.setattr(whole_body._Problem, "_search_once", search_then_time_is_up)
+    first = plan_whole_body(body, "optimal", start, goal=goal,
+                            search=SearchOptions(time_limit=5))
+    check_path(body, first)
+    first_bound = ANYTIME_INFLATIONS[0]
+    assert first.params["bound"] == first_bound and len(first.params["anytime"]) == 1
+    assert optimum.fitness <= first.fitness <= first_bound * optimum.fitness
+    now["t"] = 100.0
+    monkeypatch.setattr(whole_body, "_clock", lambda: (now.__setitem__("t", now["t"] + 10),
+                                                       now["t"])[1])
+    with pytest.raises(NoPath, match="within the time limit of 5 s"):
+        plan_whole_body(body, "optimal", start, goal=goal, search=SearchOptions(time_limit=5))
+    with pytest.raises(ParameterError, match="time limit"):
+        plan_whole_body(body, "astar", start, goal=goal, search=SearchOptions(time_limit=5))

@@ -31,6 +31,7 @@ from crplan.cli.common import (
     path_text,
     point3,
     port_url,
+    seconds_up_to,
     text_value,
     weights_from,
     yes_no,
@@ -75,6 +76,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "reported); 'soft' (optimal only) lets any free state end the path, F = "
                    "path cost + accuracy weight x end distance (with the distance weight at "
                    "least the accuracy weight the robot may stay where it is)")
+    p.add_argument("--time-limit", type=seconds_up_to(3600), default=None, metavar="S",
+                   help="whole-body optimal only: anytime -- a first path fast (weighted A* "
+                   "with an inflated heuristic), improved until S seconds (0 < S <= 3600); "
+                   "the plan says its bound (1 = the proven optimum, else at most that "
+                   "many times the optimal F)")
     add_weight_args(p)
     p.add_argument("--criteria", type=criteria_names, default=DEFAULT_CRITERIA,
                    help=f"criteria by name, one weight each (default {','.join(DEFAULT_CRITERIA)})")
@@ -251,6 +257,10 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     plan = {"goal": args.goal, "goal_point": args.goal_point, "weights": weights,
             "criteria": args.criteria, "candidates": args.candidates,
             "goal_mode": args.goal_mode or "reach"}
+    if args.time_limit is not None:
+        from crplan.planners.whole_body import SearchOptions
+
+        plan["search"] = SearchOptions(time_limit=args.time_limit)
     if args.db:
         result, extra = _robot_plan_among(args, scene, {**plan, "warm_up": True})
     else:
@@ -263,7 +273,7 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
              f"F = {result.fitness:.3f} ({milliseconds(result.seconds)}, {result.expansions} "
              f"expansions; start-up {milliseconds(result.startup_seconds)}), "
              f"{len(result.states) - 1} moves",
-             f"  {criteria_text(result.criteria)}",
+             f"  {criteria_text(result.criteria)}{_bound_text(result)}",
              f"  collision-free {'yes' if result.collision_free else 'NO'}, clearance "
              f"{result.clearance_mm:.2f} mm (every motor step; body radius "
              f"{scene.body_radius:g} mm)"]
@@ -290,6 +300,20 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
     if "move_id" in extra and not args.json:
         print(f"recorded as move {extra['move_id']} (a dry run: no board)", file=sys.stderr)
     return 1 if extra.get("execution", {}).get("aborted") else 0
+
+
+def _bound_text(result: Any) -> str:
+    """How far from the optimum a whole-body plan may be (its ``params["bound"]``)."""
+    bound = result.params.get("bound")
+    runs = result.params.get("anytime")
+    if bound is None:
+        return ""  # the paper's A*: no bound
+    where = (f" (anytime: {len(runs)} of its searches in "
+             f"{milliseconds(runs[-1]['seconds'])}, the first path in "
+             f"{milliseconds(runs[0]['seconds'])})" if runs else "")
+    if bound == 1.0:
+        return f"; the proven optimum{where}"
+    return f"; F at most {bound:g} x the optimum{where}"
 
 
 def _plot_among(args: argparse.Namespace, scene: Any, result: Any, plot: Any) -> None:
@@ -364,6 +388,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     whole_body = args.scene is not None or (args.planner in SCENE_PLANNERS and
                                             _coupled(args))
+    if args.time_limit is not None and not (whole_body and args.planner == "optimal"):
+        raise ParameterError(f"--time-limit {args.time_limit:g}: goes with a whole-body "
+                             f"plan's optimal (--scene, or --env cc), not {args.planner!r} "
+                             f"here")
     if args.goal_mode is not None and (not whole_body or args.goal_point is None):
         raise ParameterError(f"--goal-mode {args.goal_mode}: goes with --goal-point and "
                              f"--scene or a coupled robot's (--env cc) optimal or astar "

@@ -79,6 +79,7 @@ def _suite_file(spec: dict[str, Any], runs: dict[int, int], planners: tuple[str,
             if not warm:  # compile once (the kernels' types do not depend on the scene)
                 for planner in planners:
                     plan_whole_body(body, planner, start, goal=goal)
+                _warm_anytime(body, start, goal)
                 warm = True
             for planner in planners:
                 cap = (ASTAR_EXPANSIONS_AT_FINE if planner == "astar" and m < 70
@@ -104,4 +105,42 @@ def _suite_file(spec: dict[str, Any], runs: dict[int, int], planners: tuple[str,
                 if spec["sections"] > 2:  # (ru_maxrss: KiB on Linux)
                     rows[-1]["peak_rss_mb"] = round(
                         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
+            if "optimal" in planners and (m < 70 or spec["sections"] > 2):
+                rows.append({"suite": "whole-body", "scene": prob["scene"],
+                             "steps_per_move": m, "sections": spec["sections"],
+                             **anytime_row(body, start, goal)})
     return rows
+
+
+#: The anytime row's look at the best path so far (seconds after the plan's start).
+ANYTIME_AT_S = 0.1
+
+
+def anytime_row(body: Any, start: Any, goal: Any) -> dict[str, Any]:
+    """``optimal`` with a time limit (anytime, to its end): the time to its first path
+    and that path's F, the best F and its bound after :data:`ANYTIME_AT_S`, and the time
+    to the proven optimum (one run)."""
+    from crplan.planners.whole_body import SearchOptions, plan_whole_body
+
+    r = plan_whole_body(body, "optimal", start, goal=goal,
+                        search=SearchOptions(time_limit=3600))
+    runs = r.params["anytime"]
+    done = [x for x in runs if x["seconds"] <= ANYTIME_AT_S]
+    return {"planner": "optimal --time-limit", "first_path_ms": round(
+                1000 * runs[0]["seconds"], 2), "first_F": round(runs[0]["cost"], 3),
+            f"F_at_{ANYTIME_AT_S:g}s": round(min(x["cost"] for x in done), 3) if done else None,
+            f"bound_at_{ANYTIME_AT_S:g}s": done[-1]["inflation"] if done else None,
+            "proven_ms": round(1000 * runs[-1]["seconds"], 2), "F": round(r.fitness, 3),
+            "searches": len(runs)}
+
+
+def _warm_anytime(body: Any, start: Any, goal: Any) -> None:
+    """Compile what an anytime plan adds (its sparse store's growth included)."""
+    import numpy as np
+
+    from crplan.planners import whole_body
+
+    whole_body.plan_whole_body(body, "optimal", start, goal=goal,
+                               search=whole_body.SearchOptions(time_limit=3600))
+    whole_body._Workspace(64, True).grown(np.zeros((1, 4)), 0,
+                                          np.zeros(whole_body.STATUS_FIELDS))

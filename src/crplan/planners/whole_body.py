@@ -95,6 +95,14 @@ GOAL_MODES = ("reach", "soft")
 CLOSED, KNOWN, SEEN, CHECKED = np.uint8(1), np.uint8(2), np.uint8(4), np.uint8(8)
 #: Default cap on expansions.
 DEFAULT_MAX_EXPANSIONS = 50_000_000
+#: The anytime search's inflations of its heuristic, one weighted A* each, in order: each
+#: finds a path of cost at most that many times the optimum (the heuristic is consistent),
+#: the last (1.0) the proven optimum. A search is paused every
+#: :data:`ANYTIME_CHECK_EXPANSIONS` expansions to look at the clock.
+ANYTIME_INFLATIONS = (10.0, 3.0, 1.5, 1.2, 1.0)
+ANYTIME_CHECK_EXPANSIONS = 1000
+#: The clock of the time limit (a test may replace it).
+_clock = time.perf_counter
 #: A state's cost, clearance and checked parent side by side (one cache line holds four
 #: states: a neighbour's costs come in one memory read); its flags are a dense array of
 #: their own, which is all that a new search has to zero.
@@ -103,13 +111,17 @@ STATE_RECORD = np.dtype([("g", np.float64), ("clear", np.float32), ("parent", np
 
 @dataclass(frozen=True)
 class SearchOptions:
-    """How a whole-body search runs (never what it finds). ``lazy`` (``optimal`` only):
-    collision-check a state and the move into it when its queue entry is popped, not
-    when it is generated (same optimum, far fewer checks); ``False``: check every
-    improving neighbour at once. ``store``: the state store's layout (:data:`STORES`)."""
+    """How a whole-body search runs. ``lazy`` (``optimal`` only): collision-check a state
+    and the move into it when its queue entry is popped, not when it is generated (same
+    optimum, far fewer checks); ``False``: check every improving neighbour at once.
+    ``store``: the state store's layout (:data:`STORES`; the same plans). ``time_limit``
+    (seconds, ``optimal`` toward a configuration or a reached goal point): anytime -- a
+    first path fast, improved until the limit (:data:`ANYTIME_INFLATIONS`); the result's
+    ``params["bound"]`` says how far from the optimum it may be (1.0: proven)."""
 
     lazy: bool = True
     store: str = "auto"
+    time_limit: float | None = None
 
 
 @dataclass
@@ -233,6 +245,12 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     """
     opts = SearchOptions() if search is None else search
     lazy, store = opts.lazy, opts.store
+    if opts.time_limit is not None and (
+            planner != "optimal" or goal_mode == "soft" and goal is None or
+            not (isinstance(opts.time_limit, (int, float)) and 0 < opts.time_limit <= 3600)):
+        raise ParameterError(f"time limit {opts.time_limit!r}: expected seconds in (0, 3600] "
+                             f"for planner 'optimal' toward a configuration or a reached "
+                             f"goal point (not {planner!r}, goal mode {goal_mode!r})")
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
                              f">= 1")
@@ -247,7 +265,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
         raise ParameterError(f"goal mode 'soft' is an exact optimisation: planner 'optimal' "
                              f"only, not {planner!r}")
     check_product_size(body.env.n_points, body.n_sections)
-    problem = _Problem.make(body, criteria, weights, wear, store)
+    problem = _Problem.make(body, criteria, weights, wear, store, opts.time_limit)
     start_idx = problem.check_free(start, "start")
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal configuration or a goal point")
@@ -265,6 +283,9 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     point = target_point if target_point is not None else problem.tip(states[-1])
     out = problem.result(planner, states, point, expansions, seconds, goal_idx, goal_point)
     out.params["goal_mode"] = goal_mode if goal_point is not None else None
+    out.params["bound"] = problem.bound if planner == "optimal" else None
+    if problem.anytime:
+        out.params["anytime"] = problem.anytime
     return out
 
 
@@ -353,10 +374,16 @@ class _Problem:
     edge_other: np.ndarray  # (S, E): weighted edge costs of all but distance
 
     store: str = "auto"
+    time_limit: float | None = None
+    #: The last search's bound on its path's cost over the optimum (1.0: proven), and the
+    #: anytime search's runs (inflation, cost, seconds from its start, expansions).
+    bound: float = 1.0
+    anytime: list[dict[str, float]] = field(default_factory=list)
 
     @classmethod
     def make(cls, body: Body, criteria: Sequence[str], weights: Sequence[float] | None,
-             wear: Sequence[SectionWear] | None, store: str = "auto") -> _Problem:
+             wear: Sequence[SectionWear] | None, store: str = "auto",
+             time_limit: float | None = None) -> _Problem:
         crit = make_criteria(tuple(criteria))
         names = [c.name for c in crit]
         w = np.ones(len(names)) if weights is None else np.asarray(weights, dtype=float)
@@ -382,7 +409,7 @@ class _Problem:
                     raw[k, c] = costs
         other = np.einsum("c,sce->se", np.where(
             [n in ("distance", "accuracy") for n in names], 0.0, w), raw)
-        return cls(body, names, w, raw, np.ascontiguousarray(other), store)
+        return cls(body, names, w, raw, np.ascontiguousarray(other), store, time_limit)
 
     def weight(self, name: str) -> float:
         return float(self.weights[self.names.index(name)]) if name in self.names else 0.0
@@ -446,6 +473,52 @@ class _Problem:
     def search(self, start: np.ndarray, goal: np.ndarray | None, point: np.ndarray | None,
                exact: bool, limit: int, lazy: bool = True
                ) -> tuple[list[tuple[int, ...]], int]:
+        """The path from ``start`` to ``goal`` (or the soft goal toward ``point``) and the
+        expansions; with a time limit (exact, toward a configuration) the anytime
+        schedule (:meth:`_anytime`)."""
+        self.bound, self.anytime = 1.0, []
+        if self.time_limit is None or not exact or goal is None:
+            states, expansions, _ = self._search_once(start, goal, point, exact, limit,
+                                                      lazy, 1.0, math.inf)
+            assert states is not None  # no deadline: never paused
+            return states, expansions
+        return self._anytime(start, goal, point, limit, lazy)
+
+    def _anytime(self, start: np.ndarray, goal: np.ndarray, point: np.ndarray | None,
+                 limit: int, lazy: bool) -> tuple[list[tuple[int, ...]], int]:
+        """Weighted A* at each of :data:`ANYTIME_INFLATIONS` in turn, each a fresh search
+        (not reusing the last: simpler, and the first ones are short), until the time
+        limit: the cheapest path found, its bound the smallest inflation completed."""
+        t0 = _clock()
+        deadline = t0 + float(self.time_limit or 0.0)
+        best: tuple[float, list[tuple[int, ...]]] | None = None
+        total = 0
+        for inflation in ANYTIME_INFLATIONS:
+            states, expansions, cost = self._search_once(start, goal, point, True, limit,
+                                                         lazy, inflation, deadline)
+            total += expansions
+            if states is None:
+                break  # the time is up
+            self.anytime.append({"inflation": inflation, "cost": cost,
+                                 "seconds": _clock() - t0, "expansions": expansions})
+            if best is None or cost < best[0]:
+                best = (cost, states)
+            self.bound = inflation
+        if best is None:
+            raise NoPath(f"no path found from {start.tolist()} within the time limit of "
+                         f"{self.time_limit:g} s (gave up; {total} states expanded)")
+        return best[1], total
+
+    def _search_once(self, start: np.ndarray, goal: np.ndarray | None,
+                     point: np.ndarray | None, exact: bool, limit: int, lazy: bool,
+                     inflation: float, deadline: float
+                     ) -> tuple[list[tuple[int, ...]] | None, int, float]:
+        """One search, its heuristic times ``inflation``: the path (``None`` where it was
+        stopped at ``deadline``, on :data:`_clock`), the expansions and the path's cost.
+
+        Why this long: it gathers every array the compiled search takes (the space, the
+        costs, the heuristic, the body's model) and runs it to its end, growing its
+        queue or store and looking at the clock where it pauses."""
         body, env = self.body, self.body.env
         s, n = body.n_sections, env.n_points
         indptr, nbr, eid = env.adjacency
@@ -471,8 +544,9 @@ class _Problem:
             hops, cmin, scale, travel, w_travel = (np.zeros((s, n)), np.zeros(s), w_acc,
                                                    np.zeros((s, n)), 0.0)
         costs = (self.edge_other, w_dist, w_acc, np.asarray(target, dtype=float),
-                 goal_state, exact, lazy and exact)
-        heuristic = (hops, cmin.astype(float), float(scale), travel, float(w_travel))
+                 goal_state, exact, lazy and exact, exact and inflation == 1.0)
+        heuristic = (hops, cmin.astype(float) * inflation, float(scale) * inflation, travel,
+                     float(w_travel) * inflation)
         low = body.lowest_clearance
         bounds = np.array([body.step_bound(k) for k in range(s)])
         # a state's clearance above half the largest move's bound proves each of its
@@ -484,14 +558,17 @@ class _Problem:
         if self.store == "dense" and total > DENSE_MAX_STATES:
             raise ParameterError(f"store 'dense' for {total} states: at most "
                                  f"{DENSE_MAX_STATES} (use 'sparse' or 'auto')")
-        sparse = self.store == "sparse" or (self.store == "auto" and
-                                            total > DENSE_MAX_STATES)
+        # auto: dense up to DENSE_MAX_STATES, but sparse for an inflated search (it
+        # touches few states: no dense flags to zero)
+        sparse = self.store == "sparse" or (self.store == "auto" and (
+            total > DENSE_MAX_STATES or inflation > 1.0))
         degree = int(np.diff(indptr).max()) if env.n_edges else 0
         # room for an expansion's or a requeue's entries (and new states) after any pop
         slack = 2 * s * degree + 2
         work = _Workspace.take(total, sparse)
         heap = np.empty((min(total, HEAP_ROWS) + slack, 4))
         status = np.zeros(STATUS_FIELDS)
+        status[STATUS_PAUSE] = ANYTIME_CHECK_EXPANSIONS if math.isfinite(deadline) else np.inf
         bad = typed.Dict.empty(key_type=types.UniTuple(types.int64, 2),
                                value_type=types.boolean)
         try:
@@ -503,10 +580,15 @@ class _Problem:
                     heap = _grown(heap, int(status[1]))
                 elif end == STORE_FULL:
                     work = work.grown(heap, int(status[1]), status)
+                elif end == PAUSED:
+                    if _clock() > deadline:
+                        return None, int(expansions), math.inf
+                    status[STATUS_PAUSE] += ANYTIME_CHECK_EXPANSIONS
                 else:
                     break
             states = ([] if end < 0 else
                       self.path(work, int(status[STATUS_START]), int(end)))
+            cost = float(work.record["g"][end]) if end >= 0 else math.inf
         finally:
             work.give_back()
         if end < 0 and expansions > limit:
@@ -516,7 +598,7 @@ class _Problem:
             raise NoPath(f"no collision-free path from {start.tolist()} to "
                          f"{'the goal point' if goal is None else goal.tolist()} "
                          f"({expansions} states expanded)")
-        return states, int(expansions)
+        return states, int(expansions), cost
 
     def path(self, work: _Workspace, start: int, end: int) -> list[tuple[int, ...]]:
         """The states from slot ``start`` to slot ``end`` of ``work`` along the parents;
@@ -805,9 +887,12 @@ assert SPARSE_MAX_SLOTS * 2 ** PAYLOAD_SHIFT <= 2 ** 53
 #: full (it stopped before popping: the caller grows it and calls again, the search going
 #: on from ``status``); -1 is no path.
 QUEUE_FULL, STORE_FULL = -2, -3
+#: What :func:`_search` returns when its expansions reach ``status[STATUS_PAUSE]`` (the
+#: anytime search looks at its clock, then lets it go on).
+PAUSED = -4
 #: ``status``: started, queue size, entry counter, expansions, best end, its F, the
-#: start's slot.
-STATUS_FIELDS, STATUS_START = 7, 6
+#: start's slot, the expansions to pause at.
+STATUS_FIELDS, STATUS_START, STATUS_PAUSE = 8, 6, 7
 _HASH = np.uint64(0x9E3779B97F4A7C15)  # 2**64 / the golden ratio (Fibonacci hashing)
 
 
@@ -976,7 +1061,7 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any,
     close a loop of parents where a move costs nothing), where that improves ``g[s]``;
     returns the next entry counter."""
     n_sec, n_pts, indptr, nbr, eid = space
-    edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
+    edge_other, w_dist, w_acc, target, goal_state, exact, lazy, reopen = costs
     frames_s, bases_s, frames_u, bases_u = frames
     g, flags, parent, keys, meta = state
     sv = _state_at(keys, s)
@@ -1008,10 +1093,11 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
             bad: Any) -> tuple[int, int]:
     """A* over the product space; returns ``(end slot, expansions)``: the end slot is
     -1 where there is no path, :data:`QUEUE_FULL` where ``heap`` (rows of
-    ``_heap_push``) has less than ``slack`` rows free, the most one iteration pushes, and
-    :data:`STORE_FULL` where the sparse store could not take ``slack`` more states: the
-    search stopped before its next pop, its counters in ``status``, and goes on from
-    there when called again with the queue or the store grown (``status[0]`` set).
+    ``_heap_push``) has less than ``slack`` rows free, the most one iteration pushes,
+    :data:`STORE_FULL` where the sparse store could not take ``slack`` more states, and
+    :data:`PAUSED` at ``status[STATUS_PAUSE]`` expansions: the search stopped before its
+    next pop, its counters in ``status``, and goes on from there when called again (the
+    queue or the store grown; ``status[0]`` set).
 
     The states live in the store ``scratch`` (:class:`_Workspace`): each state has a
     slot (:func:`_slot`; its product index in the dense layout), the queue's entries
@@ -1024,7 +1110,10 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     and requeued from its checked neighbours (:func:`_requeue`): the entries not queued
     for it are recovered. Exact still: an invalid move is never used, and an entry's
     key is a lower bound of every path through it. Eager (the paper's A*, or
-    ``lazy=False``): an improving neighbour is checked before it is queued.
+    ``lazy=False``): an improving neighbour is checked before it is queued. ``reopen``
+    (the exact search at inflation 1): an expanded state is expanded again when its cost
+    improves; the paper's A* and the inflated searches of the anytime schedule never do
+    (weighted A* keeps its bound without, and is far faster so).
 
     Why this long: the loop keeps the state's decoded indices, its sections' frames and
     the model's arrays in locals across its neighbours (one decode and one composition
@@ -1032,7 +1121,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     counting references than checking collisions (docs/decisions.md).
     """
     n_sec, n_pts, indptr, nbr, eid = space
-    edge_other, w_dist, w_acc, target, goal_state, exact, lazy = costs
+    edge_other, w_dist, w_acc, target, goal_state, exact, lazy, reopen = costs
     poses, params, scene, low, bounds, radii, enough = model
     samples, tips, rotations = poses
     spheres, boxes, cylinders, body_radius = scene
@@ -1070,16 +1159,18 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
         size, counter, expansions = int(status[1]), int(status[2]), int(status[3])
         best_end, best_f = int(status[4]), status[5]
     while size > 0:
-        if size + slack >= heap.shape[0] or (sparse and meta[0] > room):
+        queue_full, store_full = size + slack >= heap.shape[0], sparse and meta[0] > room
+        if queue_full or store_full or expansions >= status[STATUS_PAUSE]:
             status[1], status[2], status[3] = float(size), float(counter), float(expansions)
             status[4], status[5] = float(best_end), best_f
-            return (QUEUE_FULL if size + slack >= heap.shape[0] else STORE_FULL), expansions
+            return (QUEUE_FULL if queue_full else STORE_FULL if store_full else PAUSED), \
+                expansions
         f, gs, s, ps = _heap_top(heap, exact)
         size = _heap_pop(heap, size)
         if lazy and ps >= 0:
             if gs > g[s] or (gs == g[s] and flags[s] & CHECKED):
                 continue  # a cheaper entry is queued, or this one was checked
-        elif gs > g[s] or (flags[s] & CLOSED and not exact):
+        elif gs > g[s] or (flags[s] & CLOSED and not reopen):
             continue
         if goal_state < 0 and f >= best_f:
             break
@@ -1141,7 +1232,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
                 b = nbr[q]
                 tv = sv + (b - a) * powers[k]
                 t = _slot(keys, meta, tv)
-                if flags[t] & CLOSED and not exact:
+                if flags[t] & CLOSED and not reopen:
                     continue
                 if lazy and flags[t] & KNOWN and clear[t] < 0.0:
                     continue  # known to collide: never worth queueing

@@ -1,10 +1,14 @@
 """OMPL side by side with crplan's whole-body planners (issue 17): a benchmark, not a test.
 
 The problems are ``scenes/problems.json`` (a 2-section constant-curvature robot, start
-and goal in motor steps, five scenes from open to a narrow passage). For each scene:
+and goal in motor steps, five scenes from open to a narrow passage), or with
+``--problems problems_4.json`` the paper's 4-section robot (an 8-D motor space; crplan's
+``optimal`` only, the paper's A* left out). For each scene:
 
 - crplan: ``optimal`` (exact on the motor grid) and ``astar`` (the paper's) at each
-  ``steps_per_move`` m, warm (compiled first), the median of ``--repeat`` runs;
+  ``steps_per_move`` m, warm (compiled first), the median of ``--repeat`` runs; and
+  ``optimal --time-limit`` (anytime, one run): its time to a first path and its best F
+  after 0.1 s;
 - OMPL (``pip install 'crplan[bench]'``): RRT*, PRM* and AORRTC in the continuous 4-D
   motor space (|s| <= 350 steps), the state validity checker crplan's own
   (:meth:`Body.clearance` >= 0 at real-valued motor positions), a motion validator that
@@ -63,18 +67,18 @@ def have_ompl() -> bool:
 
 
 # ---------------------------------------------------------------- the problems
-def load_problems() -> dict[str, Any]:
-    return json.loads(PROBLEMS.read_text())
+def load_problems(name: str = PROBLEMS.name) -> dict[str, Any]:
+    return json.loads((PROBLEMS.parent / name).read_text())
 
 
-def make_body(scene_file: str, m: int) -> Any:
+def make_body(scene_file: str, m: int, sections: int = 2) -> Any:
     from crplan.geometry.body import Body
     from crplan.geometry.environments import build_environment
     from crplan.geometry.scene import Scene
     from crplan.geometry.section import SectionParameters
 
     env = build_environment("cc", SectionParameters(steps_per_move=m))
-    return Body(env, 2, Scene.load(ROOT / "scenes" / scene_file))
+    return Body(env, sections, Scene.load(ROOT / "scenes" / scene_file))
 
 
 def grid_index(body: Any) -> dict[tuple[int, int], int]:
@@ -83,7 +87,8 @@ def grid_index(body: Any) -> dict[tuple[int, int], int]:
 
 
 def snap(path: np.ndarray, body: Any) -> list[list[int]] | None:
-    """A continuous path in motor space (P, 4 steps) as a grid path of ``body``, or
+    """A continuous path in motor space (P, 2 x sections steps) as a grid path of
+    ``body``, or
     ``None`` where the grid has no free path along it.
 
     The path is resampled every m / 4 steps; the grid cells of the hypercube around each
@@ -106,7 +111,7 @@ def snap(path: np.ndarray, body: Any) -> list[list[int]] | None:
     index = grid_index(body)
 
     def stops(cell: tuple[int, ...]) -> list[int]:
-        return [index[(cell[0] * m, cell[1] * m)], index[(cell[2] * m, cell[3] * m)]]
+        return [index[(cell[2 * j] * m, cell[2 * j + 1] * m)] for j in range(len(cell) // 2)]
 
     start = tuple(int(v) for v in np.rint(path[0] / m))
     goal = tuple(int(v) for v in np.rint(path[-1] / m))
@@ -115,7 +120,7 @@ def snap(path: np.ndarray, body: Any) -> list[list[int]] | None:
     while queue and goal not in parent:
         cell = queue.popleft()
         here = stops(cell)
-        for k in range(4):
+        for k in range(len(cell)):
             for sign in (-1, 1):
                 nxt = list(cell)
                 nxt[k] += sign
@@ -148,19 +153,20 @@ def score(body: Any, states: list[list[int]] | None) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------- crplan
-def run_crplan(problem: dict[str, Any], m: int, repeat: int) -> list[dict[str, Any]]:
-    """crplan's ``optimal`` and ``astar`` on one problem, warm, the median of ``repeat``
-    runs; the paper's A* below m = 70 capped as in the bench suite (a row that says it
-    gave up)."""
+def run_crplan(problem: dict[str, Any], m: int, repeat: int, sections: int = 2
+               ) -> list[dict[str, Any]]:
+    """crplan's ``optimal`` and ``astar`` (2 sections) on one problem, warm, the median
+    of ``repeat`` runs; the paper's A* below m = 70 capped as in the bench suite (a row
+    that says it gave up); ``optimal --time-limit`` (one run): its first path."""
     from crplan.errors import NoPath
-    from crplan.experiments.whole_body_bench import ASTAR_EXPANSIONS_AT_FINE
+    from crplan.experiments.whole_body_bench import ASTAR_EXPANSIONS_AT_FINE, anytime_row
     from crplan.planners.whole_body import DEFAULT_MAX_EXPANSIONS, plan_whole_body
 
-    body = make_body(problem["scene"], m)
+    body = make_body(problem["scene"], m, sections)
     start = body.indices_of_steps(problem["start_steps"]).tolist()
     goal = body.indices_of_steps(problem["goal_steps"]).tolist()
     rows = []
-    for planner in ("optimal", "astar"):
+    for planner in ("optimal", "astar") if sections == 2 else ("optimal",):
         cap = ASTAR_EXPANSIONS_AT_FINE if planner == "astar" and m < 70 \
             else DEFAULT_MAX_EXPANSIONS
         t = time.perf_counter()
@@ -181,6 +187,11 @@ def run_crplan(problem: dict[str, Any], m: int, repeat: int) -> list[dict[str, A
                      "moves": len(r.states) - 1, "clearance_mm": r.clearance_mm,
                      "collision_free": r.collision_free, "expansions": r.expansions,
                      "seconds": statistics.median(x.seconds for x in runs)})
+    a = anytime_row(body, start, goal)
+    rows.append({"scene": problem["scene"], "m": m, "planner": "crplan optimal --time-limit",
+                 "first_solution_s": a["first_path_ms"] / 1000, "first_fitness": a["first_F"],
+                 "fitness_after_0.1s": a["F_at_0.1s"], "bound_after_0.1s": a["bound_at_0.1s"],
+                 "fitness": a["F"], "seconds": a["proven_ms"] / 1000})
     return rows
 
 
@@ -191,24 +202,25 @@ def _ompl_setup(body: Any) -> tuple[Any, Any]:
     from ompl import base as ob
 
     half = body.env.section.motor_range / 2
-    space = ob.RealVectorStateSpace(4)
-    bounds = ob.RealVectorBounds(4)
+    dim = 2 * body.n_sections
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
     bounds.setLow(-half)
     bounds.setHigh(half)
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    per_step = np.array([body.step_bound(0), body.step_bound(1)])
+    per_step = np.array([body.step_bound(k) for k in range(body.n_sections)])
 
     def clearance(x: np.ndarray) -> float:
-        return body.clearance(x.reshape(2, 2))
+        return body.clearance(x.reshape(body.n_sections, 2))
 
     def valid(state: Any) -> bool:
-        return clearance(np.array([state[i] for i in range(4)])) >= 0
+        return clearance(np.array([state[i] for i in range(dim)])) >= 0
 
     class BoundMotionValidator(ob.MotionValidator):
         def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802 (OMPL's name)
-            a = np.array([s1[i] for i in range(4)])
-            b = np.array([s2[i] for i in range(4)])
+            a = np.array([s1[i] for i in range(dim)])
+            b = np.array([s2[i] for i in range(dim)])
             d = b - a
             # most any backbone sample moves over the whole motion (mm)
             reach = float(per_step @ np.hypot(d[0::2], d[1::2]))
@@ -230,13 +242,13 @@ def _ompl_setup(body: Any) -> tuple[Any, Any]:
 
 def _solution(pdef: Any, start: np.ndarray, goal: np.ndarray,
               flags: dict[str, int]) -> np.ndarray | None:
-    """The best exact solution's states (P, 4), or ``None``; a "solution" that does not
+    """The best exact solution's states (P, motors), or ``None``; a "solution" that does not
     run from the start to the goal (AORRTC's zero-length paths in these bindings) is
     counted in ``flags`` and not taken."""
     if not pdef.hasExactSolution():
         return None
     path = pdef.getSolutionPath()
-    states = np.array([[s[i] for i in range(4)] for s in path.getStates()])
+    states = np.array([[s[i] for i in range(start.size)] for s in path.getStates()])
     if len(states) < 2 or not (np.allclose(states[0], start, atol=1e-6)
                                and np.allclose(states[-1], goal, atol=1e-6)):
         flags["not_start_to_goal"] = flags.get("not_start_to_goal", 0) + 1
@@ -245,18 +257,18 @@ def _solution(pdef: Any, start: np.ndarray, goal: np.ndarray,
 
 
 def ompl_run(planner_name: str, problem: dict[str, Any], grids: list[int],
-             budget: float) -> dict[str, Any]:
+             budget: float, sections: int = 2) -> dict[str, Any]:
     """One OMPL planner on one problem: time to first solution, the best path at each
     checkpoint snapped to every grid and scored."""
     from ompl import base as ob
     from ompl import geometric as og
 
-    bodies = {m: make_body(problem["scene"], m) for m in grids}
+    bodies = {m: make_body(problem["scene"], m, sections) for m in grids}
     si, _validator = _ompl_setup(bodies[grids[0]])
     start, goal = si.allocState(), si.allocState()
     a = np.ravel(problem["start_steps"]).astype(float)
     b = np.ravel(problem["goal_steps"]).astype(float)
-    for i in range(4):
+    for i in range(a.size):
         start[i] = a[i]
         goal[i] = b[i]
     flags: dict[str, int] = {}
@@ -294,24 +306,26 @@ def worker(spec: dict[str, Any]) -> None:
 
     ou.RNG.setSeed(int(spec["seed"]))
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
-    problems = load_problems()["problems"]
+    file = load_problems(spec["problems"])
     results = []
-    for problem in problems:
+    for problem in file["problems"]:
         if spec["scenes"] and problem["scene"] not in spec["scenes"]:
             continue
-        r = ompl_run(spec["planner"], problem, spec["grids"], spec["budget"])
+        r = ompl_run(spec["planner"], problem, spec["grids"], spec["budget"],
+                     file["sections"])
         results.append({"scene": problem["scene"], **r})
     print(json.dumps(results))
 
 
 # ---------------------------------------------------------------- the report
 def run_ompl(seeds: int, grids: list[int], scenes: list[str], planners: list[str],
-             budget: float) -> tuple[list[dict[str, Any]], dict[str, str]]:
+             budget: float, problems: str = PROBLEMS.name
+             ) -> tuple[list[dict[str, Any]], dict[str, str]]:
     runs, failures = [], {}
     for planner in planners:
         for seed in range(1, seeds + 1):
             spec = {"seed": seed, "planner": planner, "grids": grids, "scenes": scenes,
-                    "budget": budget}
+                    "budget": budget, "problems": problems}
             t = time.perf_counter()
             proc = subprocess.run([sys.executable, __file__, "--worker", json.dumps(spec)],
                                   capture_output=True, text=True, timeout=600)
@@ -391,7 +405,11 @@ def table(rows: list[dict[str, Any]]) -> str:
             "free@1s", "F@1s med", "F@1s best", "crplan F", "crplan (s)"]
     lines = [" | ".join(head), " | ".join("---" for _ in head)]
     for r in rows:
-        if r["planner"].startswith("crplan"):
+        if r["planner"].endswith("--time-limit"):
+            cells = [r["scene"], r["m"], r["planner"], "1/1", _fmt(r["first_solution_s"], 3),
+                     "-", _fmt(r["fitness_after_0.1s"]), "-", "-", "-", _fmt(r["fitness"]),
+                     _fmt(r.get("seconds"), 4)]
+        elif r["planner"].startswith("crplan"):
             cells = [r["scene"], r["m"], r["planner"], "-", "-", "-", "-", "-", "-", "-",
                      _fmt(r["fitness"]), _fmt(r.get("seconds"), 4)]
         else:
@@ -413,6 +431,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--budget", type=float, default=1.0, help="OMPL seconds per run")
     p.add_argument("--repeat", type=int, default=5, help="crplan runs per plan (median)")
     p.add_argument("--out", default=str(ROOT / "results" / "bench" / "ompl.json"))
+    p.add_argument("--problems", default=PROBLEMS.name,
+                   help="problem file in scenes/ (default problems.json; problems_4.json: "
+                   "the 4-section robot)")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.worker:
@@ -425,10 +446,13 @@ def main(argv: list[str] | None = None) -> int:
     grids = [int(v) for v in args.grids.split(",")]
     scenes = [s for s in args.scenes.split(",") if s]
     planners = [s for s in args.planners.split(",") if s]
-    problems = [q for q in load_problems()["problems"] if not scenes or q["scene"] in scenes]
+    file = load_problems(args.problems)
+    problems = [q for q in file["problems"] if not scenes or q["scene"] in scenes]
     t0 = time.perf_counter()
-    crplan_rows = [row for q in problems for m in grids for row in run_crplan(q, m, args.repeat)]
-    runs, failures = run_ompl(args.seeds, grids, scenes, planners, args.budget)
+    crplan_rows = [row for q in problems for m in grids
+                   for row in run_crplan(q, m, args.repeat, file["sections"])]
+    runs, failures = run_ompl(args.seeds, grids, scenes, planners, args.budget,
+                              args.problems)
     rows = summarise(runs, crplan_rows, planners, grids, args.seeds)
     result = {"about": "OMPL against crplan's whole-body planners (benchmarks/ompl_compare.py)",
               "command": "python benchmarks/ompl_compare.py " + " ".join(argv or sys.argv[1:]),

@@ -569,13 +569,11 @@ class _Problem:
         heap = np.empty((min(total, HEAP_ROWS) + slack, 4))
         status = np.zeros(STATUS_FIELDS)
         status[STATUS_PAUSE] = ANYTIME_CHECK_EXPANSIONS if math.isfinite(deadline) else np.inf
-        bad = typed.Dict.empty(key_type=types.UniTuple(types.int64, 2),
-                               value_type=types.boolean)
         try:
             while True:  # a full queue or store grows, and the search goes on
                 end, expansions = _search(space, costs, heuristic, model, work.scratch,
                                           heap, slack, self.encode(start), limit, status,
-                                          bad)
+                                          work.bad)
                 if end == QUEUE_FULL:
                     heap = _grown(heap, int(status[1]))
                 elif end == STORE_FULL:
@@ -671,8 +669,13 @@ class _Workspace:
     _spare: _Workspace | None = None
     _lock = threading.Lock()
 
-    def __init__(self, slots: int, sparse: bool) -> None:
+    def __init__(self, slots: int, sparse: bool, bad: Any = None) -> None:
         self.slots, self.sparse = slots, sparse
+        #: The moves known to collide (parent state, state): emptied by each new search
+        #: (a typed dict made once per workspace: making one costs a plan at m = 70 a
+        #: third of its time)
+        self.bad = bad if bad is not None else typed.Dict.empty(
+            key_type=types.UniTuple(types.int64, 2), value_type=types.boolean)
         self.record = np.empty(slots, dtype=STATE_RECORD)
         _small_pages(self.record)
         self.flags = np.zeros(slots, dtype=np.uint8)
@@ -711,7 +714,7 @@ class _Workspace:
             raise NoPath(f"the search touched {int(self.meta[0])} states, the most its "
                          f"store holds ({SPARSE_LOAD:g} of {SPARSE_MAX_SLOTS} slots): gave "
                          f"up")
-        out = _Workspace(self.slots * 2, True)
+        out = _Workspace(self.slots * 2, True, self.bad)
         _rehash(self.scratch, out.scratch, heap, size, status)
         return out
 
@@ -1138,6 +1141,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     frames_t, bases_t = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     tip_s, tip_t = bases[n_sec], bases_t[n_sec]
     if status[0] == 0.0:  # a new search
+        bad.clear()
         for k in range(n_sec):
             idx[k] = start // powers[k] % n_pts
         s0 = _slot(keys, meta, start)

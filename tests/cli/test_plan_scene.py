@@ -285,3 +285,18 @@ def test_time_limit_on_the_command_line(capsys):
         code, _, err = run(capsys, "plan", *argv, "--goal", "70,50",
                            *([] if "0" in argv else ["--time-limit", "1"]))
         assert code == 2 and "time-limit" in err and err.count("\n") == 1, err
+
+
+def test_wear_spreading_among_obstacles_with_the_robots_wear(capsys, tmp_path):
+    """--planner wear-spreading with --scene and --db: the robot's wear read, the plan
+    recorded (a dry run) as the whole body's, the same plan as optimal under the preset's
+    criteria."""
+    db = _cc_robot(capsys, tmp_path)
+    robot = ["--db", str(db), "--robot", "R"]
+    scene = ["--scene", str(SCENES / "sphere.json"), "--goal", "70,50"]
+    d = plan_json(capsys, *robot, *scene, "--planner", "wear-spreading", "--execute")
+    assert d["planner"] == "wear-spreading" and d["collision_free"] and "move_id" in d
+    assert set(d["criteria"]) == {"distance", "wear_spreading"}
+    e = plan_json(capsys, *robot, *scene, "--planner", "optimal", "--criteria",
+                  "distance,wear_spreading", "--weights", "1,1")
+    assert e["states"][0] == d["states"][-1]  # the recorded move left the robot there

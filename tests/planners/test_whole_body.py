@@ -556,3 +556,33 @@ def test_a_time_limit_returns_the_best_path_so_far_with_its_bound(monkeypatch):
         plan_whole_body(body, "optimal", start, goal=goal, search=SearchOptions(time_limit=5))
     with pytest.raises(ParameterError, match="time limit"):
         plan_whole_body(body, "astar", start, goal=goal, search=SearchOptions(time_limit=5))
+
+
+def test_wear_spreading_among_obstacles_prices_the_worn_segments_out():
+    """The wear-spreading preset over the whole body: optimal on distance plus the
+    wear-spreading criterion, equal weights (the same plan as asking for them), and with
+    the plain optimum's segments worn it goes around them, its wear penalty lower."""
+    from crplan.decision.criteria import SectionWear
+
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    body = Body(env, 2, spheres([(120.0, 0.0, 180.0, 30.0)]))
+    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
+    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    plain = plan_whole_body(body, "optimal", start, goal=goal, criteria=("distance",),
+                            weights=[1.0])
+    traversals = [np.zeros(env.n_edges) for _ in range(2)]
+    for a, b in zip(plain.states[:-1], plain.states[1:]):
+        k = next(j for j in range(2) if a[j] != b[j])
+        traversals[k][env.edge_ids([a[k]], [b[k]])[0]] += 1000
+    wear = [SectionWear(np.ones(env.motors), (t + 1) / (t.mean() + 1), t) for t in traversals]
+    spread = plan_whole_body(body, "wear-spreading", start, goal=goal, wear=wear)
+    same = plan_whole_body(body, "optimal", start, goal=goal, wear=wear,
+                           criteria=("distance", "wear_spreading"), weights=[1.0, 1.0])
+    check_path(body, spread)
+    assert spread.planner == "wear-spreading" and spread.params["bound"] == 1.0
+    assert spread.states == same.states and spread.fitness == same.fitness
+    worn = evaluate_path(body, plain.states, wear=wear, criteria=("distance", "wear_spreading"),
+                         weights=[1.0, 1.0])
+    assert spread.states != plain.states
+    assert spread.criteria["wear_spreading"] < worn.criteria["wear_spreading"]
+    assert spread.fitness < worn.fitness

@@ -41,7 +41,7 @@ from crplan.errors import ParameterError
 
 #: Planners of the whole body in a scene (crplan.planners.whole_body.WHOLE_BODY_PLANNERS;
 #: kept here so that --help imports no planner).
-SCENE_PLANNERS = ("optimal", "astar")
+SCENE_PLANNERS = ("optimal", "astar", "wear-spreading")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -60,7 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "configuration space (sections compose by their frames; planners "
                    f"{', '.join(SCENE_PLANNERS)}); the plan gains collision_free and "
                    "clearance_mm. A coupled robot (--env cc) is planned so by "
-                   f"{' and '.join(SCENE_PLANNERS)} without --scene too, among no "
+                   f"{', '.join(SCENE_PLANNERS)} without --scene too, among no "
                    "obstacles: the same plan and F")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--goal", type=int_list, help="goal index coordinates, e.g. 3,14")
@@ -70,7 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    f"(default 5)")
     p.add_argument("--goal-mode", choices=("reach", "soft"), default=None,
                    help="with --goal-point in a whole-body plan (--scene, or --env cc's "
-                   "optimal and astar): 'reach' (default) plans to the best "
+                   "whole-body planners): 'reach' (default) plans to the best "
                    "reachable free configuration, the one whose tip lies nearest the point "
                    "(exact where the point is a configuration's tip; the tip error is "
                    "reported); 'soft' (optimal only) lets any free state end the path, F = "
@@ -235,8 +235,8 @@ def cmd_plan_scene(args: argparse.Namespace) -> int:
 
     if args.param:
         raise ParameterError("--param does not go with a whole-body plan (--scene, or a "
-                             "coupled robot's optimal or astar: they take the planner's "
-                             "defaults)")
+                             "coupled robot's (--env cc) whole-body planners: they take "
+                             "their defaults)")
     plot = check_output_file(args.plot, "plot") if args.plot else None
     if args.planner not in SCENE_PLANNERS:
         raise ParameterError(f"planner {args.planner!r} with --scene: expected one of "
@@ -388,13 +388,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
     whole_body = args.scene is not None or (args.planner in SCENE_PLANNERS and
                                             _coupled(args))
-    if args.time_limit is not None and not (whole_body and args.planner == "optimal"):
+    if args.time_limit is not None and not (whole_body and args.planner in (
+            "optimal", "wear-spreading")):
         raise ParameterError(f"--time-limit {args.time_limit:g}: goes with a whole-body "
                              f"plan's optimal (--scene, or --env cc), not {args.planner!r} "
                              f"here")
     if args.goal_mode is not None and (not whole_body or args.goal_point is None):
         raise ParameterError(f"--goal-mode {args.goal_mode}: goes with --goal-point and "
-                             f"--scene or a coupled robot's (--env cc) optimal or astar "
+                             f"--scene or a coupled robot's (--env cc) whole-body planners "
                              f"(other plans reach their goal)")
     if whole_body:
         return cmd_plan_scene(args)

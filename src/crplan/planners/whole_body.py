@@ -85,7 +85,11 @@ DENSE_MAX_STATES = 26_000_000
 #: sparse), ``dense``, ``sparse`` (the same plans: a test holds them equal).
 STORES = ("auto", "dense", "sparse")
 #: Planners of the configuration space.
-WHOLE_BODY_PLANNERS = ("optimal", "astar")
+WHOLE_BODY_PLANNERS = ("optimal", "astar", "wear-spreading")
+#: The ``wear-spreading`` preset, as the section planner's: ``optimal`` on the distance and
+#: the wear-spreading criterion (default strength and exponent), equal weights, the
+#: objective's weights not used.
+WEAR_SPREADING = (("distance", "wear_spreading"), (1.0, 1.0))
 #: How a goal point ends a whole-body plan (the module docstring).
 GOAL_MODES = ("reach", "soft")
 #: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
@@ -235,7 +239,9 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     goal_mode: str = "reach", search: SearchOptions | None = None
                     ) -> WholeBodyResult:
     """Plan ``body`` from ``start`` (one stop per section) to ``goal`` (a configuration)
-    or toward ``goal_point`` (x, y, z mm) with ``planner`` (``optimal`` or ``astar``).
+    or toward ``goal_point`` (x, y, z mm) with ``planner`` (:data:`WHOLE_BODY_PLANNERS`;
+    ``wear-spreading``: ``optimal`` under :data:`WEAR_SPREADING`, ``criteria`` and
+    ``weights`` not used).
 
     Raises :class:`ParameterError` for bad input (a colliding start or goal included)
     and :class:`NoPath` when no collision-free path exists (or none was found within
@@ -245,6 +251,9 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     """
     opts = SearchOptions() if search is None else search
     lazy, store = opts.lazy, opts.store
+    label, planner = planner, "optimal" if planner == "wear-spreading" else planner
+    if label == "wear-spreading":
+        criteria, weights = WEAR_SPREADING
     if opts.time_limit is not None and (
             planner != "optimal" or goal_mode == "soft" and goal is None or
             not (isinstance(opts.time_limit, (int, float)) and 0 < opts.time_limit <= 3600)):
@@ -254,8 +263,8 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
                              f">= 1")
-    if planner not in WHOLE_BODY_PLANNERS:
-        raise ParameterError(f"planner {planner!r} with a scene: expected one of "
+    if label not in WHOLE_BODY_PLANNERS:
+        raise ParameterError(f"planner {label!r} with a scene: expected one of "
                              f"{', '.join(WHOLE_BODY_PLANNERS)}")
     if goal_mode not in GOAL_MODES:
         raise ParameterError(f"goal mode {goal_mode!r}: expected one of {', '.join(GOAL_MODES)}")
@@ -281,7 +290,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                                               candidates, max_expansions, bool(lazy))
     seconds = time.perf_counter() - t0
     point = target_point if target_point is not None else problem.tip(states[-1])
-    out = problem.result(planner, states, point, expansions, seconds, goal_idx, goal_point)
+    out = problem.result(label, states, point, expansions, seconds, goal_idx, goal_point)
     out.params["goal_mode"] = goal_mode if goal_point is not None else None
     out.params["bound"] = problem.bound if planner == "optimal" else None
     if problem.anytime:
@@ -297,6 +306,8 @@ def warm_up(body: Body, planner: str, start: Sequence[int], toward_point: bool =
     ``toward_point``); returns its seconds, the start-up a plan's ``seconds`` then leaves
     out (:attr:`WholeBodyResult.startup_seconds`)."""
     t0 = time.perf_counter()
+    if planner == "wear-spreading":
+        planner, criteria = "optimal", WEAR_SPREADING[0]
     problem = _Problem.make(body, criteria, None, None)
     idx = problem.check_free(start, "start")
     point = problem.tip(idx) if toward_point else None

@@ -43,8 +43,11 @@ stop whose moves weigh what they move the end tip at least (:attr:`Body.end_tip_
 improves: the exact optimum on the grid.
 ``astar`` is the paper's A*-AHP over this space: a closed list, priority ``g + w_acc x
 |tip - goal point|`` (its inadmissible heuristic), first-in first-out ties; toward a goal
-point it plans to the nearest free configuration of the ``candidates`` nearest ones. A GA
-is not offered here (docs/decisions.md says why).
+point it plans to the nearest free configuration of the ``candidates`` nearest ones.
+``wear-spreading`` is ``optimal`` under :data:`WEAR_SPREADING`. With a time limit
+(:class:`SearchOptions`) ``optimal`` is anytime: weighted A* at falling inflations
+(:data:`ANYTIME_INFLATIONS`), the best path so far and its bound. A GA is not offered
+here (docs/decisions.md says why).
 
 Examples
 --------

@@ -34,10 +34,12 @@ run: $(STAMP)
 	$(BIN)/crplan reproduce --out results
 
 # The suite spread over the machine's cores (pytest-xdist), a test file to a worker: a
-# file's module fixtures are built once. TEST_WORKERS=0 runs it in this one process.
+# file's module fixtures are built once; the files that share the whole-body kernel go to
+# one worker together (tests/conftest.py: KERNEL_GROUPS). TEST_WORKERS=0 runs it in this
+# one process.
 TEST_WORKERS ?= auto
 test: $(STAMP) chromium firmware-for-tests
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 # The browser tests drive Debian's chromium (no browser download at run time).
 chromium:

@@ -104,16 +104,36 @@ def validate_path(env, path, start, goal=None):
 #: order only: every test runs the same wherever it lands.
 SLOW_FIRST = (
     "experiments/test_reproduce.py", "experiments/test_study.py", "web/test_scene_view.py",
-    "test_readme_walkthrough.py", "hardware/test_execution.py", "cli/test_plan_scene.py",
+    "hardware/test_execution.py", "cli/test_plan_scene.py",
     "planners/test_whole_body.py", "hardware/test_board.py", "web/test_browser.py",
     "hostile/test_cli_fuzz.py",
 )
+#: Collected last: the README walkthrough runs ``crplan`` in subprocesses, whose compiled
+#: kernels come from numba's cache where the tests before them have filled it (run early
+#: on a cold cache, its commands compiled the whole-body and GA kernels a second time).
+SLOW_LAST = ("test_readme_walkthrough.py",)
+
+
+#: Test files that run the whole-body search's compiled kernel in this process, the
+#: longest compile of the package (about 20 s on a cold cache): one pytest-xdist group,
+#: so that one worker compiles it, once (the Makefile's ``--dist loadgroup``; every other
+#: file is a group of its own, as ``--dist loadfile`` would have it). Measured on a cold
+#: cache: docs/decisions.md ("A suite in minutes").
+KERNEL_GROUPS = {
+    "planners/test_whole_body.py": "whole-body",
+    "cli/test_plan_scene.py": "whole-body",
+    "web/test_scene_view.py": "whole-body",
+}
 
 
 def pytest_collection_modifyitems(session, config, items):
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    rank |= {name: len(SLOW_FIRST) + 1 + i for i, name in enumerate(SLOW_LAST)}
     items.sort(key=lambda item: rank.get(
-        item.nodeid.split("::")[0].removeprefix("tests/"), len(rank)))  # stable sort
+        item.nodeid.split("::")[0].removeprefix("tests/"), len(SLOW_FIRST)))  # stable
+    for item in items:
+        path = item.nodeid.split("::")[0].removeprefix("tests/")
+        item.add_marker(pytest.mark.xdist_group(KERNEL_GROUPS.get(path, path)))
 
 
 @pytest.hookimpl(hookwrapper=True)

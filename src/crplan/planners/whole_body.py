@@ -826,7 +826,9 @@ def _moved_frames(idx: np.ndarray, k: int, tips: np.ndarray, rotations: np.ndarr
         _compose_next(out_frames, out_bases, j, tips, rotations, idx[j])
 
 
-@njit(cache=True, nogil=True, inline="always")
+# not inlined (a call of its own at its three call sites): inlined, the search took 28 s
+# to compile, 20 s so; plans as fast (docs/decisions.md, "A suite in minutes")
+@njit(cache=True, nogil=True)
 def _framed_clearance(idx: np.ndarray, samples: np.ndarray, radii: np.ndarray,
                       spheres: np.ndarray, boxes: np.ndarray, cylinders: np.ndarray,
                       body_radius: float, enough: float, low: np.ndarray, frames: np.ndarray,

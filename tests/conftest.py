@@ -97,16 +97,17 @@ def validate_path(env, path, start, goal=None):
     assert env.first_invalid_step(path) is None
 
 
-#: The slowest test files, slowest first (a cold fresh-clone run's ``--durations=0``,
-#: summed per file: 63, 51, 49, 45, 36, 32, 26, 22, 22 and 18 s of 551 s), collected first
-#: so that pytest-xdist's workers, a file at a time, start on them and end together on
-#: small files, instead of one worker running a long file while the other waits. The
-#: order only: every test runs the same wherever it lands.
+#: The slowest test files, collected first (and scheduled so: the Makefile's
+#: ``--no-loadscope-reorder``) so that pytest-xdist's workers start on them and end
+#: together on small files, instead of one worker running a long file while the other
+#: waits; on a cold cache the first ones compile the kernels (reproduce: the planners';
+#: the whole-body group: its search), so that the study's child processes, put after
+#: them, load the kernels from numba's cache. The order only: every test runs the same
+#: wherever it lands. Measured per file with ``--durations=0 -vv`` (docs/decisions.md).
 SLOW_FIRST = (
-    "experiments/test_reproduce.py", "experiments/test_study.py", "web/test_scene_view.py",
-    "hardware/test_execution.py", "cli/test_plan_scene.py",
-    "planners/test_whole_body.py", "hardware/test_board.py", "web/test_browser.py",
-    "hostile/test_cli_fuzz.py",
+    "experiments/test_reproduce.py", "web/test_scene_view.py", "cli/test_plan_scene.py",
+    "planners/test_whole_body.py", "hardware/test_execution.py", "hardware/test_board.py",
+    "experiments/test_study.py", "web/test_browser.py", "hostile/test_cli_fuzz.py",
 )
 #: Collected last: the README walkthrough runs ``crplan`` in subprocesses, whose compiled
 #: kernels come from numba's cache where the tests before them have filled it (run early
@@ -114,6 +115,8 @@ SLOW_FIRST = (
 SLOW_LAST = ("test_readme_walkthrough.py",)
 
 
+#: (The study's cells run in child processes: after the reproduce test has compiled the
+#: planners' kernels into numba's cache, they load them instead of compiling them again.)
 #: Test files that run the whole-body search's compiled kernel in this process, the
 #: longest compile of the package (about 20 s on a cold cache): one pytest-xdist group,
 #: so that one worker compiles it, once (the Makefile's ``--dist loadgroup``; every other

@@ -129,7 +129,8 @@ KERNEL_GROUPS = {
 }
 
 
-def pytest_collection_modifyitems(session, config, items):
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups (older releases
+def pytest_collection_modifyitems(session, config, items):  # read them in this hook)
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
     rank |= {name: len(SLOW_FIRST) + 1 + i for i, name in enumerate(SLOW_LAST)}
     items.sort(key=lambda item: rank.get(

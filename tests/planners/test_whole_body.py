@@ -240,7 +240,7 @@ def test_the_sparse_and_the_dense_store_give_the_same_plans(obs, s1, s2, g1, g2,
         old = whole_body.SPARSE_FIRST_SLOTS
         if first is not None:
             whole_body.SPARSE_FIRST_SLOTS = first
-            whole_body._Workspace._spare = None
+            whole_body._Workspace._spare.clear()
         try:
             plans.append(plan_whole_body(body, planner, (s1, s2), goal=(g1, g2),
                                          search=SearchOptions(lazy=lazy, store=store)))
@@ -248,7 +248,7 @@ def test_the_sparse_and_the_dense_store_give_the_same_plans(obs, s1, s2, g1, g2,
             plans.append(str(exc))
         finally:
             whole_body.SPARSE_FIRST_SLOTS = old
-            whole_body._Workspace._spare = None
+            whole_body._Workspace._spare.clear()
     dense, sparse = plans
     if isinstance(dense, str):
         assert dense == sparse
@@ -586,3 +586,23 @@ def test_wear_spreading_among_obstacles_prices_the_worn_segments_out():
     assert spread.states != plain.states
     assert spread.criteria["wear_spreading"] < worn.criteria["wear_spreading"]
     assert spread.fitness < worn.fitness
+
+
+def test_an_anytime_search_that_gives_up_later_keeps_the_path_it_found():
+    """A later (less inflated) search that runs out of expansions ends the schedule; the
+    plan is the path found before, with that search's bound, and the run says why."""
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    body = Body(env, 2, Scene.from_dict({"obstacles": [
+        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
+    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
+    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    full = plan_whole_body(body, "optimal", start, goal=goal,
+                           search=SearchOptions(time_limit=3600))
+    first = full.params["anytime"][0]["expansions"]
+    assert any(r["expansions"] > first + 1 for r in full.params["anytime"][1:])
+    capped = plan_whole_body(body, "optimal", start, goal=goal, max_expansions=first + 1,
+                             search=SearchOptions(time_limit=3600))
+    check_path(body, capped)
+    runs = capped.params["anytime"]
+    assert capped.params["bound"] == runs[-2]["inflation"] and "gave up" in runs[-1]["stopped"]
+    assert capped.fitness == pytest.approx(min(r["cost"] for r in runs[:-1]))

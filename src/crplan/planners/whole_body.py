@@ -257,12 +257,15 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     label, planner = planner, "optimal" if planner == "wear-spreading" else planner
     if label == "wear-spreading":
         criteria, weights = WEAR_SPREADING
-    if opts.time_limit is not None and (
-            planner != "optimal" or goal_mode == "soft" and goal is None or
-            not (isinstance(opts.time_limit, (int, float)) and 0 < opts.time_limit <= 3600)):
-        raise ParameterError(f"time limit {opts.time_limit!r}: expected seconds in (0, 3600] "
-                             f"for planner 'optimal' toward a configuration or a reached "
-                             f"goal point (not {planner!r}, goal mode {goal_mode!r})")
+    if opts.time_limit is not None:
+        limit = opts.time_limit
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)) or \
+                not 0 < limit <= 3600:
+            raise ParameterError(f"time limit {limit!r}: expected seconds in (0, 3600]")
+        if planner != "optimal" or goal_mode == "soft" and goal is None:
+            raise ParameterError(f"a time limit goes with planner 'optimal' (or "
+                                 f"wear-spreading) toward a configuration or a reached goal "
+                                 f"point, not planner {label!r} with goal mode {goal_mode!r}")
     if not isinstance(max_expansions, int) or max_expansions < 1:
         raise ParameterError(f"max_expansions {max_expansions!r}: expected a whole number "
                              f">= 1")
@@ -279,6 +282,9 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
     check_product_size(body.env.n_points, body.n_sections)
     problem = _Problem.make(body, criteria, weights, wear, store, opts.time_limit)
     start_idx = problem.check_free(start, "start")
+    if opts.time_limit is not None:  # one deadline for the plan, its candidates included
+        problem.started = _clock()
+        problem.deadline = problem.started + float(opts.time_limit)
     if (goal is None) == (goal_point is None):
         raise ParameterError("give exactly one of a goal configuration or a goal point")
     target_point = None if goal_point is None else _point(goal_point)
@@ -392,7 +398,11 @@ class _Problem:
     #: The last search's bound on its path's cost over the optimum (1.0: proven), and the
     #: anytime search's runs (inflation, cost, seconds from its start, expansions).
     bound: float = 1.0
-    anytime: list[dict[str, float]] = field(default_factory=list)
+    anytime: list[dict[str, Any]] = field(default_factory=list)
+    #: The time-limited plan's start and deadline on :data:`_clock` (set by
+    #: :func:`plan_whole_body`: a goal point's candidates share them).
+    started: float = 0.0
+    deadline: float = math.inf
 
     @classmethod
     def make(cls, body: Body, criteria: Sequence[str], weights: Sequence[float] | None,
@@ -501,21 +511,36 @@ class _Problem:
     def _anytime(self, start: np.ndarray, goal: np.ndarray, point: np.ndarray | None,
                  limit: int, lazy: bool) -> tuple[list[tuple[int, ...]], int]:
         """Weighted A* at each of :data:`ANYTIME_INFLATIONS` in turn, each a fresh search
-        (not reusing the last: simpler, and the first ones are short), until the time
-        limit: the cheapest path found, its bound the smallest inflation completed."""
-        t0 = _clock()
-        deadline = t0 + float(self.time_limit or 0.0)
+        (not reusing the last: simpler, and the first ones are short), until the plan's
+        deadline: the cheapest path found, its bound the smallest inflation completed (a
+        later search that gives up -- its expansions or its store -- ends the schedule,
+        the path found kept); the exact search's path, once it completes. Each run's
+        ``cost`` is F (the path's cost, and toward a goal point its accuracy term)."""
+        t0, deadline = self.started, self.deadline
+        if not math.isfinite(deadline):  # (called without plan_whole_body's deadline)
+            t0 = _clock()
+            deadline = t0 + float(self.time_limit or 0.0)
+        terminal = 0.0 if point is None else \
+            self.weight("accuracy") * float(np.linalg.norm(self.tip(goal) - point))
         best: tuple[float, list[tuple[int, ...]]] | None = None
         total = 0
         for inflation in ANYTIME_INFLATIONS:
-            states, expansions, cost = self._search_once(start, goal, point, True, limit,
-                                                         lazy, inflation, deadline)
+            if best is not None and _clock() > deadline:
+                break
+            try:
+                states, expansions, cost = self._search_once(start, goal, point, True, limit,
+                                                             lazy, inflation, deadline)
+            except NoPath as exc:
+                if best is None:
+                    raise
+                self.anytime.append({"inflation": inflation, "stopped": str(exc)})
+                break
             total += expansions
             if states is None:
                 break  # the time is up
-            self.anytime.append({"inflation": inflation, "cost": cost,
+            self.anytime.append({"inflation": inflation, "cost": cost + terminal,
                                  "seconds": _clock() - t0, "expansions": expansions})
-            if best is None or cost < best[0]:
+            if best is None or cost < best[0] or inflation == 1.0:
                 best = (cost, states)
             self.bound = inflation
         if best is None:
@@ -675,12 +700,13 @@ class _Workspace:
       :data:`SPARSE_MAX_SLOTS` (the slots the queue's entries can name).
 
     ``meta``: the states held, the table's log2 size. The last workspace given back is
-    kept for the next search (one, process-wide: dense of the same size, or sparse of at
-    most :data:`SPARSE_KEEP_SLOTS`), so that repeated plans do not pay for fresh memory
+    kept for the next search (one per layout, process-wide: dense of the same size, or
+    sparse of at most :data:`SPARSE_KEEP_SLOTS`), so that repeated plans do not pay for
+    fresh memory
     pages again; a search that finds it taken allocates its own. While a sparse store
     grows, the old table and the new one (twice its size) are both held."""
 
-    _spare: _Workspace | None = None
+    _spare: dict[bool, _Workspace] = {}
     _lock = threading.Lock()
 
     def __init__(self, slots: int, sparse: bool, bad: Any = None) -> None:
@@ -703,7 +729,7 @@ class _Workspace:
     def take(cls, total: int, sparse: bool) -> _Workspace:
         slots = SPARSE_FIRST_SLOTS if sparse else total
         with cls._lock:
-            spare, cls._spare = cls._spare, None
+            spare = cls._spare.pop(sparse, None)
         if spare is None or spare.sparse != sparse or (not sparse and spare.slots != total):
             return cls(slots, sparse)
         spare.clear()
@@ -736,7 +762,7 @@ class _Workspace:
         if self.sparse and self.slots > SPARSE_KEEP_SLOTS:
             return  # not kept: its memory goes back
         with self._lock:
-            _Workspace._spare = self
+            _Workspace._spare[self.sparse] = self
 
 
 def _grown(heap: np.ndarray, size: int) -> np.ndarray:

@@ -458,11 +458,13 @@ def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
         body = Body(genv.sections[0], genv.n_sections, scene)
         plans, plan = [], None
         if req.goal is not None:
-            from crplan.planners.whole_body import WHOLE_BODY_PLANNERS, plan_whole_body
+            from crplan.planners.whole_body import plan_whole_body
 
-            if req.planner not in WHOLE_BODY_PLANNERS:
-                raise CrplanError(f"planner {req.planner!r}: expected one of "
-                                  f"{', '.join(WHOLE_BODY_PLANNERS)}")
+            # (wear-spreading, a whole-body planner too, prices the robot's wear, which
+            # this route does not read: not offered here)
+            if req.planner not in ("optimal", "astar"):
+                raise CrplanError(f"planner {req.planner!r}: expected one of optimal, "
+                                  f"astar")
             weights = None if req.weights is None else resolve_weights(weights=req.weights)
             result = plan_whole_body(body, req.planner, pose, goal=req.goal, weights=weights,
                                      max_expansions=MAX_API_EXPANSIONS)

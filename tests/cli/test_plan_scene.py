@@ -294,9 +294,11 @@ def test_wear_spreading_among_obstacles_with_the_robots_wear(capsys, tmp_path):
     db = _cc_robot(capsys, tmp_path)
     robot = ["--db", str(db), "--robot", "R"]
     scene = ["--scene", str(SCENES / "sphere.json"), "--goal", "70,50"]
+    e = plan_json(capsys, *robot, *scene, "--planner", "optimal", "--criteria",
+                  "distance,wear_spreading", "--weights", "1,1")
     d = plan_json(capsys, *robot, *scene, "--planner", "wear-spreading", "--execute")
     assert d["planner"] == "wear-spreading" and d["collision_free"] and "move_id" in d
     assert set(d["criteria"]) == {"distance", "wear_spreading"}
-    e = plan_json(capsys, *robot, *scene, "--planner", "optimal", "--criteria",
-                  "distance,wear_spreading", "--weights", "1,1")
-    assert e["states"][0] == d["states"][-1]  # the recorded move left the robot there
+    assert (d["states"], d["fitness"]) == (e["states"], e["fitness"])
+    after = plan_json(capsys, *robot, *scene, "--planner", "wear-spreading")
+    assert after["states"][0] == d["states"][-1]  # the recorded move left the robot there

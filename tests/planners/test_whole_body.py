@@ -30,6 +30,17 @@ COARSE = build_environment("cc", SectionParameters(motor_range=140, steps_per_mo
 W = [1.0, 1.0, 1.0, 1.0]
 
 
+def wall_problem(scene=None):
+    """Two sections at m = 70 (the bench's wall scene unless ``scene``), from straight up
+    to motors (350, 0), (-350, 0): the body, the start and the goal."""
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    body = Body(env, 2, scene or Scene.from_dict({"obstacles": [
+        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
+    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
+    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    return body, start, goal
+
+
 def at(env, i, j):
     return int(np.flatnonzero((env.grid_coordinates == [i, j]).all(axis=1))[0])
 
@@ -431,11 +442,7 @@ def test_many_moves_that_collide_between_free_ends_against_brute_force():
 def test_a_full_queue_reruns_with_a_larger_one_and_finds_the_same_plan(monkeypatch):
     from crplan.planners import whole_body
 
-    env = build_environment("cc", SectionParameters(steps_per_move=70))
-    body = Body(env, 2, Scene.from_dict({"obstacles": [
-        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
-    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
-    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    body, start, goal = wall_problem()
     plain = plan_whole_body(body, "optimal", start, goal=goal)
     monkeypatch.setattr(whole_body, "HEAP_ROWS", 1)  # full at once: reruns, 4x each time
     small = plan_whole_body(body, "optimal", start, goal=goal)
@@ -526,11 +533,7 @@ def test_a_time_limit_returns_the_best_path_so_far_with_its_bound(monkeypatch):
     inflation the bound; where it runs out before any path, the plan gives up saying so."""
     from crplan.planners import whole_body
 
-    env = build_environment("cc", SectionParameters(steps_per_move=70))
-    body = Body(env, 2, Scene.from_dict({"obstacles": [
-        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
-    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
-    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    body, start, goal = wall_problem()
     optimum = plan_whole_body(body, "optimal", start, goal=goal)
     now = {"t": 0.0}
     once = whole_body._Problem._search_once
@@ -564,10 +567,8 @@ def test_wear_spreading_among_obstacles_prices_the_worn_segments_out():
     the plain optimum's segments worn it goes around them, its wear penalty lower."""
     from crplan.decision.criteria import SectionWear
 
-    env = build_environment("cc", SectionParameters(steps_per_move=70))
-    body = Body(env, 2, spheres([(120.0, 0.0, 180.0, 30.0)]))
-    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
-    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    body, start, goal = wall_problem(spheres([(120.0, 0.0, 180.0, 30.0)]))
+    env = body.env
     plain = plan_whole_body(body, "optimal", start, goal=goal, criteria=("distance",),
                             weights=[1.0])
     traversals = [np.zeros(env.n_edges) for _ in range(2)]
@@ -591,11 +592,7 @@ def test_wear_spreading_among_obstacles_prices_the_worn_segments_out():
 def test_an_anytime_search_that_gives_up_later_keeps_the_path_it_found():
     """A later (less inflated) search that runs out of expansions ends the schedule; the
     plan is the path found before, with that search's bound, and the run says why."""
-    env = build_environment("cc", SectionParameters(steps_per_move=70))
-    body = Body(env, 2, Scene.from_dict({"obstacles": [
-        {"type": "box", "min": [40, -60, 150], "max": [60, 60, 320]}]}))
-    start = tuple(body.indices_of_steps([[0, 0], [0, 0]]).tolist())
-    goal = tuple(body.indices_of_steps([[350, 0], [-350, 0]]).tolist())
+    body, start, goal = wall_problem()
     full = plan_whole_body(body, "optimal", start, goal=goal,
                            search=SearchOptions(time_limit=3600))
     first = full.params["anytime"][0]["expansions"]

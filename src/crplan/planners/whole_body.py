@@ -403,6 +403,22 @@ class _Problem:
     #: :func:`plan_whole_body`: a goal point's candidates share them).
     started: float = 0.0
     deadline: float = math.inf
+    #: What every search of this problem toward a goal stop shares (the adjacency as
+    #: int64, each goal's hop bounds and travel bounds): an anytime plan searches the
+    #: same goal five times.
+    _shared: dict[Any, Any] = field(default_factory=dict)
+
+    def _goal_bounds(self, goal: np.ndarray, travel: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``goal``'s hop bounds per section and stop, and (with ``travel``) its travel
+        bounds (:meth:`travel_to`; zeros without), computed once per goal."""
+        key = (tuple(int(v) for v in goal), travel)
+        if key not in self._shared:
+            env, s = self.body.env, self.body.n_sections
+            hops = np.stack([env.hop_bound().hops(int(goal[k])).astype(float)
+                             for k in range(s)])
+            self._shared[key] = (hops, self.travel_to(goal) if travel else
+                                 np.zeros((s, env.n_points)))
+        return self._shared[key]
 
     @classmethod
     def make(cls, body: Body, criteria: Sequence[str], weights: Sequence[float] | None,
@@ -561,14 +577,20 @@ class _Problem:
         body, env = self.body, self.body.env
         s, n = body.n_sections, env.n_points
         indptr, nbr, eid = env.adjacency
-        space = (s, n, indptr.astype(np.int64), nbr.astype(np.int64), eid.astype(np.int64))
+        if "space" not in self._shared:
+            self._shared["space"] = (s, n, indptr.astype(np.int64), nbr.astype(np.int64),
+                                     eid.astype(np.int64))
+        space = self._shared["space"]
         w_dist, w_acc = self.weight("distance"), self.weight("accuracy")
         target: np.ndarray
+        travel, w_travel = np.zeros((s, n)), 0.0
         if goal is not None:
             goal_state = self.encode(goal)
             target = self.tip(goal) if point is None else point
-            hops = np.stack([env.hop_bound().hops(int(goal[k])).astype(float)
-                             for k in range(s)])
+            with_travel = exact and point is None and w_dist > 0
+            hops, found = self._goal_bounds(goal, with_travel)
+            if with_travel:
+                travel, w_travel = found, w_dist * (1.0 - 1e-9)
             cmin = self.edge_other.min(axis=1) if env.n_edges else np.zeros(s)
             scale = w_dist
         else:
@@ -576,9 +598,6 @@ class _Problem:
             goal_state, target = -1, point
             hops, cmin = np.zeros((s, n)), np.zeros(s)
             scale = min(w_dist, w_acc)
-        travel, w_travel = np.zeros((s, n)), 0.0
-        if exact and goal is not None and point is None and w_dist > 0:
-            travel, w_travel = self.travel_to(goal), w_dist * (1.0 - 1e-9)
         if not exact:  # the paper's priority: F of the path so far, accuracy included
             hops, cmin, scale, travel, w_travel = (np.zeros((s, n)), np.zeros(s), w_acc,
                                                    np.zeros((s, n)), 0.0)
@@ -948,9 +967,10 @@ def _home(state: int, bits: int) -> int:
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _find(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
-    """The slot of ``state`` (the state itself in the dense layout, ``keys`` empty), -1
-    where the sparse table does not hold it."""
+def _probe(keys: np.ndarray, meta: np.ndarray, state: int, take: bool) -> int:
+    """The slot of ``state`` (the state itself in the dense layout, ``keys`` empty);
+    where the sparse table lacks it, the free slot its probe ends at, taken (flags zero:
+    unknown) with ``take``, else -1."""
     if keys.shape[0] == 0:
         return state
     mask = np.int64(keys.shape[0] - 1)
@@ -960,26 +980,24 @@ def _find(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
         if k == state + 1:
             return i
         if k == 0:
-            return -1
-        i = (i + 1) & mask
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _slot(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
-    """The slot of ``state``, taken (flags zero: unknown) where the table lacks it."""
-    if keys.shape[0] == 0:
-        return state
-    mask = np.int64(keys.shape[0] - 1)
-    i = _home(state, meta[1])
-    while True:
-        k = keys[i]
-        if k == state + 1:
-            return i
-        if k == 0:
+            if not take:
+                return -1
             keys[i] = state + 1
             meta[0] += 1
             return i
         i = (i + 1) & mask
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _find(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
+    """The slot of ``state``, -1 where the sparse table does not hold it."""
+    return _probe(keys, meta, state, False)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slot(keys: np.ndarray, meta: np.ndarray, state: int) -> int:
+    """The slot of ``state``, taken where the table lacks it."""
+    return _probe(keys, meta, state, True)
 
 
 @njit(cache=True, nogil=True, inline="always")

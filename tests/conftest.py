@@ -126,6 +126,7 @@ KERNEL_GROUPS = {
     "planners/test_whole_body.py": "whole-body",
     "cli/test_plan_scene.py": "whole-body",
     "web/test_scene_view.py": "whole-body",
+    "app/test_coupled_one_truth.py": "whole-body",
 }
 
 

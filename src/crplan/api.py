@@ -44,6 +44,7 @@ if TYPE_CHECKING:
     from crplan.app.session import EnvironmentSpec, PlanQuery, Session
     from crplan.geometry.global_environment import GlobalEnvironment
     from crplan.planners.base import PlanResult
+    from crplan.planners.whole_body import WholeBodyResult
 
 __all__ = ["EnvironmentOptions", "Evaluation", "ExecuteOptions", "Execution", "Plan",
            "PlanOptions", "Wear", "WeightOptions", "add_robot", "environment", "evaluate",
@@ -58,7 +59,7 @@ class EnvironmentOptions(TypedDict, total=False):
     steps_per_move: int  #: motor steps per move [70]
     motor_range: int  #: steps across a half-circle arc [700]
     radius: float  #: section length R, mm [140]
-    composition: str  #: how sections stack: "translate" or "rotate" ["translate"]
+    composition: str  #: how sections stack: "translate" or "rotate" [the workspace's: translate for 1, 2; tip frames for cc]
 
 
 class WeightOptions(TypedDict, total=False):
@@ -110,7 +111,10 @@ class Plan:
     compiled kernels, loaded from numba's cache or compiled (once per process). In a
     :func:`session`, warm up once and plan many times. ``result`` is the planner's full
     :class:`~crplan.planners.base.PlanResult` (per section: criteria, F, evaluations,
-    alternatives).
+    alternatives), or for a coupled robot's (``env="cc"``) whole-body planners its
+    :class:`~crplan.planners.whole_body.WholeBodyResult` (every configuration, its motor
+    steps, the end tip's path): the same plan and F as ``crplan plan --env cc``
+    (:mod:`crplan.planners.coupled`).
     """
 
     planner: str
@@ -123,7 +127,7 @@ class Plan:
     seconds: float
     startup_seconds: float
     tip_error: float | None
-    result: PlanResult = field(repr=False)
+    result: PlanResult | WholeBodyResult = field(repr=False)
 
     def as_dict(self) -> dict[str, Any]:
         """The plan as ``crplan plan --json`` writes it."""
@@ -187,7 +191,7 @@ def _spec(options: Mapping[str, Any]) -> EnvironmentSpec:
 
     return EnvironmentSpec(
         kind=options.get("env", 1), sections=options.get("sections", 2),
-        composition=options.get("composition", "translate"),
+        composition=options.get("composition"),
         section=SectionParameters(options.get("radius", 140.0),
                                   options.get("motor_range", 700),
                                   options.get("steps_per_move", 70)))
@@ -265,7 +269,7 @@ def _plan_in(s: Session, query: PlanQuery) -> Plan:
     startup = s.warm_up(query)
     result = s.plan(query)
     return Plan(planner=result.planner, fitness=result.fitness,
-                paths=[list(sec.path) for sec in result.sections],
+                paths=result.section_paths(),
                 motor_steps=plan_motor_steps(s.environment, result),
                 criteria=result.criteria_totals(), reached=result.reached,
                 weights=list(result.weights), seconds=result.seconds,
@@ -416,7 +420,7 @@ def execute(goal: Sequence[int], *, db: str | Path, robot: str, port: str,
     >>> done.aborted, done.plan.paths[0][-1], wear(db=db, robot="arm").pose
     (False, 3, (3, 14))
     """
-    from crplan.app.board import connect, recorded_plan
+    from crplan.app.board import connect
     from crplan.app.session import Session
     from crplan.hardware.ports import check_port_url
     from crplan.wear.store import WearStore
@@ -432,7 +436,7 @@ def execute(goal: Sequence[int], *, db: str | Path, robot: str, port: str,
             reconciled = executor.reconcile()
             with Session.of_robot(db, robot, readonly=True) as s:
                 planned = _plan_in(s, query)
-            outcome = executor.execute(planned.paths, recorded_plan(planned.result))
+            outcome = executor.execute(planned.paths, planned.result.recorded_plan())
         finally:
             driver.close()
     return Execution(planned, list(reconciled), outcome.as_dict())

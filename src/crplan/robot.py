@@ -141,16 +141,10 @@ class Robot:
             raise ParameterError(f"robot {self.name!r} is driven by a board (its moves are "
                                  f"measured): execute it with a port (--port URL; the web "
                                  f"app: crplan serve --board URL); nothing recorded")
-        if hasattr(result, "section_paths"):  # a whole-body plan
-            plan = result.recorded_plan()
-            return self.store.execute(
-                self.name, self.environment.sections,
-                Move(paths=result.section_paths(), planner=plan["planner"],
-                     params={**plan["params"], "order": plan["order"], "dry_run": True},
-                     weights=plan["weights"], criteria=plan["criteria"],
-                     fitness=plan["fitness"]))
+        plan = result.recorded_plan()  # a whole-body plan's params hold its move order
         return self.store.execute(
             self.name, self.environment.sections,
-            Move(paths=[s.path for s in result.sections], planner=result.planner,
-                 params={**result.params, "dry_run": True}, weights=result.weights,
-                 criteria=result.criteria_totals(), fitness=result.fitness))
+            Move(paths=result.section_paths(), planner=plan["planner"],
+                 params={**plan["params"], "dry_run": True},
+                 weights=plan["weights"], criteria=plan["criteria"],
+                 fitness=plan["fitness"]))

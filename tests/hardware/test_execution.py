@@ -439,7 +439,6 @@ SEQUENCE4 = [((3, 14, 57, 36), "astar"), ((50, 47, 3, 14), "astar"),
 def _four_section_sequence(board: str, tmp_path, faults: str) -> list[dict]:
     """The sequence on a fresh 4-section robot and board; after each execution the
     harness's pulses and shafts, the encoders, the store's totals, pose and moves."""
-    from crplan.app.board import recorded_plan
     from crplan.app.session import EnvironmentSpec, PlanQuery, Session
     from crplan.decision.ahp import preset_weights
 
@@ -456,8 +455,7 @@ def _four_section_sequence(board: str, tmp_path, faults: str) -> list[dict]:
                 with Session.of_robot(db, "R", readonly=True) as session:
                     result = session.plan(PlanQuery(planner=planner, goal=goal, seed=1,
                                                     weights=preset_weights(7).tolist()))
-                outcome = executor.execute([s.path for s in result.sections],
-                                           recorded_plan(result))
+                outcome = executor.execute(result.section_paths(), result.recorded_plan())
                 encoders = executor.mine(driver.wait_idle()["encoders"])
                 assert executor.mismatch(encoders) is None  # the invariant
                 counts = driver.port.harness_counts()

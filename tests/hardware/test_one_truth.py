@@ -283,23 +283,26 @@ class RobotCommands(RuleBasedStateMachine):
         goal = [data.draw(st.one_of(st.integers(0, g.n_points - 1),
                                     st.sampled_from(self.crossings[k])), label=f"goal {k + 1}")
                 for k, g in enumerate(self.graphs)]
+        if planner == "astar" and self.env_kind == "cc" and self.n > 2:
+            # a coupled robot's astar is the paper's over the whole body's configurations:
+            # millions of expansions at 3-4 sections (a matter for the bench, not for the
+            # record); optimal plans that body in about a second
+            planner = "optimal"
         with Session.of_robot(self.db, "R", readonly=True) as session:
             result = session.plan(PlanQuery(planner=planner, goal=goal, seed=1,
                                             weights=preset_weights(preset).tolist()))
         if planner != "ga":  # reachable within the range: never refused, always reached
             assert result.reached, (goal, planner, preset)
-        outcome = self._drive(lambda: self.executor.execute(
-            [s.path for s in result.sections], {
-                "planner": result.planner, "params": result.params,
-                "weights": result.weights, "criteria": result.criteria_totals(),
-                "fitness": result.fitness}))
+        # a coupled robot's whole-body plan drives its sections in its move order
+        outcome = self._drive(lambda: self.executor.execute(result.section_paths(),
+                                                            result.recorded_plan()))
         if outcome is None:
             return
         self._after(outcome)
         if not outcome.aborted:  # at the plan's end, on its grid point, exactly unless
             # steps were lost within the tolerance on the way
             pose = self.store.robot("R").pose
-            assert list(pose) == [s.path[-1] for s in result.sections]
+            assert list(pose) == [p[-1] for p in result.section_paths()]
             slack = TOLERANCE_STEPS if self.lost_within else 0
             grid = [x for k in range(self.n)
                     for x in self.graphs[k].motor_position_tables()[0][pose[k]].tolist()]
@@ -597,8 +600,8 @@ def test_generated_sequences_give_the_same_on_both_boards(tmp_path_factory, data
                         result = session.plan(PlanQuery(
                             planner=planner, goal=goal, seed=1,
                             weights=preset_weights(preset).tolist()))
-                    outcome = executor.execute([s.path for s in result.sections], {
-                        "planner": result.planner, "weights": result.weights})
+                    outcome = executor.execute(result.section_paths(),
+                                               result.recorded_plan())
                     encoders = executor.mine(driver.wait_idle()["encoders"])
                     assert executor.mismatch(encoders) is None
                     out.append((outcome.aborted, list(store.robot("R").pose), encoders,

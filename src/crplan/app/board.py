@@ -1,5 +1,5 @@
 """A robot's board, for the callers that drive one: the port connected and an executor of
-the robot on it (its sections' motor-state graphs), and a plan as the executor records it.
+the robot on it (its sections' motor-state graphs), the plan's record is the result's own (``recorded_plan()``).
 
 Used by ``crplan robot``, ``crplan plan --execute --port`` and :func:`crplan.api.execute`.
 """
@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from crplan.hardware.driver import BoardDriver
     from crplan.hardware.execution import Executor
-    from crplan.planners.base import PlanResult
     from crplan.wear.store import WearStore
 
 
@@ -36,10 +35,3 @@ def connect(url: str, store: WearStore, robot: str, start: Sequence[int] | None 
             driver.close()
             raise
     return driver, Executor(driver, store, robot, envs)
-
-
-def recorded_plan(result: PlanResult) -> dict[str, Any]:
-    """What :meth:`~crplan.hardware.execution.Executor.execute` records of a plan besides
-    its paths: planner, parameters, weights, criteria totals and F."""
-    return {"planner": result.planner, "params": result.params, "weights": result.weights,
-            "criteria": result.criteria_totals(), "fitness": result.fitness}

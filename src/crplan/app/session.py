@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from crplan.geometry.environments import Environment
     from crplan.geometry.global_environment import GlobalEnvironment
     from crplan.planners.base import PlanResult
+    from crplan.planners.whole_body import WholeBodyResult
     from crplan.robot import Robot
     from crplan.wear.store import RobotRecord
 
@@ -195,7 +196,17 @@ class Session:
         weights = (resolve_weights(criteria=criteria) if query.weights is None
                    else check_weights(query.weights, criteria))
         params = check_planner_params(query.planner, query.params)
-        check_planner_memory(query.planner, params, self.environment)
+        if self.whole_body(query):
+            from crplan.planners.whole_body import check_product_size
+
+            if params:
+                raise ParameterError(f"planner parameters {sorted(params)}: a coupled "
+                                     f"robot's {query.planner} plans the whole body and "
+                                     f"takes its defaults (no parameters)")
+            check_product_size(self.environment.sections[0].n_points,
+                               self.environment.n_sections)
+        else:
+            check_planner_memory(query.planner, params, self.environment)
         planner = make_planner(query.planner, **params)
         seed = check_seed(query.seed)
         candidates = check_count("candidates", query.candidates, 1, MAX_CANDIDATES)
@@ -214,20 +225,51 @@ class Session:
                                    "candidates": candidates, "criteria": criteria}
         return planner, weights, options
 
-    def plan(self, query: PlanQuery) -> PlanResult:
+    def whole_body(self, query: PlanQuery) -> bool:
+        """Whether ``query`` plans the whole body (a coupled robot's whole-body planner:
+        :func:`crplan.planners.coupled.plans_whole_body`)."""
+        from crplan.planners.coupled import plans_whole_body
+
+        return plans_whole_body(self.environment.sections, query.planner)
+
+    def plan(self, query: PlanQuery) -> PlanResult | WholeBodyResult:
         """Plan ``query`` here (with the robot's wear, if there is a robot); the query is
-        checked first (:meth:`check`)."""
+        checked first (:meth:`check`). A coupled robot's whole-body planners
+        (:meth:`whole_body`) plan over its configurations among no obstacles: a
+        :class:`~crplan.planners.whole_body.WholeBodyResult`, the same plan and F as
+        ``crplan plan --env cc`` (both results give ``section_paths()``,
+        ``criteria_totals()``, ``reached``, ``tip_error`` and ``recorded_plan()``)."""
         from crplan.planners.robot_plan import plan_robot
 
         planner, weights, options = self.check(query)
-        if self.robot is None:
-            start = self.start if query.start is None else query.start
-            return plan_robot(self.environment, planner, start, query.goal, weights, **options)
-        if query.start is not None and tuple(query.start) != self.robot.pose:
+        if self.robot is not None and query.start is not None and \
+                tuple(query.start) != self.robot.pose:
             raise ParameterError(f"start {list(query.start)} differs from robot "
                                  f"{self.robot.name!r}'s pose {list(self.robot.pose)}; plan "
                                  f"from the pose (give no start)")
+        if self.whole_body(query):
+            return self._plan_whole_body(query, weights, options)
+        if self.robot is None:
+            start = self.start if query.start is None else query.start
+            return plan_robot(self.environment, planner, start, query.goal, weights, **options)
         return self.robot.plan(planner, query.goal, weights, **options)
+
+    def _plan_whole_body(self, query: PlanQuery, weights: list[float],
+                         options: dict[str, Any]) -> WholeBodyResult:
+        """A coupled robot's whole-body plan among no obstacles (a robot's: its wear
+        read)."""
+        from crplan.geometry.body import Body
+        from crplan.geometry.scene import Scene
+        from crplan.planners.whole_body import plan_whole_body
+
+        scene = Scene.from_dict({"obstacles": []})
+        plan = {"goal": query.goal, "goal_point": options["goal_point"], "weights": weights,
+                "criteria": options["criteria"], "candidates": options["candidates"]}
+        if self.robot is not None:
+            return self.robot.plan_among(scene, query.planner, **plan)
+        body = Body(self.environment.sections[0], self.environment.n_sections, scene)
+        start = self.start if query.start is None else query.start
+        return plan_whole_body(body, query.planner, start, **plan)
 
     def warm_up(self, query: PlanQuery) -> float:
         """Pay the start-up of ``query``'s planner here, apart from its plan: a plan of the
@@ -366,7 +408,7 @@ class Session:
         self.close()
 
 
-def plan_motor_steps(environment: GlobalEnvironment, result: PlanResult
+def plan_motor_steps(environment: GlobalEnvironment, result: PlanResult | WholeBodyResult
                      ) -> list[list[list[int]]]:
     """Each step's ``[s1, s2]`` (motor positions, steps) per section of a plan made section
     by section: step k has every section at its path's k-th point (its last once it has
@@ -381,7 +423,10 @@ def plan_motor_steps(environment: GlobalEnvironment, result: PlanResult
     [[[0, 0], [0, 0]], [[70, 0], [0, 0]]]
     """
     from crplan.geometry.motor_positions import path_motor_steps
+    from crplan.planners.base import PlanResult
 
+    if not isinstance(result, PlanResult):  # a whole-body plan: its own, move by move
+        return result.motor_steps  # type: ignore[return-value]
     per = [path_motor_steps(env, sec.path)
            for env, sec in zip(environment.sections, result.sections)]
     steps = max(len(p) for p in per)

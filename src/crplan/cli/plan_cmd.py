@@ -39,7 +39,7 @@ from crplan.cli.common import (
 from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.errors import ParameterError
 
-#: Planners of the whole body in a scene (crplan.planners.whole_body.WHOLE_BODY_PLANNERS;
+#: Planners of the whole body in a scene (crplan.planners.coupled.WHOLE_BODY_PLANNERS;
 #: kept here so that --help imports no planner).
 SCENE_PLANNERS = ("optimal", "astar", "wear-spreading")
 
@@ -130,7 +130,7 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
     """``--execute --port``: everything checked, then the board connected and the robot's
     intents reconciled with its encoders, the plan made from the reconciled pose and wear,
     driven, and recorded as the encoders measured it (exit 1 if the move was aborted)."""
-    from crplan.app.board import connect, recorded_plan
+    from crplan.app.board import connect
     from crplan.app.session import Session, plan_motor_steps
     from crplan.wear.store import WearStore
 
@@ -144,8 +144,7 @@ def _plan_and_drive(args: argparse.Namespace, query: Any, plot: Any) -> int:
                 startup = session.warm_up(query)
                 result = session.plan(query)
                 genv = session.environment
-            outcome = executor.execute([s.path for s in result.sections],
-                                       recorded_plan(result))
+            outcome = executor.execute(result.section_paths(), result.recorded_plan())
         finally:
             driver.close()
     data = {**result.as_dict(), "startup_seconds": startup,

@@ -198,10 +198,8 @@ def _plan_and_execute(args: argparse.Namespace, executor: Executor) -> dict[str,
 
     with Session.of_robot(args.db, args.robot, readonly=True) as session:
         result = session.plan(_query(args))
-    paths = [s.path for s in result.sections]
-    plan = {"planner": result.planner, "params": result.params, "weights": result.weights,
-            "criteria": result.criteria_totals(), "fitness": result.fitness}
-    outcome = executor.execute(paths, plan)
+    paths = result.section_paths()
+    outcome = executor.execute(paths, result.recorded_plan())
     return {"paths": paths, "reached": result.reached, "outcome": outcome}
 
 

@@ -87,7 +87,11 @@ class Criterion(Protocol):
     criterion without it gets ``(0, min(edge_costs))``, found by one pass over its
     costs); ``terminal_is_goal_distance = True`` when the terminal cost is exactly the
     distance from the end point to the goal point (the paper's A* then computes it in the
-    kernel).
+    kernel; a coupled robot's whole-body search measures it at the end tip);
+    ``end_tip_travel = True`` when, for a robot whose sections are coupled (planned as one
+    body, :mod:`crplan.planners.whole_body`), the criterion is the end tip's travel, the
+    sum of its moves' lengths (what a section's edge lengths add up to where the sections
+    compose by translation).
     """
 
     name: str
@@ -105,6 +109,7 @@ class Distance:
     """``f_dist``: sum of Euclidean distances between consecutive points (mm)."""
 
     name = DISTANCE
+    end_tip_travel = True
 
     def edge_costs(self, env: Environment, wear: SectionWear) -> np.ndarray:
         return env.edge_lengths()

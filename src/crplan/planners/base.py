@@ -94,6 +94,17 @@ class PlanResult:
                 out[k] = out.get(k, 0.0) + v
         return out
 
+    def section_paths(self) -> list[list[int]]:
+        """Each section's path (what an executor drives and the store records)."""
+        return [list(s.path) for s in self.sections]
+
+    def recorded_plan(self) -> dict[str, Any]:
+        """What an executor records of the plan besides its paths: planner, parameters,
+        weights, criteria totals and F (a whole-body plan's adds its move order:
+        :meth:`crplan.planners.whole_body.WholeBodyResult.recorded_plan`)."""
+        return {"planner": self.planner, "params": self.params, "weights": self.weights,
+                "criteria": self.criteria_totals(), "fitness": self.fitness}
+
     def as_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {
             "planner": self.planner,

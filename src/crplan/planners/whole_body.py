@@ -75,9 +75,11 @@ from typing import Any
 import numpy as np
 from numba import njit, typed, types
 
-from crplan.decision.criteria import SectionWear, make_criteria
+from crplan.decision.criteria import SectionWear, WearSpreading, make_criteria
+from crplan.decision.names import DEFAULT_CRITERIA, DISTANCE
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.body import Body, move_clearance, move_free, section_bound_distance
+from crplan.planners.coupled import WHOLE_BODY_PLANNERS
 from crplan.planners.kernels import prefetch
 
 #: Products of at most this many states are searched over dense per-state arrays (17
@@ -87,12 +89,10 @@ DENSE_MAX_STATES = 26_000_000
 #: The state store's layouts: ``auto`` (dense up to :data:`DENSE_MAX_STATES`, else
 #: sparse), ``dense``, ``sparse`` (the same plans: a test holds them equal).
 STORES = ("auto", "dense", "sparse")
-#: Planners of the configuration space.
-WHOLE_BODY_PLANNERS = ("optimal", "astar", "wear-spreading")
 #: The ``wear-spreading`` preset, as the section planner's: ``optimal`` on the distance and
 #: the wear-spreading criterion (default strength and exponent), equal weights, the
 #: objective's weights not used.
-WEAR_SPREADING = (("distance", "wear_spreading"), (1.0, 1.0))
+WEAR_SPREADING = ((DISTANCE, WearSpreading.name), (1.0, 1.0))
 #: How a goal point ends a whole-body plan (the module docstring).
 GOAL_MODES = ("reach", "soft")
 #: Bits of a state's flags in the search: closed, clearance known, cost known (``g``,
@@ -182,6 +182,17 @@ class WholeBodyResult:
             return math.dist(self.tips[-1], self.goal_point)
         return 0.0 if self.reached else math.inf
 
+    @property
+    def tip_error(self) -> float | None:
+        """:attr:`tip_error_mm` toward a goal point, else ``None`` (as
+        :attr:`crplan.planners.base.PlanResult.tip_error`)."""
+        return None if self.goal_point is None else self.tip_error_mm
+
+    def criteria_totals(self) -> dict[str, float]:
+        """Each criterion's raw value over the whole path (as
+        :meth:`crplan.planners.base.PlanResult.criteria_totals`)."""
+        return dict(self.criteria)
+
     def section_paths(self) -> list[list[int]]:
         """Each section's path: its stops, a repeat dropped where another section moved."""
         out: list[list[int]] = [[int(i)] for i in self.states[0]] if self.states else []
@@ -198,10 +209,14 @@ class WholeBodyResult:
                 for a, b in zip(self.states[:-1], self.states[1:])]
 
     def recorded_plan(self) -> dict[str, Any]:
-        """What an executor records of the plan besides its paths (its ``plan``)."""
-        return {"planner": self.planner, "params": {**self.params, "whole_body": True},
+        """What an executor records of the plan besides its paths (its ``plan``): the
+        move order it drives the sections' paths in (``order``), recorded with the
+        parameters too, so the store's move says how the body went."""
+        order = self.move_order()
+        return {"planner": self.planner,
+                "params": {**self.params, "whole_body": True, "order": order},
                 "weights": self.weights, "criteria": self.criteria, "fitness": self.fitness,
-                "order": self.move_order()}
+                "order": order}
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -235,7 +250,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
                     goal: Sequence[int] | None = None,
                     goal_point: Sequence[float] | None = None,
                     weights: Sequence[float] | None = None,
-                    criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
+                    criteria: Sequence[str] = DEFAULT_CRITERIA,
                     wear: Sequence[SectionWear] | None = None,
                     candidates: int = 5,
                     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
@@ -308,7 +323,7 @@ def plan_whole_body(body: Body, planner: str, start: Sequence[int],
 
 
 def warm_up(body: Body, planner: str, start: Sequence[int], toward_point: bool = False,
-            criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy")
+            criteria: Sequence[str] = DEFAULT_CRITERIA
             ) -> float:
     """Load (or compile) the search kernels a plan of ``planner`` from ``start`` uses,
     with a search from the start to itself (and a nearest-tip query where the plan goes
@@ -351,7 +366,7 @@ def _reach(problem: _Problem, planner: str, start: np.ndarray, point: np.ndarray
 def evaluate_path(body: Body, states: Sequence[Sequence[int]],
                   goal_point: Sequence[float] | None = None,
                   weights: Sequence[float] | None = None,
-                  criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
+                  criteria: Sequence[str] = DEFAULT_CRITERIA,
                   wear: Sequence[SectionWear] | None = None,
                   planner: str = "given") -> WholeBodyResult:
     """F, its criteria, and the clearance (every intermediate motor step) of a given grid
@@ -391,7 +406,9 @@ class _Problem:
     names: list[str]
     weights: np.ndarray
     edge_raw: np.ndarray  # (S, C, E): raw edge cost of each edge criterion per section
-    edge_other: np.ndarray  # (S, E): weighted edge costs of all but distance
+    edge_other: np.ndarray  # (S, E): weighted edge costs of the edge criteria
+    travel: np.ndarray  # (C,): which criteria are the end tip's travel
+    to_goal: np.ndarray  # (C,): which are its distance to the goal point
 
     store: str = "auto"
     time_limit: float | None = None
@@ -424,6 +441,10 @@ class _Problem:
     def make(cls, body: Body, criteria: Sequence[str], weights: Sequence[float] | None,
              wear: Sequence[SectionWear] | None, store: str = "auto",
              time_limit: float | None = None) -> _Problem:
+        """The problem under ``criteria`` (registry names), each measured over the body
+        as it declares (:class:`~crplan.decision.criteria.Criterion`): the end tip's travel
+        (``end_tip_travel``), the end tip's distance to the goal point
+        (``terminal_is_goal_distance``), or the moved section's edge costs."""
         crit = make_criteria(tuple(criteria))
         names = [c.name for c in crit]
         w = np.ones(len(names)) if weights is None else np.asarray(weights, dtype=float)
@@ -433,26 +454,36 @@ class _Problem:
         env, s = body.env, body.n_sections
         if wear is not None and len(wear) != s:
             raise ParameterError(f"wear of {len(wear)} sections: expected {s}")
+        travel = np.array([bool(getattr(c, "end_tip_travel", False)) for c in crit])
+        to_goal = np.array([bool(getattr(c, "terminal_is_goal_distance", False))
+                            for c in crit])
         raw = np.zeros((s, len(names), env.n_edges))
         for k in range(s):
             sw = SectionWear.none(env) if wear is None else wear[k]
             for c, cr in enumerate(crit):
-                if cr.name in ("distance", "accuracy"):
+                if travel[c] or to_goal[c]:
                     continue
                 if cr.terminal_costs(env, env.points[0], np.array([0])) is not None:
                     raise ParameterError(f"criterion {cr.name!r} has a terminal cost of a "
                                          f"section's point: not defined for the whole "
-                                         f"body (accepted: edge-cost criteria, distance, "
-                                         f"accuracy)")
+                                         f"body (accepted: edge-cost criteria, the end "
+                                         f"tip's travel, its distance to the goal point)")
                 costs = cr.edge_costs(env, sw)
                 if costs is not None:
                     raw[k, c] = costs
-        other = np.einsum("c,sce->se", np.where(
-            [n in ("distance", "accuracy") for n in names], 0.0, w), raw)
-        return cls(body, names, w, raw, np.ascontiguousarray(other), store, time_limit)
+        other = np.einsum("c,sce->se", np.where(travel | to_goal, 0.0, w), raw)
+        return cls(body, names, w, raw, np.ascontiguousarray(other), travel, to_goal,
+                   store, time_limit)
 
-    def weight(self, name: str) -> float:
-        return float(self.weights[self.names.index(name)]) if name in self.names else 0.0
+    @property
+    def w_travel(self) -> float:
+        """The weight on the end tip's travel (the criteria that measure it, summed)."""
+        return float(self.weights[self.travel].sum())
+
+    @property
+    def w_goal(self) -> float:
+        """The weight on the end tip's distance to the goal point."""
+        return float(self.weights[self.to_goal].sum())
 
     # ---------------------------------------------------------- states
     def encode(self, idx: Sequence[int] | np.ndarray) -> int:
@@ -537,7 +568,7 @@ class _Problem:
             t0 = _clock()
             deadline = t0 + float(self.time_limit or 0.0)
         terminal = 0.0 if point is None else \
-            self.weight("accuracy") * float(np.linalg.norm(self.tip(goal) - point))
+            self.w_goal * float(np.linalg.norm(self.tip(goal) - point))
         best: tuple[float, list[tuple[int, ...]]] | None = None
         total = 0
         for inflation in ANYTIME_INFLATIONS:
@@ -581,7 +612,7 @@ class _Problem:
             self._shared["space"] = (s, n, indptr.astype(np.int64), nbr.astype(np.int64),
                                      eid.astype(np.int64))
         space = self._shared["space"]
-        w_dist, w_acc = self.weight("distance"), self.weight("accuracy")
+        w_dist, w_acc = self.w_travel, self.w_goal
         target: np.ndarray
         travel, w_travel = np.zeros((s, n)), 0.0
         if goal is not None:
@@ -674,21 +705,19 @@ class _Problem:
                goal_point: Sequence[float] | None) -> WholeBodyResult:
         body, env = self.body, self.body.env
         tips = np.array([self.tip(st) for st in states])
-        raw = {n: 0.0 for n in self.names}
+        sums = np.zeros(len(self.names))
         clear = [body.clearance_of_indices(list(states[0]))]
         for a, b in zip(states[:-1], states[1:]):
             k = next(i for i in range(len(a)) if a[i] != b[i])
             e = int(env.edge_ids([a[k]], [b[k]])[0])
-            for c, name in enumerate(self.names):
-                raw[name] += float(self.edge_raw[k, c, e])
+            sums += self.edge_raw[k, :, e]
             clear.append(float(move_clearance(np.asarray(a, dtype=np.int64), k, b[k],
                                               body.kernel_params, body.poses,
                                               body.kernel_scene)))
-        if "distance" in raw:
-            raw["distance"] = float(np.linalg.norm(np.diff(tips, axis=0), axis=1).sum())
-        if "accuracy" in raw:
-            raw["accuracy"] = float(np.linalg.norm(tips[-1] - point))
-        fitness = float(sum(self.weight(n) * v for n, v in raw.items()))
+        sums[self.travel] = float(np.linalg.norm(np.diff(tips, axis=0), axis=1).sum())
+        sums[self.to_goal] = float(np.linalg.norm(tips[-1] - point))
+        raw = {n: float(v) for n, v in zip(self.names, sums)}
+        fitness = float(sum(float(w) * float(v) for w, v in zip(self.weights, sums)))
         out = WholeBodyResult(
             planner=planner, states=states,
             motor_steps=[[[_step_value(v) for v in body.stop_steps[i]] for i in st]

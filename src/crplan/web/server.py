@@ -246,10 +246,7 @@ def _add_execute(app: FastAPI, fleet: Fleet, lock: Any,
                 if not result.reached:
                     raise CrplanError(f"the {result.planner} plan stops short of its goal "
                                       f"(the paper's GA may): nothing executed")
-                paths = [list(s.path) for s in result.sections]
-                plan = {"planner": result.planner, "params": result.params,
-                        "weights": result.weights, "criteria": result.criteria_totals(),
-                        "fitness": result.fitness}
+                paths, plan = result.section_paths(), result.recorded_plan()
             else:
                 if req.planner not in APP_PLANNERS:
                     raise CrplanError(f"planner {req.planner!r}: expected one of "
@@ -524,7 +521,7 @@ def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
         results.append(res)
         out.append({"planner": q.planner, "fitness": res.fitness, "reached": res.reached,
                     "criteria": res.criteria_totals(), "seconds": res.seconds,
-                    "paths": [s.path for s in res.sections]})
+                    "paths": res.section_paths(), "whole_body": session.whole_body(q)})
     return ({"weights": weights, "start": list(session.start), "goal": req.goal,
              "plans": out}, results)
 

@@ -1,0 +1,40 @@
+"""Which plans of a robot are whole-body plans: a robot whose sections are coupled is
+planned over its configurations, by one search (:mod:`crplan.planners.whole_body`).
+
+The paper's Environments 1 and 2 compose their sections by translation: a section's
+path does not move another section's tip, so the sections are planned apart, exactly
+(:mod:`crplan.planners.robot_plan`). The constant-curvature workspace (``cc``) composes
+them by the tip frames (SPEC §10): a lower section's pose turns every section above it,
+and F -- the end tip's travel among the criteria -- is a property of the whole body.
+Its :data:`WHOLE_BODY_PLANNERS` then plan the whole body wherever a plan is made: the
+command line, :mod:`crplan.api`, the web app (:class:`crplan.app.session.Session`), with
+or without a scene (no scene: no obstacles) -- one F for one task (docs/decisions.md,
+"One F for a coupled robot"). The other planners (the paper's GA, pareto, ...) still go
+section by section there, under the section composition's F.
+
+This module imports nothing heavy: a plan of Environment 1 asks it without loading the
+whole-body search's compiled kernels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from crplan.geometry.workspace import Environment
+
+#: The planners of a whole body (among a scene's obstacles, or a coupled robot's).
+WHOLE_BODY_PLANNERS = ("optimal", "astar", "wear-spreading")
+
+
+def is_coupled(sections: Sequence[Environment]) -> bool:
+    """Whether a robot of these sections' workspaces has coupled sections: their
+    workspace composes them by the tip frames (:attr:`Environment.composition`)."""
+    return bool(sections) and sections[0].composition is not None
+
+
+def plans_whole_body(sections: Sequence[Environment], planner: str) -> bool:
+    """Whether ``planner`` plans a robot of ``sections`` as one body (:func:`is_coupled`
+    and one of :data:`WHOLE_BODY_PLANNERS`)."""
+    return planner in WHOLE_BODY_PLANNERS and is_coupled(sections)

@@ -1,0 +1,146 @@
+"""A coupled robot (``cc``) is planned the same wherever a plan is made (issue 26): the
+command line, the Python API, a session and the web app give one plan and one F for one
+task, record it alike, and drive it on a board through the whole-body plan's move order.
+
+The oracle is the command line's whole-body route, tested against brute force and an
+empty scene elsewhere (tests/planners/test_whole_body.py, tests/cli/test_plan_scene.py).
+"""
+
+import json
+
+import pytest
+from fastapi.testclient import TestClient
+
+import crplan.api
+import crplan.errors
+from crplan.app.session import EnvironmentSpec, PlanQuery, Session
+from crplan.cli.plan_cmd import SCENE_PLANNERS
+from crplan.decision.criteria import CRITERION_TYPES, Distance, register_criterion
+from crplan.planners.base import PlanResult
+from crplan.planners.coupled import WHOLE_BODY_PLANNERS
+from crplan.planners.whole_body import WholeBodyResult
+from crplan.wear.store import WearStore
+from crplan.web.server import create_app
+from tests.cli_runner import run
+
+GOAL = (75, 40)
+WEIGHTS = [1.0, 0.5, 2.0, 1.0]
+
+
+def cli_json(capsys, *argv):
+    code, out, err = run(capsys, "plan", *argv, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def test_the_cli_names_the_same_whole_body_planners():
+    assert SCENE_PLANNERS == WHOLE_BODY_PLANNERS
+
+
+@pytest.mark.parametrize("planner", ["optimal", "astar", "wear-spreading"])
+def test_cli_api_session_and_web_give_one_plan(capsys, tmp_path, planner):
+    db = tmp_path / "fleet.db"
+    with TestClient(create_app(db), raise_server_exceptions=False) as client:
+        made = client.post("/api/robots", json={"name": "arm", "env": "cc", "sections": 2})
+        assert made.status_code == 200, made.text
+        web = client.post("/api/plan", json={"robot": "arm", "goal": list(GOAL),
+                                             "weights": WEIGHTS, "planners": [planner]})
+    if planner == "wear-spreading":  # the web app offers the paper's and optimal only
+        assert web.status_code == 400 and "planners" in web.json()["error"]
+        web = None
+    else:
+        assert web.status_code == 200, web.text
+        web = web.json()["plans"][0]
+    cli = cli_json(capsys, "--db", str(db), "--robot", "arm", "--goal", "75,40",
+                   "--planner", planner, "--weights", ",".join(map(str, WEIGHTS)))
+    assert cli["whole_body"] and cli["composition"] == "frames" and cli["reached"]
+    api = crplan.api.plan(GOAL, db=db, robot="arm", planner=planner, weights=WEIGHTS)
+    with Session.of_robot(db, "arm", readonly=True) as s:
+        session = s.plan(PlanQuery(planner, goal=GOAL, weights=WEIGHTS))
+    assert isinstance(api.result, WholeBodyResult) and isinstance(session, WholeBodyResult)
+    for result in (api.result, session):
+        assert [list(st) for st in result.states] == cli["states"]
+        assert result.fitness == cli["fitness"] and result.criteria == cli["criteria"]
+    assert api.paths == cli["section_paths"] and api.reached
+    assert api.motor_steps == cli["motor_steps"]
+    if web is not None:
+        assert web["whole_body"] and web["paths"] == cli["section_paths"]
+        assert web["fitness"] == cli["fitness"] and web["criteria"] == cli["criteria"]
+
+
+def test_a_bare_coupled_environment_plans_alike(capsys):
+    """Without a store: the API's environment options and the command line's."""
+    cli = cli_json(capsys, "--env", "cc", "--sections", "2", "--start", "60,60",
+                   "--goal", "75,40", "--planner", "optimal")
+    api = crplan.api.plan(GOAL, env="cc", sections=2, start=(60, 60), planner="optimal")
+    assert api.fitness == cli["fitness"] and api.paths == cli["section_paths"]
+    point = crplan.api.plan(None, env="cc", sections=2, planner="optimal",
+                            goal_point=cli["end_tip_mm"])
+    assert point.reached and point.tip_error == pytest.approx(0.0, abs=1e-9)
+    # the other planners still go section by section, and say so by their result
+    ga = crplan.api.plan(GOAL, env="cc", sections=2, start=(60, 60), planner="ga")
+    assert isinstance(ga.result, PlanResult)
+
+
+def test_parameters_are_refused_for_a_whole_body_plan():
+    with Session.open(environment=EnvironmentSpec("cc", sections=2)) as s:
+        with pytest.raises(crplan.errors.ParameterError, match="whole body"):
+            s.plan(PlanQuery("optimal", goal=GOAL, params={"max_expansions": 10}))
+
+
+def test_the_web_app_records_what_the_cli_records(capsys, tmp_path):
+    """A whole-body plan executed from the web app (a dry run) and by ``plan --execute``:
+    the same paths, F, criteria and move order in the store, the same pose after."""
+    db = tmp_path / "fleet.db"
+    with TestClient(create_app(db), raise_server_exceptions=False) as client:
+        for name in ("web", "cli"):
+            assert client.post("/api/robots", json={"name": name, "env": "cc",
+                                                    "sections": 2}).status_code == 200
+        plan = client.post("/api/plan", json={"robot": "web", "goal": list(GOAL),
+                                              "weights": WEIGHTS, "planners": ["optimal"]})
+        done = client.post("/api/execute",
+                           json={"robot": "web", "plan_id": plan.json()["plans"][0]["plan_id"]})
+        assert done.status_code == 200, done.text
+        assert done.json()["pose"] == list(GOAL)
+    cli_json(capsys, "--db", str(db), "--robot", "cli", "--goal", "75,40", "--planner",
+             "optimal", "--weights", ",".join(map(str, WEIGHTS)), "--execute")
+    with WearStore.open(db, readonly=True) as store:
+        web_move, cli_move = store.moves("web")[-1], store.moves("cli")[-1]
+        assert store.robot("web").pose == store.robot("cli").pose == GOAL
+        assert (store.motor_steps("web") == store.motor_steps("cli")).all()
+    for key in ("paths", "fitness", "criteria", "weights", "motor_steps"):
+        assert web_move[key] == cli_move[key], key
+    assert web_move["params"]["order"] == cli_move["params"]["order"]
+    assert web_move["params"]["whole_body"] and web_move["params"]["dry_run"]
+
+
+def test_the_api_drives_a_coupled_robot_in_the_whole_body_order(tmp_path):
+    db, port = tmp_path / "arm.db", f"sim://?state={tmp_path}/board.json"
+    crplan.api.add_robot(db, "arm", env="cc", sections=2)
+    crplan.api.home(db=db, robot="arm", port=port)
+    done = crplan.api.execute(GOAL, db=db, robot="arm", port=port, weights=WEIGHTS)
+    assert not done.aborted and isinstance(done.plan.result, WholeBodyResult)
+    assert crplan.api.wear(db=db, robot="arm").pose == GOAL
+    with WearStore.open(db, readonly=True) as store:
+        move = store.moves("arm")[-1]
+    assert move["params"]["order"] == done.plan.result.move_order()
+    assert move["fitness"] == done.plan.fitness
+
+
+def test_criteria_are_measured_as_they_declare(capsys):
+    """No criterion names in the whole-body search: a criterion registered under another
+    name that declares the end tip's travel is the distance, to the bit."""
+
+    @register_criterion
+    class TipTravel(Distance):
+        name = "tip_travel"
+
+    try:
+        base = ["--env", "cc", "--sections", "2", "--start", "60,60", "--goal", "75,40",
+                "--planner", "optimal", "--weights", "1,0.5,2,1"]
+        paper = cli_json(capsys, *base)
+        renamed = cli_json(capsys, *base, "--criteria", "tip_travel,motor,mechanical,accuracy")
+    finally:
+        del CRITERION_TYPES["tip_travel"]
+    assert renamed["states"] == paper["states"] and renamed["fitness"] == paper["fitness"]
+    assert renamed["criteria"]["tip_travel"] == paper["criteria"]["distance"]

@@ -148,6 +148,7 @@ def suite_m1(baseline: str, here: str, pairs: int, kinds: list[int]) -> list[dic
                          "median_ratio_this_over_baseline":
                              statistics.median(x / y for x, y in zip(t, b)),
                          "optimal_equal_F": f"{same_f}/{pairs}"})
+            print(json.dumps(rows[-1]), flush=True)
     return rows
 
 
@@ -207,8 +208,7 @@ def main() -> None:
         rows += suite_whole_body(baseline, here, rounds)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(rows, indent=1))
-    for r in rows:
-        print(json.dumps(r))
+    print(f"{len(rows)} rows (each printed as it came) written to {args.out}")
 
 
 if __name__ == "__main__":

@@ -433,6 +433,7 @@ def search(
         space.grow_heap()
     if cost < 0:
         raise NoPath(f"goal {goal} is not reachable from start {start} in Environment {env.kind}")
+    path = kernels.checked_path(path, f"search from {start} to {goal}")
     if graph.order is not None:
         path = graph.order[path]
     return path.tolist(), float(cost), int(expansions)

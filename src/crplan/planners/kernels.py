@@ -447,14 +447,17 @@ def astar(graph, weight, start, goal, est, reopen, scratch):  # type: ignore[no-
                 else:
                     size += 1
                     keys[size] = np.inf
-    path = _tree_path(parent, start, goal, cost >= 0)
+    path = tree_path(parent, start, goal, cost >= 0)
     _restore(scratch, n_touched, indexed, False)
     return path, cost, expansions, complete
 
 
 @njit(cache=True, inline="always")
-def _tree_path(parent, start, goal, found):  # type: ignore[no-untyped-def]
-    """The path ``start -> goal`` from parent pointers (empty when not ``found``)."""
+def tree_path(parent, start, goal, found):  # type: ignore[no-untyped-def]
+    """The path ``start -> goal`` from parent pointers (empty when not ``found``): the one
+    path reconstruction of the searches (this module's, and the whole-body search's over
+    its store's slots). A chain of parents longer than ``parent`` (a loop: a bug) gives
+    ``[-1]``, never a hang: :func:`checked_path` raises for it."""
     length = 0
     if found:
         node = goal
@@ -462,11 +465,21 @@ def _tree_path(parent, start, goal, found):  # type: ignore[no-untyped-def]
         while node != start:
             node = parent[node]
             length += 1
+            if length > parent.shape[0]:
+                return np.full(1, -1, dtype=np.int64)
     path = np.empty(length, dtype=np.int64)
     node = goal
     for k in range(length - 1, -1, -1):
         path[k] = node
         node = parent[node]
+    return path
+
+
+def checked_path(path: np.ndarray, what: str) -> np.ndarray:
+    """``path`` from :func:`tree_path`, or a ``RuntimeError`` where its parents looped."""
+    if path.size and path[0] < 0:
+        raise RuntimeError(f"{what}: the search tree's parents loop without reaching the "
+                           f"start (a bug: report it)")
     return path
 
 

@@ -80,7 +80,7 @@ from crplan.decision.names import DEFAULT_CRITERIA, DISTANCE
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.body import Body, move_clearance, move_free, section_bound_distance
 from crplan.planners.coupled import WHOLE_BODY_PLANNERS
-from crplan.planners.kernels import prefetch
+from crplan.planners.kernels import checked_path, prefetch, tree_path
 
 #: Products of at most this many states are searched over dense per-state arrays (17
 #: bytes a state: about 430 MB at the most); larger ones over the sparse store, whose
@@ -688,16 +688,11 @@ class _Problem:
         return states, int(expansions), cost
 
     def path(self, work: _Workspace, start: int, end: int) -> list[tuple[int, ...]]:
-        """The states from slot ``start`` to slot ``end`` of ``work`` along the parents;
-        a chain longer than the store (a loop of parents: a bug) raises instead of
-        running forever."""
-        out, parent = [end], work.parent
-        while out[-1] != start:
-            if len(out) > parent.size:
-                raise RuntimeError(f"whole-body search: the parents of slot {end} loop "
-                                   f"without reaching the start {start} (a bug: report it)")
-            out.append(int(parent[out[-1]]))
-        return [self.decode(work.state_of(x)) for x in reversed(out)]
+        """The states from slot ``start`` to slot ``end`` of ``work`` along the parents
+        (the searches' one path reconstruction, :func:`kernels.tree_path`; a loop of
+        parents, a bug, raises instead of running forever)."""
+        slots = checked_path(tree_path(work.parent, start, end, True), "whole-body search")
+        return [self.decode(work.state_of(int(x))) for x in slots]
 
     # ---------------------------------------------------------- result
     def result(self, planner: str, states: list[tuple[int, ...]], point: np.ndarray,

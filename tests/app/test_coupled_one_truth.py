@@ -144,3 +144,26 @@ def test_criteria_are_measured_as_they_declare(capsys):
         del CRITERION_TYPES["tip_travel"]
     assert renamed["states"] == paper["states"] and renamed["fitness"] == paper["fitness"]
     assert renamed["criteria"]["tip_travel"] == paper["criteria"]["distance"]
+
+
+
+def test_the_web_app_never_sets_two_f_side_by_side(tmp_path):
+    """A coupled robot's GA plans section by section, under another F than the whole
+    body's planners: the page's default plans are the whole body's, a request that mixes
+    the two kinds is a 400 naming them, and the GA alone is still offered."""
+    with TestClient(create_app(tmp_path / "fleet.db"), raise_server_exceptions=False) as c:
+        c.post("/api/robots", json={"name": "arm", "env": "cc", "sections": 2})
+        default = c.post("/api/plan", json={"robot": "arm", "goal": list(GOAL)})
+        assert default.status_code == 200, default.text
+        assert [p["planner"] for p in default.json()["plans"]] == ["astar", "optimal"]
+        assert all(p["whole_body"] for p in default.json()["plans"])
+        mixed = c.post("/api/plan", json={"robot": "arm", "goal": list(GOAL),
+                                          "planners": ["ga", "optimal"]})
+        assert mixed.status_code == 400
+        assert "ga section by section" in mixed.json()["error"]
+        ga = c.post("/api/plan", json={"robot": "arm", "goal": list(GOAL), "planners": ["ga"]})
+        assert ga.status_code == 200 and not ga.json()["plans"][0]["whole_body"]
+        # Environment 1's robots: every planner as before, side by side
+        c.post("/api/robots", json={"name": "e1", "env": 1, "sections": 2})
+        e1 = c.post("/api/plan", json={"robot": "e1", "goal": [3, 14]})
+        assert [p["planner"] for p in e1.json()["plans"]] == ["ga", "astar", "optimal"]

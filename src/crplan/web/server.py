@@ -511,8 +511,19 @@ def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
         weights = resolve_weights(judgements=req.judgements or {})
     if not req.planners or any(p not in APP_PLANNERS for p in req.planners):
         raise CrplanError(f"planners {req.planners}: expected some of {', '.join(APP_PLANNERS)}")
+    planners = list(req.planners)
     queries = [PlanQuery(name, goal=req.goal, weights=weights, seed=req.seed)
-               for name in req.planners]
+               for name in planners]
+    whole = {q.planner: session.whole_body(q) for q in queries}
+    if len(set(whole.values())) > 1:  # a coupled robot: two F side by side would mislead
+        if "planners" in req.model_fields_set:
+            apart = [p for p, w in whole.items() if not w]
+            raise CrplanError(
+                f"planners {planners}: on robot {req.robot!r}, whose sections are coupled, "
+                f"{', '.join(p for p, w in whole.items() if w)} plan the whole body and "
+                f"{', '.join(apart)} section by section, under another F; expected "
+                f"planners of one kind (plan {', '.join(apart)} on its own)")
+        queries = [q for q in queries if whole[q.planner]]  # the default: the whole body's
     for q in queries:
         session.check(q)
     out, results = [], []

@@ -506,8 +506,9 @@ def test_the_workspace_records_are_on_small_pages():
 def test_an_anytime_run_ends_at_the_optimum_and_each_search_keeps_its_bound(obs, s1, s2,
                                                                              g1, g2):
     """Given time, the anytime search ends with the proven optimum (the plain search's
-    path and F, brute force's F), and every weighted search on the way found a path of
-    cost at most its inflation times the optimum."""
+    F, brute force's F; its path may be another of equal cost: the searches reuse each
+    other, ARA*, and break ties in another order), and every weighted search on the way
+    found a path of cost at most its inflation times the optimum."""
     body = Body(COARSE, 2, spheres(obs))
     if body.clearance_of_indices([s1, s2]) < 0 or body.clearance_of_indices([g1, g2]) < 0:
         return
@@ -519,7 +520,7 @@ def test_an_anytime_run_ends_at_the_optimum_and_each_search_keeps_its_bound(obs,
                               search=SearchOptions(time_limit=3600))
     check_path(body, anytime)
     assert anytime.params["bound"] == 1.0 and plain.params["bound"] == 1.0
-    assert anytime.states == plain.states and anytime.fitness == plain.fitness
+    assert anytime.fitness == pytest.approx(plain.fitness, rel=1e-12, abs=1e-12)
     assert anytime.fitness == pytest.approx(best, rel=1e-9, abs=1e-9)
     runs = anytime.params["anytime"]
     assert [r["inflation"] for r in runs] == list(ANYTIME_INFLATIONS) and runs[-1][
@@ -536,7 +537,7 @@ def test_a_time_limit_returns_the_best_path_so_far_with_its_bound(monkeypatch):
     body, start, goal = wall_problem()
     optimum = plan_whole_body(body, "optimal", start, goal=goal)
     now = {"t": 0.0}
-    once = whole_body._Problem._search_once
+    once = whole_body._Problem._run
 
     def search_then_time_is_up(self, *args):
         out = once(self, *args)
@@ -545,7 +546,7 @@ def test_a_time_limit_returns_the_best_path_so_far_with_its_bound(monkeypatch):
 
     monkeypatch.setattr(whole_body, "_clock", lambda: now["t"])
     monkeypatch.setattr(whole_body, "ANYTIME_CHECK_EXPANSIONS", 1)
-    monkeypatch.setattr(whole_body._Problem, "_search_once", search_then_time_is_up)
+    monkeypatch.setattr(whole_body._Problem, "_run", search_then_time_is_up)
     first = plan_whole_body(body, "optimal", start, goal=goal,
                             search=SearchOptions(time_limit=5))
     check_path(body, first)
@@ -603,3 +604,48 @@ def test_an_anytime_search_that_gives_up_later_keeps_the_path_it_found():
     runs = capped.params["anytime"]
     assert capped.params["bound"] == runs[-2]["inflation"] and "gave up" in runs[-1]["stopped"]
     assert capped.fitness == pytest.approx(min(r["cost"] for r in runs[:-1]))
+
+
+def test_the_anytime_searches_reuse_each_other():
+    """ARA*: each search after the first goes on from the last one's states (its queue and
+    the cheaper ways into expanded states it kept), so it expands no more states than a
+    fresh search at its inflation, and fewer in all; the last ends at the optimum."""
+    import math
+
+    from crplan.planners.whole_body import _Problem
+
+    body, start, goal = wall_problem()
+    plain = plan_whole_body(body, "optimal", start, goal=goal)
+    anytime = plan_whole_body(body, "optimal", start, goal=goal,
+                              search=SearchOptions(time_limit=3600))
+    runs = anytime.params["anytime"]
+    problem = _Problem.make(body, ("distance", "motor", "mechanical", "accuracy"), None, None)
+    s, g = problem.check_free(start, "start"), problem.check_free(goal, "goal")
+    fresh = [problem._search_once(s, g, None, True, 10**8, True, r["inflation"],
+                                  math.inf)[1] for r in runs]
+    assert [r["inflation"] for r in runs] == list(ANYTIME_INFLATIONS)
+    assert runs[0]["expansions"] == fresh[0]
+    assert all(r["expansions"] <= f for r, f in zip(runs[1:], fresh[1:]))
+    assert sum(r["expansions"] for r in runs[1:]) < sum(fresh[1:])
+    assert anytime.fitness == pytest.approx(plain.fitness, rel=1e-12)
+    assert anytime.params["bound"] == 1.0
+
+
+def test_a_reusing_anytime_search_grows_its_queue_and_store_as_it_goes(monkeypatch):
+    """The kept entries (at the queue's far end) survive the queue's and the sparse
+    store's growth: with a one-row queue and a 64-slot table, which grow many times within
+    each search, the schedule makes the same searches as with room from the start."""
+    from crplan.planners import whole_body
+
+    body, start, goal = wall_problem()
+    roomy = plan_whole_body(body, "optimal", start, goal=goal,
+                            search=SearchOptions(time_limit=3600, store="sparse"))
+    monkeypatch.setattr(whole_body, "HEAP_ROWS", 1)
+    monkeypatch.setattr(whole_body, "SPARSE_FIRST_SLOTS", 64)
+    whole_body._Workspace._spare.clear()
+    tight = plan_whole_body(body, "optimal", start, goal=goal,
+                            search=SearchOptions(time_limit=3600, store="sparse"))
+    strip = [{k: v for k, v in r.items() if k != "seconds"} for r in roomy.params["anytime"]]
+    assert [{k: v for k, v in r.items() if k != "seconds"}
+            for r in tight.params["anytime"]] == strip
+    assert tight.states == roomy.states and tight.fitness == roomy.fitness

@@ -557,12 +557,17 @@ class _Problem:
 
     def _anytime(self, start: np.ndarray, goal: np.ndarray, point: np.ndarray | None,
                  limit: int, lazy: bool) -> tuple[list[tuple[int, ...]], int]:
-        """Weighted A* at each of :data:`ANYTIME_INFLATIONS` in turn, each a fresh search
-        (not reusing the last: simpler, and the first ones are short), until the plan's
+        """Weighted A* at each of :data:`ANYTIME_INFLATIONS` in turn until the plan's
         deadline: the cheapest path found, its bound the smallest inflation completed (a
         later search that gives up -- its expansions or its store -- ends the schedule,
         the path found kept); the exact search's path, once it completes. Each run's
-        ``cost`` is F (the path's cost, and toward a goal point its accuracy term)."""
+        ``cost`` is F (the path's cost, and toward a goal point its accuracy term).
+
+        Lazy (the default), the searches reuse each other as ARA* does: one store and
+        one queue, each search going on from the last one's states (:func:`_next_search`:
+        its queue and the cheaper ways into expanded states it kept, re-keyed), so the
+        schedule expands each state far fewer times than fresh searches would. Eager
+        (``lazy=False``), each search starts afresh."""
         t0, deadline = self.started, self.deadline
         if not math.isfinite(deadline):  # (called without plan_whole_body's deadline)
             t0 = _clock()
@@ -571,40 +576,88 @@ class _Problem:
             self.w_goal * float(np.linalg.norm(self.tip(goal) - point))
         best: tuple[float, list[tuple[int, ...]]] | None = None
         total = 0
-        for inflation in ANYTIME_INFLATIONS:
-            if best is not None and _clock() > deadline:
-                break
-            try:
-                states, expansions, cost = self._search_once(start, goal, point, True, limit,
-                                                             lazy, inflation, deadline)
-            except NoPath as exc:
-                if best is None:
-                    raise
-                self.anytime.append({"inflation": inflation, "stopped": str(exc)})
-                break
-            total += expansions
-            if states is None:
-                break  # the time is up
-            self.anytime.append({"inflation": inflation, "cost": cost + terminal,
-                                 "seconds": _clock() - t0, "expansions": expansions})
-            if best is None or cost < best[0] or inflation == 1.0:
-                best = (cost, states)
-            self.bound = inflation
+        searches = self._reusing(start, goal, point, limit, deadline) if lazy else (
+            (inflation, *self._fresh(start, goal, point, limit, inflation, deadline))
+            for inflation in ANYTIME_INFLATIONS)
+        try:
+            for inflation, states, expansions, cost in searches:
+                if isinstance(states, NoPath):
+                    if best is None:
+                        raise states
+                    self.anytime.append({"inflation": inflation, "stopped": str(states)})
+                    break
+                total += expansions
+                if states is None:
+                    break  # the time is up
+                self.anytime.append({"inflation": inflation, "cost": cost + terminal,
+                                     "seconds": _clock() - t0, "expansions": expansions})
+                if best is None or cost < best[0] or inflation == 1.0:
+                    best = (cost, states)
+                self.bound = inflation
+                if _clock() > deadline:
+                    break
+        finally:
+            searches.close()  # the shared store given back now
         if best is None:
             raise NoPath(f"no path found from {start.tolist()} within the time limit of "
                          f"{self.time_limit:g} s (gave up; {total} states expanded)")
         return best[1], total
 
-    def _search_once(self, start: np.ndarray, goal: np.ndarray | None,
-                     point: np.ndarray | None, exact: bool, limit: int, lazy: bool,
-                     inflation: float, deadline: float
-                     ) -> tuple[list[tuple[int, ...]] | None, int, float]:
-        """One search, its heuristic times ``inflation``: the path (``None`` where it was
-        stopped at ``deadline``, on :data:`_clock`), the expansions and the path's cost.
+    def _fresh(self, start: np.ndarray, goal: np.ndarray, point: np.ndarray | None,
+               limit: int, inflation: float, deadline: float) -> tuple[Any, int, float]:
+        """One fresh search of the anytime schedule: ``(states or None or the NoPath,
+        expansions, cost)``."""
+        try:
+            return self._search_once(start, goal, point, True, limit, True, inflation,
+                                     deadline)
+        except NoPath as exc:
+            return exc, 0, math.inf
 
-        Why this long: it gathers every array the compiled search takes (the space, the
-        costs, the heuristic, the body's model) and runs it to its end, growing its
-        queue or store and looking at the clock where it pauses."""
+    def _reusing(self, start: np.ndarray, goal: np.ndarray, point: np.ndarray | None,
+                 limit: int, deadline: float) -> Iterator[tuple[float, Any, int, float]]:
+        """The lazy anytime schedule's searches as ARA* runs them (see :meth:`_anytime`),
+        each ``(inflation, states or None where the time is up or the NoPath, expansions,
+        cost)``; the store and the queue are shared and given back at the end."""
+        work, heap, slack = self._store(ANYTIME_INFLATIONS[0])
+        total = self.body.env.n_points ** self.body.n_sections
+        dense_fits = total <= DENSE_MAX_STATES
+        status = np.zeros(STATUS_FIELDS)
+        status[STATUS_REUSE] = 1.0
+        goal_state, previous = self.encode(goal), None
+        try:
+            for inflation in ANYTIME_INFLATIONS:
+                arrays = self._arrays(goal, point, True, True, inflation)
+                if previous is not None:
+                    _next_search(heap, status, work.scratch, _find(
+                        work.keys, work.meta, goal_state) if work.sparse else goal_state,
+                        inflation / previous)
+                    if inflation == 1.0 and work.sparse and self.store == "auto" and \
+                            dense_fits:  # the exact search, the longest: on the dense store
+                        work = work.to_dense(total, heap, int(status[1]), status)
+                status[STATUS_PAUSE] = ANYTIME_CHECK_EXPANSIONS
+                try:
+                    end, expansions, work, heap = self._run(arrays, work, heap, slack,
+                                                            status, start, limit, deadline)
+                except NoPath as exc:  # the store's ceiling
+                    yield inflation, exc, 0, math.inf
+                    return
+                if end == PAUSED:
+                    yield inflation, None, expansions, math.inf
+                    return
+                if end < 0:
+                    yield inflation, self._no_path(start, goal, expansions, limit), 0, \
+                        math.inf
+                    return
+                states = self.path(work, int(status[STATUS_START]), end)
+                yield inflation, states, expansions, float(work.record["g"][end])
+                previous = inflation
+        finally:
+            work.give_back()
+
+    def _arrays(self, goal: np.ndarray | None, point: np.ndarray | None, exact: bool,
+                lazy: bool, inflation: float) -> tuple[Any, ...]:
+        """What the compiled search of one problem takes: ``(space, costs, heuristic,
+        model)``, the heuristic times ``inflation`` (see :func:`_search`)."""
         body, env = self.body, self.body.env
         s, n = body.n_sections, env.n_points
         indptr, nbr, eid = env.adjacency
@@ -643,7 +696,12 @@ class _Problem:
         enough = float(bounds.max()) * env.section.steps_per_move / 2 + body.scene.body_radius
         model = (body.poses, body.kernel_params, body.kernel_scene, low, bounds,
                  body.chunk_radii, enough)
-        total = n ** s
+        return space, costs, heuristic, model
+
+    def _store(self, inflation: float) -> tuple[_Workspace, np.ndarray, int]:
+        """A search's store (:class:`_Workspace`), its queue and the queue's slack."""
+        env, s = self.body.env, self.body.n_sections
+        total = env.n_points ** s
         if self.store == "dense" and total > DENSE_MAX_STATES:
             raise ParameterError(f"store 'dense' for {total} states: at most "
                                  f"{DENSE_MAX_STATES} (use 'sparse' or 'auto')")
@@ -651,40 +709,64 @@ class _Problem:
         # touches few states: no dense flags to zero)
         sparse = self.store == "sparse" or (self.store == "auto" and (
             total > DENSE_MAX_STATES or inflation > 1.0))
-        degree = int(np.diff(indptr).max()) if env.n_edges else 0
+        degree = int(np.diff(env.adjacency[0]).max()) if env.n_edges else 0
         # room for an expansion's or a requeue's entries (and new states) after any pop
         slack = 2 * s * degree + 2
-        work = _Workspace.take(total, sparse)
-        heap = np.empty((min(total, HEAP_ROWS) + slack, 4))
+        return _Workspace.take(total, sparse), np.empty((min(total, HEAP_ROWS) + slack, 4)), \
+            slack
+
+    def _run(self, arrays: tuple[Any, ...], work: _Workspace, heap: np.ndarray, slack: int,
+             status: np.ndarray, start: np.ndarray, limit: int, deadline: float
+             ) -> tuple[int, int, _Workspace, np.ndarray]:
+        """The compiled search run to its end (or :data:`PAUSED` where ``deadline`` on
+        :data:`_clock` has passed), its queue or store grown where full: ``(end,
+        expansions, store, queue)``."""
+        space, costs, heuristic, model = arrays
+        while True:  # a full queue or store grows, and the search goes on
+            end, expansions = _search(space, costs, heuristic, model, work.scratch, heap,
+                                      slack, self.encode(start), limit, status, work.bad)
+            if end == QUEUE_FULL:
+                heap = _grown(heap, int(status[1]), int(status[STATUS_KEPT]))
+            elif end == STORE_FULL:
+                work = work.grown(heap, int(status[1]), status)
+            elif end == PAUSED:
+                if _clock() > deadline:
+                    return PAUSED, int(expansions), work, heap
+                status[STATUS_PAUSE] = expansions + ANYTIME_CHECK_EXPANSIONS
+            else:
+                return int(end), int(expansions), work, heap
+
+    def _no_path(self, start: np.ndarray, goal: np.ndarray | None, expansions: int,
+                 limit: int) -> NoPath:
+        if expansions > limit:
+            return NoPath(f"no path found from {start.tolist()} within max_expansions "
+                          f"{limit} (gave up)")
+        return NoPath(f"no collision-free path from {start.tolist()} to "
+                      f"{'the goal point' if goal is None else goal.tolist()} "
+                      f"({expansions} states expanded)")
+
+    def _search_once(self, start: np.ndarray, goal: np.ndarray | None,
+                     point: np.ndarray | None, exact: bool, limit: int, lazy: bool,
+                     inflation: float, deadline: float
+                     ) -> tuple[list[tuple[int, ...]] | None, int, float]:
+        """One search, its heuristic times ``inflation``: the path (``None`` where it was
+        stopped at ``deadline``, on :data:`_clock`), the expansions and the path's cost."""
+        arrays = self._arrays(goal, point, exact, lazy, inflation)
+        work, heap, slack = self._store(inflation)
         status = np.zeros(STATUS_FIELDS)
         status[STATUS_PAUSE] = ANYTIME_CHECK_EXPANSIONS if math.isfinite(deadline) else np.inf
         try:
-            while True:  # a full queue or store grows, and the search goes on
-                end, expansions = _search(space, costs, heuristic, model, work.scratch,
-                                          heap, slack, self.encode(start), limit, status,
-                                          work.bad)
-                if end == QUEUE_FULL:
-                    heap = _grown(heap, int(status[1]))
-                elif end == STORE_FULL:
-                    work = work.grown(heap, int(status[1]), status)
-                elif end == PAUSED:
-                    if _clock() > deadline:
-                        return None, int(expansions), math.inf
-                    status[STATUS_PAUSE] += ANYTIME_CHECK_EXPANSIONS
-                else:
-                    break
+            end, expansions, work, heap = self._run(arrays, work, heap, slack, status, start,
+                                                    limit, deadline)
+            if end == PAUSED:
+                return None, expansions, math.inf
             states = ([] if end < 0 else
                       self.path(work, int(status[STATUS_START]), int(end)))
             cost = float(work.record["g"][end]) if end >= 0 else math.inf
         finally:
             work.give_back()
-        if end < 0 and expansions > limit:
-            raise NoPath(f"no path found from {start.tolist()} within max_expansions "
-                         f"{limit} (gave up)")
         if end < 0:
-            raise NoPath(f"no collision-free path from {start.tolist()} to "
-                         f"{'the goal point' if goal is None else goal.tolist()} "
-                         f"({expansions} states expanded)")
+            raise self._no_path(start, goal, expansions, limit)
         return states, int(expansions), cost
 
     def path(self, work: _Workspace, start: int, end: int) -> list[tuple[int, ...]]:
@@ -801,6 +883,19 @@ class _Workspace:
         _rehash(self.scratch, out.scratch, heap, size, status)
         return out
 
+    def to_dense(self, total: int, heap: np.ndarray, size: int, status: np.ndarray
+                 ) -> _Workspace:
+        """A dense store of ``total`` states holding this sparse one's states (as
+        :meth:`grown`: the slots of the queue's ``size`` entries, of the entries kept at
+        its far end and of ``status`` renamed, the moves known to collide copied); this
+        one given back."""
+        out = _Workspace.take(total, False)
+        _rehash(self.scratch, out.scratch, heap, size, status)
+        for key in self.bad.keys():
+            out.bad[key] = True
+        self.give_back()
+        return out
+
     def give_back(self) -> None:
         if self.sparse and self.slots > SPARSE_KEEP_SLOTS:
             return  # not kept: its memory goes back
@@ -808,10 +903,13 @@ class _Workspace:
             _Workspace._spare[self.sparse] = self
 
 
-def _grown(heap: np.ndarray, size: int) -> np.ndarray:
-    """A queue of four times the rows holding ``heap``'s first ``size`` entries."""
+def _grown(heap: np.ndarray, size: int, kept: int = 0) -> np.ndarray:
+    """A queue of four times the rows holding ``heap``'s first ``size`` entries and the
+    ``kept`` entries at its far end (there again)."""
     out = np.empty((heap.shape[0] * 4, heap.shape[1]))
     out[:size] = heap[:size]
+    if kept:
+        out[out.shape[0] - kept:] = heap[heap.shape[0] - kept:]
     return out
 
 
@@ -979,8 +1077,10 @@ QUEUE_FULL, STORE_FULL = -2, -3
 #: anytime search looks at its clock, then lets it go on).
 PAUSED = -4
 #: ``status``: started, queue size, entry counter, expansions, best end, its F, the
-#: start's slot, the expansions to pause at.
-STATUS_FIELDS, STATUS_START, STATUS_PAUSE = 8, 6, 7
+#: start's slot, the expansions to pause at, the entries kept for the next search of a
+#: reusing anytime schedule (at the queue's far end), and whether the search keeps them
+#: (:func:`_next_search`).
+STATUS_FIELDS, STATUS_START, STATUS_PAUSE, STATUS_KEPT, STATUS_REUSE = 10, 6, 7, 8, 9
 _HASH = np.uint64(0x9E3779B97F4A7C15)  # 2**64 / the golden ratio (Fibonacci hashing)
 
 
@@ -1033,7 +1133,8 @@ def _state_at(keys: np.ndarray, slot: int) -> int:
 def _rehash(old: Any, new: Any, heap: np.ndarray, size: int, status: np.ndarray) -> None:
     """Every state of the sparse store ``old`` into the larger ``new`` (records, flags,
     parents renamed to their new slots), and the slots of ``heap``'s first ``size``
-    entries and of ``status`` (the best end, the start) renamed."""
+    entries, of the entries kept at its far end (``status[STATUS_KEPT]``) and of
+    ``status`` (the best end, the start) renamed."""
     g, parent, clear, flags, keys, meta = old
     g2, parent2, clear2, flags2, keys2, meta2 = new
     rename = np.full(keys.shape[0], -1, dtype=np.int64)
@@ -1047,7 +1148,9 @@ def _rehash(old: Any, new: Any, heap: np.ndarray, size: int, status: np.ndarray)
             p = parent[i]  # (uninitialised where no parent is known yet: kept in range)
             parent2[rename[i]] = rename[p] if 0 <= p < keys.shape[0] else -1
     low = (1 << PAYLOAD_SHIFT) - 1
-    for r in range(size):
+    kept = int(status[STATUS_KEPT])
+    for i in range(size + kept):
+        r = i if i < size else heap.shape[0] - kept + (i - size)
         pay = int(heap[r, 3])
         a, b = pay >> PAYLOAD_SHIFT, (pay & low) - 1
         heap[r, 3] = float(rename[a] * (1 << PAYLOAD_SHIFT) + (b if b < 0 else rename[b]) + 1)
@@ -1175,6 +1278,43 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any,
 
 
 @njit(cache=True, nogil=True)
+def _next_search(heap: np.ndarray, status: np.ndarray, scratch: Any, goal: int,
+                 ratio: float) -> None:
+    """Make the store and queue of a finished search (ARA*'s reuse) the start of the next,
+    whose heuristic is ``ratio`` times this one's: every queued entry not yet stale and
+    every entry kept at the queue's far end (cheaper ways into expanded states) queued
+    again, each key ``g + ratio * (key - g)``; the goal (slot ``goal``) queued again at
+    its cost, its move re-checked when popped; no state expanded. The next search then
+    ends where the goal's key is the least, as a fresh one would."""
+    g, parent, clear, flags, keys, meta = scratch
+    size, kept, counter = int(status[1]), int(status[STATUS_KEPT]), int(status[2])
+    rows = np.empty((size + kept + 1, 4))
+    m = 0
+    low = (1 << PAYLOAD_SHIFT) - 1
+    for i in range(size + kept):
+        r = i if i < size else heap.shape[0] - kept + (i - size)
+        gs, pay = -heap[r, 1], int(heap[r, 3])
+        s, ps = pay >> PAYLOAD_SHIFT, (pay & low) - 1
+        if ps >= 0 and (gs > g[s] or (gs == g[s] and flags[s] & CHECKED)):
+            continue  # stale: a cheaper entry is queued, or this one was checked
+        rows[m, 0] = gs + ratio * (heap[r, 0] - gs)
+        rows[m, 1], rows[m, 2], rows[m, 3] = heap[r, 1], heap[r, 2], heap[r, 3]
+        m += 1
+    rows[m, 0], rows[m, 1], rows[m, 2] = g[goal], -g[goal], counter
+    rows[m, 3] = float(goal * (1 << PAYLOAD_SHIFT) + parent[goal] + 1)
+    m += 1
+    flags[goal] &= ~CHECKED
+    for i in range(flags.shape[0]):
+        flags[i] &= ~CLOSED
+    size = 0
+    for r in range(m):
+        pay = int(rows[r, 3])
+        size = _heap_push(heap, size, rows[r, 0], rows[r, 1], rows[r, 2],
+                          pay >> PAYLOAD_SHIFT, (pay & low) - 1)
+    status[1], status[2], status[3], status[STATUS_KEPT] = size, counter + 1, 0.0, 0.0
+
+
+@njit(cache=True, nogil=True)
 def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
             heap: np.ndarray, slack: int, start: int, limit: int, status: np.ndarray,
             bad: Any) -> tuple[int, int]:
@@ -1224,6 +1364,7 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
     frames, bases = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     frames_t, bases_t = np.empty((n_sec + 1, 3, 3)), np.empty((n_sec + 1, 3))
     tip_s, tip_t = bases[n_sec], bases_t[n_sec]
+    kept, reuse = int(status[STATUS_KEPT]), status[STATUS_REUSE] != 0.0 and lazy
     if status[0] == 0.0:  # a new search
         bad.clear()
         for k in range(n_sec):
@@ -1247,7 +1388,8 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
         size, counter, expansions = int(status[1]), int(status[2]), int(status[3])
         best_end, best_f = int(status[4]), status[5]
     while size > 0:
-        queue_full, store_full = size + slack >= heap.shape[0], sparse and meta[0] > room
+        queue_full = size + slack >= heap.shape[0] - kept
+        store_full = sparse and meta[0] > room
         if queue_full or store_full or expansions >= status[STATUS_PAUSE]:
             status[1], status[2], status[3] = float(size), float(counter), float(expansions)
             status[4], status[5] = float(best_end), best_f
@@ -1297,7 +1439,8 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
                 fe = gs + w_acc * _distance(tip_s, target)
                 if fe < best_f:
                     best_end, best_f = s, fe
-        if sv == goal_state:
+        if sv == goal_state:  # (the queue kept for a reusing next search)
+            status[1], status[2], status[3] = float(size), float(counter), float(expansions)
             return s, expansions
         flags[s] |= CLOSED
         expansions += 1
@@ -1321,6 +1464,22 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
                 tv = sv + (b - a) * powers[k]
                 t = _slot(keys, meta, tv)
                 if flags[t] & CLOSED and not reopen:
+                    if reuse and g[t] > gs + edge_other[k, eid[q]]:
+                        # ARA*: a cheaper way into an expanded state, kept at the queue's
+                        # far end for the next (less inflated) search
+                        idx[k] = b
+                        _moved_frames(idx, k, tips, rotations, frames, bases, frames_t,
+                                      bases_t)
+                        ng = gs + edge_other[k, eid[q]] + w_dist * _distance(tip_t, tip_s)
+                        if ng < g[t]:
+                            kept += 1
+                            r = heap.shape[0] - kept
+                            heap[r, 0] = ng + _estimate(idx, tip_t, target, heuristic)
+                            heap[r, 1], heap[r, 2] = -ng, counter
+                            heap[r, 3] = float(t * (1 << PAYLOAD_SHIFT) + s + 1)
+                            counter += 1
+                            status[STATUS_KEPT] = kept
+                        idx[k] = a
                     continue
                 if lazy and flags[t] & KNOWN and clear[t] < 0.0:
                     continue  # known to collide: never worth queueing

@@ -59,7 +59,9 @@ class EnvironmentOptions(TypedDict, total=False):
     steps_per_move: int  #: motor steps per move [70]
     motor_range: int  #: steps across a half-circle arc [700]
     radius: float  #: section length R, mm [140]
-    composition: str  #: how sections stack: "translate" or "rotate" [the workspace's: translate for 1, 2; tip frames for cc]
+    #: how sections stack: "translate" or "rotate" [the workspace's: translate for 1 and
+    #: 2, the tip frames for cc]
+    composition: str
 
 
 class WeightOptions(TypedDict, total=False):

@@ -1,5 +1,6 @@
 """A robot's board, for the callers that drive one: the port connected and an executor of
-the robot on it (its sections' motor-state graphs), the plan's record is the result's own (``recorded_plan()``).
+the robot on it (its sections' motor-state graphs); what the executor records of a plan
+is the result's own ``recorded_plan()``.
 
 Used by ``crplan robot``, ``crplan plan --execute --port`` and :func:`crplan.api.execute`.
 """
@@ -7,7 +8,7 @@ Used by ``crplan robot``, ``crplan plan --execute --port`` and :func:`crplan.api
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from crplan.hardware.driver import BoardDriver

@@ -321,7 +321,10 @@ def plan(goal: Sequence[int] | None = None, **options: Unpack[PlanOptions]) -> P
 def evaluate(paths: Sequence[Sequence[int]], **options: Unpack[PlanOptions]) -> Evaluation:
     """Score ``paths`` (one per section) by the multi-fitness function, each aimed at its
     own last point; with ``db`` and ``robot`` from the robot's pose with its wear (the
-    paths checked: from the pose, neighbour to neighbour, within the motor range).
+    paths checked: from the pose, neighbour to neighbour, within the motor range). A
+    coupled robot's (``env="cc"``) are scored as one body, the motion they make driven
+    section after section (:func:`crplan.app.session.coupled_score`; no per-section F;
+    a step that is not a move is refused).
 
     Examples
     --------
@@ -349,6 +352,13 @@ def evaluate(paths: Sequence[Sequence[int]], **options: Unpack[PlanOptions]) -> 
                 raise ParameterError(f"section {k + 1} path is empty: expected indices")
             for i in p:
                 env.check_index(i, f"section {k + 1} path index")
+        from crplan.planners.coupled import is_coupled
+
+        if is_coupled(sections):  # one body: the motion, section after section
+            from crplan.app.session import coupled_score
+
+            scored, fitness = coupled_score(s.environment, paths, weights, criteria, None)
+            return Evaluation(fitness, scored, [], True)
         goal = [int(p[-1]) for p in paths]
         objectives = section_objectives(s.environment, goal, weights, None, criteria)
         evals = [obj.evaluate([int(i) for i in p]) for obj, p in zip(objectives, paths)]

@@ -8,6 +8,7 @@ empty scene elsewhere (tests/planners/test_whole_body.py, tests/cli/test_plan_sc
 
 import json
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
@@ -167,3 +168,37 @@ def test_the_web_app_never_sets_two_f_side_by_side(tmp_path):
         c.post("/api/robots", json={"name": "e1", "env": 1, "sections": 2})
         e1 = c.post("/api/plan", json={"robot": "e1", "goal": [3, 14]})
         assert [p["planner"] for p in e1.json()["plans"]] == ["ga", "astar", "optimal"]
+
+
+def test_given_paths_are_scored_as_the_motion_they_make(tmp_path):
+    """A coupled robot's paths given to be executed (the web app's planner, paths and
+    weights) or evaluated (the API) are scored as one body: the configurations an
+    executor passes through, driving them section after section, under the whole body's
+    F -- not the sum of the sections' own."""
+    from crplan.geometry.body import Body
+    from crplan.geometry.scene import Scene
+    from crplan.planners.whole_body import evaluate_path
+    from crplan.robot import Robot
+
+    paths = [[60, 61, 62], [60, 76, 87]]
+    states = [(60, 60), (61, 60), (62, 60), (62, 76), (62, 87)]  # section 1, then 2
+    db = tmp_path / "fleet.db"
+    with TestClient(create_app(db), raise_server_exceptions=False) as client:
+        client.post("/api/robots", json={"name": "arm", "env": "cc", "sections": 2})
+        done = client.post("/api/execute", json={"robot": "arm", "planner": "optimal",
+                                                 "paths": paths, "weights": WEIGHTS})
+        assert done.status_code == 200, done.text
+    with WearStore.open(db, readonly=True) as store:
+        move = store.moves("arm")[-1]
+        env = Robot(store, "arm").environment.sections[0]
+    body = Body(env, 2, Scene.from_dict({"obstacles": []}))
+    oracle = evaluate_path(body, states, weights=WEIGHTS)
+    assert move["paths"] == paths and move["fitness"] == oracle.fitness
+    assert move["criteria"] == oracle.criteria
+    bare = crplan.api.evaluate(paths, env="cc", sections=2, weights=WEIGHTS)
+    assert bare.fitness == oracle.fitness and bare.criteria == oracle.criteria
+    assert bare.section_fitness == [] and bare.valid
+    # the end tip's travel, not the sections' own distances added
+    tips = [body.backbone_of_indices(list(st))[-1] for st in states]
+    assert bare.criteria["distance"] == pytest.approx(
+        sum(float(np.linalg.norm(b - a)) for a, b in zip(tips[:-1], tips[1:])))

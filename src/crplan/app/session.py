@@ -346,7 +346,9 @@ class Session:
         """Paths from the robot's pose checked (whole numbers, at most as many points as
         its section's environment, from the pose, neighbour to neighbour, within the
         motor range) and scored with the robot's wear: ``(paths, criteria, F)``; never
-        taken from the caller. Nothing is written."""
+        taken from the caller. A coupled robot's are scored as the motion an executor
+        makes of them, section after section (:func:`coupled_score`). Nothing is
+        written."""
         from crplan.planners.robot_plan import section_objectives
         from crplan.wear.store import check_section_path
 
@@ -371,6 +373,11 @@ class Session:
                                      f"{robot.name!r} is at {pose[k]}; nothing recorded")
             check_section_path(k, env, idx)
             clean.append(idx)
+        from crplan.planners.coupled import is_coupled
+
+        if is_coupled(sections):  # the motion the board makes of them, as one body
+            return (clean, *coupled_score(robot.environment, clean, w, DEFAULT_CRITERIA,
+                                          robot.wear()))
         goal = [p[-1] for p in clean]
         objectives = section_objectives(robot.environment, goal, w, robot.wear())
         evals = [obj.evaluate(p) for obj, p in zip(objectives, clean)]
@@ -406,6 +413,26 @@ class Session:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def coupled_score(environment: GlobalEnvironment, paths: Sequence[Sequence[int]],
+                  weights: Sequence[float], criteria: Sequence[str],
+                  wear: Sequence[Any] | None) -> tuple[dict[str, float], float]:
+    """``(criteria, F)`` of a coupled robot's paths (one per section, each step a move)
+    driven as an executor drives a plan without a move order, section after section
+    (:func:`crplan.planners.coupled.states_of_paths`): the whole body's F of the motion
+    the board makes (:func:`crplan.planners.whole_body.evaluate_path`, no obstacles),
+    the one F of a coupled robot."""
+    from crplan.geometry.body import Body
+    from crplan.geometry.scene import Scene
+    from crplan.planners.coupled import states_of_paths
+    from crplan.planners.whole_body import evaluate_path
+
+    body = Body(environment.sections[0], environment.n_sections,
+                Scene.from_dict({"obstacles": []}))
+    r = evaluate_path(body, states_of_paths(paths), weights=weights, criteria=criteria,
+                      wear=wear)
+    return r.criteria, r.fitness
 
 
 def plan_motor_steps(environment: GlobalEnvironment, result: PlanResult | WholeBodyResult

@@ -38,3 +38,29 @@ def plans_whole_body(sections: Sequence[Environment], planner: str) -> bool:
     """Whether ``planner`` plans a robot of ``sections`` as one body (:func:`is_coupled`
     and one of :data:`WHOLE_BODY_PLANNERS`)."""
     return planner in WHOLE_BODY_PLANNERS and is_coupled(sections)
+
+
+def sequential_order(paths: Sequence[Sequence[int]]) -> list[int]:
+    """The move order an executor drives paths in when the plan gives none: section after
+    section (:func:`crplan.hardware.execution.plan_edges`), the section of each move."""
+    return [k for k, path in enumerate(paths) for _ in range(len(path) - 1)]
+
+
+def states_of_paths(paths: Sequence[Sequence[int]], order: Sequence[int] | None = None
+                    ) -> list[tuple[int, ...]]:
+    """The configurations a coupled robot passes through when its sections' ``paths`` are
+    driven in ``order`` (the section of each move; ``None``: :func:`sequential_order`),
+    the start's first: what its whole-body F is measured on.
+
+    Examples
+    --------
+    >>> states_of_paths([[1, 2], [5, 6, 7]])
+    [(1, 5), (2, 5), (2, 6), (2, 7)]
+    """
+    order = sequential_order(paths) if order is None else order
+    at = [0] * len(paths)
+    states = [tuple(int(p[0]) for p in paths)]
+    for k in order:
+        at[k] += 1
+        states.append(tuple(int(p[i]) for p, i in zip(paths, at)))
+    return states

@@ -202,3 +202,29 @@ def test_given_paths_are_scored_as_the_motion_they_make(tmp_path):
     tips = [body.backbone_of_indices(list(st))[-1] for st in states]
     assert bare.criteria["distance"] == pytest.approx(
         sum(float(np.linalg.norm(b - a)) for a, b in zip(tips[:-1], tips[1:])))
+
+
+@pytest.mark.parametrize("planner", ["optimal", "wear-spreading"])
+def test_the_web_scene_route_plans_with_the_robots_wear(capsys, tmp_path, planner):
+    """``POST /api/scene`` plans the robot's whole body among the obstacles from its pose
+    with its wear, as ``crplan plan --scene --db --robot`` does: the same states and F
+    once the robot has worn (the route read no wear before, and offered no
+    wear-spreading)."""
+    db = tmp_path / "fleet.db"
+    scene = {"obstacles": [{"type": "sphere", "center": [120, 0, 180], "radius": 30}]}
+    (tmp_path / "scene.json").write_text(json.dumps(scene))
+    with TestClient(create_app(db), raise_server_exceptions=False) as client:
+        client.post("/api/robots", json={"name": "arm", "env": "cc", "sections": 2})
+        for goal in ("75,40", "60,60", "75,40", "60,60"):  # wear along one route
+            cli_json(capsys, "--db", str(db), "--robot", "arm", "--goal", goal,
+                     "--planner", "optimal", "--execute")
+        web = client.post("/api/scene", json={"robot": "arm", "scene": scene,
+                                              "goal": [70, 50], "planner": planner,
+                                              "weights": WEIGHTS})
+        assert web.status_code == 200, web.text
+    cli = cli_json(capsys, "--db", str(db), "--robot", "arm", "--scene",
+                   str(tmp_path / "scene.json"), "--goal", "70,50", "--planner", planner,
+                   "--weights", ",".join(map(str, WEIGHTS)))
+    plan = web.json()["plan"]
+    assert plan["states"] == cli["states"] and plan["fitness"] == cli["fitness"]
+    assert plan["criteria"] == cli["criteria"]

@@ -451,20 +451,23 @@ def _add_scene(app: FastAPI, fleet: Fleet, lock: Any) -> None:
         with lock:
             session = fleet.session(req.robot)
             genv, pose = session.environment, list(session.start)
+            # the robot's wear: its plans price it, as the command line's do
+            wear = session.robot.wear() if req.goal is not None else None
         check_view_size(genv.sections[0])
         body = Body(genv.sections[0], genv.n_sections, scene)
         plans, plan = [], None
         if req.goal is not None:
+            from crplan.planners.coupled import WHOLE_BODY_PLANNERS
             from crplan.planners.whole_body import plan_whole_body
 
-            # (wear-spreading, a whole-body planner too, prices the robot's wear, which
-            # this route does not read: not offered here)
-            if req.planner not in ("optimal", "astar"):
-                raise CrplanError(f"planner {req.planner!r}: expected one of optimal, "
-                                  f"astar")
+            if req.planner not in WHOLE_BODY_PLANNERS:
+                raise CrplanError(f"planner {req.planner!r}: expected one of "
+                                  f"{', '.join(WHOLE_BODY_PLANNERS)}")
             weights = None if req.weights is None else resolve_weights(weights=req.weights)
+            # the robot's plan from its pose with its wear: crplan plan --scene --db's
+            # (Robot.plan_among), planned outside the lock
             result = plan_whole_body(body, req.planner, pose, goal=req.goal, weights=weights,
-                                     max_expansions=MAX_API_EXPANSIONS)
+                                     wear=wear, max_expansions=MAX_API_EXPANSIONS)
             plan = result.as_dict()
             plans = [BodyPlan(f"{req.planner} F={result.fitness:.1f}",
                               [list(st) for st in result.states])]

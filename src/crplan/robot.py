@@ -110,21 +110,24 @@ class Robot:
                    criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
                    candidates: int = 5, goal_mode: str = "reach",
                    use_wear: bool = True, warm_up: bool = False,
-                   search: SearchOptions | None = None) -> WholeBodyResult:
+                   search: SearchOptions | None = None,
+                   max_expansions: int | None = None) -> WholeBodyResult:
         """The whole body planned among ``scene``'s obstacles from the current pose, the
         stored wear feeding the motor and tendon criteria
         (:func:`crplan.planners.whole_body.plan_whole_body`); ``warm_up``: the kernels'
-        start-up timed apart (:func:`crplan.planners.whole_body.warm_up`)."""
+        start-up timed apart (:func:`crplan.planners.whole_body.warm_up`);
+        ``max_expansions``: where the search gives up (``None``: the planner's default)."""
         from crplan.geometry.body import Body
         from crplan.planners import whole_body
 
         body = Body(self.environment.sections[0], self.environment.n_sections, scene)
         startup = (whole_body.warm_up(body, planner, self.pose, goal_point is not None,
                                       criteria) if warm_up else 0.0)
+        limit = {} if max_expansions is None else {"max_expansions": max_expansions}
         out = whole_body.plan_whole_body(
             body, planner, self.pose, goal=goal, goal_point=goal_point, weights=weights,
             criteria=criteria, candidates=candidates, wear=self.wear() if use_wear else None,
-            goal_mode=goal_mode, search=search)
+            goal_mode=goal_mode, search=search, **limit)
         out.startup_seconds = startup
         return out
 

@@ -649,3 +649,56 @@ def test_a_reusing_anytime_search_grows_its_queue_and_store_as_it_goes(monkeypat
     assert [{k: v for k, v in r.items() if k != "seconds"}
             for r in tight.params["anytime"]] == strip
     assert tight.states == roomy.states and tight.fitness == roomy.fitness
+
+
+@pytest.mark.parametrize("point", [(400.0, 0.0, 100.0), (300.0, 300.0, 0.0),
+                                   (-300.0, 100.0, -100.0)])
+def test_an_anytime_plan_toward_a_goal_point_ends_at_the_optimum(point):
+    """Toward a goal point the heuristic is not 0 at the goal configuration: the reusing
+    searches queue the goal again with it (queued at its bare cost, it popped too early
+    and the schedule stopped at its first path, saying bound 1.0)."""
+    body, start, _ = wall_problem()
+    plain = plan_whole_body(body, "optimal", start, goal_point=point)
+    anytime = plan_whole_body(body, "optimal", start, goal_point=point,
+                              search=SearchOptions(time_limit=3600))
+    check_path(body, anytime)
+    assert anytime.goal == plain.goal and anytime.params["bound"] == 1.0
+    assert anytime.fitness == pytest.approx(plain.fitness, rel=1e-12)
+    for run in anytime.params["anytime"]:
+        assert plain.fitness - 1e-9 <= run["cost"] <= run["inflation"] * plain.fitness + 1e-9
+
+
+def test_an_eager_anytime_plan_runs_eager_searches(monkeypatch):
+    """``SearchOptions(lazy=False, time_limit=...)``: each search of the schedule checks
+    every improving neighbour at once (fresh searches), and ends at the optimum."""
+    from crplan.planners import whole_body
+
+    body, start, goal = wall_problem()
+    seen = []
+    once = whole_body._Problem._search_once
+
+    def spy(self, *args):
+        seen.append(args[5])  # its lazy argument
+        return once(self, *args)
+
+    monkeypatch.setattr(whole_body._Problem, "_search_once", spy)
+    eager = plan_whole_body(body, "optimal", start, goal=goal,
+                            search=SearchOptions(lazy=False, time_limit=3600))
+    assert seen == [False] * len(ANYTIME_INFLATIONS)
+    monkeypatch.setattr(whole_body._Problem, "_search_once", once)
+    plain = plan_whole_body(body, "optimal", start, goal=goal)
+    assert eager.fitness == pytest.approx(plain.fitness, rel=1e-12)
+
+
+def test_an_anytime_plan_that_starts_at_its_goal():
+    """The start is its own goal: every search of the schedule ends at once (the start,
+    queued again, has no move to re-check), the proven optimum the empty path."""
+    body, start, _ = wall_problem()
+    r = plan_whole_body(body, "optimal", start, goal=start,
+                        search=SearchOptions(time_limit=3600))
+    assert r.states == [start] and r.params["bound"] == 1.0
+    assert [x["inflation"] for x in r.params["anytime"]] == list(ANYTIME_INFLATIONS)
+    tip = body.backbone_of_indices(list(start))[-1].tolist()
+    p = plan_whole_body(body, "optimal", start, goal_point=tip,
+                        search=SearchOptions(time_limit=3600))
+    assert p.states == [start] and p.params["bound"] == 1.0

@@ -132,6 +132,9 @@ class PlanQuery:
     seed: int | None = 1
     candidates: int = 5
     criteria: Sequence[str] = DEFAULT_CRITERIA
+    #: A coupled robot's whole-body search gives up after this many expansions (``None``:
+    #: the planner's default; the web app's requests: its own cap).
+    whole_body_expansions: int | None = None
 
 
 class Session:
@@ -265,6 +268,8 @@ class Session:
         scene = Scene.from_dict({"obstacles": []})
         plan = {"goal": query.goal, "goal_point": options["goal_point"], "weights": weights,
                 "criteria": options["criteria"], "candidates": options["candidates"]}
+        if query.whole_body_expansions is not None:
+            plan["max_expansions"] = query.whole_body_expansions
         if self.robot is not None:
             return self.robot.plan_among(scene, query.planner, **plan)
         body = Body(self.environment.sections[0], self.environment.n_sections, scene)
@@ -305,7 +310,7 @@ class Session:
         self._warm.add(key)
         return seconds
 
-    def goal_report(self, result: PlanResult) -> dict[str, Any] | None:
+    def goal_report(self, result: PlanResult | WholeBodyResult) -> dict[str, Any] | None:
         """For a plan to a spatial goal: the tip error (mm), the robot's reach from its
         base (the sections' lengths added) and whether the goal lies outside it (then no
         configuration reaches it); ``None`` for a plan to index coordinates."""
@@ -318,7 +323,7 @@ class Session:
         return {"tip_error": result.tip_error, "reach": reach,
                 "outside_workspace": distance > reach * (1 + 1e-9)}
 
-    def execute(self, result: PlanResult) -> int:
+    def execute(self, result: PlanResult | WholeBodyResult) -> int:
         """Record a planned result as executed; returns the move id."""
         return self._require_robot().execute(result)
 

@@ -605,10 +605,10 @@ class _Problem:
 
     def _fresh(self, start: np.ndarray, goal: np.ndarray, point: np.ndarray | None,
                limit: int, inflation: float, deadline: float) -> tuple[Any, int, float]:
-        """One fresh search of the anytime schedule: ``(states or None or the NoPath,
-        expansions, cost)``."""
+        """One fresh, eager search of the anytime schedule (``lazy=False``): ``(states or
+        None or the NoPath, expansions, cost)``."""
         try:
-            return self._search_once(start, goal, point, True, limit, True, inflation,
+            return self._search_once(start, goal, point, True, limit, False, inflation,
                                      deadline)
         except NoPath as exc:
             return exc, 0, math.inf
@@ -624,13 +624,17 @@ class _Problem:
         status = np.zeros(STATUS_FIELDS)
         status[STATUS_REUSE] = 1.0
         goal_state, previous = self.encode(goal), None
+        # the heuristic at the goal, uninflated: its straight-line part toward a goal
+        # point (toward a configuration every part is 0 there)
+        goal_h = 0.0 if point is None else self.w_travel * float(
+            np.linalg.norm(self.tip(goal) - point))
         try:
             for inflation in ANYTIME_INFLATIONS:
                 arrays = self._arrays(goal, point, True, True, inflation)
                 if previous is not None:
                     _next_search(heap, status, work.scratch, _find(
                         work.keys, work.meta, goal_state) if work.sparse else goal_state,
-                        inflation / previous)
+                        inflation / previous, goal_h * inflation)
                     if inflation == 1.0 and work.sparse and self.store == "auto" and \
                             dense_fits:  # the exact search, the longest: on the dense store
                         work = work.to_dense(total, heap, int(status[1]), status)
@@ -890,6 +894,7 @@ class _Workspace:
         its far end and of ``status`` renamed, the moves known to collide copied); this
         one given back."""
         out = _Workspace.take(total, False)
+        out.bad.clear()  # (a spare's holds its last search's)
         _rehash(self.scratch, out.scratch, heap, size, status)
         for key in self.bad.keys():
             out.bad[key] = True
@@ -1279,13 +1284,15 @@ def _requeue(s: int, idx: np.ndarray, space: Any, costs: Any, heuristic: Any,
 
 @njit(cache=True, nogil=True)
 def _next_search(heap: np.ndarray, status: np.ndarray, scratch: Any, goal: int,
-                 ratio: float) -> None:
+                 ratio: float, goal_h: float) -> None:
     """Make the store and queue of a finished search (ARA*'s reuse) the start of the next,
     whose heuristic is ``ratio`` times this one's: every queued entry not yet stale and
     every entry kept at the queue's far end (cheaper ways into expanded states) queued
-    again, each key ``g + ratio * (key - g)``; the goal (slot ``goal``) queued again at
-    its cost, its move re-checked when popped; no state expanded. The next search then
-    ends where the goal's key is the least, as a fresh one would."""
+    again, each key ``g + ratio * (key - g)``; the goal (slot ``goal``), where its cost is
+    still the checked one, queued again at that cost plus ``goal_h`` (the next search's
+    heuristic there: not 0 toward a goal point), its move re-checked when popped -- where a
+    cheaper, unchecked way into it is queued, that entry stands for it; no state expanded.
+    The next search then ends where the goal's key is the least, as a fresh one would."""
     g, parent, clear, flags, keys, meta = scratch
     size, kept, counter = int(status[1]), int(status[STATUS_KEPT]), int(status[2])
     rows = np.empty((size + kept + 1, 4))
@@ -1300,10 +1307,12 @@ def _next_search(heap: np.ndarray, status: np.ndarray, scratch: Any, goal: int,
         rows[m, 0] = gs + ratio * (heap[r, 0] - gs)
         rows[m, 1], rows[m, 2], rows[m, 3] = heap[r, 1], heap[r, 2], heap[r, 3]
         m += 1
-    rows[m, 0], rows[m, 1], rows[m, 2] = g[goal], -g[goal], counter
-    rows[m, 3] = float(goal * (1 << PAYLOAD_SHIFT) + parent[goal] + 1)
-    m += 1
-    flags[goal] &= ~CHECKED
+    if flags[goal] & CHECKED:  # (else a cheaper unchecked entry for it is queued)
+        rows[m, 0], rows[m, 1], rows[m, 2] = g[goal] + goal_h, -g[goal], counter
+        rows[m, 3] = float(goal * (1 << PAYLOAD_SHIFT) + parent[goal] + 1)
+        m += 1
+        if parent[goal] >= 0:  # (the start, its own goal, has no move to check)
+            flags[goal] &= ~CHECKED
     for i in range(flags.shape[0]):
         flags[i] &= ~CLOSED
     size = 0

@@ -515,8 +515,10 @@ def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
     if not req.planners or any(p not in APP_PLANNERS for p in req.planners):
         raise CrplanError(f"planners {req.planners}: expected some of {', '.join(APP_PLANNERS)}")
     planners = list(req.planners)
-    queries = [PlanQuery(name, goal=req.goal, weights=weights, seed=req.seed)
-               for name in planners]
+    # (a coupled robot's whole-body searches capped as the scene route's: one request
+    # must not hold the server, under its lock, for minutes)
+    queries = [PlanQuery(name, goal=req.goal, weights=weights, seed=req.seed,
+                         whole_body_expansions=MAX_API_EXPANSIONS) for name in planners]
     whole = {q.planner: session.whole_body(q) for q in queries}
     if len(set(whole.values())) > 1:  # a coupled robot: two F side by side would mislead
         if "planners" in req.model_fields_set:

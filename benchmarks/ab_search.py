@@ -11,8 +11,9 @@ Two suites (``--suite m1``, ``whole-body`` or ``all``):
   pairs with the same objective as the hardware suite (combination 15, no wear), one pair
   at a time, alternating which side goes first.
 - ``whole-body``: the whole-body bench's problems (this tree's ``scenes/problems.json``:
-  2 sections of ``cc`` at m = 70 and m = 10), ``optimal``, each problem planned once per
-  round on each side (each side warmed up on it first), the sides alternating.
+  2 sections of ``cc`` at m = 70 and m = 10), ``optimal`` (with ``--anytime`` also its
+  anytime schedule run to the proven optimum), each problem planned once per round on
+  each side (each side warmed up on it first), the sides alternating.
 
 Reports medians per planner and environment (or problem) and the median of the
 pair-by-pair (round-by-round) time ratios; checks both sides found paths of equal F.
@@ -65,8 +66,9 @@ from crplan.geometry.body import Body
 from crplan.geometry.environments import build_environment
 from crplan.geometry.scene import Scene
 from crplan.geometry.section import SectionParameters
-from crplan.planners.whole_body import plan_whole_body
+from crplan.planners.whole_body import SearchOptions, plan_whole_body
 scenes = sys.argv[1]
+MODES = {"optimal": None, "anytime": SearchOptions(time_limit=3600)}
 with open(scenes + "/problems.json") as f:
     spec = json.load(f)
 envs, bodies = {}, {}
@@ -78,15 +80,16 @@ def problem(i, m):
         body = Body(envs[m], spec["sections"], Scene.load(scenes + "/" + prob["scene"]))
         start = body.indices_of_steps(prob["start_steps"]).tolist()
         goal = body.indices_of_steps(prob["goal_steps"]).tolist()
-        plan_whole_body(body, "optimal", start, goal=goal)  # warm: kernels, bounds
+        for search in MODES.values():  # warm: kernels, bounds
+            plan_whole_body(body, "optimal", start, goal=goal, search=search)
         bodies[(i, m)] = (body, start, goal)
     return bodies[(i, m)]
 print(json.dumps({"ready": crplan.__file__}), flush=True)
 for line in sys.stdin:
-    i, m = json.loads(line)
+    i, m, mode = json.loads(line)
     body, start, goal = problem(i, m)
     t = time.perf_counter()
-    r = plan_whole_body(body, "optimal", start, goal=goal)
+    r = plan_whole_body(body, "optimal", start, goal=goal, search=MODES[mode])
     print(json.dumps({"seconds": time.perf_counter() - t, "F": r.fitness,
                       "expansions": r.expansions}), flush=True)
 '''
@@ -152,8 +155,8 @@ def suite_m1(baseline: str, here: str, pairs: int, kinds: list[int]) -> list[dic
     return rows
 
 
-def suite_whole_body(baseline: str, here: str, rounds: dict[int, int]
-                     ) -> list[dict[str, object]]:
+def suite_whole_body(baseline: str, here: str, rounds: dict[int, int],
+                     modes: tuple[str, ...] = ("optimal",)) -> list[dict[str, object]]:
     """The whole-body bench's problems, round by round (see the module's docstring)."""
     scenes = str(Path(here).parent / "scenes")
     with open(Path(scenes) / "problems.json") as f:
@@ -163,19 +166,22 @@ def suite_whole_body(baseline: str, here: str, rounds: dict[int, int]
     rows: list[dict[str, object]] = []
     try:
         for m, n_rounds in rounds.items():
-            for i, prob in enumerate(problems):
+            for i, prob, mode in ((i, p, mode) for i, p in enumerate(problems)
+                                  for mode in modes):
                 times: dict[str, list[float]] = {s: [] for s in sides}
                 same_f, expansions = 0, {}
                 for k in range(n_rounds):
                     order = list(sides) if k % 2 == 0 else list(sides)[::-1]
-                    got = {side: _ask(sides[side], (i, m)) for side in order}
+                    got = {side: _ask(sides[side], (i, m, mode)) for side in order}
                     for side, r in got.items():
                         times[side].append(r["seconds"])
                         expansions[side] = r["expansions"]
                     same_f += _equal(got["baseline"]["F"], got["this"]["F"])
                 b, t = times["baseline"], times["this"]
                 rows.append({"suite": "whole-body", "problem": prob["scene"], "m": m,
-                             "planner": "optimal", "rounds": n_rounds,
+                             "planner": "optimal" if mode == "optimal" else
+                             "optimal --time-limit 3600 (anytime, to the optimum)",
+                             "rounds": n_rounds,
                              "baseline_median_ms": 1e3 * statistics.median(b),
                              "this_median_ms": 1e3 * statistics.median(t),
                              "median_ratio_this_over_baseline":
@@ -196,6 +202,8 @@ def main() -> None:
     ap.add_argument("--envs", default="1,2", help="m = 1 environments, e.g. 2 [1,2]")
     ap.add_argument("--rounds", default="70:15,10:3",
                     help="whole-body rounds per resolution, m:rounds,... [70:15,10:3]")
+    ap.add_argument("--anytime", action="store_true",
+                    help="whole-body: also the anytime schedule run to the proven optimum")
     ap.add_argument("--out", default="results/bench/ab_search.json")
     args = ap.parse_args()
     here = str(Path(__file__).resolve().parent.parent / "src")
@@ -205,7 +213,8 @@ def main() -> None:
         rows += suite_m1(baseline, here, args.pairs, [int(k) for k in args.envs.split(",")])
     if args.suite in ("whole-body", "all"):
         rounds = {int(m): int(n) for m, n in (x.split(":") for x in args.rounds.split(","))}
-        rows += suite_whole_body(baseline, here, rounds)
+        rows += suite_whole_body(baseline, here, rounds,
+                                 ("optimal", "anytime") if args.anytime else ("optimal",))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(rows, indent=1))
     print(f"{len(rows)} rows (each printed as it came) written to {args.out}")

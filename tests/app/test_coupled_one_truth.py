@@ -228,3 +228,26 @@ def test_the_web_scene_route_plans_with_the_robots_wear(capsys, tmp_path, planne
     plan = web.json()["plan"]
     assert plan["states"] == cli["states"] and plan["fitness"] == cli["fitness"]
     assert plan["criteria"] == cli["criteria"]
+
+
+def test_a_criterion_the_body_cannot_measure_is_refused_before_anything_runs():
+    """A criterion with a terminal cost of a section's point has no whole-body meaning:
+    Session.check refuses it (so crplan.api.execute does before the board is touched),
+    naming it."""
+    from crplan.decision.criteria import Accuracy
+
+    @register_criterion
+    class Height(Accuracy):  # a terminal cost that is not the end tip's goal distance
+        name = "height"
+        terminal_is_goal_distance = False
+
+    try:
+        with Session.open(environment=EnvironmentSpec("cc", sections=2)) as s:
+            query = PlanQuery("optimal", goal=GOAL, criteria=("distance", "height"),
+                              weights=[1.0, 1.0])
+            with pytest.raises(crplan.errors.ParameterError, match="'height' has a terminal"):
+                s.check(query)
+            s.check(PlanQuery("ga", goal=GOAL, criteria=("distance", "height"),
+                              weights=[1.0, 1.0]))  # section by section: defined
+    finally:
+        del CRITERION_TYPES["height"]

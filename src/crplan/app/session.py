@@ -200,7 +200,9 @@ class Session:
                    else check_weights(query.weights, criteria))
         params = check_planner_params(query.planner, query.params)
         if self.whole_body(query):
-            from crplan.planners.whole_body import check_product_size
+            from crplan.planners.whole_body import check_criteria, check_product_size
+
+            check_criteria(self.environment.sections[0], criteria)
 
             if params:
                 raise ParameterError(f"planner parameters {sorted(params)}: a coupled "

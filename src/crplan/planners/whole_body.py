@@ -79,6 +79,7 @@ from crplan.decision.criteria import SectionWear, WearSpreading, make_criteria
 from crplan.decision.names import DEFAULT_CRITERIA, DISTANCE
 from crplan.errors import NoPath, ParameterError
 from crplan.geometry.body import Body, move_clearance, move_free, section_bound_distance
+from crplan.geometry.workspace import Environment
 from crplan.planners.coupled import WHOLE_BODY_PLANNERS
 from crplan.planners.kernels import checked_path, prefetch, tree_path
 
@@ -231,6 +232,22 @@ class WholeBodyResult:
             "reached": self.reached, "tip_error_mm": self.tip_error_mm,
             "composition": "frames", "params": self.params,
         }
+
+
+def check_criteria(env: Environment, criteria: Sequence[str]) -> None:
+    """Refuse (:class:`ParameterError`) a criterion a whole body cannot measure: one with
+    a terminal cost of a section's point that is not the end tip's distance to the goal
+    point (accepted: edge-cost criteria, the end tip's travel, its distance to the goal
+    point: :meth:`_Problem.make`)."""
+    for cr in make_criteria(tuple(criteria)):
+        if getattr(cr, "end_tip_travel", False) or \
+                getattr(cr, "terminal_is_goal_distance", False):
+            continue
+        if cr.terminal_costs(env, env.points[0], np.array([0])) is not None:
+            raise ParameterError(f"criterion {cr.name!r} has a terminal cost of a section's "
+                                 f"point: not defined for the whole body (accepted: "
+                                 f"edge-cost criteria, the end tip's travel, its distance "
+                                 f"to the goal point)")
 
 
 def check_product_size(n_points: int, n_sections: int) -> int:
@@ -457,17 +474,13 @@ class _Problem:
         travel = np.array([bool(getattr(c, "end_tip_travel", False)) for c in crit])
         to_goal = np.array([bool(getattr(c, "terminal_is_goal_distance", False))
                             for c in crit])
+        check_criteria(env, names)
         raw = np.zeros((s, len(names), env.n_edges))
         for k in range(s):
             sw = SectionWear.none(env) if wear is None else wear[k]
             for c, cr in enumerate(crit):
                 if travel[c] or to_goal[c]:
                     continue
-                if cr.terminal_costs(env, env.points[0], np.array([0])) is not None:
-                    raise ParameterError(f"criterion {cr.name!r} has a terminal cost of a "
-                                         f"section's point: not defined for the whole "
-                                         f"body (accepted: edge-cost criteria, the end "
-                                         f"tip's travel, its distance to the goal point)")
                 costs = cr.edge_costs(env, sw)
                 if costs is not None:
                     raw[k, c] = costs

@@ -702,3 +702,39 @@ def test_an_anytime_plan_that_starts_at_its_goal():
     p = plan_whole_body(body, "optimal", start, goal_point=tip,
                         search=SearchOptions(time_limit=3600))
     assert p.states == [start] and p.params["bound"] == 1.0
+
+
+def test_each_reusing_search_logs_the_cost_of_its_own_path():
+    """A reusing search can pop the goal before the descendants of a state it made cheaper
+    are expanded again, so the goal's stored cost can exceed its path's: each search's
+    logged cost is its path's (the oracle: evaluate_path's F toward the goal
+    configuration), 40 random tasks among random spheres."""
+    import math
+
+    from crplan.planners.whole_body import _Problem
+
+    env = build_environment("cc", SectionParameters(steps_per_move=70))
+    rng = np.random.default_rng(1)
+    checked = 0
+    while checked < 40:
+        body = Body(env, 2, Scene.from_dict({"obstacles": [
+            {"type": "sphere", "center": [float(rng.uniform(-200, 200)),
+                                          float(rng.uniform(-200, 200)),
+                                          float(rng.uniform(60, 280))],
+             "radius": float(rng.uniform(10, 50))} for _ in range(3)]}))
+        start, goal = (tuple(int(x) for x in rng.integers(0, env.n_points, 2))
+                       for _ in range(2))
+        if min(body.clearance_of_indices(list(c)) for c in (start, goal)) < 0:
+            continue
+        problem = _Problem.make(body, ("distance", "motor", "mechanical", "accuracy"),
+                                None, None)
+        try:
+            runs = list(problem._reusing(np.array(start), np.array(goal), None, 10**7,
+                                         math.inf))
+        except NoPath:
+            continue
+        checked += 1
+        for inflation, states, _, cost in runs:
+            if isinstance(states, list):
+                oracle = evaluate_path(body, states).fitness
+                assert cost == pytest.approx(oracle, rel=1e-9), (start, goal, inflation)

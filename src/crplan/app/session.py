@@ -202,7 +202,8 @@ class Session:
         if self.whole_body(query):
             from crplan.planners.whole_body import check_criteria, check_product_size
 
-            check_criteria(self.environment.sections[0], criteria)
+            if query.planner != "wear-spreading":  # (it plans under its own criteria)
+                check_criteria(self.environment.sections[0], criteria)
 
             if params:
                 raise ParameterError(f"planner parameters {sorted(params)}: a coupled "

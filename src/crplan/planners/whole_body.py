@@ -666,7 +666,12 @@ class _Problem:
                         math.inf
                     return
                 states = self.path(work, int(status[STATUS_START]), end)
-                yield inflation, states, expansions, float(work.record["g"][end])
+                # a reused search may pop the goal before the descendants of a state it
+                # made cheaper are expanded again: its path can cost less than the goal's
+                # stored cost (the exact search's, reopening, cannot)
+                cost = float(work.record["g"][end]) if previous is None or \
+                    inflation == 1.0 else self.path_cost(states)
+                yield inflation, states, expansions, cost
                 previous = inflation
         finally:
             work.give_back()
@@ -785,6 +790,19 @@ class _Problem:
         if end < 0:
             raise self._no_path(start, goal, expansions, limit)
         return states, int(expansions), cost
+
+    def path_cost(self, states: Sequence[tuple[int, ...]]) -> float:
+        """The search's cost of a path: each move's edge costs (the moved section's)
+        plus the travel weight times the end tip's travel, summed along it."""
+        env = self.body.env
+        tips = [self.tip(st) for st in states]
+        total = 0.0
+        for a, b, ta, tb in zip(states[:-1], states[1:], tips[:-1], tips[1:]):
+            k = next(i for i in range(len(a)) if a[i] != b[i])
+            e = int(env.edge_ids([a[k]], [b[k]])[0])
+            total += float(self.edge_other[k, e]) + self.w_travel * float(
+                np.linalg.norm(tb - ta))
+        return total
 
     def path(self, work: _Workspace, start: int, end: int) -> list[tuple[int, ...]]:
         """The states from slot ``start`` to slot ``end`` of ``work`` along the parents
@@ -1554,5 +1572,5 @@ def _search(space: Any, costs: Any, heuristic: Any, model: Any, scratch: Any,
 
 
 __all__ = ["DEFAULT_MAX_EXPANSIONS", "DENSE_MAX_STATES", "STORES", "WHOLE_BODY_PLANNERS",
-           "SearchOptions", "WholeBodyResult", "check_product_size", "evaluate_path",
-           "plan_whole_body"]
+           "SearchOptions", "WholeBodyResult", "check_criteria", "check_product_size",
+           "evaluate_path", "plan_whole_body"]

@@ -514,7 +514,7 @@ def _plan(fleet: Fleet, req: PlanRequest) -> tuple[dict[str, Any], list[Any]]:
         weights = resolve_weights(judgements=req.judgements or {})
     if not req.planners or any(p not in APP_PLANNERS for p in req.planners):
         raise CrplanError(f"planners {req.planners}: expected some of {', '.join(APP_PLANNERS)}")
-    planners = list(req.planners)
+    planners = list(dict.fromkeys(req.planners))  # each planner once
     # (a coupled robot's whole-body searches capped as the scene route's: one request
     # must not hold the server, under its lock, for minutes)
     queries = [PlanQuery(name, goal=req.goal, weights=weights, seed=req.seed,

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from crplan.decision.criteria import SectionWear
+from crplan.decision.names import DEFAULT_CRITERIA
 from crplan.geometry.cache import load_environment
 from crplan.geometry.environments import Environment
 from crplan.geometry.global_environment import GlobalEnvironment
@@ -107,7 +108,7 @@ class Robot:
     def plan_among(self, scene: Scene, planner: str, goal: Sequence[int] | None = None, *,
                    goal_point: Sequence[float] | None = None,
                    weights: Sequence[float] | None = None,
-                   criteria: Sequence[str] = ("distance", "motor", "mechanical", "accuracy"),
+                   criteria: Sequence[str] = DEFAULT_CRITERIA,
                    candidates: int = 5, goal_mode: str = "reach",
                    use_wear: bool = True, warm_up: bool = False,
                    search: SearchOptions | None = None,

@@ -251,3 +251,14 @@ def test_a_criterion_the_body_cannot_measure_is_refused_before_anything_runs():
                               weights=[1.0, 1.0]))  # section by section: defined
     finally:
         del CRITERION_TYPES["height"]
+
+
+def test_a_whole_body_expansion_cap_is_checked_and_kept():
+    """``PlanQuery.whole_body_expansions``: checked with the query, and the search gives
+    up there, saying so."""
+    with Session.open(environment=EnvironmentSpec("cc", sections=2)) as s:
+        with pytest.raises(crplan.errors.ParameterError, match="whole-body expansions"):
+            s.check(PlanQuery("optimal", goal=GOAL, whole_body_expansions=0))
+        with pytest.raises(crplan.errors.NoPath, match="max_expansions 3"):
+            s.plan(PlanQuery("astar", goal=GOAL, whole_body_expansions=3))
+        assert s.plan(PlanQuery("astar", goal=GOAL, whole_body_expansions=10**6)).reached

@@ -204,7 +204,8 @@ class Session:
 
             if query.planner != "wear-spreading":  # (it plans under its own criteria)
                 check_criteria(self.environment.sections[0], criteria)
-
+            if query.whole_body_expansions is not None:
+                check_count("whole-body expansions", query.whole_body_expansions, 1)
             if params:
                 raise ParameterError(f"planner parameters {sorted(params)}: a coupled "
                                      f"robot's {query.planner} plans the whole body and "

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from crplan.decision.criteria import SectionWear
 from crplan.decision.names import DEFAULT_CRITERIA
@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # the planners are imported when a robot first plans
     from crplan.decision.objective import Weights
     from crplan.geometry.scene import Scene
     from crplan.planners.base import Planner, PlanResult
-    from crplan.planners.whole_body import SearchOptions, WholeBodyResult
+    from crplan.planners.whole_body import WholeBodyResult
 
 
 class Robot:
@@ -105,30 +105,25 @@ class Robot:
             criteria=criteria,
         )
 
-    def plan_among(self, scene: Scene, planner: str, goal: Sequence[int] | None = None, *,
-                   goal_point: Sequence[float] | None = None,
-                   weights: Sequence[float] | None = None,
-                   criteria: Sequence[str] = DEFAULT_CRITERIA,
-                   candidates: int = 5, goal_mode: str = "reach",
-                   use_wear: bool = True, warm_up: bool = False,
-                   search: SearchOptions | None = None,
-                   max_expansions: int | None = None) -> WholeBodyResult:
+    def plan_among(self, scene: Scene, planner: str, *, use_wear: bool = True,
+                   warm_up: bool = False, **plan: Any) -> WholeBodyResult:
         """The whole body planned among ``scene``'s obstacles from the current pose, the
-        stored wear feeding the motor and tendon criteria
-        (:func:`crplan.planners.whole_body.plan_whole_body`); ``warm_up``: the kernels'
-        start-up timed apart (:func:`crplan.planners.whole_body.warm_up`);
-        ``max_expansions``: where the search gives up (``None``: the planner's default)."""
+        stored wear feeding the motor and tendon criteria (``use_wear``):
+        :func:`crplan.planners.whole_body.plan_whole_body` with ``plan`` its keyword
+        arguments (``goal``, ``goal_point``, ``weights``, ``criteria``, ``candidates``,
+        ``max_expansions``, ``goal_mode``, ``search``; its defaults where not given);
+        ``warm_up``: the kernels' start-up timed apart
+        (:func:`crplan.planners.whole_body.warm_up`)."""
         from crplan.geometry.body import Body
         from crplan.planners import whole_body
 
         body = Body(self.environment.sections[0], self.environment.n_sections, scene)
-        startup = (whole_body.warm_up(body, planner, self.pose, goal_point is not None,
-                                      criteria) if warm_up else 0.0)
-        limit = {} if max_expansions is None else {"max_expansions": max_expansions}
-        out = whole_body.plan_whole_body(
-            body, planner, self.pose, goal=goal, goal_point=goal_point, weights=weights,
-            criteria=criteria, candidates=candidates, wear=self.wear() if use_wear else None,
-            goal_mode=goal_mode, search=search, **limit)
+        startup = (whole_body.warm_up(body, planner, self.pose,
+                                      plan.get("goal_point") is not None,
+                                      plan.get("criteria", DEFAULT_CRITERIA))
+                   if warm_up else 0.0)
+        out = whole_body.plan_whole_body(body, planner, self.pose,
+                                         wear=self.wear() if use_wear else None, **plan)
         out.startup_seconds = startup
         return out
 

@@ -234,12 +234,13 @@ class WholeBodyResult:
         }
 
 
-def check_criteria(env: Environment, criteria: Sequence[str]) -> None:
-    """Refuse (:class:`ParameterError`) a criterion a whole body cannot measure: one with
-    a terminal cost of a section's point that is not the end tip's distance to the goal
-    point (accepted: edge-cost criteria, the end tip's travel, its distance to the goal
-    point: :meth:`_Problem.make`)."""
-    for cr in make_criteria(tuple(criteria)):
+def check_criteria(env: Environment, criteria: Sequence[str]) -> tuple[Any, ...]:
+    """The criteria by registry name, or a :class:`ParameterError` for one a whole body
+    cannot measure: one with a terminal cost of a section's point that is not the end
+    tip's distance to the goal point (accepted: edge-cost criteria, the end tip's travel,
+    its distance to the goal point: :meth:`_Problem.make`)."""
+    crit = make_criteria(tuple(criteria))
+    for cr in crit:
         if getattr(cr, "end_tip_travel", False) or \
                 getattr(cr, "terminal_is_goal_distance", False):
             continue
@@ -248,6 +249,7 @@ def check_criteria(env: Environment, criteria: Sequence[str]) -> None:
                                  f"point: not defined for the whole body (accepted: "
                                  f"edge-cost criteria, the end tip's travel, its distance "
                                  f"to the goal point)")
+    return crit
 
 
 def check_product_size(n_points: int, n_sections: int) -> int:
@@ -462,19 +464,18 @@ class _Problem:
         as it declares (:class:`~crplan.decision.criteria.Criterion`): the end tip's travel
         (``end_tip_travel``), the end tip's distance to the goal point
         (``terminal_is_goal_distance``), or the moved section's edge costs."""
-        crit = make_criteria(tuple(criteria))
+        env, s = body.env, body.n_sections
+        crit = check_criteria(env, criteria)
         names = [c.name for c in crit]
         w = np.ones(len(names)) if weights is None else np.asarray(weights, dtype=float)
         if w.shape != (len(names),) or not np.all(np.isfinite(w)) or np.any(w < 0):
             raise ParameterError(f"weights {np.ravel(w).tolist()}: expected {len(names)} "
                                  f"finite numbers >= 0 for {', '.join(names)}")
-        env, s = body.env, body.n_sections
         if wear is not None and len(wear) != s:
             raise ParameterError(f"wear of {len(wear)} sections: expected {s}")
         travel = np.array([bool(getattr(c, "end_tip_travel", False)) for c in crit])
         to_goal = np.array([bool(getattr(c, "terminal_is_goal_distance", False))
                             for c in crit])
-        check_criteria(env, names)
         raw = np.zeros((s, len(names), env.n_edges))
         for k in range(s):
             sw = SectionWear.none(env) if wear is None else wear[k]
@@ -637,6 +638,7 @@ class _Problem:
         status = np.zeros(STATUS_FIELDS)
         status[STATUS_REUSE] = 1.0
         goal_state, previous = self.encode(goal), None
+        last: tuple[list[tuple[int, ...]], float] = ([], math.inf)  # the last path, its cost
         # the heuristic at the goal, uninflated: its straight-line part toward a goal
         # point (toward a configuration every part is 0 there)
         goal_h = 0.0 if point is None else self.w_travel * float(
@@ -668,11 +670,16 @@ class _Problem:
                 states = self.path(work, int(status[STATUS_START]), end)
                 # a reused search may pop the goal before the descendants of a state it
                 # made cheaper are expanded again: its path can cost less than the goal's
-                # stored cost (the exact search's, reopening, cannot)
-                cost = float(work.record["g"][end]) if previous is None or \
-                    inflation == 1.0 else self.path_cost(states)
+                # stored cost (the exact search's, reopening, cannot); the last path
+                # found again costs what it cost
+                if previous is None or inflation == 1.0:
+                    cost = float(work.record["g"][end])
+                elif states != last[0]:
+                    cost = self.path_cost(states)
+                else:
+                    cost = last[1]
                 yield inflation, states, expansions, cost
-                previous = inflation
+                previous, last = inflation, (states, cost)
         finally:
             work.give_back()
 
@@ -791,15 +798,21 @@ class _Problem:
             raise self._no_path(start, goal, expansions, limit)
         return states, int(expansions), cost
 
+    def moves(self, states: Sequence[tuple[int, ...]]) -> list[tuple[int, int]]:
+        """Each move of a path: the section it turns and that section's edge."""
+        env = self.body.env
+        out = []
+        for a, b in zip(states[:-1], states[1:]):
+            k = next(i for i in range(len(a)) if a[i] != b[i])
+            out.append((k, int(env.edge_ids([a[k]], [b[k]])[0])))
+        return out
+
     def path_cost(self, states: Sequence[tuple[int, ...]]) -> float:
         """The search's cost of a path: each move's edge costs (the moved section's)
         plus the travel weight times the end tip's travel, summed along it."""
-        env = self.body.env
         tips = [self.tip(st) for st in states]
         total = 0.0
-        for a, b, ta, tb in zip(states[:-1], states[1:], tips[:-1], tips[1:]):
-            k = next(i for i in range(len(a)) if a[i] != b[i])
-            e = int(env.edge_ids([a[k]], [b[k]])[0])
+        for (k, e), ta, tb in zip(self.moves(states), tips[:-1], tips[1:]):
             total += float(self.edge_other[k, e]) + self.w_travel * float(
                 np.linalg.norm(tb - ta))
         return total
@@ -819,9 +832,7 @@ class _Problem:
         tips = np.array([self.tip(st) for st in states])
         sums = np.zeros(len(self.names))
         clear = [body.clearance_of_indices(list(states[0]))]
-        for a, b in zip(states[:-1], states[1:]):
-            k = next(i for i in range(len(a)) if a[i] != b[i])
-            e = int(env.edge_ids([a[k]], [b[k]])[0])
+        for a, b, (k, e) in zip(states[:-1], states[1:], self.moves(states)):
             sums += self.edge_raw[k, :, e]
             clear.append(float(move_clearance(np.asarray(a, dtype=np.int64), k, b[k],
                                               body.kernel_params, body.poses,
@@ -1165,6 +1176,13 @@ def _state_at(keys: np.ndarray, slot: int) -> int:
     return slot if keys.shape[0] == 0 else keys[slot] - 1
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _entry_row(heap: np.ndarray, size: int, kept: int, i: int) -> int:
+    """The row of entry ``i`` of a queue's ``size`` entries, then of the ``kept`` ones at
+    its far end."""
+    return i if i < size else heap.shape[0] - kept + (i - size)
+
+
 @njit(cache=True, nogil=True)
 def _rehash(old: Any, new: Any, heap: np.ndarray, size: int, status: np.ndarray) -> None:
     """Every state of the sparse store ``old`` into the larger ``new`` (records, flags,
@@ -1186,7 +1204,7 @@ def _rehash(old: Any, new: Any, heap: np.ndarray, size: int, status: np.ndarray)
     low = (1 << PAYLOAD_SHIFT) - 1
     kept = int(status[STATUS_KEPT])
     for i in range(size + kept):
-        r = i if i < size else heap.shape[0] - kept + (i - size)
+        r = _entry_row(heap, size, kept, i)
         pay = int(heap[r, 3])
         a, b = pay >> PAYLOAD_SHIFT, (pay & low) - 1
         heap[r, 3] = float(rename[a] * (1 << PAYLOAD_SHIFT) + (b if b < 0 else rename[b]) + 1)
@@ -1330,7 +1348,7 @@ def _next_search(heap: np.ndarray, status: np.ndarray, scratch: Any, goal: int,
     m = 0
     low = (1 << PAYLOAD_SHIFT) - 1
     for i in range(size + kept):
-        r = i if i < size else heap.shape[0] - kept + (i - size)
+        r = _entry_row(heap, size, kept, i)
         gs, pay = -heap[r, 1], int(heap[r, 3])
         s, ps = pay >> PAYLOAD_SHIFT, (pay & low) - 1
         if ps >= 0 and (gs > g[s] or (gs == g[s] and flags[s] & CHECKED)):
